@@ -1,0 +1,7 @@
+# client/: the robot-side stack (local map, planner, follower, goal executor) and the decision
+# service interface the robot talks to.
+add_library(vorex_client
+  robot_stack.cc
+)
+target_include_directories(vorex_client PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_client PUBLIC vorex_core vorex_policy)

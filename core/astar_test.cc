@@ -1,0 +1,3 @@
+#include "core/astar.h"
+
+#include <gtest/gtest.h>

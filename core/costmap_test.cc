@@ -1,0 +1,3 @@
+#include "core/costmap.h"
+
+#include <gtest/gtest.h>

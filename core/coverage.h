@@ -1,0 +1,40 @@
+#pragma once
+// The paper's metrics (section 2.2): coverage C(t) is the explored share of the explorable
+// free area; overlap is the share of the explored area that more than one robot has seen.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/occupancy_grid.h"
+
+namespace vorex {
+
+// The explorable area: the free cells of the ground truth that are 4-connected through free
+// cells to a robot's start position. Only the simulator and the evaluation see it.
+class ExplorableArea {
+ public:
+  ExplorableArea() = default;
+  // "truth" is the ground-truth map; "starts" [m] the robots' start positions (a start outside
+  // the map or not on free space contributes nothing).
+  ExplorableArea(const OccupancyGrid& truth, std::span<const Point2> starts);
+
+  const GridGeometry& geometry() const { return geometry_; }
+  bool Contains(Cell c) const { return mask_[geometry_.IndexOf(c)] != 0; }
+  int64_t cell_count() const { return count_; }
+  double area_m2() const;
+
+  // Share in [0, 1] of the explorable cells that "map" knows (value != -1). "map" must have
+  // this area's geometry.
+  double CoverageOf(const OccupancyGrid& map) const;
+  // Share in [0, 1] of the explored explorable cells (known in any of "robot_maps") that are
+  // known in two or more of them. 0 when nothing is explored.
+  double OverlapOf(std::span<const OccupancyGrid* const> robot_maps) const;
+
+ private:
+  GridGeometry geometry_;
+  std::vector<uint8_t> mask_;
+  int64_t count_ = 0;
+};
+
+}  // namespace vorex

@@ -1,0 +1,3 @@
+#include "core/coverage.h"
+
+#include <gtest/gtest.h>

@@ -1,0 +1,3 @@
+#include "core/frontier.h"
+
+#include <gtest/gtest.h>

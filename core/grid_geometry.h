@@ -1,0 +1,73 @@
+#pragma once
+// The one value type that owns world <-> cell arithmetic. Nothing else converts between metres
+// and cell indices.
+
+#include <cstdint>
+#include <optional>
+
+#include "core/pose.h"
+
+namespace vorex {
+
+// A cell index: column `x` and row `y`, row 0 at the bottom (nav_msgs/OccupancyGrid order).
+struct Cell {
+  int x = 0;
+  int y = 0;
+
+  friend bool operator==(const Cell&, const Cell&) = default;
+};
+
+// The size of a grid in cells.
+struct GridSize {
+  int width = 0;   // [cells], along x
+  int height = 0;  // [cells], along y
+
+  friend bool operator==(const GridSize&, const GridSize&) = default;
+};
+
+// Resolution, origin and size of a row-major grid. The origin is the world position of the
+// outer corner of cell (0, 0), as in a ROS map YAML (the map's yaw is not modelled: it is 0).
+class GridGeometry {
+ public:
+  GridGeometry() = default;
+  // "resolution" [m/cell] > 0; "origin" [m]; "size" [cells] >= 0 in both dimensions.
+  GridGeometry(double resolution, Point2 origin, GridSize size);
+
+  double resolution() const { return resolution_; }  // [m/cell]
+  Point2 origin() const { return origin_; }          // [m]
+  GridSize size() const { return size_; }
+  int width() const { return size_.width; }
+  int height() const { return size_.height; }
+  int64_t cell_count() const { return int64_t{size_.width} * size_.height; }
+  double width_m() const { return size_.width * resolution_; }    // [m]
+  double height_m() const { return size_.height * resolution_; }  // [m]
+  // The world position of the corner opposite the origin [m].
+  Point2 max_corner() const { return {origin_.x + width_m(), origin_.y + height_m()}; }
+
+  bool Contains(Cell c) const {
+    return c.x >= 0 && c.y >= 0 && c.x < size_.width && c.y < size_.height;
+  }
+  // The cell containing "p" [m], or nullopt when "p" lies outside the grid. A point on a
+  // boundary between cells belongs to the cell above/right of it.
+  std::optional<Cell> CellOf(Point2 p) const;
+  // The cell containing "p" even when it is outside the grid (indices may be out of range).
+  Cell UnboundedCellOf(Point2 p) const;
+  // The world position of the centre of "c" [m]; defined for any cell, inside or not.
+  Point2 CenterOf(Cell c) const {
+    return {origin_.x + (c.x + 0.5) * resolution_, origin_.y + (c.y + 0.5) * resolution_};
+  }
+  // Row-major index of an in-grid cell.
+  int64_t IndexOf(Cell c) const { return int64_t{c.y} * size_.width + c.x; }
+  Cell CellAt(int64_t index) const {
+    return {static_cast<int>(index % size_.width), static_cast<int>(index / size_.width)};
+  }
+
+  friend bool operator==(const GridGeometry&, const GridGeometry&) = default;
+
+ private:
+  double resolution_ = 1.0;
+  Point2 origin_;
+  GridSize size_;
+};
+
+}  // namespace vorex

@@ -1,0 +1,1 @@
+#include "core/log_odds_map.h"

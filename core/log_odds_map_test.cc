@@ -1,0 +1,3 @@
+#include "core/log_odds_map.h"
+
+#include <gtest/gtest.h>

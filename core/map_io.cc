@@ -1,0 +1,1 @@
+#include "core/map_io.h"

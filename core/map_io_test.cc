@@ -1,0 +1,3 @@
+#include "core/map_io.h"
+
+#include <gtest/gtest.h>

@@ -1,0 +1,3 @@
+#include "core/raycast.h"
+
+#include <gtest/gtest.h>

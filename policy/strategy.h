@@ -1,0 +1,70 @@
+#pragma once
+// The decision interface: every exploration strategy, classical or learned, chooses the next
+// target point of the robots that need one, from the merged map and the robots' states alone.
+// No strategy ever sees the ground truth.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/costmap.h"
+#include "core/goal_status.h"
+#include "core/laser_scan.h"
+#include "core/occupancy_grid.h"
+#include "core/pose.h"
+
+namespace vorex {
+
+using RobotId = int;
+
+// What the decision server knows of one robot.
+struct RobotView {
+  RobotId id = 0;
+  Pose2 pose;                       // in the merged "map" frame
+  double radius = 0.105;            // [m]
+  bool needs_goal = false;          // this robot is asking for a target now
+  std::optional<Point2> goal;       // its target in progress (or already chosen this round)
+  std::vector<Point2> past_goals;   // its earlier targets, oldest first
+  const LaserScan* scan = nullptr;  // its latest scan (null when none yet); for learned policies
+};
+
+struct DecisionContext {
+  const OccupancyGrid& map;           // the merged map
+  const Costmap& costmap;             // "map" inflated by the robots' radius (unknown not lethal)
+  std::span<const RobotView> robots;  // every active robot, ascending id
+  int step = 0;                       // the decision round, from 1
+  double time_s = 0.0;                // [s] of simulated (or wall) time since the episode began
+};
+
+struct GoalDecision {
+  RobotId robot = 0;
+  // The chosen target [m] in the map frame, or nullopt: nothing left that this robot can
+  // usefully explore.
+  std::optional<Point2> target;
+};
+
+class Strategy {
+ public:
+  virtual ~Strategy() = default;
+
+  virtual std::string_view Name() const = 0;
+  // Starts a new episode; every random choice after this derives from "seed".
+  virtual void Reset(uint64_t seed) = 0;
+  // One decision for every robot with needs_goal, in ascending id order. A robot decided
+  // earlier in the same call counts as having that goal for the later ones.
+  virtual std::vector<GoalDecision> Decide(const DecisionContext& context) = 0;
+  // How a target it chose ended (for blacklists and learning); the default ignores it.
+  virtual void OnOutcome(RobotId /*robot*/, Point2 /*target*/, GoalStatus /*status*/) {}
+};
+
+// The strategies MakeStrategy knows, in the order `vorex eval` lists them.
+std::vector<std::string> StrategyNames();
+// A new strategy by name. Throws std::invalid_argument naming the unknown strategy and listing
+// the known ones.
+std::unique_ptr<Strategy> MakeStrategy(std::string_view name);
+
+}  // namespace vorex

@@ -1,0 +1,11 @@
+# sim/: ground-truth worlds, the LiDAR model, kinematics, the in-process episode runner.
+add_library(vorex_sim
+  episode_runner.cc
+  kinematics.cc
+  lidar.cc
+  world.cc
+)
+target_include_directories(vorex_sim PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_sim
+  PUBLIC vorex_core vorex_policy vorex_client
+  PRIVATE opencv::imgproc opencv::core)

@@ -1,0 +1,1 @@
+# Integration tests (they cross layers or start processes).
