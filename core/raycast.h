@@ -11,23 +11,29 @@
 namespace vorex {
 
 // Calls "visit(Cell)" for each cell of "geometry" that the segment "from" -> "to" [m] crosses,
-// in order, starting with the cell that contains "from". Stops early when "visit" returns
-// false. The segment is clipped to the grid: cells outside it are never visited. Returns false
-// when "visit" stopped the traversal, true otherwise.
+// in order, starting with the cell that contains "from" (as GridGeometry::CellOf, a point on a
+// border belongs to the cell above/right of it) and ending with the cell that contains "to".
+// Consecutive cells share an edge; where the segment passes exactly through a cell corner, the
+// cell above/below the corner (in y) is visited between the two diagonal ones. Stops early when
+// "visit" returns false. The segment is clipped to the grid: cells outside it are never visited
+// (a segment from outside starts with the cell where it enters). Non-finite input visits
+// nothing. Returns false when "visit" stopped the traversal, true otherwise.
 template <typename Visit>
 bool TraverseSegment(const GridGeometry& geometry, Point2 from, Point2 to, Visit&& visit) {
+  const int width = geometry.width(), height = geometry.height();
+  if (width <= 0 || height <= 0) return true;
   const double res = geometry.resolution();
   const Point2 o = geometry.origin();
   // Work in cell units.
-  double x0 = (from.x - o.x) / res, y0 = (from.y - o.y) / res;
-  double x1 = (to.x - o.x) / res, y1 = (to.y - o.y) / res;
-  const double w = geometry.width(), h = geometry.height();
-  if (!(std::isfinite(x0) && std::isfinite(y0) && std::isfinite(x1) && std::isfinite(y1))) {
+  const double x0 = (from.x - o.x) / res, y0 = (from.y - o.y) / res;
+  const double x1 = (to.x - o.x) / res, y1 = (to.y - o.y) / res;
+  const double dx = x1 - x0, dy = y1 - y0;
+  if (!(std::isfinite(x0) && std::isfinite(y0) && std::isfinite(dx) && std::isfinite(dy))) {
     return true;
   }
+  const double w = width, h = height;
   // Liang-Barsky clip of the segment to [0, w] x [0, h].
   double t0 = 0.0, t1 = 1.0;
-  const double dx = x1 - x0, dy = y1 - y0;
   const double p[4] = {-dx, dx, -dy, dy};
   const double q[4] = {x0, w - x0, y0, h - y0};
   for (int i = 0; i < 4; ++i) {
@@ -44,38 +50,43 @@ bool TraverseSegment(const GridGeometry& geometry, Point2 from, Point2 to, Visit
       }
     }
   }
-  const double sx = x0 + t0 * dx, sy = y0 + t0 * dy;
-  const double ex = x0 + t1 * dx, ey = y0 + t1 * dy;
-  int cx = static_cast<int>(std::floor(sx)), cy = static_cast<int>(std::floor(sy));
-  const int end_x = static_cast<int>(std::floor(ex)), end_y = static_cast<int>(std::floor(ey));
-  // Clipping may land exactly on the far edge.
-  auto clamp = [](int v, int hi) { return v < 0 ? 0 : (v >= hi ? hi - 1 : v); };
-  cx = clamp(cx, geometry.width());
-  cy = clamp(cy, geometry.height());
-  const int last_x = clamp(end_x, geometry.width());
-  const int last_y = clamp(end_y, geometry.height());
+  // Unclipped ends are taken as given, so that the first and last cells agree with CellOf().
+  const double sx = t0 == 0.0 ? x0 : x0 + t0 * dx, sy = t0 == 0.0 ? y0 : y0 + t0 * dy;
+  const double ex = t1 == 1.0 ? x1 : x0 + t1 * dx, ey = t1 == 1.0 ? y1 : y0 + t1 * dy;
+  // The far edges x = w and y = h belong to the cells beyond them: a segment that starts on
+  // one and does not move back into the grid lies outside.
+  if ((sx >= w && dx >= 0.0) || (sy >= h && dy >= 0.0)) return true;
+  // Clipping (and rounding) may land exactly on an edge; the cell is the one inside.
+  auto clamp = [](double v, int hi) {
+    const double f = std::floor(v);
+    return f < 0.0 ? 0 : (f >= hi ? hi - 1 : static_cast<int>(f));
+  };
+  int cx = clamp(sx, width), cy = clamp(sy, height);
+  const int last_x = clamp(ex, width), last_y = clamp(ey, height);
 
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  const int step_x = dx > 0 ? 1 : (dx < 0 ? -1 : 0);
-  const int step_y = dy > 0 ? 1 : (dy < 0 ? -1 : 0);
+  // Steps go towards the last cell, so the walk always ends there even when rounding puts the
+  // two crossing parameters in the wrong order near the end.
+  const int step_x = last_x > cx ? 1 : (last_x < cx ? -1 : 0);
+  const int step_y = last_y > cy ? 1 : (last_y < cy ? -1 : 0);
   // Parameter t (in units of the whole segment) at which the ray crosses the next cell border.
   double t_max_x = step_x == 0 ? kInf : ((step_x > 0 ? cx + 1 - x0 : cx - x0) / dx);
   double t_max_y = step_y == 0 ? kInf : ((step_y > 0 ? cy + 1 - y0 : cy - y0) / dy);
   const double t_delta_x = step_x == 0 ? kInf : std::abs(1.0 / dx);
   const double t_delta_y = step_y == 0 ? kInf : std::abs(1.0 / dy);
 
-  // The number of cells is bounded by the Manhattan distance between the end cells.
-  int remaining = std::abs(last_x - cx) + std::abs(last_y - cy);
   if (!visit(Cell{cx, cy})) return false;
-  while (remaining-- > 0) {
-    if (t_max_x < t_max_y) {
+  // Each step moves one cell along x or y; at an exact corner the y step comes first, so the
+  // walk stays 4-connected (a ray cannot slip between two diagonal cells).
+  while (cx != last_x || cy != last_y) {
+    const bool along_x = cy == last_y || (cx != last_x && t_max_x < t_max_y);
+    if (along_x) {
       cx += step_x;
       t_max_x += t_delta_x;
     } else {
       cy += step_y;
       t_max_y += t_delta_y;
     }
-    if (cx < 0 || cy < 0 || cx >= geometry.width() || cy >= geometry.height()) return true;
     if (!visit(Cell{cx, cy})) return false;
   }
   return true;
