@@ -1,3 +1,230 @@
 #include "core/log_odds_map.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <set>
+#include <vector>
+
+namespace vorex {
+namespace {
+
+using ::testing::IsEmpty;
+using ::testing::UnorderedElementsAreArray;
+
+constexpr float kNan = std::numeric_limits<float>::quiet_NaN();
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// A 20 x 10 grid of 0.1 m cells at origin (0, 0).
+GridGeometry SmallGrid() { return GridGeometry(0.1, {0.0, 0.0}, {20, 10}); }
+
+// A scan whose beam "i" points along "angles[i]" [rad] and reads "ranges[i]" [m].
+LaserScan ScanOf(std::vector<float> ranges, double angle_min = 0.0, double increment = 0.0) {
+  LaserScan scan;
+  scan.angle_min = angle_min;
+  scan.angle_increment = increment;
+  scan.range_min = 0.05;
+  scan.range_max = 1.0;
+  scan.ranges = std::move(ranges);
+  return scan;
+}
+
+// The sensor sits in the middle of cell (2, 5), looking along +x.
+constexpr Pose2 kSensor{0.25, 0.55, 0.0};
+
+TEST(LogOddsMapTest, StartsWithEveryCellUnknown) {
+  const LogOddsMap map(SmallGrid());
+  EXPECT_EQ(map.CountKnown(), 0);
+  EXPECT_FALSE(map.IsKnown({3, 3}));
+  EXPECT_EQ(map.ValueAt({3, 3}), kUnknown);
+  const OccupancyGrid grid = map.ToOccupancyGrid();
+  EXPECT_EQ(grid.geometry(), SmallGrid());
+  EXPECT_EQ(grid.CountKnown(), 0);
+}
+
+TEST(LogOddsMapTest, SingleBeamClearsTheCellsItPassesAndMarksTheHitCell) {
+  const LogOddsParams params;
+  LogOddsMap map(SmallGrid(), params);
+  map.Integrate(kSensor, ScanOf({0.5f}));  // ends at x = 0.75, in cell (7, 5)
+  for (int x = 2; x <= 6; ++x) {
+    EXPECT_TRUE(map.IsKnown({x, 5})) << x;
+    EXPECT_FLOAT_EQ(map.LogOddsAt({x, 5}), params.miss) << x;
+  }
+  EXPECT_FLOAT_EQ(map.LogOddsAt({7, 5}), params.hit);
+  EXPECT_FALSE(map.IsKnown({8, 5}));
+  EXPECT_FALSE(map.IsKnown({4, 4}));
+  EXPECT_FALSE(map.IsKnown({4, 6}));
+  EXPECT_FALSE(map.IsKnown({1, 5})) << "nothing behind the sensor";
+  EXPECT_EQ(map.CountKnown(), 6);
+  EXPECT_EQ(map.ValueAt({7, 5}), kOccupied);
+}
+
+TEST(LogOddsMapTest, BeamDirectionFollowsSensorYawAndBeamAngle) {
+  LogOddsMap map(SmallGrid());
+  // Yaw pi/4 plus a beam at +pi/4: straight up (+y) from (0.25, 0.55); hit at y = 0.85.
+  const Pose2 sensor{0.25, 0.55, std::numbers::pi / 4};
+  map.Integrate(sensor, ScanOf({0.3f}, std::numbers::pi / 4));
+  EXPECT_LT(map.LogOddsAt({2, 5}), 0.0f);
+  EXPECT_LT(map.LogOddsAt({2, 7}), 0.0f);
+  EXPECT_GT(map.LogOddsAt({2, 8}), 0.0f);
+  EXPECT_EQ(map.CountKnown(), 4);
+}
+
+TEST(LogOddsMapTest, MaxRangeBeamClearsUpToRangeMaxAndMarksNothing) {
+  const LogOddsParams params;
+  LogOddsMap map(SmallGrid(), params);
+  // Reads range_max (1.0 m): clears x in [0.25, 1.25], cells 2..12.
+  map.Integrate(kSensor, ScanOf({1.0f}));
+  for (int x = 2; x <= 12; ++x) EXPECT_FLOAT_EQ(map.LogOddsAt({x, 5}), params.miss) << x;
+  EXPECT_FALSE(map.IsKnown({13, 5}));
+  EXPECT_EQ(map.CountKnown(), 11);
+
+  // Beyond range_max, including +inf (no return), behaves the same and still stops at range_max.
+  LogOddsMap beyond(SmallGrid(), params);
+  beyond.Integrate(kSensor, ScanOf({7.0f, kInf}, 0.0, 0.0));
+  for (int x = 2; x <= 12; ++x) EXPECT_FLOAT_EQ(beyond.LogOddsAt({x, 5}), 2 * params.miss) << x;
+  EXPECT_EQ(beyond.CountKnown(), 11);
+}
+
+TEST(LogOddsMapTest, InvalidBeamsAreSkipped) {
+  LogOddsMap map(SmallGrid());
+  map.Integrate(kSensor, ScanOf({kNan, 0.01f, -1.0f, -kInf}, 0.0, 0.5));
+  EXPECT_EQ(map.CountKnown(), 0);
+}
+
+TEST(LogOddsMapTest, BeamEndingOutsideTheGridOnlyClears) {
+  const LogOddsParams params;
+  LogOddsMap map(SmallGrid(), params);
+  // From (1.75, 0.55) along +x, 0.5 m: leaves the 2 m wide grid at x = 2.
+  map.Integrate({1.75, 0.55, 0.0}, ScanOf({0.5f}));
+  EXPECT_FLOAT_EQ(map.LogOddsAt({17, 5}), params.miss);
+  EXPECT_FLOAT_EQ(map.LogOddsAt({19, 5}), params.miss) << "the border cell is passed, not hit";
+  EXPECT_EQ(map.CountKnown(), 3);
+}
+
+TEST(LogOddsMapTest, SensorOutsideTheGridIntegratesThePartInside) {
+  const LogOddsParams params;
+  LogOddsMap map(SmallGrid(), params);
+  map.Integrate({-0.3, 0.55, 0.0}, ScanOf({0.55f}));  // ends at x = 0.25, cell (2, 5)
+  EXPECT_FLOAT_EQ(map.LogOddsAt({0, 5}), params.miss);
+  EXPECT_FLOAT_EQ(map.LogOddsAt({1, 5}), params.miss);
+  EXPECT_FLOAT_EQ(map.LogOddsAt({2, 5}), params.hit);
+  EXPECT_EQ(map.CountKnown(), 3);
+  // Entirely outside: nothing.
+  map.Integrate({-0.3, 0.55, std::numbers::pi}, ScanOf({0.5f}));
+  EXPECT_EQ(map.CountKnown(), 3);
+}
+
+TEST(LogOddsMapTest, RepeatedHitsAndMissesSaturateAtTheClamp) {
+  const LogOddsParams params;
+  LogOddsMap map(SmallGrid(), params);
+  for (int i = 0; i < 50; ++i) map.Integrate(kSensor, ScanOf({0.5f}));
+  EXPECT_FLOAT_EQ(map.LogOddsAt({7, 5}), params.clamp_max);
+  EXPECT_FLOAT_EQ(map.LogOddsAt({4, 5}), params.clamp_min);
+  // Saturation keeps the map responsive: a few opposite readings flip a clamped cell.
+  for (int i = 0; i < 15; ++i) map.Integrate(kSensor, ScanOf({0.9f}));
+  EXPECT_EQ(map.ValueAt({7, 5}), kFree);
+}
+
+TEST(LogOddsMapTest, ValueAtMapsProbabilityWithThresholds) {
+  LogOddsParams params;
+  params.hit = 0.3f;    // p = 0.574: in between
+  params.miss = -0.4f;  // p = 0.401: in between
+  LogOddsMap map(SmallGrid(), params);
+  map.Integrate(kSensor, ScanOf({0.5f}));
+  EXPECT_EQ(map.ValueAt({4, 5}), 40);  // round(100 * 0.4013)
+  EXPECT_EQ(map.ValueAt({7, 5}), 57);  // round(100 * 0.5744)
+  map.Integrate(kSensor, ScanOf({0.5f}));
+  EXPECT_EQ(map.ValueAt({4, 5}), kFree);  // l = -0.8, p = 0.31 < 0.35
+  EXPECT_EQ(map.ValueAt({7, 5}), 65);     // l = 0.6, p = 0.6457: not yet above 0.65
+  map.Integrate(kSensor, ScanOf({0.5f}));
+  EXPECT_EQ(map.ValueAt({7, 5}), kOccupied);  // l = 0.9, p = 0.71 > 0.65
+  EXPECT_EQ(map.ValueAt({0, 0}), kUnknown);
+}
+
+TEST(LogOddsMapTest, ToOccupancyGridAgreesWithValueAtEverywhere) {
+  LogOddsParams params;
+  params.hit = 0.25f;
+  params.miss = -0.15f;
+  LogOddsMap map(SmallGrid(), params);
+  // Several overlapping fans so the cells spread over the whole range of values.
+  for (int k = 0; k < 6; ++k) {
+    std::vector<float> ranges;
+    for (int i = 0; i < 90; ++i)
+      ranges.push_back(0.3f + 0.01f * static_cast<float>((i * 7 + k) % 60));
+    map.Integrate({0.5 + 0.2 * k, 0.45, 0.1 * k}, ScanOf(ranges, -std::numbers::pi, 0.07));
+  }
+  const OccupancyGrid grid = map.ToOccupancyGrid();
+  std::set<int> distinct;
+  for (int y = 0; y < 10; ++y) {
+    for (int x = 0; x < 20; ++x) {
+      ASSERT_EQ(grid.At({x, y}), map.ValueAt({x, y})) << x << ", " << y;
+      distinct.insert(grid.At({x, y}));
+    }
+  }
+  EXPECT_EQ(grid.CountKnown(), map.CountKnown());
+  EXPECT_GE(distinct.size(), 4u) << "the test should exercise unknown, free, occupied and between";
+}
+
+TEST(LogOddsMapTest, CountKnownCountsEachTouchedCellOnce) {
+  LogOddsMap map(SmallGrid());
+  map.Integrate(kSensor, ScanOf({0.5f, 0.5f}, 0.0, 0.0));  // the same beam twice
+  EXPECT_EQ(map.CountKnown(), 6);
+  map.Integrate(kSensor, ScanOf({0.3f}));  // a subset of it
+  EXPECT_EQ(map.CountKnown(), 6);
+  int64_t known = 0;
+  for (int y = 0; y < 10; ++y) {
+    for (int x = 0; x < 20; ++x) known += map.IsKnown({x, y}) ? 1 : 0;
+  }
+  EXPECT_EQ(known, map.CountKnown());
+}
+
+TEST(LogOddsMapTest, TakeNewlyKnownReturnsEachCellOnce) {
+  LogOddsMap map(SmallGrid());
+  map.Integrate(kSensor, ScanOf({0.2f}));  // before tracking: not recorded
+  map.set_track_newly_known(true);
+  EXPECT_THAT(map.TakeNewlyKnown(), IsEmpty());
+
+  // A fan of beams; cells near the sensor are passed by many of them.
+  std::vector<float> ranges(36, 0.4f);
+  map.Integrate(kSensor, ScanOf(ranges, -std::numbers::pi, 2 * std::numbers::pi / 36));
+  const std::vector<int64_t> first = map.TakeNewlyKnown();
+  const std::set<int64_t> unique(first.begin(), first.end());
+  EXPECT_EQ(unique.size(), first.size()) << "a cell was reported twice";
+  EXPECT_EQ(static_cast<int64_t>(first.size()) + 3, map.CountKnown());
+  for (const int64_t index : first) EXPECT_TRUE(map.IsKnown(map.geometry().CellAt(index)));
+
+  map.Integrate(kSensor, ScanOf(ranges, -std::numbers::pi, 2 * std::numbers::pi / 36));
+  EXPECT_THAT(map.TakeNewlyKnown(), IsEmpty()) << "the same scan reveals nothing new";
+
+  map.Integrate(kSensor, ScanOf({0.9f}));
+  const std::vector<int64_t> longer = map.TakeNewlyKnown();
+  std::vector<int64_t> expected;
+  for (int x = 7; x <= 11; ++x) expected.push_back(map.geometry().IndexOf({x, 5}));
+  EXPECT_THAT(longer, UnorderedElementsAreArray(expected));
+  EXPECT_THAT(map.TakeNewlyKnown(), IsEmpty());
+}
+
+TEST(LogOddsMapTest, FullScanOnARealisticGridStaysInsideAndIsConsistent) {
+  // 720 beams, 5 m range, 0.05 m cells: the simulator's configuration.
+  LogOddsMap map(GridGeometry(0.05, {-10.0, -10.0}, {384, 384}));
+  LaserScan scan;
+  scan.angle_min = -std::numbers::pi;
+  scan.angle_increment = 2 * std::numbers::pi / 720;
+  scan.range_min = 0.12;
+  scan.range_max = 5.0;
+  for (int i = 0; i < 720; ++i) scan.ranges.push_back(i % 3 == 0 ? kInf : 3.0f + 0.002f * i);
+  map.set_track_newly_known(true);
+  map.Integrate({-8.0, 1.0, 0.3}, scan);  // near the left edge: many beams leave the grid
+  const auto taken = map.TakeNewlyKnown();
+  EXPECT_EQ(static_cast<int64_t>(taken.size()), map.CountKnown());
+  EXPECT_EQ(map.ToOccupancyGrid().CountKnown(), map.CountKnown());
+  EXPECT_GT(map.CountKnown(), 10000);
+}
+
+}  // namespace
+}  // namespace vorex
