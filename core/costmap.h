@@ -42,10 +42,14 @@ class Costmap {
   std::vector<uint8_t> cost_;
 };
 
-// Obstacles (OccupancyGrid::IsObstacle) become kLethal; cells within "robot_radius" of an
-// obstacle kInscribed; cells up to "inflation_radius" get 252 * exp(-factor * (d - radius));
-// unknown cells that are not near an obstacle keep kNoInformation. Distances come from an
-// exact Euclidean distance transform (OpenCV) between cell centres.
+// Obstacles (OccupancyGrid::IsObstacle) become kLethal; cells whose centre is within
+// "robot_radius" (inclusive) of an obstacle's centre kInscribed; known cells up to
+// "inflation_radius" get 252 * exp(-factor * (d - robot_radius)), truncated, and 0 beyond it.
+// As in Nav2's inflation layer, an unknown cell within "robot_radius" of an obstacle becomes
+// kInscribed and every other unknown cell keeps kNoInformation. With "unknown_is_obstacle"
+// unknown cells are inflation sources too (known cells near them get costs) and themselves keep
+// kNoInformation. Distances [m] come from an exact Euclidean distance transform (OpenCV,
+// DIST_MASK_PRECISE) between cell centres.
 Costmap InflateObstacles(const OccupancyGrid& map, const InflationParams& params);
 
 }  // namespace vorex
