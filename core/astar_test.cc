@@ -1,3 +1,295 @@
 #include "core/astar.h"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <numbers>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace vorex {
+namespace {
+
+using std::chrono_literals::operator""ns;
+
+constexpr double kResolution = 0.05;  // [m/cell]
+
+// A costmap drawn as text, row 0 first: '.' free, '#' lethal, 'i' inscribed, '?' unknown,
+// '1'..'9' cost 25 * digit.
+Costmap Draw(const std::vector<std::string>& rows) {
+  const int height = static_cast<int>(rows.size());
+  const int width = static_cast<int>(rows.front().size());
+  const GridGeometry geometry(kResolution, {0.0, 0.0}, {width, height});
+  std::vector<uint8_t> cost(static_cast<size_t>(geometry.cell_count()));
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const char ch = rows[y][x];
+      uint8_t v = Costmap::kFree;
+      if (ch == '#') v = Costmap::kLethal;
+      if (ch == 'i') v = Costmap::kInscribed;
+      if (ch == '?') v = Costmap::kNoInformation;
+      if (ch >= '1' && ch <= '9') v = static_cast<uint8_t>(25 * (ch - '0'));
+      cost[geometry.IndexOf({x, y})] = v;
+    }
+  }
+  return Costmap(geometry, std::move(cost));
+}
+
+Costmap Open(int width, int height) {
+  const GridGeometry geometry(kResolution, {0.0, 0.0}, {width, height});
+  return Costmap(geometry, std::vector<uint8_t>(geometry.cell_count(), Costmap::kFree));
+}
+
+double OctileMetres(Cell a, Cell b) {
+  const int dx = std::abs(a.x - b.x);
+  const int dy = std::abs(a.y - b.y);
+  return kResolution * (std::max(dx, dy) + (std::numbers::sqrt2 - 1.0) * std::min(dx, dy));
+}
+
+// Checks that "path" is a chain of 8-neighbour moves over traversable cells.
+void ExpectValidPath(const Costmap& costmap, const PlanResult& r, Cell start, Cell goal,
+                     bool allow_unknown) {
+  ASSERT_EQ(r.status, PlanStatus::kFound);
+  ASSERT_FALSE(r.cells.empty());
+  EXPECT_EQ(r.cells.front(), start);
+  EXPECT_EQ(r.cells.back(), goal);
+  for (size_t i = 0; i < r.cells.size(); ++i) {
+    EXPECT_TRUE(costmap.IsTraversable(r.cells[i], allow_unknown));
+    if (i == 0) continue;
+    const int dx = r.cells[i].x - r.cells[i - 1].x;
+    const int dy = r.cells[i].y - r.cells[i - 1].y;
+    EXPECT_LE(std::abs(dx), 1);
+    EXPECT_LE(std::abs(dy), 1);
+    EXPECT_FALSE(dx == 0 && dy == 0);
+  }
+}
+
+TEST(AStarTest, FindsOctileShortestPathOnAnOpenGrid) {
+  const Costmap costmap = Open(40, 30);
+  for (const auto& [start, goal] : std::vector<std::pair<Cell, Cell>>{
+           {{0, 0}, {39, 29}}, {{5, 3}, {30, 7}}, {{20, 29}, {20, 0}}, {{39, 0}, {0, 12}}}) {
+    const PlanResult r = PlanPath(costmap, start, goal, {});
+    ExpectValidPath(costmap, r, start, goal, true);
+    EXPECT_NEAR(r.length_m, OctileMetres(start, goal), 1e-9);
+    EXPECT_NEAR(r.cost_m, OctileMetres(start, goal), 1e-9);  // all cells cost 0
+  }
+}
+
+TEST(AStarTest, ReturnsTheSingleCellWhenStartIsGoal) {
+  const PlanResult r = PlanPath(Open(5, 5), {2, 2}, {2, 2}, {});
+  EXPECT_EQ(r.status, PlanStatus::kFound);
+  EXPECT_EQ(r.cells, (std::vector<Cell>{Cell{2, 2}}));
+  EXPECT_EQ(r.length_m, 0.0);
+}
+
+TEST(AStarTest, ReturnsStartBlockedForALethalOrOutsideStart) {
+  const Costmap costmap = Draw({"#....", ".....", "....."});
+  EXPECT_EQ(PlanPath(costmap, {0, 0}, {4, 2}, {}).status, PlanStatus::kStartBlocked);
+  EXPECT_EQ(PlanPath(costmap, {-1, 0}, {4, 2}, {}).status, PlanStatus::kStartBlocked);
+  EXPECT_EQ(PlanPath(costmap, {5, 0}, {4, 2}, {}).status, PlanStatus::kStartBlocked);
+  EXPECT_TRUE(PlanPath(costmap, {0, 0}, {4, 2}, {}).cells.empty());
+}
+
+TEST(AStarTest, ReturnsGoalBlockedForAnInscribedOrOutsideGoal) {
+  const Costmap costmap = Draw({".....", "..i..", "....."});
+  EXPECT_EQ(PlanPath(costmap, {0, 0}, {2, 1}, {}).status, PlanStatus::kGoalBlocked);
+  EXPECT_EQ(PlanPath(costmap, {0, 0}, {2, 3}, {}).status, PlanStatus::kGoalBlocked);
+}
+
+TEST(AStarTest, ReturnsNoPathWhenGoalIsWalledOff) {
+  const Costmap costmap = Draw({
+      ".....#...",
+      ".....#...",
+      ".....#...",
+      ".....#...",
+  });
+  const PlanResult r = PlanPath(costmap, {0, 0}, {8, 3}, {});
+  EXPECT_EQ(r.status, PlanStatus::kNoPath);
+  EXPECT_TRUE(r.cells.empty());
+}
+
+TEST(AStarTest, ReturnsDeadlineWhenTheDeadlineHasPassed) {
+  PlanOptions options;
+  options.deadline = Deadline::In(0ns);
+  const PlanResult r = PlanPath(Open(50, 50), {0, 0}, {49, 49}, options);
+  EXPECT_EQ(r.status, PlanStatus::kDeadline);
+  EXPECT_TRUE(r.cells.empty());
+}
+
+TEST(AStarTest, DoesNotCutCornersBetweenDiagonalObstacles) {
+  // The only diagonal gap between (1,0)-(0,1) blockers must not be squeezed through.
+  const Costmap costmap = Draw({
+      ".#...",
+      "#....",
+      ".....",
+  });
+  EXPECT_EQ(PlanPath(costmap, {0, 0}, {2, 2}, {}).status, PlanStatus::kNoPath);
+
+  // Around a single obstacle corner the path takes two orthogonal steps instead of a diagonal.
+  const Costmap corner = Draw({
+      "...",
+      ".#.",
+      "...",
+  });
+  const PlanResult r = PlanPath(corner, {0, 1}, {1, 2}, {});
+  ExpectValidPath(corner, r, {0, 1}, {1, 2}, true);
+  EXPECT_EQ(r.cells.size(), 3u);
+  EXPECT_NEAR(r.length_m, 2 * kResolution, 1e-12);
+}
+
+TEST(AStarTest, PathAvoidsInscribedCellsOfAnInflatedMap) {
+  OccupancyGrid map(GridGeometry(kResolution, {0.0, 0.0}, {60, 40}), kFree);
+  for (int y = 0; y < 30; ++y) map.Set({30, y}, kOccupied);  // a wall with a gap at the top
+  InflationParams params;
+  params.robot_radius = 0.15;
+  const Costmap costmap = InflateObstacles(map, params);
+  const PlanResult r = PlanPath(costmap, {10, 5}, {50, 5}, {});
+  ExpectValidPath(costmap, r, {10, 5}, {50, 5}, true);
+  for (Cell c : r.cells) {
+    EXPECT_LT(costmap.At(c), Costmap::kInscribed);
+    EXPECT_GE(c.x == 30 ? c.y : 40, 33);  // crosses the wall's column clear of its end
+  }
+}
+
+TEST(AStarTest, PrefersCheaperDetourWhenCostIsWeighted) {
+  // A band of cost 225 in the middle row: with weight the path goes around it.
+  const Costmap costmap = Draw({
+      ".........",
+      ".........",
+      "..99999..",
+      ".........",
+      ".........",
+  });
+  PlanOptions shortest;
+  shortest.cost_weight = 0.0;
+  const PlanResult straight = PlanPath(costmap, {4, 0}, {4, 4}, shortest);
+  ASSERT_EQ(straight.status, PlanStatus::kFound);
+  EXPECT_NEAR(straight.length_m, 4 * kResolution, 1e-12);
+
+  PlanOptions weighted;
+  weighted.cost_weight = 0.1;
+  const PlanResult around = PlanPath(costmap, {4, 0}, {4, 4}, weighted);
+  ASSERT_EQ(around.status, PlanStatus::kFound);
+  for (Cell c : around.cells) EXPECT_EQ(costmap.At(c), Costmap::kFree);
+  EXPECT_GT(around.length_m, straight.length_m);
+  EXPECT_LT(around.cost_m, 3 * kResolution + kResolution * (1.0 + 0.1 * 225));
+}
+
+TEST(AStarTest, CrossesUnknownOnlyWhenAllowed) {
+  const Costmap costmap = Draw({
+      "....#....",
+      "....?....",
+      "....#....",
+  });
+  PlanOptions allow;
+  allow.allow_unknown = true;
+  const PlanResult through = PlanPath(costmap, {0, 1}, {8, 1}, allow);
+  ExpectValidPath(costmap, through, {0, 1}, {8, 1}, true);
+
+  PlanOptions forbid;
+  forbid.allow_unknown = false;
+  EXPECT_EQ(PlanPath(costmap, {0, 1}, {8, 1}, forbid).status, PlanStatus::kNoPath);
+  EXPECT_EQ(PlanPath(costmap, {0, 1}, {4, 1}, forbid).status, PlanStatus::kGoalBlocked);
+  EXPECT_EQ(PlanPath(costmap, {4, 1}, {0, 1}, forbid).status, PlanStatus::kStartBlocked);
+}
+
+TEST(AStarTest, ChargesUnknownCellsTheUnknownCost) {
+  const Costmap costmap = Draw({"..?.."});
+  PlanOptions options;
+  options.cost_weight = 0.01;
+  options.unknown_cost = 100;
+  const PlanResult r = PlanPath(costmap, {0, 0}, {4, 0}, options);
+  ASSERT_EQ(r.status, PlanStatus::kFound);
+  EXPECT_NEAR(r.cost_m, 3 * kResolution + kResolution * (1.0 + 0.01 * 100), 1e-9);
+}
+
+TEST(AStarTest, IsDeterministic) {
+  const Costmap costmap = Open(30, 30);
+  const PlanResult a = PlanPath(costmap, {0, 0}, {29, 17}, {});
+  const PlanResult b = PlanPath(costmap, {0, 0}, {29, 17}, {});
+  EXPECT_EQ(a.cells, b.cells);
+}
+
+// A 400 x 400 maze-like map (walls with offset gaps) as a timing smoke test.
+Costmap BigMaze() {
+  OccupancyGrid map(GridGeometry(kResolution, {0.0, 0.0}, {400, 400}), kFree);
+  for (int x = 40; x < 400; x += 40) {
+    const int gap = (x / 40) % 2 == 0 ? 20 : 380;
+    for (int y = 0; y < 400; ++y) {
+      if (std::abs(y - gap) > 6) map.Set({x, y}, kOccupied);
+    }
+  }
+  return InflateObstacles(map, {});
+}
+
+TEST(AStarTest, PlansAcrossA400By400GridInAFewMilliseconds) {
+  const Costmap costmap = BigMaze();
+  const auto t0 = std::chrono::steady_clock::now();
+  const PlanResult r = PlanPath(costmap, {5, 5}, {395, 395}, {});
+  const auto elapsed = std::chrono::steady_clock::now() - t0;
+  ASSERT_EQ(r.status, PlanStatus::kFound);
+  const double ms = std::chrono::duration<double, std::milli>(elapsed).count();
+  RecordProperty("plan_ms", std::to_string(ms));
+  std::printf("A* 400x400 maze: %.2f ms, %zu cells, %.1f m\n", ms, r.cells.size(), r.length_m);
+  EXPECT_LT(ms, 500.0);  // generous: sanitizer builds and a shared machine
+}
+
+TEST(DistanceFieldTest, AgreesWithAStarPathCosts) {
+  const Costmap costmap = Draw({
+      "..........",
+      "..####....",
+      "..#..3#...",
+      "..#.?.#...",
+      "......##..",
+      "...1......",
+  });
+  for (bool allow_unknown : {true, false}) {
+    PlanOptions options;
+    options.allow_unknown = allow_unknown;
+    const DistanceField field = ComputeDistanceField(costmap, {0, 0}, options);
+    EXPECT_TRUE(field.complete);
+    for (int y = 0; y < costmap.geometry().height(); ++y) {
+      for (int x = 0; x < costmap.geometry().width(); ++x) {
+        const PlanResult r = PlanPath(costmap, {0, 0}, {x, y}, options);
+        SCOPED_TRACE(::testing::Message() << "x=" << x << " y=" << y);
+        if (r.status == PlanStatus::kFound) {
+          ASSERT_TRUE(field.Reachable({x, y}));
+          EXPECT_NEAR(field.At({x, y}), r.cost_m, 1e-5);
+        } else {
+          EXPECT_FALSE(field.Reachable({x, y}));
+        }
+      }
+    }
+  }
+}
+
+TEST(DistanceFieldTest, IsInfiniteEverywhereFromABlockedSource) {
+  const Costmap costmap = Draw({"#...", "...."});
+  const DistanceField field = ComputeDistanceField(costmap, {0, 0}, {});
+  for (float v : field.cost) EXPECT_TRUE(std::isinf(v));
+  EXPECT_FALSE(field.Reachable({1, 1}));
+}
+
+TEST(DistanceFieldTest, ReportsCellsOutsideTheGridUnreachable) {
+  const DistanceField field = ComputeDistanceField(Open(4, 4), {0, 0}, {});
+  EXPECT_TRUE(field.Reachable({3, 3}));
+  EXPECT_FALSE(field.Reachable({4, 0}));
+  EXPECT_FALSE(field.Reachable({0, -1}));
+  EXPECT_EQ(field.At({0, 0}), 0.0f);
+}
+
+TEST(DistanceFieldTest, StopsIncompleteWhenTheDeadlineHasPassed) {
+  PlanOptions options;
+  options.deadline = Deadline::In(0ns);
+  const DistanceField field = ComputeDistanceField(Open(20, 20), {0, 0}, options);
+  EXPECT_FALSE(field.complete);
+  EXPECT_FALSE(field.Reachable({19, 19}));
+}
+
+}  // namespace
+}  // namespace vorex
