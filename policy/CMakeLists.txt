@@ -1,6 +1,14 @@
 # policy/: the Strategy interface and every strategy. Depends on core/ only.
 add_library(vorex_policy
+  cost_strategy.cc
+  exploration_snapshot.cc
+  information_gain.cc
+  nearest_strategy.cc
   strategy_factory.cc
 )
 target_include_directories(vorex_policy PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_policy PUBLIC vorex_core)
+
+vorex_add_test(cost_strategy_test cost_strategy_test.cc vorex_policy)
+vorex_add_test(nearest_strategy_test nearest_strategy_test.cc vorex_policy)
+vorex_add_test(strategy_factory_test strategy_factory_test.cc vorex_policy)

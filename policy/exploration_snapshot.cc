@@ -1,0 +1,194 @@
+#include "policy/exploration_snapshot.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace vorex {
+namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// Calls "visit(Cell)" for every in-grid cell whose centre lies within "radius" [m] of "p".
+template <typename Visit>
+void ForEachCellInDisc(const GridGeometry& geometry, Point2 p, double radius, Visit&& visit) {
+  const double res = geometry.resolution();
+  const Point2 o = geometry.origin();
+  const int x_lo = std::max(0, static_cast<int>(std::floor((p.x - radius - o.x) / res)));
+  const int y_lo = std::max(0, static_cast<int>(std::floor((p.y - radius - o.y) / res)));
+  const int x_hi =
+      std::min(geometry.width() - 1, static_cast<int>(std::floor((p.x + radius - o.x) / res)));
+  const int y_hi =
+      std::min(geometry.height() - 1, static_cast<int>(std::floor((p.y + radius - o.y) / res)));
+  const double r2 = radius * radius;
+  for (int y = y_lo; y <= y_hi; ++y) {
+    for (int x = x_lo; x <= x_hi; ++x) {
+      const Cell c{x, y};
+      const Point2 d = geometry.CenterOf(c) - p;
+      if (Dot(d, d) <= r2) visit(c, Dot(d, d));
+    }
+  }
+}
+
+// The in-disc cell satisfying "accept" nearest to "p"; ties to the lower row-major index
+// (the scan order).
+template <typename Accept>
+std::optional<Cell> NearestCellInDisc(const GridGeometry& geometry, Point2 p, double radius,
+                                      Accept&& accept) {
+  std::optional<Cell> best;
+  double best_d2 = kInfinity;
+  ForEachCellInDisc(geometry, p, radius, [&](Cell c, double d2) {
+    if (d2 < best_d2 && accept(c)) {
+      best = c;
+      best_d2 = d2;
+    }
+  });
+  return best;
+}
+
+}  // namespace
+
+double RobotField::PathCost(Cell c) const {
+  if (!computed() || !field.geometry.Contains(c)) return kInfinity;
+  const float v = field.At(c);
+  return std::isfinite(v) ? static_cast<double>(v) : kInfinity;
+}
+
+PlanOptions ExplorationPlanOptions() {
+  PlanOptions options;
+  options.allow_unknown = false;
+  return options;
+}
+
+std::optional<Cell> NearestTraversableCell(const OccupancyGrid& map, const Costmap& costmap,
+                                           Point2 p, double max_radius) {
+  const GridGeometry& geometry = map.geometry();
+  if (const auto own = geometry.CellOf(p);
+      own && costmap.IsTraversable(*own, false) && map.IsFree(*own)) {
+    return own;
+  }
+  return NearestCellInDisc(geometry, p, max_radius, [&](Cell c) {
+    return costmap.IsTraversable(c, false) && map.IsFree(c);
+  });
+}
+
+std::optional<Cell> NearestReachableCell(const RobotField& robot, Point2 p, double max_radius) {
+  if (!robot.computed()) return std::nullopt;
+  return NearestCellInDisc(robot.field.geometry, p, max_radius,
+                           [&](Cell c) { return std::isfinite(robot.PathCost(c)); });
+}
+
+double MinDistanceToCells(const GridGeometry& geometry, Point2 p, std::span<const Cell> cells) {
+  double best2 = kInfinity;
+  for (const Cell c : cells) {
+    const Point2 d = geometry.CenterOf(c) - p;
+    best2 = std::min(best2, Dot(d, d));
+  }
+  return std::sqrt(best2);
+}
+
+ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
+                                            const SnapshotOptions& options) {
+  ExplorationSnapshot snapshot;
+  std::vector<Cell> starts;
+  snapshot.robots.reserve(context.robots.size());
+  for (const RobotView& view : context.robots) {
+    RobotField robot;
+    robot.id = view.id;
+    robot.position = view.pose.position();
+    robot.start = NearestTraversableCell(context.map, context.costmap, robot.position,
+                                         options.start_snap_radius);
+    if (robot.start) {
+      starts.push_back(*robot.start);
+      if (options.fields_for_all_robots || view.needs_goal) {
+        robot.field = ComputeDistanceField(context.costmap, *robot.start, ExplorationPlanOptions());
+      }
+    }
+    snapshot.robots.push_back(std::move(robot));
+  }
+  snapshot.frontiers = FindFrontiers(context.map, context.costmap, starts, options.frontier);
+  for (int i = 0; i < static_cast<int>(snapshot.frontiers.size()); ++i) {
+    const Frontier& f = snapshot.frontiers[i];
+    if (!f.nearest_reachable) continue;
+    snapshot.candidates.push_back(
+        {i, *f.nearest_reachable, context.map.geometry().CenterOf(*f.nearest_reachable)});
+  }
+  return snapshot;
+}
+
+TakenGoals::TakenGoals(const DecisionContext& context, double goal_radius, double cell_radius)
+    : goal_radius_(goal_radius), cell_radius_(cell_radius) {
+  for (const RobotView& view : context.robots) {
+    if (!view.needs_goal && view.goal) entries_.push_back({view.id, *view.goal});
+  }
+}
+
+void TakenGoals::Add(RobotId robot, Point2 goal) { entries_.push_back({robot, goal}); }
+
+std::vector<Point2> TakenGoals::GoalsOfOthers(RobotId self) const {
+  std::vector<Point2> goals;
+  for (const Entry& e : entries_) {
+    if (e.robot != self) goals.push_back(e.goal);
+  }
+  return goals;
+}
+
+bool TakenGoals::IsTaken(RobotId self, Point2 goal, const Frontier* frontier,
+                         const GridGeometry& geometry) const {
+  for (const Entry& e : entries_) {
+    if (e.robot == self) continue;
+    if (Distance(e.goal, goal) < goal_radius_) return true;
+    if (frontier != nullptr &&
+        MinDistanceToCells(geometry, e.goal, frontier->cells) < cell_radius_) {
+      return true;
+    }
+  }
+  return false;
+}
+
+std::optional<Point2> NearestFrontierGoal(const ExplorationSnapshot& snapshot,
+                                          const RobotField& robot, const TakenGoals& taken,
+                                          const GridGeometry& geometry) {
+  const size_t n = snapshot.candidates.size();
+  std::vector<double> score(n);
+  std::vector<char> eligible(n), is_taken(n);
+  for (size_t i = 0; i < n; ++i) {
+    const FrontierCandidate& c = snapshot.candidates[i];
+    const double cost = robot.PathCost(c.goal_cell);
+    eligible[i] = std::isfinite(cost);
+    score[i] = -cost;
+    is_taken[i] = taken.IsTaken(robot.id, c.goal, &snapshot.frontiers[c.frontier_index], geometry);
+  }
+  const auto best = PickBest(score, eligible, is_taken);
+  if (!best) return std::nullopt;
+  return snapshot.candidates[*best].goal;
+}
+
+std::optional<size_t> PickBest(std::span<const double> score, std::span<const char> eligible,
+                               std::span<const char> taken) {
+  std::optional<size_t> best_free, best_taken;
+  for (size_t i = 0; i < score.size(); ++i) {
+    if (!eligible[i]) continue;
+    std::optional<size_t>& best = taken[i] ? best_taken : best_free;
+    if (!best || score[i] > score[*best]) best = i;
+  }
+  return best_free ? best_free : best_taken;
+}
+
+std::vector<double> NormalizeMinMax(std::span<const double> values, std::span<const char> mask,
+                                    double if_constant) {
+  double lo = kInfinity, hi = -kInfinity;
+  for (size_t i = 0; i < values.size(); ++i) {
+    if (!mask[i]) continue;
+    lo = std::min(lo, values[i]);
+    hi = std::max(hi, values[i]);
+  }
+  std::vector<double> out(values.size(), 0.0);
+  for (size_t i = 0; i < values.size(); ++i) {
+    if (!mask[i]) continue;
+    out[i] = hi > lo ? (values[i] - lo) / (hi - lo) : if_constant;
+  }
+  return out;
+}
+
+}  // namespace vorex

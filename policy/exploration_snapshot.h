@@ -1,0 +1,112 @@
+#pragma once
+// The work every classical strategy shares within one Decide call: the frontiers of the merged
+// map with the goal cell of each, and a path-cost field from each robot. Computed once per
+// call, from the DecisionContext alone (never the ground truth).
+
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "core/astar.h"
+#include "core/frontier.h"
+#include "policy/strategy.h"
+
+namespace vorex {
+
+// A frontier a robot may be sent to.
+struct FrontierCandidate {
+  int frontier_index = 0;  // into ExplorationSnapshot::frontiers
+  Cell goal_cell;          // the frontier's nearest_reachable cell (traversable, known free)
+  Point2 goal;             // [m], centre of "goal_cell": the target handed to a robot
+};
+
+// Where one robot can drive to.
+struct RobotField {
+  RobotId id = 0;
+  Point2 position;  // [m], map frame
+  // The traversable known-free cell the field grows from: the robot's own cell, or the nearest
+  // such cell within SnapshotOptions::start_snap_radius; nullopt when there is none.
+  std::optional<Cell> start;
+  DistanceField field;  // empty (no cells) unless computed
+
+  bool computed() const { return !field.cost.empty(); }
+  // Path cost [m] from the robot to "c"; +infinity when unreachable, outside the grid, or when
+  // the field was not computed.
+  double PathCost(Cell c) const;
+};
+
+struct SnapshotOptions {
+  FrontierOptions frontier;
+  double start_snap_radius = 0.5;      // [m]
+  bool fields_for_all_robots = false;  // false: fields only for robots with needs_goal
+};
+
+struct ExplorationSnapshot {
+  std::vector<Frontier> frontiers;
+  std::vector<FrontierCandidate> candidates;  // frontiers with a nearest_reachable, same order
+  std::vector<RobotField> robots;             // parallel to DecisionContext::robots
+};
+
+// The plan options of every distance field here: paths through known traversable cells only,
+// so "reachable" agrees with Frontier::nearest_reachable; cost weighting as PlanPath's default.
+PlanOptions ExplorationPlanOptions();
+
+ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
+                                            const SnapshotOptions& options = {});
+
+// The cell nearest to "p" [m] (by centre distance, ties to the lower index) that the costmap
+// marks traversable and the map known free, within "max_radius" [m]; nullopt when none.
+std::optional<Cell> NearestTraversableCell(const OccupancyGrid& map, const Costmap& costmap,
+                                           Point2 p, double max_radius);
+
+// The cell nearest to "p" [m] within "max_radius" [m] that "robot" can reach; nullopt when
+// none.
+std::optional<Cell> NearestReachableCell(const RobotField& robot, Point2 p, double max_radius);
+
+// The smallest distance [m] from "p" to the centre of any of "cells"; +infinity when empty.
+double MinDistanceToCells(const GridGeometry& geometry, Point2 p, std::span<const Cell> cells);
+
+// Goals other robots are already driving to, and goals given earlier in this Decide call.
+// A frontier is taken for robot "self" when a goal of another robot lies within "goal_radius"
+// of the frontier's goal point or within "cell_radius" of one of its cells.
+class TakenGoals {
+ public:
+  // Starts with the goal of every robot that has one and does not ask for a new one.
+  explicit TakenGoals(const DecisionContext& context, double goal_radius = 1.0,
+                      double cell_radius = 0.5);
+
+  void Add(RobotId robot, Point2 goal);
+  // The goals [m] of every robot except "self".
+  std::vector<Point2> GoalsOfOthers(RobotId self) const;
+  // "frontier" may be null (then only "goal" is compared).
+  bool IsTaken(RobotId self, Point2 goal, const Frontier* frontier,
+               const GridGeometry& geometry) const;
+
+ private:
+  struct Entry {
+    RobotId robot;
+    Point2 goal;
+  };
+  std::vector<Entry> entries_;
+  double goal_radius_;  // [m]
+  double cell_radius_;  // [m]
+};
+
+// The goal [m] of the frontier "robot" reaches at the least path cost, preferring frontiers
+// not taken by another robot; nullopt when it reaches none.
+std::optional<Point2> NearestFrontierGoal(const ExplorationSnapshot& snapshot,
+                                          const RobotField& robot, const TakenGoals& taken,
+                                          const GridGeometry& geometry);
+
+// The index of the largest "score" among entries that are "eligible", preferring those not
+// "taken": the best untaken one, else the best taken one; nullopt when none is eligible. Ties
+// go to the lower index. All three spans have one entry per option.
+std::optional<size_t> PickBest(std::span<const double> score, std::span<const char> eligible,
+                               std::span<const char> taken);
+
+// Maps "values" linearly onto [0, 1] (min -> 0, max -> 1) over the entries with "mask" set; all
+// map to "if_constant" when they are equal. Entries without "mask" become 0.
+std::vector<double> NormalizeMinMax(std::span<const double> values, std::span<const char> mask,
+                                    double if_constant = 1.0);
+
+}  // namespace vorex

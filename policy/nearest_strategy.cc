@@ -1,0 +1,22 @@
+#include "policy/nearest_strategy.h"
+
+#include "policy/exploration_snapshot.h"
+
+namespace vorex {
+
+std::vector<GoalDecision> NearestStrategy::Decide(const DecisionContext& context) {
+  const ExplorationSnapshot snapshot = MakeExplorationSnapshot(context);
+  TakenGoals taken(context);
+  std::vector<GoalDecision> decisions;
+  for (size_t r = 0; r < context.robots.size(); ++r) {
+    const RobotView& view = context.robots[r];
+    if (!view.needs_goal) continue;
+    const std::optional<Point2> target =
+        NearestFrontierGoal(snapshot, snapshot.robots[r], taken, context.map.geometry());
+    if (target) taken.Add(view.id, *target);
+    decisions.push_back({view.id, target});
+  }
+  return decisions;
+}
+
+}  // namespace vorex
