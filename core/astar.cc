@@ -1,18 +1,19 @@
 #include "core/astar.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <numbers>
-#include <queue>
 
 namespace vorex {
 namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
-// The deadline is read once per this many expansions (a power of two).
+// The deadline is read at the first and then once per this many expansions.
 constexpr int64_t kDeadlineCheckInterval = 4096;
 
 // The 8 moves, orthogonal first; the order fixes how equal-cost paths are broken.
@@ -22,71 +23,20 @@ struct Move {
 };
 constexpr Move kMoves[8] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}, {1, 1}, {-1, 1}, {-1, -1}, {1, -1}};
 
-// The costmap as per-cell step weights on a grid padded by one blocked cell on every side, so
-// that moves need no bounds checks. Padded index p = (y + 1) * stride + (x + 1).
-class SearchGrid {
- public:
-  SearchGrid(const Costmap& costmap, const PlanOptions& options)
-      : width_(costmap.geometry().width()),
-        height_(costmap.geometry().height()),
-        stride_(width_ + 2),
-        resolution_(costmap.geometry().resolution()),
-        weight_(static_cast<size_t>(stride_) * (height_ + 2), -1.0f) {
-    assert(options.cost_weight >= 0.0);
+// Step weights by cost value: a step into a cell of cost c costs its length times weight[c]; a
+// negative weight marks cells that may not be entered.
+std::array<float, 256> WeightTable(const PlanOptions& options) {
+  assert(options.cost_weight >= 0.0);
+  std::array<float, 256> weight;
+  for (int c = 0; c < 256; ++c) {
+    weight[c] = c < Costmap::kInscribed ? static_cast<float>(1.0 + options.cost_weight * c) : -1.0f;
+  }
+  if (options.allow_unknown) {
     const double unknown_cost = std::clamp(options.unknown_cost, 0, 252);
-    const std::vector<uint8_t>& cost = costmap.data();
-    for (int y = 0; y < height_; ++y) {
-      const uint8_t* row = cost.data() + static_cast<size_t>(y) * width_;
-      float* out = weight_.data() + Padded(0, y);
-      for (int x = 0; x < width_; ++x) {
-        const uint8_t c = row[x];
-        if (c < Costmap::kInscribed) {
-          out[x] = static_cast<float>(1.0 + options.cost_weight * c);
-        } else if (c == Costmap::kNoInformation && options.allow_unknown) {
-          out[x] = static_cast<float>(1.0 + options.cost_weight * unknown_cost);
-        }
-      }
-    }
-    for (int k = 0; k < 8; ++k) {
-      offset_[k] = kMoves[k].dy * stride_ + kMoves[k].dx;
-      const bool diagonal = kMoves[k].dx != 0 && kMoves[k].dy != 0;
-      length_[k] = diagonal ? resolution_ * std::numbers::sqrt2 : resolution_;
-    }
+    weight[Costmap::kNoInformation] = static_cast<float>(1.0 + options.cost_weight * unknown_cost);
   }
-
-  int64_t padded_size() const { return static_cast<int64_t>(weight_.size()); }
-  int64_t Padded(int x, int y) const { return int64_t{y + 1} * stride_ + (x + 1); }
-  Cell CellOfPadded(int64_t p) const {
-    return {static_cast<int>(p % stride_) - 1, static_cast<int>(p / stride_) - 1};
-  }
-  double resolution() const { return resolution_; }
-
-  // Calls "relax(next, step_cost [m])" for every move out of padded cell "p" into an enterable
-  // cell; a diagonal move only when both orthogonal cells it passes are enterable.
-  template <typename Relax>
-  void ForEachMove(int64_t p, Relax&& relax) const {
-    const float* w = weight_.data();
-    for (int k = 0; k < 4; ++k) {
-      const int64_t next = p + offset_[k];
-      if (w[next] >= 0.0f) relax(next, k, length_[k] * w[next]);
-    }
-    for (int k = 4; k < 8; ++k) {
-      const int64_t next = p + offset_[k];
-      if (w[next] < 0.0f) continue;
-      if (w[p + kMoves[k].dx] < 0.0f || w[p + int64_t{kMoves[k].dy} * stride_] < 0.0f) continue;
-      relax(next, k, length_[k] * w[next]);
-    }
-  }
-
- private:
-  int width_;
-  int height_;
-  int stride_;
-  double resolution_;
-  std::vector<float> weight_;
-  int64_t offset_[8];
-  double length_[8];
-};
+  return weight;
+}
 
 // Octile distance between two cells [cells]: the shortest 8-connected path on an empty grid.
 double Octile(int dx, int dy) {
@@ -95,32 +45,129 @@ double Octile(int dx, int dy) {
   return std::max(dx, dy) + (std::numbers::sqrt2 - 1.0) * std::min(dx, dy);
 }
 
-// An open-list entry; "key" is f for A* and g for Dijkstra, quantised to kKeyQuantum so that
+// An open-list entry. "key" is f for A* and g for Dijkstra, quantised to kKeyQuantum so that
 // sums equal in exact arithmetic compare equal despite rounding; ties go to the smaller "tie"
-// (the heuristic part: the entry nearer the goal), then the smaller cell index, so the order
-// never depends on the heap. Without the quantisation, rounding noise decides between the
-// many equal-f cells of an open grid and A* expands all of them.
+// (the heuristic part: the entry nearer the goal), then to the smaller cell index, so the order
+// never depends on the heap. Without the quantisation, rounding noise decides among the many
+// equal-f cells of an open grid and A* expands all of them.
 constexpr double kKeyQuantum = 1e-9;  // [m]
 int64_t Key(double cost) { return std::llround(cost / kKeyQuantum); }
 struct OpenEntry {
   int64_t key;
   float tie;
-  int32_t index;  // padded cell index
+  int32_t index;
 };
-struct ExpandsLater {
-  bool operator()(const OpenEntry& a, const OpenEntry& b) const {
-    if (a.key != b.key) return a.key > b.key;
-    if (a.tie != b.tie) return a.tie > b.tie;
-    return a.index > b.index;
-  }
-};
-using OpenList = std::priority_queue<OpenEntry, std::vector<OpenEntry>, ExpandsLater>;
-
-OpenList MakeOpenList(int64_t reserve) {
-  std::vector<OpenEntry> storage;
-  storage.reserve(static_cast<size_t>(reserve));
-  return OpenList(ExpandsLater(), std::move(storage));
+// std::push_heap / pop_heap keep the greatest element first: "greater" means expanded sooner.
+bool ExpandsLater(const OpenEntry& a, const OpenEntry& b) {
+  if (a.key != b.key) return a.key > b.key;
+  if (a.tie != b.tie) return a.tie > b.tie;
+  return a.index > b.index;
 }
+
+// Search state reused across calls on one thread, so that a search costs O(cells it touches)
+// instead of allocating and clearing O(grid) memory (fresh pages are expensive). A cell's g and
+// parent are valid only when its stamp belongs to the current search.
+class Workspace {
+ public:
+  static Workspace& ForThisThread() {
+    thread_local Workspace workspace;
+    return workspace;
+  }
+
+  // Starts a search over "n" cells: every cell becomes unseen.
+  void Begin(int64_t n) {
+    if (static_cast<int64_t>(stamp_.size()) < n) {
+      stamp_.assign(static_cast<size_t>(n), 0);
+      g_.resize(static_cast<size_t>(n));
+      parent_.resize(static_cast<size_t>(n));
+      generation_ = 0;
+    }
+    if (generation_ >= std::numeric_limits<uint32_t>::max() / 2 - 1) {
+      std::fill(stamp_.begin(), stamp_.end(), 0);
+      generation_ = 0;
+    }
+    ++generation_;
+    heap_.clear();
+  }
+
+  bool Closed(int64_t i) const { return stamp_[i] == 2 * generation_ + 1; }
+  void Close(int64_t i) { stamp_[i] = 2 * generation_ + 1; }
+  // g [m] of a cell seen in this search, +infinity otherwise.
+  double G(int64_t i) const { return stamp_[i] >= 2 * generation_ ? g_[i] : kInfinity; }
+  void Open(int64_t i, double g, int32_t parent) {
+    stamp_[i] = 2 * generation_;
+    g_[i] = g;
+    parent_[i] = parent;
+  }
+  int32_t Parent(int64_t i) const { return parent_[i]; }
+
+  void Push(OpenEntry e) {
+    heap_.push_back(e);
+    std::push_heap(heap_.begin(), heap_.end(), ExpandsLater);
+  }
+  bool Empty() const { return heap_.empty(); }
+  OpenEntry Pop() {
+    std::pop_heap(heap_.begin(), heap_.end(), ExpandsLater);
+    const OpenEntry e = heap_.back();
+    heap_.pop_back();
+    return e;
+  }
+
+ private:
+  std::vector<uint32_t> stamp_;
+  std::vector<double> g_;
+  std::vector<int32_t> parent_;
+  std::vector<OpenEntry> heap_;
+  uint32_t generation_ = 0;
+};
+
+// The moves out of a cell over one costmap and one set of options.
+class MoveModel {
+ public:
+  MoveModel(const Costmap& costmap, const PlanOptions& options)
+      : cost_(costmap.data().data()),
+        width_(costmap.geometry().width()),
+        height_(costmap.geometry().height()),
+        weight_(WeightTable(options)) {
+    const double resolution = costmap.geometry().resolution();
+    for (int k = 0; k < 8; ++k) {
+      const bool diagonal = kMoves[k].dx != 0 && kMoves[k].dy != 0;
+      length_[k] = diagonal ? resolution * std::numbers::sqrt2 : resolution;
+      offset_[k] = kMoves[k].dx + int64_t{kMoves[k].dy} * width_;
+    }
+  }
+
+  // Calls "relax(next, move, step_cost [m])" for every move out of cell (x, y), index "i", into
+  // an enterable cell; a diagonal move only when both orthogonal cells it passes are enterable.
+  template <typename Relax>
+  void ForEachMove(int x, int y, int64_t i, Relax&& relax) const {
+    bool enterable[4];
+    for (int k = 0; k < 4; ++k) {
+      enterable[k] = false;
+      const int nx = x + kMoves[k].dx;
+      const int ny = y + kMoves[k].dy;
+      if (nx < 0 || ny < 0 || nx >= width_ || ny >= height_) continue;
+      const float w = weight_[cost_[i + offset_[k]]];
+      if (w < 0.0f) continue;
+      enterable[k] = true;
+      relax(i + offset_[k], k, length_[k] * w);
+    }
+    for (int k = 4; k < 8; ++k) {
+      // Diagonal k passes orthogonals k - 4 and (k - 3) % 4: (1,1) passes (1,0) and (0,1), etc.
+      if (!enterable[k - 4] || !enterable[(k - 3) % 4]) continue;
+      const float w = weight_[cost_[i + offset_[k]]];
+      if (w >= 0.0f) relax(i + offset_[k], k, length_[k] * w);
+    }
+  }
+
+ private:
+  const uint8_t* cost_;
+  int width_;
+  int height_;
+  std::array<float, 256> weight_;
+  std::array<double, 8> length_;
+  std::array<int64_t, 8> offset_;
+};
 
 double CellPathLength(const std::vector<Cell>& cells, double resolution) {
   double length = 0.0;
@@ -149,47 +196,43 @@ PlanResult PlanPath(const Costmap& costmap, Cell start, Cell goal, const PlanOpt
     return result;
   }
 
-  const SearchGrid grid(costmap, options);
-  const double resolution = grid.resolution();
-  const int64_t n = grid.padded_size();
-  assert(n <= std::numeric_limits<int32_t>::max());
-  const int64_t start_p = grid.Padded(start.x, start.y);
-  const int64_t goal_p = grid.Padded(goal.x, goal.y);
-  std::vector<double> g(static_cast<size_t>(n), kInfinity);
-  std::vector<int32_t> parent(static_cast<size_t>(n), -1);
-  std::vector<uint8_t> closed(static_cast<size_t>(n), 0);
+  const GridGeometry& geometry = costmap.geometry();
+  const int width = geometry.width();
+  const double resolution = geometry.resolution();
+  assert(geometry.cell_count() <= std::numeric_limits<int32_t>::max());
+  const MoveModel moves(costmap, options);
+  Workspace& ws = Workspace::ForThisThread();
+  ws.Begin(geometry.cell_count());
+  const int64_t start_index = geometry.IndexOf(start);
+  const int64_t goal_index = geometry.IndexOf(goal);
 
-  OpenList open = MakeOpenList(4096);
-  g[start_p] = 0.0;
   const double h0 = resolution * Octile(goal.x - start.x, goal.y - start.y);
-  open.push({Key(h0), static_cast<float>(h0), static_cast<int32_t>(start_p)});
+  ws.Open(start_index, 0.0, -1);
+  ws.Push({Key(h0), static_cast<float>(h0), static_cast<int32_t>(start_index)});
   int64_t expansions = 0;
   bool reached = false;
-  while (!open.empty()) {
-    const OpenEntry top = open.top();
-    open.pop();
-    const int64_t p = top.index;
-    if (closed[p]) continue;
+  while (!ws.Empty()) {
+    const int64_t i = ws.Pop().index;
+    if (ws.Closed(i)) continue;
     if (expansions++ % kDeadlineCheckInterval == 0 && options.deadline.Expired()) {
       result.status = PlanStatus::kDeadline;
       return result;
     }
-    if (p == goal_p) {
+    if (i == goal_index) {
       reached = true;
       break;
     }
-    closed[p] = 1;
-    const Cell here = grid.CellOfPadded(p);
-    const double g_here = g[p];
-    grid.ForEachMove(p, [&](int64_t next, int k, double step) {
-      if (closed[next]) return;
+    ws.Close(i);
+    const int x = static_cast<int>(i % width);
+    const int y = static_cast<int>(i / width);
+    const double g_here = ws.G(i);
+    moves.ForEachMove(x, y, i, [&](int64_t next, int k, double step) {
+      if (ws.Closed(next)) return;
       const double g_next = g_here + step;
-      if (g_next >= g[next]) return;
-      g[next] = g_next;
-      parent[next] = static_cast<int32_t>(p);
-      const double h =
-          resolution * Octile(goal.x - here.x - kMoves[k].dx, goal.y - here.y - kMoves[k].dy);
-      open.push({Key(g_next + h), static_cast<float>(h), static_cast<int32_t>(next)});
+      if (g_next >= ws.G(next)) return;
+      ws.Open(next, g_next, static_cast<int32_t>(i));
+      const double h = resolution * Octile(goal.x - x - kMoves[k].dx, goal.y - y - kMoves[k].dy);
+      ws.Push({Key(g_next + h), static_cast<float>(h), static_cast<int32_t>(next)});
     });
   }
   if (!reached) {
@@ -197,12 +240,12 @@ PlanResult PlanPath(const Costmap& costmap, Cell start, Cell goal, const PlanOpt
     return result;
   }
 
-  for (int64_t p = goal_p; p >= 0; p = parent[p]) result.cells.push_back(grid.CellOfPadded(p));
+  for (int64_t i = goal_index; i >= 0; i = ws.Parent(i)) result.cells.push_back(geometry.CellAt(i));
   std::reverse(result.cells.begin(), result.cells.end());
   assert(result.cells.front() == start);
   result.status = PlanStatus::kFound;
   result.length_m = CellPathLength(result.cells, resolution);
-  result.cost_m = g[goal_p];
+  result.cost_m = ws.G(goal_index);
   return result;
 }
 
@@ -217,34 +260,33 @@ DistanceField ComputeDistanceField(const Costmap& costmap, Cell source,
                     std::numeric_limits<float>::infinity());
   if (!costmap.IsTraversable(source, options.allow_unknown)) return field;
 
-  const SearchGrid grid(costmap, options);
-  const int64_t n = grid.padded_size();
-  assert(n <= std::numeric_limits<int32_t>::max());
-  std::vector<double> g(static_cast<size_t>(n), kInfinity);
-  std::vector<uint8_t> closed(static_cast<size_t>(n), 0);
-  OpenList open = MakeOpenList(4096);
-  const int64_t source_p = grid.Padded(source.x, source.y);
-  g[source_p] = 0.0;
-  open.push({0, 0.0f, static_cast<int32_t>(source_p)});
+  const int width = geometry.width();
+  assert(geometry.cell_count() <= std::numeric_limits<int32_t>::max());
+  const MoveModel moves(costmap, options);
+  Workspace& ws = Workspace::ForThisThread();
+  ws.Begin(geometry.cell_count());
+  const int64_t source_index = geometry.IndexOf(source);
+  ws.Open(source_index, 0.0, -1);
+  ws.Push({0, 0.0f, static_cast<int32_t>(source_index)});
   int64_t expansions = 0;
-  while (!open.empty()) {
-    const OpenEntry top = open.top();
-    open.pop();
-    const int64_t p = top.index;
-    if (closed[p]) continue;
+  while (!ws.Empty()) {
+    const int64_t i = ws.Pop().index;
+    if (ws.Closed(i)) continue;
     if (expansions++ % kDeadlineCheckInterval == 0 && options.deadline.Expired()) {
       field.complete = false;
       break;
     }
-    closed[p] = 1;
-    field.cost[geometry.IndexOf(grid.CellOfPadded(p))] = static_cast<float>(g[p]);
-    const double g_here = g[p];
-    grid.ForEachMove(p, [&](int64_t next, int, double step) {
-      if (closed[next]) return;
+    ws.Close(i);
+    const double g_here = ws.G(i);
+    field.cost[i] = static_cast<float>(g_here);
+    const int x = static_cast<int>(i % width);
+    const int y = static_cast<int>(i / width);
+    moves.ForEachMove(x, y, i, [&](int64_t next, int, double step) {
+      if (ws.Closed(next)) return;
       const double g_next = g_here + step;
-      if (g_next >= g[next]) return;
-      g[next] = g_next;
-      open.push({Key(g_next), 0.0f, static_cast<int32_t>(next)});
+      if (g_next >= ws.G(next)) return;
+      ws.Open(next, g_next, static_cast<int32_t>(i));
+      ws.Push({Key(g_next), 0.0f, static_cast<int32_t>(next)});
     });
   }
   return field;
