@@ -5,6 +5,8 @@ add_library(vorex_policy
   information_gain.cc
   nearest_strategy.cc
   strategy_factory.cc
+  utility_strategy.cc
+  voronoi_strategy.cc
 )
 target_include_directories(vorex_policy PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_policy PUBLIC vorex_core)
@@ -12,3 +14,5 @@ target_link_libraries(vorex_policy PUBLIC vorex_core)
 vorex_add_test(cost_strategy_test cost_strategy_test.cc vorex_policy)
 vorex_add_test(nearest_strategy_test nearest_strategy_test.cc vorex_policy)
 vorex_add_test(strategy_factory_test strategy_factory_test.cc vorex_policy)
+vorex_add_test(utility_strategy_test utility_strategy_test.cc vorex_policy)
+vorex_add_test(voronoi_strategy_test voronoi_strategy_test.cc vorex_policy)

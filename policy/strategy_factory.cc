@@ -5,6 +5,8 @@
 #include "policy/cost_strategy.h"
 #include "policy/nearest_strategy.h"
 #include "policy/strategy.h"
+#include "policy/utility_strategy.h"
+#include "policy/voronoi_strategy.h"
 
 namespace vorex {
 namespace {
@@ -18,6 +20,8 @@ const std::vector<Entry>& Registry() {
   static const std::vector<Entry> registry = {
       {"nearest", [] { return std::make_unique<NearestStrategy>(); }},
       {"cost", [] { return std::make_unique<CostStrategy>(); }},
+      {"utility", [] { return std::make_unique<UtilityStrategy>(); }},
+      {"voronoi", [] { return std::make_unique<VoronoiStrategy>(); }},
   };
   return registry;
 }

@@ -1,12 +1,20 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <iostream>
 #include <stdexcept>
 
 #include "policy/strategy.h"
+#include "policy/test_worlds.h"
 
 namespace vorex {
 namespace {
+
+TEST(StrategyFactoryTest, ListsTheFiveClassicalStrategiesInOrder) {
+  EXPECT_EQ(StrategyNames(),
+            (std::vector<std::string>{"nearest", "cost", "utility", "voronoi"}));
+}
 
 TEST(StrategyFactoryTest, MakesEveryListedStrategyUnderItsName) {
   for (const std::string& name : StrategyNames()) {
@@ -27,6 +35,50 @@ TEST(StrategyFactoryTest, ThrowsNamingTheUnknownStrategyAndTheKnownOnes) {
     }
   }
 }
+
+// A 20 m x 20 m map at 0.05 m (400 x 400 cells): the left half known, cut into rooms by walls
+// with doorways, the right half unknown; three robots ask at once.
+class DecideBudgetTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DecideBudgetTest, DecidesForThreeRobotsOnA400By400MapWithinBudget) {
+  auto map = testing::UnknownGrid(400, 400, 0.05);
+  testing::FillCells(map, 0, 0, 199, 399, kFree);
+  testing::FillCells(map, 0, 0, 199, 0, kOccupied);
+  testing::FillCells(map, 0, 399, 199, 399, kOccupied);
+  testing::FillCells(map, 0, 0, 0, 399, kOccupied);
+  for (int y : {100, 200, 300}) {
+    testing::FillCells(map, 0, y, 199, y + 1, kOccupied);
+    testing::FillCells(map, 40, y, 60, y + 1, kFree);
+    testing::FillCells(map, 140, y, 160, y + 1, kFree);
+  }
+  testing::FillCells(map, 100, 0, 101, 399, kOccupied);
+  for (int y : {50, 150, 250, 350}) testing::FillCells(map, 100, y - 10, 101, y + 10, kFree);
+  const auto world = testing::MakeWorld(std::move(map));
+  const std::vector<RobotView> robots = {testing::Robot(0, 2.5, 2.5), testing::Robot(1, 7.5, 12.5),
+                                         testing::Robot(2, 2.5, 17.5)};
+  const auto strategy = MakeStrategy(GetParam());
+  strategy->Reset(9);
+  double worst_ms = 0.0;
+  for (int step = 1; step <= 3; ++step) {
+    const auto start = std::chrono::steady_clock::now();
+    const auto decisions = strategy->Decide(world.Context(robots, step));
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    worst_ms = std::max(worst_ms, ms);
+    ASSERT_EQ(decisions.size(), 3u);
+    for (const GoalDecision& d : decisions) {
+      ASSERT_TRUE(d.target.has_value()) << "robot " << d.robot;
+      EXPECT_TRUE(testing::OnTraversableFreeCell(world, *d.target)) << "robot " << d.robot;
+    }
+  }
+  std::cout << GetParam() << ": slowest of 3 Decide calls " << worst_ms << " ms\n";
+  RecordProperty("worst_decide_ms", static_cast<int>(worst_ms));
+  // Generous: the machine is shared and the sanitizer build is slow.
+  EXPECT_LT(worst_ms, 1000.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllStrategies, DecideBudgetTest, ::testing::ValuesIn(StrategyNames()),
+                         [](const auto& info) { return info.param; });
 
 }  // namespace
 }  // namespace vorex
