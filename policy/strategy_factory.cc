@@ -4,6 +4,7 @@
 
 #include "policy/cost_strategy.h"
 #include "policy/nearest_strategy.h"
+#include "policy/rrt_strategy.h"
 #include "policy/strategy.h"
 #include "policy/utility_strategy.h"
 #include "policy/voronoi_strategy.h"
@@ -21,6 +22,7 @@ const std::vector<Entry>& Registry() {
       {"nearest", [] { return std::make_unique<NearestStrategy>(); }},
       {"cost", [] { return std::make_unique<CostStrategy>(); }},
       {"utility", [] { return std::make_unique<UtilityStrategy>(); }},
+      {"rrt", [] { return std::make_unique<RrtStrategy>(); }},
       {"voronoi", [] { return std::make_unique<VoronoiStrategy>(); }},
   };
   return registry;

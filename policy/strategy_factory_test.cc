@@ -13,7 +13,7 @@ namespace {
 
 TEST(StrategyFactoryTest, ListsTheFiveClassicalStrategiesInOrder) {
   EXPECT_EQ(StrategyNames(),
-            (std::vector<std::string>{"nearest", "cost", "utility", "voronoi"}));
+            (std::vector<std::string>{"nearest", "cost", "utility", "rrt", "voronoi"}));
 }
 
 TEST(StrategyFactoryTest, MakesEveryListedStrategyUnderItsName) {
