@@ -22,13 +22,16 @@ class ExplorableArea {
   const GridGeometry& geometry() const { return geometry_; }
   bool Contains(Cell c) const { return mask_[geometry_.IndexOf(c)] != 0; }
   int64_t cell_count() const { return count_; }
+
+  // [m^2]: cell_count() cells of resolution^2 each.
   double area_m2() const;
 
-  // Share in [0, 1] of the explorable cells that "map" knows (value != -1). "map" must have
-  // this area's geometry.
+  // Share in [0, 1] of the explorable cells that "map" knows (value >= 0, i.e. not -1). "map"
+  // must have this area's geometry. 0 when the area is empty.
   double CoverageOf(const OccupancyGrid& map) const;
   // Share in [0, 1] of the explored explorable cells (known in any of "robot_maps") that are
-  // known in two or more of them. 0 when nothing is explored.
+  // known in two or more of them. 0 when nothing is explored. Every map must be non-null and
+  // have this area's geometry.
   double OverlapOf(std::span<const OccupancyGrid* const> robot_maps) const;
 
  private:

@@ -1,3 +1,148 @@
 #include "core/coverage.h"
 
 #include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+namespace vorex {
+namespace {
+
+constexpr double kResolution = 0.5;  // [m/cell]
+
+// A map drawn as text, row 0 first: '.' free, '#' occupied, '?' unknown.
+OccupancyGrid Draw(const std::vector<std::string>& rows) {
+  const int height = static_cast<int>(rows.size());
+  const int width = static_cast<int>(rows.front().size());
+  OccupancyGrid map(GridGeometry(kResolution, {0.0, 0.0}, {width, height}), kUnknown);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const char ch = rows[y][x];
+      map.Set({x, y}, ch == '.' ? kFree : ch == '#' ? kOccupied : kUnknown);
+    }
+  }
+  return map;
+}
+
+Point2 CentreOf(int x, int y) { return {(x + 0.5) * kResolution, (y + 0.5) * kResolution}; }
+
+// Free space left of the wall is reachable from the start; the pocket right of it is not.
+const std::vector<std::string> kTwoRooms = {
+    "...#..",
+    "...#..",
+    "...#..",
+};
+
+TEST(ExplorableAreaTest, CountsFreeCellsConnectedToAStart) {
+  const std::vector<Point2> starts = {CentreOf(0, 0)};
+  const ExplorableArea area(Draw(kTwoRooms), starts);
+  EXPECT_EQ(area.cell_count(), 9);
+  EXPECT_DOUBLE_EQ(area.area_m2(), 9 * 0.25);
+  EXPECT_TRUE(area.Contains({2, 2}));
+  EXPECT_FALSE(area.Contains({3, 0}));  // the wall
+  EXPECT_FALSE(area.Contains({4, 0}));  // the unreachable pocket
+}
+
+TEST(ExplorableAreaTest, ExcludesPocketsReachableOnlyDiagonally) {
+  const OccupancyGrid truth = Draw({
+      "..#",
+      ".#.",
+  });
+  const std::vector<Point2> starts = {CentreOf(0, 0)};
+  const ExplorableArea area(truth, starts);
+  EXPECT_EQ(area.cell_count(), 3);
+  EXPECT_FALSE(area.Contains({2, 0}));
+}
+
+TEST(ExplorableAreaTest, JoinsTheRegionsOfSeveralStarts) {
+  const std::vector<Point2> starts = {CentreOf(0, 0), CentreOf(5, 2), CentreOf(1, 1)};
+  const ExplorableArea area(Draw(kTwoRooms), starts);
+  EXPECT_EQ(area.cell_count(), 15);
+}
+
+TEST(ExplorableAreaTest, IgnoresStartsOutsideTheMapOrOffFreeSpace) {
+  const std::vector<Point2> starts = {{-1.0, 0.2}, CentreOf(3, 1), {100.0, 100.0}};
+  const ExplorableArea area(Draw(kTwoRooms), starts);
+  EXPECT_EQ(area.cell_count(), 0);
+  EXPECT_EQ(area.area_m2(), 0.0);
+  EXPECT_EQ(area.CoverageOf(Draw(kTwoRooms)), 0.0);
+}
+
+TEST(ExplorableAreaTest, IsEmptyWhenDefaultConstructed) {
+  const ExplorableArea area;
+  EXPECT_EQ(area.cell_count(), 0);
+  EXPECT_EQ(area.CoverageOf(OccupancyGrid()), 0.0);
+  EXPECT_EQ(area.OverlapOf({}), 0.0);
+}
+
+TEST(CoverageTest, IsZeroForAnUnknownMapAndOneForTheTruth) {
+  const OccupancyGrid truth = Draw(kTwoRooms);
+  const std::vector<Point2> starts = {CentreOf(0, 0)};
+  const ExplorableArea area(truth, starts);
+  const OccupancyGrid unknown(truth.geometry(), kUnknown);
+  EXPECT_EQ(area.CoverageOf(unknown), 0.0);
+  EXPECT_EQ(area.CoverageOf(truth), 1.0);
+}
+
+TEST(CoverageTest, CountsOnlyExplorableCellsTheMapKnows) {
+  const OccupancyGrid truth = Draw(kTwoRooms);
+  const std::vector<Point2> starts = {CentreOf(0, 0)};
+  const ExplorableArea area(truth, starts);
+  // Knows 3 explorable cells, a wall cell and the unreachable pocket: only the 3 count.
+  const OccupancyGrid map = Draw({
+      "...#..",
+      "??????",
+      "??????",
+  });
+  EXPECT_DOUBLE_EQ(area.CoverageOf(map), 3.0 / 9.0);
+  // A known obstacle where truth is free still counts as explored.
+  OccupancyGrid wrong = Draw({"??????", "??????", "??????"});
+  wrong.Set({0, 0}, kOccupied);
+  EXPECT_DOUBLE_EQ(area.CoverageOf(wrong), 1.0 / 9.0);
+}
+
+TEST(OverlapTest, IsOneForIdenticalMaps) {
+  const OccupancyGrid truth = Draw(kTwoRooms);
+  const std::vector<Point2> starts = {CentreOf(0, 0)};
+  const ExplorableArea area(truth, starts);
+  const OccupancyGrid a = Draw({"...#..", "??????", "??????"});
+  const OccupancyGrid b = a;
+  const std::vector<const OccupancyGrid*> maps = {&a, &b};
+  EXPECT_EQ(area.OverlapOf(maps), 1.0);
+}
+
+TEST(OverlapTest, IsZeroForDisjointMaps) {
+  const OccupancyGrid truth = Draw(kTwoRooms);
+  const std::vector<Point2> starts = {CentreOf(0, 0)};
+  const ExplorableArea area(truth, starts);
+  const OccupancyGrid a = Draw({"...#..", "??????", "??????"});
+  const OccupancyGrid b = Draw({"??????", "...???", "??????"});
+  const std::vector<const OccupancyGrid*> maps = {&a, &b};
+  EXPECT_EQ(area.OverlapOf(maps), 0.0);
+}
+
+TEST(OverlapTest, IsTheSharedShareOfTheExploredArea) {
+  const OccupancyGrid truth = Draw(kTwoRooms);
+  const std::vector<Point2> starts = {CentreOf(0, 0)};
+  const ExplorableArea area(truth, starts);
+  const OccupancyGrid a = Draw({"...#..", "..????", "??????"});  // 5 explorable cells
+  const OccupancyGrid b = Draw({"..????", "...???", "??????"});  // 5 explorable cells
+  const OccupancyGrid c = Draw({"??????", "??????", "?.????"});  // 1 explorable cell
+  const std::vector<const OccupancyGrid*> maps = {&a, &b, &c};
+  // Explored: rows 0 and 1 (6 cells) + (1,2) = 7; shared by >= 2: (0,0) (1,0) (0,1) (1,1) = 4.
+  EXPECT_DOUBLE_EQ(area.OverlapOf(maps), 4.0 / 7.0);
+}
+
+TEST(OverlapTest, IsZeroWhenNothingIsExploredOrForOneRobot) {
+  const OccupancyGrid truth = Draw(kTwoRooms);
+  const std::vector<Point2> starts = {CentreOf(0, 0)};
+  const ExplorableArea area(truth, starts);
+  const OccupancyGrid unknown(truth.geometry(), kUnknown);
+  const std::vector<const OccupancyGrid*> none = {&unknown, &unknown};
+  EXPECT_EQ(area.OverlapOf(none), 0.0);
+  const std::vector<const OccupancyGrid*> one = {&truth};
+  EXPECT_EQ(area.OverlapOf(one), 0.0);
+}
+
+}  // namespace
+}  // namespace vorex
