@@ -25,13 +25,31 @@ struct MapFile {
 };
 
 // Loads "yaml_path" and the image it names (a path relative to the YAML's folder, or
-// absolute). Accepts `image`, `resolution`, `origin`, `negate`, `occupied_thresh`,
-// `free_thresh` and `mode` (trinary, the default; scale; raw) as nav2_map_server does.
-// Throws MapFileError on any malformed or missing file or field.
+// absolute), with nav2_map_server's (Humble..Jazzy) pixel rules. `image`, `resolution` (> 0)
+// and `origin` ([x, y, yaw], finite) are required; `negate` (0/1/true/false, default 0),
+// `occupied_thresh` and `free_thresh` (in [0, 1], free < occupied, defaults 0.65 and 0.25) and
+// `mode` (trinary, the default; scale; raw; any case) are optional. A pixel's shade is the mean
+// of its colour channels on [0, 1]; p = 1 - shade (shade when negated).
+//   trinary: p > occupied_thresh -> 100, p < free_thresh -> 0, else -1; an alpha channel is
+//            averaged in with the colour channels, as nav2 does.
+//   scale:   any transparency -> -1; otherwise as trinary, but p between the thresholds maps
+//            linearly to rint(0..100).
+//   raw:     the 8-bit value itself when in [0, 100], else -1 (negate and alpha ignored).
+// Image row 0 (the top) becomes grid row height - 1. 8- and 16-bit images with 1 to 4 channels
+// are read (PGM, PNG, PPM, PAM, ... whatever OpenCV decodes). Throws MapFileError on any
+// malformed or missing file or field.
 MapFile LoadMap(const std::filesystem::path& yaml_path);
 
-// Writes "grid" as "yaml_path" plus a PGM beside it with the same stem, in "mode" (as
-// nav2_map_saver: trinary writes 254 free, 0 occupied, 205 unknown). Throws MapFileError.
+// Writes "grid" as "yaml_path" plus an image beside it with the same stem, in "mode", the way
+// nav2_map_saver does; the YAML names the image by file name only. Each file is written to a
+// temporary beside it and renamed into place.
+//   trinary: PGM; values <= 25 -> 254, >= 65 -> 0, others and unknown -> 205. The YAML says
+//            occupied_thresh 0.65 and free_thresh 0.196 (nav2 writes 0.25, with which its own
+//            205 would reload as free), so -1/0/100 grids round-trip exactly.
+//   scale:   PNG with alpha; grey rint(255 * (100 - v) / 100), unknown transparent; thresholds
+//            0.65 / 0.25. Reloading keeps -1, 0 and 100; values in between come back rescaled.
+//   raw:     PGM; the value itself, out of [0, 100] -> 255; any -1..100 grid round-trips.
+// Origin yaw is written as 0. Throws MapFileError (an empty grid, an unwritable path).
 void SaveMap(const OccupancyGrid& grid, const std::filesystem::path& yaml_path,
              MapMode mode = MapMode::kTrinary);
 
