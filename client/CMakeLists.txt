@@ -8,3 +8,4 @@ target_include_directories(vorex_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_client PUBLIC vorex_core vorex_policy)
 
 vorex_add_test(path_follower_test path_follower_test.cc vorex_client)
+vorex_add_test(robot_stack_test robot_stack_test.cc vorex_client)

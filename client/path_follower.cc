@@ -119,7 +119,7 @@ void PathFollower::Project(Point2 p) {
 }
 
 VelocityCommand PathFollower::ComputeCommand(const Pose2& pose, const VelocityCommand& previous,
-                                             double dt) {
+                                             double dt, double clear_distance) {
   assert(dt > 0.0);
   const double dv = spec_.max_linear_accel * dt;
   const double dw = spec_.max_angular_accel * dt;
@@ -146,12 +146,21 @@ VelocityCommand PathFollower::ComputeCommand(const Pose2& pose, const VelocityCo
   if (remaining < kArrived || dist2 < kArrived * kArrived) return brake();
   const double heading_error = std::atan2(local_y, local_x);
 
-  if (std::abs(heading_error) > params_.rotate_in_place_angle) {
+  const double clear_speed = StoppingSpeed(clear_distance, spec_.max_linear_accel, dt);
+  // Below this the robot is held by an obstacle ahead [m/s].
+  constexpr double kHeldSpeed = 0.05;
+  constexpr double kAligned = 0.05;  // [rad]
+  const bool held = clear_speed < kHeldSpeed && std::abs(heading_error) > kAligned;
+  if (std::abs(heading_error) > params_.rotate_in_place_angle || held) {
     // Turn towards the lookahead point, slowing so as to stop turning when aligned.
     const double turn_speed =
         std::min(spec_.max_angular_speed,
                  StoppingSpeed(std::abs(heading_error), spec_.max_angular_accel, dt));
-    const double w_des = std::copysign(turn_speed, heading_error);
+    // Still rolling: brake straight first, as the clearance ahead was measured along the
+    // heading and a tight arc at speed would sweep sideways.
+    constexpr double kTurnBelowSpeed = 0.1;  // [m/s]
+    const double w_des =
+        previous.linear > kTurnBelowSpeed ? 0.0 : std::copysign(turn_speed, heading_error);
     return {Ramp(0.0, previous.linear, dv, spec_.max_linear_speed),
             Ramp(w_des, previous.angular, dw, spec_.max_angular_speed)};
   }

@@ -4,6 +4,7 @@
 // profile that brings the robot to rest at the path's end.
 
 #include <cstddef>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -46,8 +47,12 @@ class PathFollower {
   // max_linear_speed, |angular| <= max_angular_speed, and differs from "previous" by at most
   // max_linear_accel * dt and max_angular_accel * dt. The linear speed never exceeds
   // sqrt(2 * max_linear_accel * d), d [m] the remaining path length, so the robot can stop at
-  // the end; the linear command is never negative (no reversing).
-  VelocityCommand ComputeCommand(const Pose2& pose, const VelocityCommand& previous, double dt);
+  // the end, nor the speed from which it can stop within "clear_distance" [m] (the free
+  // distance straight ahead, from a map; infinity when unknown). When that clearance stops
+  // the robot short of the path it turns in place towards the path instead. The linear command
+  // is never negative (no reversing) when "previous.linear" is not.
+  VelocityCommand ComputeCommand(const Pose2& pose, const VelocityCommand& previous, double dt,
+                                 double clear_distance = std::numeric_limits<double>::infinity());
 
   // Path length [m] from the robot's last projection on the path to its end (0 for an empty
   // path); updated by ComputeCommand().

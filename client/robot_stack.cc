@@ -4,6 +4,8 @@
 #include <limits>
 #include <utility>
 
+#include "core/raycast.h"
+
 namespace vorex {
 namespace {
 
@@ -77,20 +79,50 @@ std::optional<Cell> RobotStack::NearestTraversable(Cell c, double radius) const 
   if (costmap_.IsTraversable(c, allow_unknown)) return c;
   const int r = static_cast<int>(std::ceil(radius / extent_.resolution()));
   const double r2 = radius * radius;
-  std::optional<Cell> best;
-  double best_d2 = std::numeric_limits<double>::infinity();
+  // Known cells first: an unknown cell next to a wall is as likely the wall's inside.
+  std::optional<Cell> best_known, best_unknown;
+  double known_d2 = std::numeric_limits<double>::infinity();
+  double unknown_d2 = known_d2;
   for (int dy = -r; dy <= r; ++dy) {
     for (int dx = -r; dx <= r; ++dx) {
       const double ex = dx * extent_.resolution(), ey = dy * extent_.resolution();
       const double d2 = ex * ex + ey * ey;
-      if (d2 > r2 || d2 >= best_d2) continue;
+      if (d2 > r2) continue;
       const Cell n{c.x + dx, c.y + dy};
       if (!costmap_.IsTraversable(n, allow_unknown)) continue;
-      best = n;
-      best_d2 = d2;
+      if (costmap_.At(n) == Costmap::kNoInformation) {
+        if (d2 < unknown_d2) {
+          best_unknown = n;
+          unknown_d2 = d2;
+        }
+      } else if (d2 < known_d2) {
+        best_known = n;
+        known_d2 = d2;
+      }
     }
   }
-  return best;
+  return best_known ? best_known : best_unknown;
+}
+
+double RobotStack::ClearDistanceAhead(const Pose2& pose) const {
+  const double horizon =
+      spec_.max_linear_speed * spec_.max_linear_speed / (2.0 * spec_.max_linear_accel) +
+      spec_.radius + params_.obstacle_stop_margin + 0.5;
+  const auto is_obstacle = [this](Cell c) {
+    return map_.ValueAt(c) >= OccupancyGrid::kObstacleThreshold;
+  };
+  // Three rays across the front of the disc; the outer ones inside its edge, so that a wall
+  // the robot passes alongside does not count.
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  const double half_width = 0.5 * spec_.radius;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const double offset : {0.0, half_width, -half_width}) {
+    const Point2 origin{pose.x - s * offset, pose.y + c * offset};
+    const double d = CastRay(extent_, origin, pose.yaw, horizon, is_obstacle);
+    if (d < horizon) nearest = std::min(nearest, d);
+  }
+  if (!std::isfinite(nearest)) return nearest;
+  return std::max(0.0, nearest - spec_.radius - params_.obstacle_stop_margin);
 }
 
 RobotStack::PlanOutcome RobotStack::Replan(Point2 position, double now_s) {
@@ -230,7 +262,7 @@ VelocityCommand RobotStack::Update(const Pose2& pose, double now_s, double dt) {
     }
   }
 
-  last_command_ = follower_.ComputeCommand(pose, last_command_, dt);
+  last_command_ = follower_.ComputeCommand(pose, last_command_, dt, ClearDistanceAhead(pose));
   return last_command_;
 }
 

@@ -37,6 +37,8 @@ struct RobotStackParams {
   // traversable cell within this distance instead [m]; none there gives kUnreachable.
   double goal_snap_radius = 0.5;
   double start_snap_radius = 0.3;
+  // The robot brakes so as to stop this far [m] short of an obstacle straight ahead on its map.
+  double obstacle_stop_margin = 0.05;
   // Time budget of a goal [s], fixed when the first path is planned:
   //   budget = time_budget_factor * path_length / max_linear_speed + time_budget_slack,
   // counted from SetGoal(); replans do not extend it. Exceeding it gives kTimedOut.
@@ -117,7 +119,12 @@ class RobotStack {
   // Cheap test on the raw map, no inflation: an obstacle within the robot's radius of the
   // path ahead.
   bool PathAheadBlockedOnMap() const;
+  // The traversable cell nearest to "c" within "radius" [m], known cells before unknown ones;
+  // "c" itself when traversable; nullopt when there is none.
   std::optional<Cell> NearestTraversable(Cell c, double radius) const;
+  // The distance [m] the robot at "pose" can drive straight ahead before it comes within
+  // "obstacle_stop_margin" of an obstacle on its map; infinity when none is near.
+  double ClearDistanceAhead(const Pose2& pose) const;
   void EndGoal(GoalStatus status);
 
   GridGeometry extent_;
