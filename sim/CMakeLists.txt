@@ -9,3 +9,7 @@ target_include_directories(vorex_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_sim
   PUBLIC vorex_core vorex_policy vorex_client
   PRIVATE opencv::imgproc opencv::core)
+
+vorex_add_test(world_test world_test.cc vorex_sim)
+vorex_add_test(lidar_test lidar_test.cc vorex_sim)
+vorex_add_test(kinematics_test kinematics_test.cc vorex_sim)

@@ -41,9 +41,12 @@ class World {
 
   // The distance [m] from "p" to the nearest obstacle cell (a cell is its full square; the
   // outside of the grid is an obstacle); 0 when "p" lies in an obstacle or outside the grid.
-  // Exact below kExactClearance; above it, a lower bound within 1.5 cells of the exact value.
+  // Exact below kExactClearance; above it, a lower bound within 2 cells of the exact value.
   static constexpr double kExactClearance = 0.6;  // [m]
   double ClearanceAt(Point2 p) const;
+  // A cheap lower bound of ClearanceAt(p) [m], within 2 cells of it; 0 in obstacles and
+  // outside the grid. No obstacle lies within this distance of "p".
+  double ClearanceLowerBound(Point2 p) const;
   // True when no obstacle lies within "radius" [m] of "centre" (ClearanceAt(centre) >= radius).
   bool IsFreeDisc(Point2 centre, double radius) const;
 
@@ -66,6 +69,7 @@ class World {
 
   std::string name_;
   OccupancyGrid truth_;
+  double inverse_resolution_ = 1.0;  // [cells/m]
   int64_t free_cells_ = 0;
   std::vector<float> centre_distance_;  // [m], per cell, 0 for obstacle cells
 };
