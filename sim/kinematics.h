@@ -35,7 +35,7 @@ class DiffDriveBody {
   // the pose follows the unicycle model exactly (a circular arc, or a segment when the turn
   // rate is 0) at those velocities. When the disc would meet a wall (World::IsFreeDisc) or
   // overlap a disc of "others" (which must not include this body), it stops at the last
-  // collision-free point of the arc (within 1 mm), its linear velocity becomes 0 and the
+  // collision-free point of the arc (within 0.1 mm), its linear velocity becomes 0 and the
   // result says "collided". Turning in place is always possible. A body that already starts
   // in collision only accepts motions that do not bring it deeper into it.
   StepResult Step(VelocityCommand cmd, double dt, const World& world, std::span<const Disc> others);
