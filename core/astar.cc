@@ -76,30 +76,24 @@ class Workspace {
 
   // Starts a search over "n" cells: every cell becomes unseen.
   void Begin(int64_t n) {
-    if (static_cast<int64_t>(stamp_.size()) < n) {
-      stamp_.assign(static_cast<size_t>(n), 0);
-      g_.resize(static_cast<size_t>(n));
-      parent_.resize(static_cast<size_t>(n));
+    if (static_cast<int64_t>(node_.size()) < n) {
+      node_.assign(static_cast<size_t>(n), Node{});
       generation_ = 0;
     }
     if (generation_ >= std::numeric_limits<uint32_t>::max() / 2 - 1) {
-      std::fill(stamp_.begin(), stamp_.end(), 0);
+      std::fill(node_.begin(), node_.end(), Node{});
       generation_ = 0;
     }
     ++generation_;
     heap_.clear();
   }
 
-  bool Closed(int64_t i) const { return stamp_[i] == 2 * generation_ + 1; }
-  void Close(int64_t i) { stamp_[i] = 2 * generation_ + 1; }
+  bool Closed(int64_t i) const { return node_[i].stamp == 2 * generation_ + 1; }
+  void Close(int64_t i) { node_[i].stamp = 2 * generation_ + 1; }
   // g [m] of a cell seen in this search, +infinity otherwise.
-  double G(int64_t i) const { return stamp_[i] >= 2 * generation_ ? g_[i] : kInfinity; }
-  void Open(int64_t i, double g, int32_t parent) {
-    stamp_[i] = 2 * generation_;
-    g_[i] = g;
-    parent_[i] = parent;
-  }
-  int32_t Parent(int64_t i) const { return parent_[i]; }
+  double G(int64_t i) const { return node_[i].stamp >= 2 * generation_ ? node_[i].g : kInfinity; }
+  void Open(int64_t i, double g, int32_t parent) { node_[i] = {g, parent, 2 * generation_}; }
+  int32_t Parent(int64_t i) const { return node_[i].parent; }
 
   void Push(OpenEntry e) {
     heap_.push_back(e);
@@ -114,9 +108,13 @@ class Workspace {
   }
 
  private:
-  std::vector<uint32_t> stamp_;
-  std::vector<double> g_;
-  std::vector<int32_t> parent_;
+  // One record per cell, so that a relaxation touches one cache line.
+  struct Node {
+    double g = 0.0;  // [m]
+    int32_t parent = -1;
+    uint32_t stamp = 0;  // 2 * generation: open in that search, 2 * generation + 1: closed
+  };
+  std::vector<Node> node_;
   std::vector<OpenEntry> heap_;
   uint32_t generation_ = 0;
 };

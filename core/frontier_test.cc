@@ -2,8 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
+#include <algorithm>
 #include <cstdio>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,26 @@ namespace vorex {
 namespace {
 
 constexpr double kResolution = 0.1;  // [m/cell]
+
+// Timing bounds are only asserted in optimised builds without sanitizers; elsewhere the
+// timings are printed only.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__) || !defined(NDEBUG)
+constexpr bool kAssertTimings = false;
+#else
+constexpr bool kAssertTimings = true;
+#endif
+
+// CPU time [ms] "f" takes, best of "reps" runs (immune to other processes on the machine).
+template <typename F>
+double BestCpuMs(int reps, F&& f) {
+  double best = 1e300;
+  for (int i = 0; i < reps; ++i) {
+    const std::clock_t t0 = std::clock();
+    f();
+    best = std::min(best, 1000.0 * static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC);
+  }
+  return best;
+}
 
 // A map drawn as text, row 0 first: '.' free, '#' occupied, '?' unknown.
 OccupancyGrid Draw(const std::vector<std::string>& rows) {
@@ -229,15 +250,14 @@ TEST(FrontierTest, IsFastOnA400By400Map) {
   }
   const Costmap costmap = InflateObstacles(map, {});
   const std::vector<Cell> robots = {{200, 200}, {120, 210}};
-  FindFrontiers(map, costmap, robots);  // warm-up
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<Frontier> frontiers = FindFrontiers(map, costmap, robots);
-  const double ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("FindFrontiers 400x400: %.2f ms, %zu clusters\n", ms, frontiers.size());
+  std::vector<Frontier> frontiers;
+  const double ms = BestCpuMs(5, [&] { frontiers = FindFrontiers(map, costmap, robots); });
+  std::printf("FindFrontiers 400x400: %.2f ms CPU, %zu clusters\n", ms, frontiers.size());
   ASSERT_FALSE(frontiers.empty());
   for (const Frontier& f : frontiers) EXPECT_TRUE(f.nearest_reachable.has_value());
-  EXPECT_LT(ms, 500.0);  // generous: sanitizer builds and a shared machine
+  if (kAssertTimings) {
+    EXPECT_LT(ms, 10.0);
+  }
 }
 
 TEST(FrontierTest, IsDeterministic) {
