@@ -106,16 +106,19 @@ TEST(LidarTest, ADiscContainingTheSensorIsIgnored) {
 }
 
 TEST(LidarTest, NoiselessBeamsMatchCoreCastRay) {
-  const World w = MakeWorld("office");
   const ScanSimulator lidar{LidarSpec{}};
   std::mt19937_64 rng(9);
-  const std::vector<Pose2> poses = w.SampleStarts(4, 0.105, 3);
-  for (const Pose2& pose : poses) {
-    const LaserScan scan = lidar.Simulate(w, pose, {}, rng);
-    for (size_t i = 0; i < scan.ranges.size(); ++i) {
-      const double expected = CastRay(w.geometry(), pose.position(), pose.yaw + scan.AngleOf(i),
-                                      5.0, [&](Cell c) { return w.IsObstacle(c); });
-      EXPECT_NEAR(scan.ranges[i], expected, 1e-5) << i;
+  for (const char* spec : {"office", "hall", "corridor", "random:3"}) {
+    const World w = MakeWorld(spec);
+    for (uint64_t seed = 0; seed < 3; ++seed) {
+      for (const Pose2& pose : w.SampleStarts(4, 0.105, seed)) {
+        const LaserScan scan = lidar.Simulate(w, pose, {}, rng);
+        for (size_t i = 0; i < scan.ranges.size(); ++i) {
+          const double expected = CastRay(w.geometry(), pose.position(), pose.yaw + scan.AngleOf(i),
+                                          5.0, [&](Cell c) { return w.IsObstacle(c); });
+          ASSERT_NEAR(scan.ranges[i], expected, 1e-5) << spec << " beam " << i;
+        }
+      }
     }
   }
 }
