@@ -16,6 +16,11 @@ if(CCACHE_PROGRAM)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# GCC 12's -Wrestrict misfires inside libstdc++'s std::string::replace at -O2/-O3 (GCC bug
+# 105329, fixed in 13); it would fail -Werror builds on code that does nothing wrong.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 if(VOREX_WERROR)
   add_compile_options(-Werror)
 endif()
@@ -62,8 +67,7 @@ function(vorex_add_integration_test name source)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main GTest::gmock)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS integration
-    ENVIRONMENT "VOREX_SOURCE_DIR=${PROJECT_SOURCE_DIR};VOREX_BINARY_DIR=${PROJECT_BINARY_DIR}")
+    PROPERTIES LABELS integration ENVIRONMENT "VOREX_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
 # Layers, each a library; a layer links only the layers above it (see ../shared/DESIGN.md).
@@ -71,7 +75,9 @@ add_subdirectory(core)
 add_subdirectory(policy)
 add_subdirectory(client)
 add_subdirectory(sim)
+add_subdirectory(storage)
 add_subdirectory(server)
+add_subdirectory(web_export)
 add_subdirectory(cli)
 add_subdirectory(tests)
 if(VOREX_BUILD_BENCH AND NOT VOREX_SANITIZE)

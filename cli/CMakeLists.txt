@@ -1,5 +1,11 @@
 # cli/: the `vorex` command.
 add_executable(vorex
+  episode_flags.cc
+  episodes.cc
+  eval_command.cc
   main.cc
+  sim_command.cc
 )
-target_link_libraries(vorex PRIVATE vorex_sim vorex_server CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_include_directories(vorex PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex PRIVATE
+  vorex_sim vorex_server vorex_web_export CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -1,1 +1,51 @@
-int main() { return 0; }
+// The `vorex` command: run, evaluate and (later) serve multi-robot exploration.
+//
+// Exit codes: 0 success, 1 a run failed, 2 bad command line or bad input file.
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <stdexcept>
+
+#include "cli/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "vorex: multi-robot exploration with Voronoi partitioning and learned goal selection.\n"
+      "Run `vorex COMMAND --help` for each command's options."};
+  app.require_subcommand(1);
+  app.set_help_all_flag("--help-all", "Print help for every command");
+
+  vorex::SimOptions sim;
+  CLI::App* sim_cmd = app.add_subcommand(
+      "sim", "Run exploration episodes in-process (simulated fleet + coordinator)");
+  vorex::AddSimOptions(*sim_cmd, sim);
+
+  vorex::EvalOptions eval;
+  CLI::App* eval_cmd = app.add_subcommand(
+      "eval", "Run every strategy on every world over many seeds and print the paper's table 3");
+  vorex::AddEvalOptions(*eval_cmd, eval);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+
+  try {
+    if (*sim_cmd) return vorex::RunSim(sim);
+    if (*eval_cmd) return vorex::RunEval(eval);
+  } catch (const vorex::UsageError& e) {
+    std::fprintf(stderr, "vorex: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vorex: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -18,12 +18,16 @@ RobotStack::RobotStack(GridGeometry extent, RobotSpec spec, RobotStackParams par
       spec_(spec),
       params_(params),
       map_(extent, params.log_odds),
-      follower_(spec, params.follower) {}
+      follower_(spec, params.follower) {
+  map_.set_track_newly_known(params.track_newly_known);
+}
 
 void RobotStack::IntegrateScan(const Pose2& sensor_pose, const LaserScan& scan) {
   map_.Integrate(sensor_pose, scan);
   ++stats_.scans;
   map_changed_ = true;
+  const double reach = std::min(scan.range_max, 1e3) + extent_.resolution();  // [m]
+  dirty_ = dirty_.Union(extent_.BoxAround(sensor_pose.position(), reach));
   map_checked_ = false;
 }
 
@@ -66,11 +70,19 @@ void RobotStack::EndGoal(GoalStatus status) {
 
 void RobotStack::RebuildCostmap() {
   InflationParams inflation;
-  inflation.robot_radius = spec_.radius;
+  inflation.robot_radius = spec_.radius + params_.safety_margin;
   inflation.inflation_radius = params_.inflation_radius;
   inflation.cost_scaling_factor = params_.cost_scaling_factor;
   inflation.unknown_is_obstacle = false;
-  costmap_ = InflateObstacles(map_.ToOccupancyGrid(), inflation);
+  // The first build covers the whole map; later ones only what scans touched since.
+  if (costmap_.geometry().cell_count() == 0) {
+    occupancy_ = map_.ToOccupancyGrid();
+    costmap_ = InflateObstacles(occupancy_, inflation);
+  } else {
+    map_.RefreshOccupancyGrid(occupancy_, dirty_);
+    costmap_.Reinflate(occupancy_, inflation, dirty_);
+  }
+  dirty_ = {};
   map_changed_ = false;
 }
 

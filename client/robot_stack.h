@@ -44,13 +44,18 @@ struct RobotStackParams {
   // counted from SetGoal(); replans do not extend it. Exceeding it gives kTimedOut.
   double time_budget_factor = 3.0;
   double time_budget_slack = 20.0;  // [s]
-  // Costmap: obstacles inflated with the robot's radius (RobotSpec::radius) and this decay.
+  // Costmap: cells closer than RobotSpec::radius + safety_margin to an obstacle are inscribed
+  // (the planner keeps the robot's centre out of them), then cost decays as below. The margin
+  // absorbs the follower cutting corners and map cells that the LiDAR has only half seen.
+  double safety_margin = 0.08;       // [m]
   double inflation_radius = 0.55;    // [m]
   double cost_scaling_factor = 5.0;  // [1/m]
   // A* on the costmap; allow_unknown is on (as in Nav2), the deadline is ignored.
   PlanOptions planner;
   PathFollowerParams follower;
   LogOddsParams log_odds;
+  // Record the cells that become known for TakeNewlyKnownCells() (the simulator's metrics).
+  bool track_newly_known = false;
 };
 
 // Counters of the work done, for tests and benchmarks.
@@ -96,6 +101,9 @@ class RobotStack {
   double path_length() const { return path_length_m_; }
 
   const LogOddsMap& map() const { return map_; }
+  // With params.track_newly_known: the cells (row-major indices of "extent") that became known
+  // since the last call, each once, so a caller can keep coverage metrics incrementally.
+  std::vector<int64_t> TakeNewlyKnownCells() { return map_.TakeNewlyKnown(); }
   OccupancyGrid MapSnapshot() const { return map_.ToOccupancyGrid(); }
   // The costmap of the last replan (empty before the first one).
   const Costmap& costmap() const { return costmap_; }
@@ -131,6 +139,8 @@ class RobotStack {
   RobotSpec spec_;
   RobotStackParams params_;
   LogOddsMap map_;
+  OccupancyGrid occupancy_;  // map_ as of the last costmap build
+  CellBox dirty_;            // cells scans may have changed since the last costmap build
   Costmap costmap_;
   PathFollower follower_;
   RobotStackStats stats_;

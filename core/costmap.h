@@ -29,6 +29,13 @@ class Costmap {
   const GridGeometry& geometry() const { return geometry_; }
   uint8_t At(Cell c) const { return cost_[geometry_.IndexOf(c)]; }
   const std::vector<uint8_t>& data() const { return cost_; }
+
+  // Brings a costmap made by InflateObstacles(old_map, params) up to date with "map", whose
+  // cells differ from old_map only inside "changed": afterwards it equals
+  // InflateObstacles(map, params), but only the cells within params.inflation_radius of
+  // "changed" are recomputed. An in-place update, so a robot's costmap costs what its last
+  // scans touched rather than the whole map. "map" must have this costmap's geometry.
+  void Reinflate(const OccupancyGrid& map, const InflationParams& params, CellBox changed);
   // A robot centre may be in "c": in the grid, neither lethal nor inscribed, and known unless
   // "allow_unknown".
   bool IsTraversable(Cell c, bool allow_unknown) const {

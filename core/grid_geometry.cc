@@ -16,6 +16,12 @@ Cell GridGeometry::UnboundedCellOf(Point2 p) const {
           static_cast<int>(std::floor((p.y - origin_.y) / resolution_))};
 }
 
+CellBox GridGeometry::BoxAround(Point2 p, double radius) const {
+  const Cell lo = UnboundedCellOf({p.x - radius, p.y - radius});
+  const Cell hi = UnboundedCellOf({p.x + radius, p.y + radius});
+  return Clip({lo.x, lo.y, hi.x + 1, hi.y + 1});
+}
+
 std::optional<Cell> GridGeometry::CellOf(Point2 p) const {
   if (!std::isfinite(p.x) || !std::isfinite(p.y)) return std::nullopt;
   const double fx = std::floor((p.x - origin_.x) / resolution_);

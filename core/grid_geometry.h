@@ -25,6 +25,25 @@ struct GridSize {
   friend bool operator==(const GridSize&, const GridSize&) = default;
 };
 
+// A rectangle of cells: columns [x0, x1) and rows [y0, y1). Empty when x0 >= x1 or y0 >= y1.
+struct CellBox {
+  int x0 = 0;
+  int y0 = 0;
+  int x1 = 0;
+  int y1 = 0;
+
+  bool empty() const { return x0 >= x1 || y0 >= y1; }
+  // The smallest box holding both (an empty box adds nothing).
+  CellBox Union(const CellBox& o) const {
+    if (empty()) return o;
+    if (o.empty()) return *this;
+    return {x0 < o.x0 ? x0 : o.x0, y0 < o.y0 ? y0 : o.y0, x1 > o.x1 ? x1 : o.x1,
+            y1 > o.y1 ? y1 : o.y1};
+  }
+  CellBox Grown(int cells) const { return {x0 - cells, y0 - cells, x1 + cells, y1 + cells}; }
+  friend bool operator==(const CellBox&, const CellBox&) = default;
+};
+
 // Resolution, origin and size of a row-major grid. The origin is the world position of the
 // outer corner of cell (0, 0), as in a ROS map YAML (the map's yaw is not modelled: it is 0).
 class GridGeometry {
@@ -61,6 +80,15 @@ class GridGeometry {
   Cell CellAt(int64_t index) const {
     return {static_cast<int>(index % size_.width), static_cast<int>(index / size_.width)};
   }
+
+  // "box" clipped to the grid.
+  CellBox Clip(const CellBox& box) const {
+    auto clamp = [](int v, int hi) { return v < 0 ? 0 : (v > hi ? hi : v); };
+    return {clamp(box.x0, size_.width), clamp(box.y0, size_.height), clamp(box.x1, size_.width),
+            clamp(box.y1, size_.height)};
+  }
+  // The cells within "radius" [m] of "p" (a square box, clipped to the grid).
+  CellBox BoxAround(Point2 p, double radius) const;
 
   friend bool operator==(const GridGeometry&, const GridGeometry&) = default;
 

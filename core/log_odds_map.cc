@@ -1,6 +1,7 @@
 #include "core/log_odds_map.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <optional>
 
@@ -42,6 +43,7 @@ void LogOddsMap::Integrate(const Pose2& sensor_pose, const LaserScan& scan) {
   const Point2 origin = sensor_pose.position();
   const double range_max = scan.range_max;
   const bool can_clear_to_max = std::isfinite(range_max) && range_max > 0.0;
+  const double surface_depth = 0.01 * geometry_.resolution();  // [m]
 
   // Adds "delta" to cell "index", clamped, and records the cell the first time it is touched.
   const auto update = [this](int64_t index, float delta) {
@@ -60,7 +62,9 @@ void LogOddsMap::Integrate(const Pose2& sensor_pose, const LaserScan& scan) {
     if (std::isnan(r) || r < scan.range_min) continue;
     const bool hit = r < range_max;
     if (!hit && !can_clear_to_max) continue;
-    const double length = hit ? r : range_max;
+    // A hit is a point on an obstacle's surface; a surface that lies on a cell boundary
+    // belongs to the cell behind it, so the end point is pushed 1 % of a cell past it.
+    const double length = hit ? r + surface_depth : range_max;
     const double angle = sensor_pose.yaw + scan.AngleOf(beam);
     const Point2 end{origin.x + length * std::cos(angle), origin.y + length * std::sin(angle)};
     // The hit goes to the cell containing the end point; when that lies outside the grid the
@@ -90,6 +94,18 @@ OccupancyGrid LogOddsMap::ToOccupancyGrid() const {
     if (observed_[i] != 0) data[i] = ValueOfLogOdds(log_odds_[i]);
   }
   return OccupancyGrid(geometry_, std::move(data));
+}
+
+void LogOddsMap::RefreshOccupancyGrid(OccupancyGrid& grid, CellBox box) const {
+  assert(grid.geometry() == geometry_);
+  box = geometry_.Clip(box);
+  std::vector<int8_t>& data = grid.mutable_data();
+  for (int y = box.y0; y < box.y1; ++y) {
+    for (int x = box.x0; x < box.x1; ++x) {
+      const size_t i = static_cast<size_t>(geometry_.IndexOf({x, y}));
+      data[i] = observed_[i] != 0 ? ValueOfLogOdds(log_odds_[i]) : kUnknown;
+    }
+  }
 }
 
 }  // namespace vorex

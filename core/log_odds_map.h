@@ -26,6 +26,7 @@ class LogOddsMap {
 
   // Integrates one scan taken at "sensor_pose" (the LiDAR's pose in this map's frame). Each
   // valid beam clears the cells it passes through and marks the cell it ends in as hit;
+  // a hit on a cell boundary marks the cell behind the boundary (the obstacle's side);
   // a beam at max range (or beyond) clears up to range_max and marks nothing. Invalid beams
   // (NaN, below range_min) are skipped. Parts of beams outside the grid are ignored.
   void Integrate(const Pose2& sensor_pose, const LaserScan& scan);
@@ -37,6 +38,9 @@ class LogOddsMap {
   // 0 (free) when p < 0.35, 100 (occupied) when p > 0.65, the percentage in between.
   int8_t ValueAt(Cell c) const;
   OccupancyGrid ToOccupancyGrid() const;
+  // Rewrites the cells of "grid" (this map's geometry) inside "box" from this map, in place:
+  // after it, "grid" equals ToOccupancyGrid() wherever the two differed only inside "box".
+  void RefreshOccupancyGrid(OccupancyGrid& grid, CellBox box) const;
   int64_t CountKnown() const { return known_count_; }
 
   // When enabled, every cell that becomes known is recorded (row-major index) until taken, so

@@ -111,8 +111,12 @@ ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
   for (int i = 0; i < static_cast<int>(snapshot.frontiers.size()); ++i) {
     const Frontier& f = snapshot.frontiers[i];
     if (!f.nearest_reachable) continue;
-    snapshot.candidates.push_back(
-        {i, *f.nearest_reachable, context.map.geometry().CenterOf(*f.nearest_reachable)});
+    const Point2 goal = context.map.geometry().CenterOf(*f.nearest_reachable);
+    const bool failed_before =
+        std::any_of(context.failed_targets.begin(), context.failed_targets.end(),
+                    [&](Point2 t) { return Distance(t, goal) < options.failed_target_radius; });
+    if (failed_before) continue;
+    snapshot.candidates.push_back({i, *f.nearest_reachable, goal});
   }
   return snapshot;
 }

@@ -39,12 +39,16 @@ struct SnapshotOptions {
   FrontierOptions frontier;
   double start_snap_radius = 0.5;      // [m]
   bool fields_for_all_robots = false;  // false: fields only for robots with needs_goal
+  // A frontier whose goal lies this close to a target that failed earlier in the episode
+  // (DecisionContext::failed_targets) is no candidate [m].
+  double failed_target_radius = 0.5;
 };
 
 struct ExplorationSnapshot {
   std::vector<Frontier> frontiers;
-  std::vector<FrontierCandidate> candidates;  // frontiers with a nearest_reachable, same order
-  std::vector<RobotField> robots;             // parallel to DecisionContext::robots
+  // Frontiers with a nearest_reachable not near a failed target, same order.
+  std::vector<FrontierCandidate> candidates;
+  std::vector<RobotField> robots;  // parallel to DecisionContext::robots
 };
 
 // The plan options of every distance field here: paths through known traversable cells only,

@@ -38,6 +38,9 @@ struct DecisionContext {
   std::span<const RobotView> robots;  // every active robot, ascending id
   int step = 0;                       // the decision round, from 1
   double time_s = 0.0;                // [s] of simulated (or wall) time since the episode began
+  // Targets whose goals ended unreachable, blocked or timed out this episode, oldest first:
+  // a strategy should not send a robot there again.
+  std::span<const Point2> failed_targets = {};
 };
 
 struct GoalDecision {

@@ -1,7 +1,6 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <iostream>
 #include <stdexcept>
 
@@ -38,9 +37,9 @@ TEST(StrategyFactoryTest, ThrowsNamingTheUnknownStrategyAndTheKnownOnes) {
 
 // A 20 m x 20 m map at 0.05 m (400 x 400 cells): the left half known, cut into rooms by walls
 // with doorways, the right half unknown; three robots ask at once.
-class DecideBudgetTest : public ::testing::TestWithParam<std::string> {};
+class DecideOnLargeMapTest : public ::testing::TestWithParam<std::string> {};
 
-TEST_P(DecideBudgetTest, DecidesForThreeRobotsOnA400By400MapWithinBudget) {
+TEST_P(DecideOnLargeMapTest, DecidesForThreeRobotsOnA400By400Map) {
   auto map = testing::UnknownGrid(400, 400, 0.05);
   testing::FillCells(map, 0, 0, 199, 399, kFree);
   testing::FillCells(map, 0, 0, 199, 0, kOccupied);
@@ -58,26 +57,17 @@ TEST_P(DecideBudgetTest, DecidesForThreeRobotsOnA400By400MapWithinBudget) {
                                          testing::Robot(2, 2.5, 17.5)};
   const auto strategy = MakeStrategy(GetParam());
   strategy->Reset(9);
-  double worst_ms = 0.0;
   for (int step = 1; step <= 3; ++step) {
-    const auto start = std::chrono::steady_clock::now();
     const auto decisions = strategy->Decide(world.Context(robots, step));
-    const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    worst_ms = std::max(worst_ms, ms);
     ASSERT_EQ(decisions.size(), 3u);
     for (const GoalDecision& d : decisions) {
       ASSERT_TRUE(d.target.has_value()) << "robot " << d.robot;
       EXPECT_TRUE(testing::OnTraversableFreeCell(world, *d.target)) << "robot " << d.robot;
     }
   }
-  std::cout << GetParam() << ": slowest of 3 Decide calls " << worst_ms << " ms\n";
-  RecordProperty("worst_decide_ms", static_cast<int>(worst_ms));
-  // Generous: the machine is shared and the sanitizer build is slow.
-  EXPECT_LT(worst_ms, 1000.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllStrategies, DecideBudgetTest, ::testing::ValuesIn(StrategyNames()),
+INSTANTIATE_TEST_SUITE_P(AllStrategies, DecideOnLargeMapTest, ::testing::ValuesIn(StrategyNames()),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

@@ -1,1 +1,5 @@
-# Integration tests (they cross layers or start processes).
+# Integration tests: they cross layers or start processes.
+vorex_add_integration_test(episode_test episode_test.cc vorex_sim vorex_server)
+vorex_add_integration_test(cli_test cli_test.cc nlohmann_json::nlohmann_json)
+add_dependencies(cli_test vorex)
+target_compile_definitions(cli_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>")

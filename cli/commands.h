@@ -1,0 +1,62 @@
+#pragma once
+// The subcommands of `vorex`, each an options struct, a function that declares its flags, and
+// a function that runs it (returning the process exit code).
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace vorex {
+
+// A bad flag value or input file discovered after parsing: exit code 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct EpisodeFlags {
+  int robots = 2;
+  std::optional<int> max_steps;
+  double max_time_s = 3600.0;
+  double target_coverage = 0.9;
+  std::string schedule = "sync";
+  double noise_m = 0.0;
+};
+void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags);
+
+struct SimOptions {
+  std::string world = "hall";
+  std::string strategy = "cost";
+  uint64_t seed = 7;
+  int episodes = 1;
+  bool json = false;
+  bool verbose = false;
+  std::string png;
+  EpisodeFlags episode;
+};
+void AddSimOptions(CLI::App& app, SimOptions& options);
+int RunSim(const SimOptions& options);
+
+struct EvalOptions {
+  std::string worlds = "corridor,hall,office";
+  std::string strategies = "nearest,cost,utility,rrt,voronoi";
+  int seeds = 50;
+  uint64_t first_seed = 1;
+  int jobs = 2;
+  bool json = false;
+  EpisodeFlags episode;
+};
+void AddEvalOptions(CLI::App& app, EvalOptions& options);
+int RunEval(const EvalOptions& options);
+
+// Shared by the commands: the episode config of "flags" with "seed"; the world of a --world
+// value, or UsageError naming the flag; a check that a strategy name is known.
+struct EpisodeConfig;
+struct World;
+EpisodeConfig MakeEpisodeConfig(const EpisodeFlags& flags, uint64_t seed);
+World LoadWorldOrUsageError(const std::string& spec);
+void CheckStrategy(const std::string& name, const char* flag);
+
+}  // namespace vorex

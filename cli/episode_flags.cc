@@ -1,0 +1,31 @@
+#include <string>
+
+#include "cli/commands.h"
+
+namespace vorex {
+
+void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags) {
+  app.add_option("--robots", flags.robots, "Number of robots")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--max-steps", flags.max_steps,
+                 "Step cap: decision rounds per episode (none by default; 20 is the paper's)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-time", flags.max_time_s, "Simulated-time cap per episode [s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--target-coverage", flags.target_coverage,
+                 "Coverage at which an episode succeeds and ends, in (0, 1]")
+      ->check(CLI::Range(0.01, 1.0))
+      ->capture_default_str();
+  app.add_option("--schedule", flags.schedule,
+                 "sync: a step is a round in which every robot gets a goal; async: a robot gets "
+                 "its next goal as soon as it finishes")
+      ->check(CLI::IsMember({"sync", "async"}))
+      ->capture_default_str();
+  app.add_option("--lidar-noise", flags.noise_m, "LiDAR range noise, Gaussian stddev [m]")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+}
+
+}  // namespace vorex

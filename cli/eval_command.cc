@@ -1,0 +1,172 @@
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "cli/commands.h"
+#include "cli/episodes.h"
+#include "policy/strategy.h"
+
+namespace vorex {
+namespace {
+
+std::vector<std::string> SplitList(const std::string& list) {
+  std::vector<std::string> items;
+  std::stringstream in(list);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) items.push_back(item);
+  }
+  return items;
+}
+
+struct Stats {
+  double mean = 0.0;
+  double stddev = 0.0;
+};
+Stats StatsOf(const std::vector<double>& v) {
+  Stats s;
+  if (v.empty()) return s;
+  for (double x : v) s.mean += x;
+  s.mean /= v.size();
+  for (double x : v) s.stddev += (x - s.mean) * (x - s.mean);
+  s.stddev = v.size() > 1 ? std::sqrt(s.stddev / (v.size() - 1)) : 0.0;
+  return s;
+}
+
+void DrawProgress(int done, int total, double elapsed_s) {
+  constexpr int kWidth = 30;
+  const int filled = total > 0 ? done * kWidth / total : kWidth;
+  std::fprintf(stderr, "\r[%.*s%*s] %d/%d episodes  %.1f s  %.1f ep/s", filled,
+               "##############################", kWidth - filled, "", done, total, elapsed_s,
+               elapsed_s > 0 ? done / elapsed_s : 0.0);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+void AddEvalOptions(CLI::App& app, EvalOptions& o) {
+  app.add_option("--worlds", o.worlds, "Comma-separated worlds (names, random:SEED or YAML paths)")
+      ->capture_default_str();
+  std::string names;
+  for (const auto& n : StrategyNames()) names += (names.empty() ? "" : ",") + n;
+  app.add_option("--strategies", o.strategies, "Comma-separated strategies; known: " + names)
+      ->capture_default_str();
+  app.add_option("--seeds", o.seeds, "Episodes per world and strategy (seeds first-seed...)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--first-seed", o.first_seed, "Seed of the first episode")->capture_default_str();
+  app.add_option("--jobs", o.jobs, "Episodes run in parallel")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_flag("--json", o.json, "Print one JSON row per world and strategy instead of the table");
+  AddEpisodeFlags(app, o.episode);
+}
+
+int RunEval(const EvalOptions& o) {
+  const std::vector<std::string> world_specs = SplitList(o.worlds);
+  const std::vector<std::string> strategies = SplitList(o.strategies);
+  if (world_specs.empty()) throw UsageError("--worlds: no world given");
+  if (strategies.empty()) throw UsageError("--strategies: no strategy given");
+  for (const auto& s : strategies) CheckStrategy(s, "--strategies");
+  std::vector<World> worlds;
+  for (const auto& w : world_specs) worlds.push_back(LoadWorldOrUsageError(w));
+
+  struct Job {
+    size_t world;
+    size_t strategy;
+    uint64_t seed;
+  };
+  std::vector<Job> jobs;
+  for (size_t w = 0; w < worlds.size(); ++w) {
+    for (size_t s = 0; s < strategies.size(); ++s) {
+      for (int k = 0; k < o.seeds; ++k) jobs.push_back({w, s, o.first_seed + k});
+    }
+  }
+  std::vector<EpisodeResult> results(jobs.size());
+  std::atomic<size_t> next{0};
+  std::atomic<int> done{0};
+  std::mutex progress_mutex;
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  auto worker = [&] {
+    for (size_t i = next++; i < jobs.size(); i = next++) {
+      const Job& job = jobs[i];
+      const EpisodeConfig config = MakeEpisodeConfig(o.episode, job.seed);
+      results[i] = RunInProcess(worlds[job.world], strategies[job.strategy], config);
+      results[i].explored = {};  // keep memory flat over many episodes
+      results[i].tracks.clear();
+      const int d = ++done;
+      std::lock_guard lock(progress_mutex);
+      DrawProgress(d, static_cast<int>(jobs.size()), elapsed());
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < std::min<int>(o.jobs, static_cast<int>(jobs.size())); ++t) {
+    threads.emplace_back(worker);
+  }
+  for (auto& t : threads) t.join();
+
+  // Aggregate per (world, strategy) in input order.
+  if (!o.json) {
+    std::printf("%d robots, %d seeds from %llu, schedule %s, target coverage %.0f%%, step cap %s\n",
+                o.episode.robots, o.seeds, static_cast<unsigned long long>(o.first_seed),
+                o.episode.schedule.c_str(), 100.0 * o.episode.target_coverage,
+                o.episode.max_steps ? std::to_string(*o.episode.max_steps).c_str() : "none");
+    std::printf("%-12s %-9s %15s %17s %15s %8s %9s %9s\n", "world", "strategy", "steps", "time [s]",
+                "overlap [%]", "success", "coverage", "MAE90");
+  }
+  for (size_t w = 0; w < worlds.size(); ++w) {
+    for (size_t s = 0; s < strategies.size(); ++s) {
+      std::vector<double> steps, time, overlap, coverage;
+      int successes = 0;
+      for (size_t i = 0; i < jobs.size(); ++i) {
+        if (jobs[i].world != w || jobs[i].strategy != s) continue;
+        steps.push_back(results[i].steps);
+        time.push_back(results[i].time_s);
+        overlap.push_back(100.0 * results[i].overlap);
+        coverage.push_back(results[i].coverage);
+        successes += results[i].success ? 1 : 0;
+      }
+      const Stats st = StatsOf(steps), ti = StatsOf(time), ov = StatsOf(overlap),
+                  co = StatsOf(coverage);
+      // The paper's table 2 "MAE": mean signed error of the final coverage against the target.
+      const double error = co.mean - o.episode.target_coverage;
+      const double success_rate = static_cast<double>(successes) / steps.size();
+      if (o.json) {
+        std::cout << nlohmann::json{{"world", worlds[w].name()},
+                                    {"strategy", strategies[s]},
+                                    {"robots", o.episode.robots},
+                                    {"episodes", static_cast<int>(steps.size())},
+                                    {"schedule", o.episode.schedule},
+                                    {"max_steps", o.episode.max_steps ? *o.episode.max_steps : 0},
+                                    {"steps_mean", st.mean},
+                                    {"steps_std", st.stddev},
+                                    {"time_s_mean", ti.mean},
+                                    {"time_s_std", ti.stddev},
+                                    {"overlap_mean", ov.mean / 100.0},
+                                    {"overlap_std", ov.stddev / 100.0},
+                                    {"success_rate", success_rate},
+                                    {"coverage_mean", co.mean},
+                                    {"coverage_error", error}}
+                         .dump()
+                  << std::endl;
+      } else {
+        std::printf(
+            "%-12s %-9s %7.2f ± %5.2f %8.1f ± %6.1f %7.1f ± %5.1f %7.0f%% %8.1f%% %+8.1f%%\n",
+            worlds[w].name().c_str(), strategies[s].c_str(), st.mean, st.stddev, ti.mean, ti.stddev,
+            ov.mean, ov.stddev, 100.0 * success_rate, 100.0 * co.mean, 100.0 * error);
+      }
+    }
+  }
+  return 0;
+}
+
+}  // namespace vorex

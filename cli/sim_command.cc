@@ -1,0 +1,92 @@
+#include <cstdio>
+#include <iostream>
+#include <stdexcept>
+
+#include "cli/commands.h"
+#include "cli/episodes.h"
+#include "policy/strategy.h"
+#include "web_export/map_image.h"
+
+namespace vorex {
+
+EpisodeConfig MakeEpisodeConfig(const EpisodeFlags& flags, uint64_t seed) {
+  EpisodeConfig config;
+  config.robots = flags.robots;
+  config.seed = seed;
+  config.max_steps = flags.max_steps;
+  config.max_time_s = flags.max_time_s;
+  config.target_coverage = flags.target_coverage;
+  config.schedule = flags.schedule == "async" ? Schedule::kAsync : Schedule::kSync;
+  config.spec.lidar.range_noise_stddev = flags.noise_m;
+  return config;
+}
+
+World LoadWorldOrUsageError(const std::string& spec) {
+  try {
+    return MakeWorld(spec);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--world: ") + e.what());
+  } catch (const std::runtime_error& e) {  // a map file that does not load
+    throw UsageError(std::string("--world: ") + e.what());
+  }
+}
+
+void CheckStrategy(const std::string& name, const char* flag) {
+  try {
+    MakeStrategy(name);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string(flag) + ": " + e.what());
+  }
+}
+
+void AddSimOptions(CLI::App& app, SimOptions& o) {
+  app.add_option("--world", o.world, "corridor, hall, office, random:SEED, or a ROS map YAML file")
+      ->capture_default_str();
+  app.add_option("--strategy", o.strategy, "Exploration strategy (see `vorex eval --help`)")
+      ->capture_default_str();
+  app.add_option("--seed", o.seed, "Seed of the first episode; episode k uses seed + k")
+      ->capture_default_str();
+  app.add_option("--episodes", o.episodes, "Episodes to run")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_flag("--json", o.json, "Print one JSON object per episode, one per line");
+  app.add_flag("-v,--verbose", o.verbose, "Print every robot's goals and their outcomes to stderr");
+  app.add_option("--png", o.png,
+                 "Draw the last episode's explored map, trajectories and goals to this PNG");
+  AddEpisodeFlags(app, o.episode);
+}
+
+int RunSim(const SimOptions& o) {
+  CheckStrategy(o.strategy, "--strategy");
+  const World world = LoadWorldOrUsageError(o.world);
+  for (int k = 0; k < o.episodes; ++k) {
+    const EpisodeConfig config = MakeEpisodeConfig(o.episode, o.seed + k);
+    const EpisodeResult r = RunInProcess(world, o.strategy, config);
+    if (o.json) {
+      std::cout << EpisodeJson(r, o.strategy, config).dump() << std::endl;
+    } else {
+      std::printf(
+          "%s | %s | %d robots | seed %llu | %s\n"
+          "  steps %d  time %.1f s (simulated)  coverage %.1f%%  overlap %.1f%%  path %.1f m\n"
+          "  ended: %s  wall %.3f s  (%.0fx real time)\n",
+          r.world.c_str(), o.strategy.c_str(), r.robots, static_cast<unsigned long long>(r.seed),
+          r.success ? "SUCCESS" : "not reached", r.steps, r.time_s, 100.0 * r.coverage,
+          100.0 * r.overlap, r.path_m, std::string(ToString(r.end)).c_str(), r.wall_s,
+          r.wall_s > 0 ? r.time_s / r.wall_s : 0.0);
+    }
+    if (o.verbose) {
+      for (const RobotTrack& t : r.tracks) {
+        for (size_t g = 0; g < t.goals.size(); ++g) {
+          std::fprintf(stderr, "%s goal %zu (%.2f, %.2f): %s\n", t.name.c_str(), g + 1,
+                       t.goals[g].x, t.goals[g].y,
+                       g < t.outcomes.size() ? std::string(ToString(t.outcomes[g])).c_str()
+                                             : "(in progress)");
+        }
+      }
+    }
+    if (!o.png.empty() && k + 1 == o.episodes) WriteEpisodePng(world, r, o.png);
+  }
+  return 0;
+}
+
+}  // namespace vorex

@@ -1,0 +1,50 @@
+#pragma once
+// The decision service as a robot sees it: register, report what you see, ask for goals, say
+// how they ended. One interface, several implementations: the in-process coordinator
+// (server/coordinator.h), and the TCP and DDS connections to vorexd. Every caller is tested
+// against the same contract.
+
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/goal_status.h"
+#include "core/laser_scan.h"
+#include "core/pose.h"
+#include "core/robot_spec.h"
+#include "policy/strategy.h"
+
+namespace vorex {
+
+struct RobotHello {
+  std::string name;  // unique in the fleet, e.g. "robot0"; also its ROS namespace
+  RobotSpec spec;
+  Pose2 start_pose;  // in the shared "map" frame (start poses are known)
+};
+
+struct GoalReply {
+  RobotId robot = 0;
+  int step = 0;  // the decision round this goal belongs to (the robot's n-th goal is step n)
+  // The target [m] in the "map" frame; nullopt when the server has nothing left for it.
+  std::optional<Point2> target;
+};
+
+class DecisionService {
+ public:
+  virtual ~DecisionService() = default;
+
+  // Admits a robot; returns its id (ids are assigned 0, 1, 2... in order of arrival).
+  virtual RobotId Register(const RobotHello& hello) = 0;
+  // A scan taken at "stamp_s" [s] with the LiDAR at "pose" (map frame).
+  virtual void Observe(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) = 0;
+  // One decision for each of "robots" (each then has that goal), made together so that they
+  // are coordinated. Order of the replies follows "robots".
+  virtual std::vector<GoalReply> RequestGoals(std::span<const RobotId> robots, double stamp_s) = 0;
+  // How the robot's current goal ended.
+  virtual void ReportOutcome(RobotId robot, GoalStatus status, double stamp_s) = 0;
+  // The robot leaves the fleet; the others' decisions no longer consider it.
+  virtual void Leave(RobotId robot) = 0;
+};
+
+}  // namespace vorex

@@ -1,0 +1,82 @@
+#pragma once
+// The coordinator: the decision server without any network. It merges the robots' scans into
+// one map, keeps each robot's state, and asks a Strategy for goals. The daemon, the in-process
+// simulator and the trainer all call it through DecisionService. It never sees ground truth.
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "client/decision_service.h"
+#include "core/costmap.h"
+#include "core/log_odds_map.h"
+#include "policy/strategy.h"
+
+namespace vorex {
+
+struct CoordinatorConfig {
+  GridGeometry map_geometry;  // the extent and resolution of the merged map
+  std::string strategy = "cost";
+  uint64_t seed = 0;  // handed to the strategy's Reset
+  LogOddsParams log_odds;
+  // Inflation for the decision costmap; robot_radius is raised to the largest robot's radius
+  // plus "safety_margin", the margin the robots' own planners keep (RobotStackParams).
+  InflationParams inflation;
+  double safety_margin = 0.08;  // [m]
+};
+
+// One answered goal request: what a run's log and database keep.
+struct DecisionRecord {
+  RobotId robot = 0;
+  int step = 0;
+  double stamp_s = 0.0;  // [s]
+  Pose2 pose;            // the robot's pose when it was decided
+  std::optional<Point2> target;
+  GoalStatus outcome = GoalStatus::kActive;  // filled in by ReportOutcome
+};
+
+class Coordinator final : public DecisionService {
+ public:
+  // Throws std::invalid_argument for an unknown strategy name.
+  explicit Coordinator(CoordinatorConfig config);
+
+  RobotId Register(const RobotHello& hello) override;
+  void Observe(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) override;
+  std::vector<GoalReply> RequestGoals(std::span<const RobotId> robots, double stamp_s) override;
+  void ReportOutcome(RobotId robot, GoalStatus status, double stamp_s) override;
+  void Leave(RobotId robot) override;
+
+  const LogOddsMap& merged_map() const { return merged_; }
+  const std::vector<DecisionRecord>& decisions() const { return decisions_; }
+  // The highest step any robot has reached (the episode's step count T).
+  int step() const { return step_; }
+  std::string_view strategy_name() const { return strategy_->Name(); }
+
+ private:
+  struct Robot {
+    std::string name;
+    RobotSpec spec;
+    Pose2 pose;
+    LaserScan last_scan;
+    bool has_scan = false;
+    std::optional<Point2> goal;
+    std::vector<Point2> past_goals;
+    int goals_issued = 0;
+    int open_decision = -1;  // index into decisions_ of the goal in progress
+    bool active = true;
+  };
+  Robot& Get(RobotId id);
+
+  CoordinatorConfig config_;
+  std::unique_ptr<Strategy> strategy_;
+  LogOddsMap merged_;
+  std::map<RobotId, Robot> robots_;
+  std::vector<DecisionRecord> decisions_;
+  std::vector<Point2> failed_targets_;
+  RobotId next_id_ = 0;
+  int step_ = 0;
+  double first_stamp_s_ = -1.0;
+};
+
+}  // namespace vorex

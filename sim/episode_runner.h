@@ -1,0 +1,76 @@
+#pragma once
+// The in-process episode runner: a simulated TurtleBot3 fleet in a ground-truth world, each
+// robot with its own robot-side stack, asking a DecisionService for goals. It owns simulated
+// time: the clock advances with the motion, never with the wall.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "client/decision_service.h"
+#include "core/robot_spec.h"
+#include "sim/world.h"
+
+namespace vorex {
+
+enum class Schedule {
+  kSync,   // a step is a decision round: every robot gets a goal; the round ends when all are done
+  kAsync,  // a robot asks for its next goal as soon as its current one ends (a live fleet)
+};
+
+enum class EpisodeEnd {
+  kCoverage,    // coverage reached the target: success
+  kStepCap,     // the step cap was reached
+  kTimeCap,     // the simulated-time cap was reached
+  kNoFrontier,  // the service had no goal left for any robot before the target was reached
+};
+std::string_view ToString(EpisodeEnd end);
+std::string_view ToString(Schedule schedule);
+
+struct EpisodeConfig {
+  int robots = 2;
+  uint64_t seed = 1;             // start poses, sensor noise
+  double target_coverage = 0.9;  // [0, 1]
+  std::optional<int> max_steps;  // none by default; 20 is the paper's protocol
+  double max_time_s = 3600.0;    // [s] simulated
+  Schedule schedule = Schedule::kSync;
+  double control_period_s = 0.1;  // [s] simulated, controller and physics tick
+  double scan_period_s = 0.2;     // [s], the LiDAR rate (TurtleBot3 LDS: 5 Hz)
+  // A scan is integrated (and sent) only after the robot moved or turned this much since the
+  // last one, or after scan_max_interval_s: Cartographer's motion filter.
+  double scan_min_travel_m = 0.2;    // [m]
+  double scan_min_turn_rad = 0.2;    // [rad]
+  double scan_max_interval_s = 5.0;  // [s]
+  RobotSpec spec;
+};
+
+struct RobotTrack {
+  std::string name;
+  std::vector<Pose2> poses;          // sampled every 0.5 s simulated
+  std::vector<Point2> goals;         // in the order given
+  std::vector<GoalStatus> outcomes;  // one per goal
+  double path_m = 0.0;               // [m] travelled
+};
+
+struct EpisodeResult {
+  std::string world;
+  int robots = 0;
+  uint64_t seed = 0;
+  int steps = 0;          // decision rounds (the paper's T)
+  double time_s = 0.0;    // [s] simulated exploration time (the paper's tau)
+  double coverage = 0.0;  // [0, 1] of the explorable free area
+  double overlap = 0.0;   // [0, 1] of the explored area seen by more than one robot
+  double path_m = 0.0;    // [m] summed over robots
+  bool success = false;   // coverage reached the target
+  EpisodeEnd end = EpisodeEnd::kTimeCap;
+  double wall_s = 0.0;  // [s] wall-clock time of the run
+  int64_t scans = 0;    // scans integrated, all robots
+  std::vector<RobotTrack> tracks;
+  OccupancyGrid explored;  // the union of the robots' maps at the end
+};
+
+// Runs one episode of "world" against "service" (which must be fresh: no robots yet).
+EpisodeResult RunEpisode(const World& world, const EpisodeConfig& config, DecisionService& service);
+
+}  // namespace vorex

@@ -1,0 +1,82 @@
+// The `vorex` command as a user runs it: flags, exit codes, JSON output.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace {
+
+struct Output {
+  int exit_code = -1;
+  std::string out;  // stdout
+};
+
+// Runs `vorex ARGS` with stderr discarded.
+Output RunVorex(const std::string& args) {
+  const std::string cmd = std::string(VOREX_CLI) + " " + args + " 2>/dev/null";
+  Output result;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return result;
+  std::array<char, 4096> buffer;
+  size_t n;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    result.out.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+TEST(CliTest, HelpExitsZeroOnEveryCommand) {
+  for (const char* cmd : {"--help", "sim --help", "eval --help"}) {
+    const Output o = RunVorex(cmd);
+    EXPECT_EQ(o.exit_code, 0) << cmd;
+    EXPECT_NE(o.out.find("--"), std::string::npos) << cmd;
+  }
+}
+
+TEST(CliTest, BadFlagValuesExitTwo) {
+  for (const char* args :
+       {"sim --robots 0", "sim --robots abc", "sim --world nowhere", "sim --strategy magic",
+        "sim --schedule sometimes", "sim --world /nonexistent/map.yaml",
+        "eval --strategies nearest,bogus", "frobnicate"}) {
+    EXPECT_EQ(RunVorex(args).exit_code, 2) << args;
+  }
+}
+
+TEST(CliTest, SimJsonPrintsOneObjectPerEpisodeWithTheDocumentedFields) {
+  const Output o = RunVorex("sim --world office --strategy nearest --seed 7 --episodes 2 --json");
+  ASSERT_EQ(o.exit_code, 0);
+  std::istringstream lines(o.out);
+  std::string line;
+  int count = 0;
+  while (std::getline(lines, line)) {
+    const auto j = nlohmann::json::parse(line);
+    for (const char* key : {"world", "strategy", "robots", "seed", "steps", "time_s", "coverage",
+                            "overlap", "path_m", "success", "wall_s"}) {
+      EXPECT_TRUE(j.contains(key)) << key;
+    }
+    EXPECT_EQ(j["world"], "office");
+    EXPECT_EQ(j["strategy"], "nearest");
+    EXPECT_EQ(j["seed"], 7 + count);
+    ++count;
+  }
+  EXPECT_EQ(count, 2);
+}
+
+TEST(CliTest, SameSeedGivesTheSameJsonButWallTime) {
+  auto run = [] {
+    auto j =
+        nlohmann::json::parse(RunVorex("sim --world office --strategy cost --seed 3 --json").out);
+    j.erase("wall_s");
+    return j;
+  };
+  EXPECT_EQ(run(), run());
+}
+
+}  // namespace

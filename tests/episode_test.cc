@@ -1,0 +1,133 @@
+// Full in-process episodes: simulated fleet + robot stacks + coordinator + strategies.
+
+#include <gtest/gtest.h>
+
+#include "server/coordinator.h"
+#include "sim/episode_runner.h"
+#include "sim/world.h"
+
+namespace vorex {
+namespace {
+
+EpisodeResult RunOnce(const World& world, const std::string& strategy, EpisodeConfig config) {
+  CoordinatorConfig cc;
+  cc.map_geometry = world.geometry();
+  cc.strategy = strategy;
+  cc.seed = config.seed;
+  Coordinator coordinator(cc);
+  return RunEpisode(world, config, coordinator);
+}
+
+void ExpectPhysicallyPossible(const EpisodeResult& r, const EpisodeConfig& config) {
+  ASSERT_EQ(r.tracks.size(), static_cast<size_t>(config.robots));
+  for (const RobotTrack& t : r.tracks) {
+    // No robot covers more ground than its top speed allows in the simulated time.
+    EXPECT_LE(t.path_m, config.spec.max_linear_speed * r.time_s + 1e-6) << t.name;
+  }
+  EXPECT_GT(r.time_s, 0.0);
+  EXPECT_GE(r.coverage, 0.0);
+  EXPECT_LE(r.coverage, 1.0);
+  EXPECT_GE(r.overlap, 0.0);
+  EXPECT_LE(r.overlap, 1.0);
+}
+
+TEST(EpisodeTest, NearestExploresTheOfficeToNinetyPercent) {
+  const World world = MakeWorld("office");
+  EpisodeConfig config;
+  config.seed = 3;
+  const EpisodeResult r = RunOnce(world, "nearest", config);
+  EXPECT_TRUE(r.success) << "coverage " << r.coverage << " end " << ToString(r.end);
+  EXPECT_GE(r.coverage, 0.9);
+  EXPECT_EQ(r.end, EpisodeEnd::kCoverage);
+  EXPECT_GT(r.steps, 0);
+  ExpectPhysicallyPossible(r, config);
+}
+
+TEST(EpisodeTest, SameSeedGivesTheSameEpisode) {
+  const World world = MakeWorld("office");
+  EpisodeConfig config;
+  config.seed = 11;
+  config.spec.lidar.range_noise_stddev = 0.01;
+  const EpisodeResult a = RunOnce(world, "cost", config);
+  const EpisodeResult b = RunOnce(world, "cost", config);
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.time_s, b.time_s);
+  EXPECT_EQ(a.coverage, b.coverage);
+  EXPECT_EQ(a.overlap, b.overlap);
+  EXPECT_EQ(a.path_m, b.path_m);
+  EXPECT_EQ(a.scans, b.scans);
+  ASSERT_EQ(a.tracks.size(), b.tracks.size());
+  for (size_t i = 0; i < a.tracks.size(); ++i) {
+    EXPECT_EQ(a.tracks[i].goals.size(), b.tracks[i].goals.size());
+  }
+}
+
+TEST(EpisodeTest, DifferentSeedsStartDifferently) {
+  const World world = MakeWorld("office");
+  EpisodeConfig config;
+  config.max_steps = 2;
+  config.seed = 1;
+  const EpisodeResult a = RunOnce(world, "nearest", config);
+  config.seed = 2;
+  const EpisodeResult b = RunOnce(world, "nearest", config);
+  EXPECT_NE(a.tracks[0].poses.front(), b.tracks[0].poses.front());
+}
+
+TEST(EpisodeTest, StepCapEndsTheEpisode) {
+  const World world = MakeWorld("hall");
+  EpisodeConfig config;
+  config.seed = 5;
+  config.max_steps = 3;
+  const EpisodeResult r = RunOnce(world, "nearest", config);
+  EXPECT_EQ(r.steps, 3);
+  EXPECT_EQ(r.end, EpisodeEnd::kStepCap);
+  EXPECT_FALSE(r.success);
+  ExpectPhysicallyPossible(r, config);
+}
+
+TEST(EpisodeTest, TimeCapEndsAStuckEpisodeAndSaysSo) {
+  const World world = MakeWorld("hall");
+  EpisodeConfig config;
+  config.seed = 5;
+  config.max_time_s = 20.0;
+  const EpisodeResult r = RunOnce(world, "nearest", config);
+  EXPECT_EQ(r.end, EpisodeEnd::kTimeCap);
+  EXPECT_NEAR(r.time_s, 20.0, 0.11);
+}
+
+TEST(EpisodeTest, AsyncScheduleExploresTheOffice) {
+  const World world = MakeWorld("office");
+  EpisodeConfig config;
+  config.seed = 3;
+  config.schedule = Schedule::kAsync;
+  const EpisodeResult r = RunOnce(world, "nearest", config);
+  EXPECT_TRUE(r.success) << "coverage " << r.coverage << " end " << ToString(r.end);
+  ExpectPhysicallyPossible(r, config);
+}
+
+TEST(EpisodeTest, EightRobotsExploreTogether) {
+  const World world = MakeWorld("hall");
+  EpisodeConfig config;
+  config.seed = 2;
+  config.robots = 8;
+  const EpisodeResult r = RunOnce(world, "voronoi", config);
+  EXPECT_TRUE(r.success) << "coverage " << r.coverage << " end " << ToString(r.end);
+  ExpectPhysicallyPossible(r, config);
+}
+
+class EveryStrategyTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EveryStrategyTest, ExploresTheCorridorWorld) {
+  const World world = MakeWorld("corridor");
+  EpisodeConfig config;
+  config.seed = 4;
+  const EpisodeResult r = RunOnce(world, GetParam(), config);
+  EXPECT_TRUE(r.success) << GetParam() << ": coverage " << r.coverage << " end " << ToString(r.end);
+  ExpectPhysicallyPossible(r, config);
+}
+
+INSTANTIATE_TEST_SUITE_P(Classical, EveryStrategyTest,
+                         ::testing::Values("nearest", "cost", "utility", "rrt", "voronoi"));
+
+}  // namespace
+}  // namespace vorex
