@@ -1,0 +1,14 @@
+# storage/: the SQLite database of runs, episodes, robots, decisions, step metrics, map
+# snapshots and checkpoints. Depends on core/ only; no sockets, no torch.
+find_package(SQLite3 REQUIRED)
+
+add_library(vorex_storage
+  sha256.cc
+  sqlite.cc
+)
+target_include_directories(vorex_storage PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_storage
+  PUBLIC vorex_core
+  PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json)
+
+vorex_add_test(storage_test storage_test.cc vorex_storage)
