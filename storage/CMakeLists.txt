@@ -3,6 +3,8 @@
 find_package(SQLite3 REQUIRED)
 
 add_library(vorex_storage
+  run_store.cc
+  schema.cc
   sha256.cc
   sqlite.cc
 )

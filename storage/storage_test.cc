@@ -17,6 +17,8 @@
 #include <thread>
 #include <vector>
 
+#include "storage/run_store.h"
+#include "storage/schema.h"
 #include "storage/sha256.h"
 #include "storage/sqlite.h"
 
@@ -42,6 +44,52 @@ class StorageTest : public ::testing::Test {
 
   fs::path dir_;
 };
+
+std::string ReadBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+void WriteBytes(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+// A wall clock that starts at 2025-01-01T00:00:00Z and advances one second per reading.
+RunStoreOptions SteppingClock() {
+  auto t = std::make_shared<std::chrono::system_clock::time_point>(
+      std::chrono::sys_days{std::chrono::year{2025} / 1 / 1});
+  RunStoreOptions options;
+  options.clock = [t] {
+    const auto now = *t;
+    *t += std::chrono::seconds(1);
+    return now;
+  };
+  return options;
+}
+
+// A run with one running episode and robots 0 and 1.
+struct Fixture {
+  RunId run;
+  EpisodeId episode;
+};
+Fixture MakeRunningEpisode(RunStore& store, uint64_t seed = 7) {
+  const RunId run = store.CreateRun({.strategy = "cost", .world = "office", .config_json = "{}"});
+  const EpisodeId episode = store.BeginEpisode(run, 0, seed);
+  store.AddRobot(episode, 0, "robot0", RobotSpec{});
+  store.AddRobot(episode, 1, "robot1", RobotSpec{});
+  return {run, episode};
+}
+
+NewDecision DecisionAt(EpisodeId episode, int robot, int step) {
+  return {.episode = episode,
+          .robot_index = robot,
+          .step = step,
+          .stamp_s = 0.5 * step,
+          .pose = {1.0 + step, -2.0 + 0.25 * robot, 0.1 * step - 3.0},
+          .target = Point2{3.0 + step, 4.0 - step},
+          .cell = {{0, 0}, {5, 0}, {5, 5}, {0.125, 5}}};
+}
 
 // --- SHA-256 -------------------------------------------------------------------------------
 
@@ -143,6 +191,588 @@ TEST_F(StorageTest, TransactionRollsBackOnScopeExitAndNestsAsSavepoints) {
   }
   EXPECT_FALSE(db.InTransaction());
   EXPECT_EQ(db.QueryInt("SELECT group_concat(x) = '1,3' FROM t"), 1);
+}
+
+// --- Opening, schema, migrations ------------------------------------------------------------
+
+TEST_F(StorageTest, CreatesTheLatestSchemaInWalMode) {
+  RunStore store(Path("v.db"));
+  Database& db = store.database();
+  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), LatestSchemaVersion());
+  EXPECT_EQ(db.QueryInt("PRAGMA application_id"), kVorexApplicationId);
+  EXPECT_EQ(db.QueryText("PRAGMA journal_mode"), "wal");
+  EXPECT_EQ(db.QueryInt("PRAGMA foreign_keys"), 1);
+  EXPECT_EQ(db.QueryInt("PRAGMA synchronous"), 1);  // NORMAL
+  EXPECT_EQ(db.QueryInt("PRAGMA busy_timeout"), 5000);
+  for (const char* table : {"runs", "episodes", "robots", "decisions", "step_metrics",
+                            "map_snapshots", "checkpoints"}) {
+    Statement q =
+        db.Prepare("SELECT count(*) FROM sqlite_schema WHERE type = 'table' AND name = ?1");
+    q.BindText(1, table);
+    ASSERT_TRUE(q.Step());
+    EXPECT_EQ(q.ColumnInt(0), 1) << table;
+  }
+  EXPECT_EQ(db.QueryText("PRAGMA integrity_check"), "ok");
+}
+
+TEST_F(StorageTest, ReopeningIsIdempotentAndKeepsData) {
+  int64_t objects = 0;
+  RunId run;
+  {
+    RunStore store(Path("v.db"));
+    run = store.CreateRun({.strategy = "cost", .world = "hall"});
+    objects = store.database().QueryInt("SELECT count(*) FROM sqlite_schema");
+  }
+  for (int i = 0; i < 2; ++i) {
+    RunStore store(Path("v.db"));
+    EXPECT_EQ(store.database().QueryInt("PRAGMA user_version"), LatestSchemaVersion());
+    EXPECT_EQ(store.database().QueryInt("SELECT count(*) FROM sqlite_schema"), objects);
+    ASSERT_EQ(store.ListRuns().size(), 1u);
+    EXPECT_EQ(store.ListRuns()[0].id, run);
+  }
+}
+
+TEST_F(StorageTest, RefusesANewerSchemaVersionWithoutModifyingTheFile) {
+  const fs::path path = Path("new.db");
+  {
+    RunStore store(path);
+    store.CreateRun({.strategy = "cost", .world = "hall"});
+    store.database().Execute("PRAGMA user_version = " + std::to_string(LatestSchemaVersion() + 1));
+  }
+  const std::string before = ReadBytes(path);
+  try {
+    RunStore store(path);
+    FAIL() << "opened a database from the future";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path.string()));
+    EXPECT_THAT(e.what(), HasSubstr("newer"));
+  }
+  EXPECT_THROW(RunStore(path, {.read_only = true}), StorageError);
+  EXPECT_EQ(ReadBytes(path), before);
+}
+
+TEST_F(StorageTest, RefusesAFileThatIsNotADatabaseWithoutModifyingIt) {
+  const fs::path path = Path("notes.txt");
+  std::string garbage = "these are my notes, not a database\n";
+  for (int i = 0; i < 200; ++i) garbage += static_cast<char>(i * 37);
+  WriteBytes(path, garbage);
+  try {
+    RunStore store(path);
+    FAIL() << "opened a text file";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path.string()));
+    EXPECT_THAT(e.what(), HasSubstr("not a SQLite database"));
+  }
+  EXPECT_EQ(ReadBytes(path), garbage);
+  EXPECT_FALSE(fs::exists(path.string() + "-wal"));
+  EXPECT_FALSE(fs::exists(path.string() + "-journal"));
+}
+
+TEST_F(StorageTest, RefusesACorruptFileWithASqliteHeaderWithoutModifyingIt) {
+  const fs::path path = Path("corrupt.db");
+  std::string bytes("SQLite format 3\0", 16);
+  std::mt19937 random(3);
+  for (int i = 0; i < 8192; ++i) bytes += static_cast<char>(random());
+  WriteBytes(path, bytes);
+  try {
+    RunStore store(path);
+    FAIL() << "opened a corrupt file";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path.string()));
+  }
+  EXPECT_EQ(ReadBytes(path), bytes);
+}
+
+TEST_F(StorageTest, RefusesAnotherApplicationsSqliteDatabase) {
+  const fs::path path = Path("other.db");
+  {
+    Database db(path);
+    db.Execute("CREATE TABLE contacts (name TEXT); INSERT INTO contacts VALUES ('ada')");
+  }
+  const std::string before = ReadBytes(path);
+  try {
+    RunStore store(path);
+    FAIL() << "took over another application's database";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("not a vorex one"));
+  }
+  EXPECT_EQ(ReadBytes(path), before);
+}
+
+TEST_F(StorageTest, RefusesADirectory) { EXPECT_THROW(RunStore store(dir_), StorageError); }
+
+TEST_F(StorageTest, EachMigrationIsOneTransaction) {
+  const fs::path path = Path("m.db");
+  const std::vector<Migration> broken = {
+      {1, "CREATE TABLE a (x INTEGER);"},
+      {2, "CREATE TABLE b (x INTEGER);"},
+      {3, "CREATE TABLE c (x INTEGER); INSERT INTO nowhere VALUES (1);"},
+  };
+  {
+    Database db(path);
+    try {
+      EnsureSchema(db, broken);
+      FAIL() << "a broken migration succeeded";
+    } catch (const StorageError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("schema version 3"));
+    }
+    EXPECT_EQ(db.QueryInt("PRAGMA user_version"), 2);
+    EXPECT_EQ(db.QueryInt("SELECT count(*) FROM sqlite_schema WHERE name = 'c'"), 0);
+  }
+  std::vector<Migration> fixed = broken;
+  fixed[2].sql = "CREATE TABLE c (x INTEGER);";
+  Database db(path);
+  EnsureSchema(db, fixed);
+  EnsureSchema(db, fixed);
+  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), 3);
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM sqlite_schema WHERE name IN ('a', 'b', 'c')"), 3);
+}
+
+TEST_F(StorageTest, ConnectionsOpeningANewFileAtOnceMigrateItOnce) {
+  const fs::path path = Path("race.db");
+  std::vector<std::thread> threads;
+  std::atomic<int> failures = 0;
+  for (int i = 0; i < 4; ++i) {
+    threads.emplace_back([&] {
+      try {
+        RunStore store(path);
+        store.CreateRun({.strategy = "cost", .world = "hall"});
+      } catch (const StorageError&) {
+        ++failures;
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(failures, 0);
+  RunStore store(path);
+  EXPECT_EQ(store.ListRuns().size(), 4u);
+}
+
+TEST_F(StorageTest, ReadOnlyNeverCreatesOrWrites) {
+  const fs::path path = Path("ro.db");
+  EXPECT_THROW(RunStore(path, {.read_only = true}), StorageError);
+  EXPECT_FALSE(fs::exists(path));
+  { RunStore(path).CreateRun({.strategy = "cost", .world = "hall"}); }
+  RunStore reader(path, {.read_only = true});
+  EXPECT_EQ(reader.ListRuns().size(), 1u);
+  EXPECT_THROW(reader.CreateRun({.strategy = "cost", .world = "hall"}), StorageError);
+}
+
+// --- The typed API -------------------------------------------------------------------------
+
+TEST_F(StorageTest, RunRoundTrip) {
+  RunStore store(Path("v.db"), SteppingClock());
+  const RunId run = store.CreateRun({.strategy = "vrmatd3",
+                                     .world = "maps/office.yaml",
+                                     .config_json = R"({"robots":2,"seed":1})",
+                                     .host = "lab-pc"});
+  const auto details = store.GetRun(run);
+  ASSERT_TRUE(details);
+  EXPECT_EQ(details->run.started_at, "2025-01-01T00:00:00.000Z");
+  EXPECT_EQ(details->run.ended_at, std::nullopt);
+  EXPECT_EQ(details->run.strategy, "vrmatd3");
+  EXPECT_EQ(details->run.world, "maps/office.yaml");
+  EXPECT_EQ(details->run.config_json, R"({"robots":2,"seed":1})");
+  EXPECT_EQ(details->run.host, "lab-pc");
+  EXPECT_EQ(details->run.status, RunStatus::kRunning);
+  EXPECT_TRUE(details->episodes.empty());
+
+  store.FinishRun(run);
+  const StoredRun finished = store.GetRun(run)->run;
+  EXPECT_EQ(finished.status, RunStatus::kFinished);
+  EXPECT_EQ(finished.ended_at, "2025-01-01T00:00:01.000Z");
+  EXPECT_THROW(store.FinishRun(run), StorageError);
+  EXPECT_EQ(store.GetRun(RunId{run.value + 100}), std::nullopt);
+  EXPECT_FALSE(store.ListRuns()[0].host.empty());
+}
+
+TEST_F(StorageTest, CreateRunFillsInTheHostAndRejectsInvalidJson) {
+  RunStore store(Path("v.db"));
+  const RunId run = store.CreateRun({.strategy = "cost", .world = "hall"});
+  EXPECT_FALSE(store.GetRun(run)->run.host.empty());
+  EXPECT_THROW(store.CreateRun({.strategy = "cost", .world = "hall", .config_json = "{oops"}),
+               StorageError);
+  EXPECT_EQ(store.ListRuns().size(), 1u);
+}
+
+TEST_F(StorageTest, EpisodeRoundTrip) {
+  RunStore store(Path("v.db"));
+  const RunId run = store.CreateRun({.strategy = "cost", .world = "hall"});
+  const uint64_t big_seed = std::numeric_limits<uint64_t>::max() - 5;
+  const EpisodeId second = store.BeginEpisode(run, 1, big_seed);
+  const EpisodeId first = store.BeginEpisode(run, 0, 42);
+  EXPECT_THROW(store.BeginEpisode(run, 0, 1), StorageError) << "index is unique in a run";
+
+  store.EndEpisode(first, {.status = EpisodeStatus::kStepCap,
+                           .steps = 20,
+                           .time_s = 123.5,
+                           .coverage = 0.75,
+                           .overlap = 0.125,
+                           .path_m = 88.25,
+                           .true_coverage = 0.7});
+  EXPECT_THROW(store.EndEpisode(first, {}), StorageError) << "already ended";
+  EXPECT_THROW(store.EndEpisode(second, {.status = EpisodeStatus::kRunning}), StorageError);
+
+  const auto details = store.GetRun(run);
+  ASSERT_TRUE(details);
+  EXPECT_EQ(details->run.episode_count, 2);
+  ASSERT_EQ(details->episodes.size(), 2u);
+  const StoredEpisode& e0 = details->episodes[0];
+  EXPECT_EQ(e0.id, first);
+  EXPECT_EQ(e0.index, 0);
+  EXPECT_EQ(e0.seed, 42u);
+  EXPECT_EQ(e0.status, EpisodeStatus::kStepCap);
+  EXPECT_TRUE(e0.ended_at);
+  EXPECT_EQ(e0.steps, 20);
+  EXPECT_EQ(e0.time_s, 123.5);
+  EXPECT_EQ(e0.coverage, 0.75);
+  EXPECT_EQ(e0.overlap, 0.125);
+  EXPECT_EQ(e0.path_m, 88.25);
+  EXPECT_EQ(e0.true_coverage, 0.7);
+  const StoredEpisode& e1 = details->episodes[1];
+  EXPECT_EQ(e1.seed, big_seed);
+  EXPECT_EQ(e1.status, EpisodeStatus::kRunning);
+  EXPECT_EQ(e1.steps, std::nullopt);
+  EXPECT_EQ(e1.ended_at, std::nullopt);
+}
+
+TEST_F(StorageTest, ForeignKeysAreEnforced) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  EXPECT_THROW(store.BeginEpisode(RunId{f.run.value + 9}, 0, 1), StorageError);
+  EXPECT_THROW(store.AddRobot(EpisodeId{f.episode.value + 9}, 0, "r", {}), StorageError);
+  EXPECT_THROW(store.RecordStepMetrics(EpisodeId{f.episode.value + 9}, {}), StorageError);
+  EXPECT_THROW(store.SaveMapSnapshot(EpisodeId{f.episode.value + 9}, 0, OccupancyGrid()),
+               StorageError);
+  EXPECT_THROW(store.SaveCheckpoint({.name = "x", .algo = "y", .run = RunId{999}}, {}),
+               StorageError);
+
+  // A decision's robot must belong to the decision's episode, even through raw SQL.
+  const EpisodeId other = store.BeginEpisode(f.run, 1, 1);
+  const StoredRobotId robot_of_other = store.AddRobot(other, 0, "r", {});
+  Statement insert = store.database().Prepare(
+      "INSERT INTO decisions (episode_id, robot_id, step, stamp_s, pose_x, pose_y, pose_yaw, "
+      "decided_at) VALUES (?1, ?2, 0, 0, 0, 0, 0, 'now')");
+  insert.BindInt(1, f.episode.value).BindInt(2, robot_of_other.value);
+  try {
+    insert.Run();
+    FAIL() << "a decision for a robot of another episode was stored";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("FOREIGN KEY constraint failed"));
+  }
+  EXPECT_FALSE(store.database().Prepare("PRAGMA foreign_key_check").Step());
+}
+
+TEST_F(StorageTest, RobotRoundTrip) {
+  RunStore store(Path("v.db"));
+  const RunId run = store.CreateRun({.strategy = "cost", .world = "hall"});
+  const EpisodeId episode = store.BeginEpisode(run, 0, 1);
+  RobotSpec spec;
+  spec.radius = 0.2;
+  spec.max_linear_speed = 0.26;
+  spec.lidar.beams = 360;
+  spec.lidar.range_max = 3.5;
+  spec.lidar.range_noise_stddev = 0.01;
+  const StoredRobotId b = store.AddRobot(episode, 1, "tb3_1", spec);
+  const StoredRobotId a = store.AddRobot(episode, 0, "tb3_0", RobotSpec{});
+  EXPECT_THROW(store.AddRobot(episode, 1, "again", spec), StorageError);
+  const std::vector<StoredRobot> robots = store.ListRobots(episode);
+  ASSERT_EQ(robots.size(), 2u);
+  EXPECT_EQ(robots[0].id, a);
+  EXPECT_EQ(robots[0].name, "tb3_0");
+  EXPECT_EQ(robots[1].id, b);
+  EXPECT_EQ(robots[1].index, 1);
+  EXPECT_EQ(robots[1].episode, episode);
+  EXPECT_EQ(robots[1].spec.radius, 0.2);
+  EXPECT_EQ(robots[1].spec.max_linear_speed, 0.26);
+  EXPECT_EQ(robots[1].spec.max_angular_accel, RobotSpec{}.max_angular_accel);
+  EXPECT_EQ(robots[1].spec.lidar.beams, 360);
+  EXPECT_EQ(robots[1].spec.lidar.angle_min, RobotSpec{}.lidar.angle_min);
+  EXPECT_EQ(robots[1].spec.lidar.range_max, 3.5);
+  EXPECT_EQ(robots[1].spec.lidar.range_noise_stddev, 0.01);
+}
+
+TEST_F(StorageTest, DecisionRoundTrip) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  const NewDecision with_target = DecisionAt(f.episode, 1, 3);
+  NewDecision without_target = DecisionAt(f.episode, 0, 4);
+  without_target.target.reset();
+  without_target.cell.clear();
+  const DecisionId a = store.RecordDecision(with_target);
+  const DecisionId b = store.RecordDecision(without_target);
+  store.SetDecisionOutcome(a, GoalStatus::kReached, 9.75);
+
+  const std::vector<StoredDecision> decisions = store.ListDecisions(f.episode);
+  ASSERT_EQ(decisions.size(), 2u);
+  const StoredDecision& d = decisions[0];
+  EXPECT_EQ(d.id, a);
+  EXPECT_EQ(d.episode, f.episode);
+  EXPECT_EQ(d.robot_index, 1);
+  EXPECT_EQ(d.robot_name, "robot1");
+  EXPECT_EQ(d.step, 3);
+  EXPECT_EQ(d.stamp_s, with_target.stamp_s);
+  EXPECT_EQ(d.pose, with_target.pose);
+  EXPECT_EQ(d.target, with_target.target);
+  EXPECT_EQ(d.cell, with_target.cell);
+  EXPECT_EQ(d.outcome, GoalStatus::kReached);
+  EXPECT_EQ(d.outcome_stamp_s, 9.75);
+  EXPECT_FALSE(d.decided_at.empty());
+  EXPECT_EQ(decisions[1].id, b);
+  EXPECT_EQ(decisions[1].target, std::nullopt);
+  EXPECT_TRUE(decisions[1].cell.empty());
+  EXPECT_EQ(decisions[1].outcome, std::nullopt);
+
+  store.SetDecisionOutcome(a, GoalStatus::kTimedOut, 10.0);
+  EXPECT_EQ(store.ListDecisions(f.episode)[0].outcome, GoalStatus::kTimedOut);
+  EXPECT_THROW(store.SetDecisionOutcome(DecisionId{b.value + 1}, GoalStatus::kBlocked, 1.0),
+               StorageError);
+  EXPECT_THROW(store.SetDecisionOutcome(a, GoalStatus::kActive, 1.0), StorageError);
+}
+
+TEST_F(StorageTest, RecordDecisionRejectsBadDecisionsWithClearErrors) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  try {
+    store.RecordDecision(DecisionAt(f.episode, 5, 0));
+    FAIL();
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("robot 5 is not registered"));
+  }
+  NewDecision nan_pose = DecisionAt(f.episode, 0, 0);
+  nan_pose.pose.x = std::nan("");
+  EXPECT_THROW(store.RecordDecision(nan_pose), StorageError);
+  NewDecision infinite_target = DecisionAt(f.episode, 0, 0);
+  infinite_target.target->y = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(store.RecordDecision(infinite_target), StorageError);
+  EXPECT_THROW(store.RecordDecision(DecisionAt(EpisodeId{999}, 0, 0)), StorageError);
+
+  store.EndEpisode(f.episode, {.status = EpisodeStatus::kSuccess});
+  try {
+    store.RecordDecision(DecisionAt(f.episode, 0, 0));
+    FAIL();
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("is success"));
+  }
+  EXPECT_TRUE(store.ListDecisions(f.episode).empty());
+}
+
+TEST_F(StorageTest, StepMetricsRoundTripAndTheLastWriteOfAStepWins) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  store.RecordStepMetrics(
+      f.episode,
+      {.step = 2, .stamp_s = 8, .coverage = 0.3, .explored_m2 = 30, .true_coverage = 0.28});
+  store.RecordStepMetrics(f.episode, {.step = 1, .stamp_s = 4, .coverage = 0.1, .explored_m2 = 10});
+  store.RecordStepMetrics(
+      f.episode,
+      {.step = 2, .stamp_s = 9, .coverage = 0.35, .explored_m2 = 35, .true_coverage = 0.33});
+  const std::vector<StepMetrics> metrics = store.ListStepMetrics(f.episode);
+  ASSERT_EQ(metrics.size(), 2u);
+  EXPECT_EQ(metrics[0].step, 1);
+  EXPECT_EQ(metrics[0].true_coverage, std::nullopt);
+  EXPECT_EQ(metrics[1].step, 2);
+  EXPECT_EQ(metrics[1].stamp_s, 9);
+  EXPECT_EQ(metrics[1].coverage, 0.35);
+  EXPECT_EQ(metrics[1].explored_m2, 35);
+  EXPECT_EQ(metrics[1].true_coverage, 0.33);
+}
+
+OccupancyGrid RandomGrid(uint32_t seed, GridGeometry geometry) {
+  std::mt19937 random(seed);
+  std::uniform_int_distribution<int> value(-128, 127);
+  std::vector<int8_t> cells(static_cast<size_t>(geometry.cell_count()));
+  for (int8_t& c : cells) c = static_cast<int8_t>(value(random));
+  return OccupancyGrid(geometry, std::move(cells));
+}
+
+TEST_F(StorageTest, MapSnapshotsRoundTripBitForBit) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  const OccupancyGrid early = RandomGrid(1, GridGeometry(0.05, {-3.2, 1.7}, {37, 23}));
+  const OccupancyGrid late = RandomGrid(2, GridGeometry(0.1, {-0.05, -12.5}, {211, 97}));
+  const OccupancyGrid replaced = RandomGrid(3, GridGeometry(0.1, {-0.05, -12.5}, {211, 97}));
+  store.SaveMapSnapshot(f.episode, 3, early);
+  store.SaveMapSnapshot(f.episode, 10, replaced);
+  store.SaveMapSnapshot(f.episode, 10, late);
+
+  const auto at3 = store.LoadMapSnapshot(f.episode, 3);
+  ASSERT_TRUE(at3);
+  EXPECT_EQ(at3->step, 3);
+  EXPECT_EQ(at3->grid.geometry(), early.geometry());
+  EXPECT_EQ(at3->grid.data(), early.data());
+  const auto latest = store.LoadMapSnapshot(f.episode);
+  ASSERT_TRUE(latest);
+  EXPECT_EQ(latest->step, 10);
+  EXPECT_EQ(latest->grid.geometry(), late.geometry());
+  EXPECT_EQ(latest->grid.data(), late.data());
+  EXPECT_EQ(store.LoadMapSnapshot(f.episode, 4), std::nullopt);
+
+  const OccupancyGrid empty(GridGeometry(0.05, {0, 0}, {0, 0}));
+  store.SaveMapSnapshot(f.episode, 11, empty);
+  EXPECT_EQ(store.LoadMapSnapshot(f.episode)->grid.geometry(), empty.geometry());
+  EXPECT_TRUE(store.LoadMapSnapshot(f.episode)->grid.data().empty());
+}
+
+TEST_F(StorageTest, CheckpointsRoundTripBitForBit) {
+  RunStore store(Path("v.db"));
+  const RunId run = store.CreateRun({.strategy = "vrmatd3", .world = "office"});
+  std::mt19937 random(11);
+  std::vector<uint8_t> weights(3 * 1024 * 1024 + 17);
+  for (uint8_t& b : weights) b = static_cast<uint8_t>(random());
+  const std::vector<uint8_t> newer = {0, 0, 0, 1, 0, 255};
+
+  const CheckpointId first = store.SaveCheckpoint({.name = "office",
+                                                   .algo = "vrmatd3",
+                                                   .episode = 1000,
+                                                   .config_json = R"({"lr":2.5e-4})",
+                                                   .run = run},
+                                                  weights);
+  const CheckpointId second =
+      store.SaveCheckpoint({.name = "office", .algo = "vrmatd3", .episode = 2000}, newer);
+  const CheckpointId empty = store.SaveCheckpoint({.name = "empty", .algo = "none"}, {});
+
+  const auto loaded = store.LoadCheckpoint(first);
+  ASSERT_TRUE(loaded);
+  EXPECT_EQ(loaded->bytes, weights);
+  EXPECT_EQ(loaded->info.name, "office");
+  EXPECT_EQ(loaded->info.algo, "vrmatd3");
+  EXPECT_EQ(loaded->info.episode, 1000);
+  EXPECT_EQ(loaded->info.run, run);
+  EXPECT_EQ(loaded->info.config_json, R"({"lr":2.5e-4})");
+  EXPECT_EQ(loaded->info.size, static_cast<int64_t>(weights.size()));
+  EXPECT_EQ(loaded->info.sha256, Sha256Hex(weights));
+
+  const auto latest = store.LoadLatestCheckpoint("office");
+  ASSERT_TRUE(latest);
+  EXPECT_EQ(latest->info.id, second);
+  EXPECT_EQ(latest->bytes, newer);
+  EXPECT_EQ(latest->info.run, std::nullopt);
+  EXPECT_TRUE(store.LoadCheckpoint(empty)->bytes.empty());
+  EXPECT_EQ(store.LoadLatestCheckpoint("nope"), std::nullopt);
+  EXPECT_EQ(store.LoadCheckpoint(CheckpointId{999}), std::nullopt);
+
+  const std::vector<CheckpointInfo> list = store.ListCheckpoints();
+  ASSERT_EQ(list.size(), 3u);
+  EXPECT_EQ(list[0].id, first);
+  EXPECT_EQ(list[2].id, empty);
+  EXPECT_EQ(list[2].sha256, Sha256Hex({}));
+}
+
+TEST_F(StorageTest, ACorruptedCheckpointIsDetectedOnLoad) {
+  RunStore store(Path("v.db"));
+  const CheckpointId id =
+      store.SaveCheckpoint({.name = "c", .algo = "a"}, std::vector<uint8_t>(1000, 7));
+  // Same length, different bytes: passes the table's CHECK, fails the SHA-256.
+  store.database().Execute("UPDATE checkpoints SET blob = zeroblob(size)");
+  try {
+    store.LoadCheckpoint(id);
+    FAIL() << "corrupt bytes loaded";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("corrupt"));
+  }
+}
+
+TEST_F(StorageTest, MarkInterruptedClosesWhatAPreviousProcessLeftRunning) {
+  const fs::path path = Path("v.db");
+  Fixture open;
+  RunId done;
+  {
+    RunStore store(path, SteppingClock());
+    done = store.CreateRun({.strategy = "cost", .world = "hall"});
+    store.FinishRun(done);
+    open = MakeRunningEpisode(store);
+    store.RecordDecision(DecisionAt(open.episode, 0, 1));
+    store.RecordStepMetrics(open.episode, {.step = 1, .coverage = 0.2, .true_coverage = 0.19});
+    store.RecordStepMetrics(open.episode, {.step = 2, .coverage = 0.4, .true_coverage = 0.38});
+    store.RecordDecision(DecisionAt(open.episode, 1, 2));
+  }  // the process "dies" here
+  RunStore store(path);
+  const std::vector<StoredDecision> decisions = store.ListDecisions(open.episode);
+  ASSERT_EQ(decisions.size(), 2u);
+
+  const InterruptedCounts counts = store.MarkInterrupted();
+  EXPECT_EQ(counts.runs, 1);
+  EXPECT_EQ(counts.episodes, 1);
+  const auto details = store.GetRun(open.run);
+  EXPECT_EQ(details->run.status, RunStatus::kInterrupted);
+  const StoredEpisode& e = details->episodes.at(0);
+  EXPECT_EQ(e.status, EpisodeStatus::kInterrupted);
+  EXPECT_EQ(e.ended_at, decisions[1].decided_at) << "its last sign of life";
+  EXPECT_EQ(details->run.ended_at, e.ended_at);
+  EXPECT_EQ(e.steps, 2);
+  EXPECT_EQ(e.coverage, 0.4);
+  EXPECT_EQ(e.true_coverage, 0.38);
+  EXPECT_EQ(e.path_m, std::nullopt);
+  EXPECT_EQ(store.GetRun(done)->run.status, RunStatus::kFinished);
+
+  const InterruptedCounts again = store.MarkInterrupted();
+  EXPECT_EQ(again.runs, 0);
+  EXPECT_EQ(again.episodes, 0);
+}
+
+TEST_F(StorageTest, FinishRunInterruptsItsOpenEpisodes) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  const EpisodeId ended = store.BeginEpisode(f.run, 1, 2);
+  store.EndEpisode(ended, {.status = EpisodeStatus::kNoFrontier, .steps = 3});
+  store.FinishRun(f.run, RunStatus::kInterrupted);
+  EXPECT_EQ(store.GetEpisode(f.episode)->status, EpisodeStatus::kInterrupted);
+  EXPECT_EQ(store.GetEpisode(ended)->status, EpisodeStatus::kNoFrontier);
+  EXPECT_EQ(store.GetRun(f.run)->run.status, RunStatus::kInterrupted);
+  EXPECT_THROW(store.FinishRun(f.run, RunStatus::kRunning), StorageError);
+}
+
+TEST_F(StorageTest, ACallersTransactionMakesSeveralCallsOneUnit) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  {
+    Transaction transaction(store.database());
+    store.RecordDecision(DecisionAt(f.episode, 0, 1));
+    store.RecordDecision(DecisionAt(f.episode, 1, 1));
+    // A failing call undoes only itself (a savepoint) ...
+    EXPECT_THROW(store.RecordDecision(DecisionAt(f.episode, 7, 1)), StorageError);
+    EXPECT_EQ(store.ListDecisions(f.episode).size(), 2u);
+  }  // ... and leaving the scope without Commit() undoes the rest.
+  EXPECT_TRUE(store.ListDecisions(f.episode).empty());
+  {
+    Transaction transaction(store.database());
+    store.RecordDecision(DecisionAt(f.episode, 0, 1));
+    store.RecordStepMetrics(f.episode, {.step = 1});
+    transaction.Commit();
+  }
+  EXPECT_EQ(store.ListDecisions(f.episode).size(), 1u);
+  EXPECT_EQ(store.ListStepMetrics(f.episode).size(), 1u);
+}
+
+TEST_F(StorageTest, IntegrityCheckPassesAfterAMixedWorkload) {
+  RunStore store(Path("v.db"));
+  for (int r = 0; r < 3; ++r) {
+    const Fixture f = MakeRunningEpisode(store, r);
+    for (int step = 0; step < 50; ++step) {
+      const DecisionId id = store.RecordDecision(DecisionAt(f.episode, step % 2, step));
+      store.SetDecisionOutcome(id, GoalStatus::kReached, step + 0.5);
+      store.RecordStepMetrics(f.episode, {.step = step, .coverage = step / 50.0});
+      if (step % 10 == 0) {
+        store.SaveMapSnapshot(f.episode, step, RandomGrid(step, GridGeometry(0.05, {}, {64, 64})));
+      }
+    }
+    store.EndEpisode(f.episode, {.status = EpisodeStatus::kSuccess, .steps = 50});
+    store.FinishRun(f.run);
+  }
+  store.SaveCheckpoint({.name = "c", .algo = "a"}, std::vector<uint8_t>(100000, 3));
+  store.CheckpointWal();
+  EXPECT_EQ(store.database().QueryText("PRAGMA integrity_check"), "ok");
+  EXPECT_FALSE(store.database().Prepare("PRAGMA foreign_key_check").Step());
+}
+
+TEST(Iso8601Test, FormatsUtcWithMilliseconds) {
+  using namespace std::chrono;
+  const sys_days day = year{2024} / 2 / 29;
+  EXPECT_EQ(FormatIso8601Utc(day + hours(23) + minutes(59) + seconds(58) + milliseconds(7)),
+            "2024-02-29T23:59:58.007Z");
+  EXPECT_EQ(FormatIso8601Utc(system_clock::time_point{} - milliseconds(1)),
+            "1969-12-31T23:59:59.999Z");
 }
 
 }  // namespace

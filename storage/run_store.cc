@@ -1,0 +1,671 @@
+#include "storage/run_store.h"
+
+#include <unistd.h>
+
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <nlohmann/json.hpp>
+
+#include "storage/schema.h"
+#include "storage/sha256.h"
+
+namespace vorex {
+namespace {
+
+using nlohmann::json;
+
+constexpr std::array<std::pair<RunStatus, std::string_view>, 3> kRunStatusNames = {{
+    {RunStatus::kRunning, "running"},
+    {RunStatus::kFinished, "finished"},
+    {RunStatus::kInterrupted, "interrupted"},
+}};
+
+constexpr std::array<std::pair<EpisodeStatus, std::string_view>, 6> kEpisodeStatusNames = {{
+    {EpisodeStatus::kRunning, "running"},
+    {EpisodeStatus::kSuccess, "success"},
+    {EpisodeStatus::kStepCap, "step_cap"},
+    {EpisodeStatus::kTimeCap, "time_cap"},
+    {EpisodeStatus::kNoFrontier, "no_frontier"},
+    {EpisodeStatus::kInterrupted, "interrupted"},
+}};
+
+template <typename Enum, size_t N>
+std::optional<Enum> Lookup(const std::array<std::pair<Enum, std::string_view>, N>& names,
+                           std::string_view name) {
+  for (const auto& [value, text] : names) {
+    if (text == name) return value;
+  }
+  return std::nullopt;
+}
+
+template <typename Enum, size_t N>
+std::string_view NameOf(const std::array<std::pair<Enum, std::string_view>, N>& names, Enum value) {
+  for (const auto& [v, text] : names) {
+    if (v == value) return text;
+  }
+  return "unknown";
+}
+
+std::string HostName() {
+  std::array<char, 256> name{};
+  if (gethostname(name.data(), name.size() - 1) != 0) return "unknown";
+  return name.data();
+}
+
+void RequireFinite(double value, std::string_view what) {
+  if (!std::isfinite(value)) {
+    throw StorageError("refusing to store a non-finite " + std::string(what));
+  }
+}
+
+void RequireJson(std::string_view text, std::string_view what) {
+  if (!json::accept(text)) {
+    throw StorageError(std::string(what) + " is not valid JSON: " + std::string(text));
+  }
+}
+
+// Seeds are uint64; SQLite integers are int64. The bits are stored unchanged, so a seed above
+// 2^63 - 1 reads as negative in the sqlite3 shell but round-trips exactly.
+int64_t SeedToSql(uint64_t seed) { return std::bit_cast<int64_t>(seed); }
+uint64_t SeedFromSql(int64_t value) { return std::bit_cast<uint64_t>(value); }
+
+std::string CellToJson(const std::vector<Point2>& cell) {
+  json points = json::array();
+  for (const Point2& p : cell) points.push_back({p.x, p.y});
+  return points.dump();
+}
+
+std::vector<Point2> CellFromJson(const std::string& text, const std::filesystem::path& path) {
+  try {
+    std::vector<Point2> cell;
+    for (const json& point : json::parse(text)) {
+      cell.push_back({point.at(0).get<double>(), point.at(1).get<double>()});
+    }
+    return cell;
+  } catch (const json::exception& e) {
+    throw StorageError("malformed decision cell in '" + path.string() + "': " + e.what());
+  }
+}
+
+std::string SpecToJson(const RobotSpec& spec) {
+  const json j = {
+      {"radius", spec.radius},
+      {"max_linear_speed", spec.max_linear_speed},
+      {"max_linear_accel", spec.max_linear_accel},
+      {"max_angular_speed", spec.max_angular_speed},
+      {"max_angular_accel", spec.max_angular_accel},
+      {"lidar",
+       {{"beams", spec.lidar.beams},
+        {"angle_min", spec.lidar.angle_min},
+        {"range_min", spec.lidar.range_min},
+        {"range_max", spec.lidar.range_max},
+        {"range_noise_stddev", spec.lidar.range_noise_stddev}}},
+  };
+  return j.dump();
+}
+
+// Missing keys keep RobotSpec's defaults.
+RobotSpec SpecFromJson(const std::string& text, const std::filesystem::path& path) {
+  try {
+    const json j = json::parse(text);
+    RobotSpec spec;
+    spec.radius = j.value("radius", spec.radius);
+    spec.max_linear_speed = j.value("max_linear_speed", spec.max_linear_speed);
+    spec.max_linear_accel = j.value("max_linear_accel", spec.max_linear_accel);
+    spec.max_angular_speed = j.value("max_angular_speed", spec.max_angular_speed);
+    spec.max_angular_accel = j.value("max_angular_accel", spec.max_angular_accel);
+    if (j.contains("lidar")) {
+      const json& l = j.at("lidar");
+      spec.lidar.beams = l.value("beams", spec.lidar.beams);
+      spec.lidar.angle_min = l.value("angle_min", spec.lidar.angle_min);
+      spec.lidar.range_min = l.value("range_min", spec.lidar.range_min);
+      spec.lidar.range_max = l.value("range_max", spec.lidar.range_max);
+      spec.lidar.range_noise_stddev = l.value("range_noise_stddev", spec.lidar.range_noise_stddev);
+    }
+    return spec;
+  } catch (const json::exception& e) {
+    throw StorageError("malformed robot spec in '" + path.string() + "': " + e.what());
+  }
+}
+
+template <typename Enum>
+Enum ParseOrThrow(std::optional<Enum> value, const std::string& text, std::string_view what) {
+  if (!value) throw StorageError("unknown " + std::string(what) + " '" + text + "' in database");
+  return *value;
+}
+
+constexpr std::string_view kRunColumns =
+    "r.id, r.started_at, r.ended_at, r.strategy, r.world, r.config, r.host, r.status, "
+    "(SELECT count(*) FROM episodes e WHERE e.run_id = r.id)";
+
+StoredRun ReadRun(const Statement& q) {
+  StoredRun run;
+  run.id = RunId{q.ColumnInt(0)};
+  run.started_at = q.ColumnText(1);
+  run.ended_at = q.ColumnOptionalText(2);
+  run.strategy = q.ColumnText(3);
+  run.world = q.ColumnText(4);
+  run.config_json = q.ColumnText(5);
+  run.host = q.ColumnText(6);
+  const std::string status = q.ColumnText(7);
+  run.status = ParseOrThrow(ParseRunStatus(status), status, "run status");
+  run.episode_count = static_cast<int>(q.ColumnInt(8));
+  return run;
+}
+
+constexpr std::string_view kEpisodeColumns =
+    "id, run_id, episode_index, seed, started_at, ended_at, status, steps, time_s, coverage, "
+    "overlap, path_m, true_coverage";
+
+StoredEpisode ReadEpisode(const Statement& q) {
+  StoredEpisode e;
+  e.id = EpisodeId{q.ColumnInt(0)};
+  e.run = RunId{q.ColumnInt(1)};
+  e.index = static_cast<int>(q.ColumnInt(2));
+  e.seed = SeedFromSql(q.ColumnInt(3));
+  e.started_at = q.ColumnText(4);
+  e.ended_at = q.ColumnOptionalText(5);
+  const std::string status = q.ColumnText(6);
+  e.status = ParseOrThrow(ParseEpisodeStatus(status), status, "episode status");
+  if (const auto steps = q.ColumnOptionalInt(7)) e.steps = static_cast<int>(*steps);
+  e.time_s = q.ColumnOptionalDouble(8);
+  e.coverage = q.ColumnOptionalDouble(9);
+  e.overlap = q.ColumnOptionalDouble(10);
+  e.path_m = q.ColumnOptionalDouble(11);
+  e.true_coverage = q.ColumnOptionalDouble(12);
+  return e;
+}
+
+constexpr std::string_view kCheckpointColumns =
+    "id, name, algo, episode, run_id, created_at, config, size, sha256";
+
+CheckpointInfo ReadCheckpointInfo(const Statement& q) {
+  CheckpointInfo info;
+  info.id = CheckpointId{q.ColumnInt(0)};
+  info.name = q.ColumnText(1);
+  info.algo = q.ColumnText(2);
+  info.episode = q.ColumnInt(3);
+  if (const auto run = q.ColumnOptionalInt(4)) info.run = RunId{*run};
+  info.created_at = q.ColumnText(5);
+  info.config_json = q.ColumnText(6);
+  info.size = q.ColumnInt(7);
+  info.sha256 = q.ColumnText(8);
+  return info;
+}
+
+// The checkpoint in the current row of "q" (kCheckpointColumns, then the blob), verified.
+Checkpoint ReadCheckpoint(const Statement& q, const std::filesystem::path& path) {
+  Checkpoint checkpoint{ReadCheckpointInfo(q), q.ColumnBlob(9)};
+  const CheckpointInfo& info = checkpoint.info;
+  if (static_cast<int64_t>(checkpoint.bytes.size()) != info.size ||
+      Sha256Hex(checkpoint.bytes) != info.sha256) {
+    throw StorageError("checkpoint " + std::to_string(info.id.value) + " ('" + info.name +
+                       "') in '" + path.string() +
+                       "' does not match its stored size and SHA-256: it is corrupt");
+  }
+  return checkpoint;
+}
+
+}  // namespace
+
+std::string_view ToString(RunStatus status) { return NameOf(kRunStatusNames, status); }
+std::string_view ToString(EpisodeStatus status) { return NameOf(kEpisodeStatusNames, status); }
+std::optional<RunStatus> ParseRunStatus(std::string_view name) {
+  return Lookup(kRunStatusNames, name);
+}
+std::optional<EpisodeStatus> ParseEpisodeStatus(std::string_view name) {
+  return Lookup(kEpisodeStatusNames, name);
+}
+
+std::optional<GoalStatus> ParseGoalStatus(std::string_view name) {
+  for (GoalStatus s : {GoalStatus::kActive, GoalStatus::kReached, GoalStatus::kUnreachable,
+                       GoalStatus::kBlocked, GoalStatus::kTimedOut}) {
+    if (ToString(s) == name) return s;
+  }
+  return std::nullopt;
+}
+
+std::string FormatIso8601Utc(std::chrono::system_clock::time_point time) {
+  using std::chrono::duration_cast;
+  using std::chrono::milliseconds;
+  using std::chrono::seconds;
+  const auto since_epoch = time.time_since_epoch();
+  auto whole = duration_cast<seconds>(since_epoch);
+  auto millis = duration_cast<milliseconds>(since_epoch - whole).count();
+  if (millis < 0) {  // before 1970: keep the milliseconds in [0, 1000)
+    whole -= seconds(1);
+    millis += 1000;
+  }
+  const std::time_t t = static_cast<std::time_t>(whole.count());
+  std::tm utc{};
+  gmtime_r(&t, &utc);
+  std::array<char, 64> text{};
+  std::snprintf(text.data(), text.size(), "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", utc.tm_year + 1900,
+                utc.tm_mon + 1, utc.tm_mday, utc.tm_hour, utc.tm_min, utc.tm_sec,
+                static_cast<int>(millis));
+  return text.data();
+}
+
+RunStore::RunStore(const std::filesystem::path& path, RunStoreOptions options)
+    : db_(path, DatabaseOptions{.read_only = options.read_only,
+                                .busy_timeout_ms = options.busy_timeout_ms}),
+      clock_(options.clock ? std::move(options.clock)
+                           : [] { return std::chrono::system_clock::now(); }) {
+  EnsureSchema(db_);
+}
+
+std::string RunStore::Now() const { return FormatIso8601Utc(clock_()); }
+
+int RunStore::InterruptEpisodes(std::optional<RunId> run,
+                                const std::optional<std::string>& ended_at) {
+  Statement update = db_.Prepare(R"sql(
+UPDATE episodes SET
+  status = 'interrupted',
+  ended_at = coalesce(?1, max(
+      coalesce((SELECT max(decided_at) FROM decisions d WHERE d.episode_id = episodes.id),
+               started_at),
+      coalesce((SELECT max(recorded_at) FROM step_metrics m WHERE m.episode_id = episodes.id),
+               started_at))),
+  steps = coalesce(
+      (SELECT max(step) FROM step_metrics m WHERE m.episode_id = episodes.id),
+      (SELECT max(step) FROM decisions d WHERE d.episode_id = episodes.id)),
+  coverage = (SELECT coverage FROM step_metrics m WHERE m.episode_id = episodes.id
+              ORDER BY step DESC LIMIT 1),
+  true_coverage = (SELECT true_coverage FROM step_metrics m WHERE m.episode_id = episodes.id
+                   ORDER BY step DESC LIMIT 1)
+WHERE status = 'running' AND (?2 IS NULL OR run_id = ?2)
+)sql");
+  update.BindOptionalText(1, ended_at);
+  update.BindOptionalInt(2, run ? std::optional<int64_t>(run->value) : std::nullopt);
+  update.Run();
+  return static_cast<int>(db_.Changes());
+}
+
+InterruptedCounts RunStore::MarkInterrupted() {
+  Transaction transaction(db_);
+  InterruptedCounts counts;
+  counts.episodes = InterruptEpisodes(std::nullopt, std::nullopt);
+  db_.Prepare(R"sql(
+UPDATE runs SET
+  status = 'interrupted',
+  ended_at = max(started_at, coalesce(
+      (SELECT max(ended_at) FROM episodes e WHERE e.run_id = runs.id), started_at))
+WHERE status = 'running'
+)sql")
+      .Run();
+  counts.runs = static_cast<int>(db_.Changes());
+  transaction.Commit();
+  return counts;
+}
+
+RunId RunStore::CreateRun(const NewRun& run) {
+  RequireJson(run.config_json, "run config");
+  Transaction transaction(db_);
+  db_.Prepare(
+         "INSERT INTO runs (started_at, strategy, world, config, host, status) "
+         "VALUES (?1, ?2, ?3, ?4, ?5, 'running')")
+      .BindText(1, Now())
+      .BindText(2, run.strategy)
+      .BindText(3, run.world)
+      .BindText(4, run.config_json)
+      .BindText(5, run.host.empty() ? HostName() : run.host)
+      .Run();
+  const RunId id{db_.LastInsertRowId()};
+  transaction.Commit();
+  return id;
+}
+
+void RunStore::FinishRun(RunId run, RunStatus status) {
+  if (status == RunStatus::kRunning) {
+    throw StorageError("FinishRun needs an end status, not 'running'");
+  }
+  Transaction transaction(db_);
+  const std::string now = Now();
+  InterruptEpisodes(run, now);
+  db_.Prepare("UPDATE runs SET status = ?2, ended_at = ?3 WHERE id = ?1 AND status = 'running'")
+      .BindInt(1, run.value)
+      .BindText(2, ToString(status))
+      .BindText(3, now)
+      .Run();
+  if (db_.Changes() != 1) {
+    throw StorageError("run " + std::to_string(run.value) + " is not running (or unknown)");
+  }
+  transaction.Commit();
+}
+
+std::vector<StoredRun> RunStore::ListRuns() {
+  Statement q = db_.Prepare("SELECT " + std::string(kRunColumns) + " FROM runs r ORDER BY r.id");
+  std::vector<StoredRun> runs;
+  while (q.Step()) runs.push_back(ReadRun(q));
+  return runs;
+}
+
+std::optional<RunDetails> RunStore::GetRun(RunId run) {
+  Statement q = db_.Prepare("SELECT " + std::string(kRunColumns) + " FROM runs r WHERE r.id = ?1");
+  q.BindInt(1, run.value);
+  if (!q.Step()) return std::nullopt;
+  RunDetails details{ReadRun(q), {}};
+  Statement e = db_.Prepare("SELECT " + std::string(kEpisodeColumns) +
+                            " FROM episodes WHERE run_id = ?1 ORDER BY episode_index");
+  e.BindInt(1, run.value);
+  while (e.Step()) details.episodes.push_back(ReadEpisode(e));
+  return details;
+}
+
+EpisodeId RunStore::BeginEpisode(RunId run, int index, uint64_t seed) {
+  Transaction transaction(db_);
+  db_.Prepare(
+         "INSERT INTO episodes (run_id, episode_index, seed, started_at, status) "
+         "VALUES (?1, ?2, ?3, ?4, 'running')")
+      .BindInt(1, run.value)
+      .BindInt(2, index)
+      .BindInt(3, SeedToSql(seed))
+      .BindText(4, Now())
+      .Run();
+  const EpisodeId id{db_.LastInsertRowId()};
+  transaction.Commit();
+  return id;
+}
+
+void RunStore::EndEpisode(EpisodeId episode, const EpisodeTotals& totals) {
+  if (totals.status == EpisodeStatus::kRunning) {
+    throw StorageError("EndEpisode needs an end status, not 'running'");
+  }
+  Transaction transaction(db_);
+  db_.Prepare(R"sql(
+UPDATE episodes SET status = ?2, ended_at = ?3, steps = ?4, time_s = ?5, coverage = ?6,
+                    overlap = ?7, path_m = ?8, true_coverage = ?9
+WHERE id = ?1 AND status = 'running'
+)sql")
+      .BindInt(1, episode.value)
+      .BindText(2, ToString(totals.status))
+      .BindText(3, Now())
+      .BindInt(4, totals.steps)
+      .BindDouble(5, totals.time_s)
+      .BindDouble(6, totals.coverage)
+      .BindDouble(7, totals.overlap)
+      .BindDouble(8, totals.path_m)
+      .BindOptionalDouble(9, totals.true_coverage)
+      .Run();
+  if (db_.Changes() != 1) {
+    throw StorageError("episode " + std::to_string(episode.value) + " is not running (or unknown)");
+  }
+  transaction.Commit();
+}
+
+std::optional<StoredEpisode> RunStore::GetEpisode(EpisodeId episode) {
+  Statement q =
+      db_.Prepare("SELECT " + std::string(kEpisodeColumns) + " FROM episodes WHERE id = ?1");
+  q.BindInt(1, episode.value);
+  if (!q.Step()) return std::nullopt;
+  return ReadEpisode(q);
+}
+
+StoredRobotId RunStore::AddRobot(EpisodeId episode, int index, std::string_view name,
+                                 const RobotSpec& spec) {
+  Transaction transaction(db_);
+  db_.Prepare("INSERT INTO robots (episode_id, robot_index, name, spec) VALUES (?1, ?2, ?3, ?4)")
+      .BindInt(1, episode.value)
+      .BindInt(2, index)
+      .BindText(3, name)
+      .BindText(4, SpecToJson(spec))
+      .Run();
+  const StoredRobotId id{db_.LastInsertRowId()};
+  transaction.Commit();
+  return id;
+}
+
+std::vector<StoredRobot> RunStore::ListRobots(EpisodeId episode) {
+  Statement q = db_.Prepare(
+      "SELECT id, robot_index, name, spec FROM robots WHERE episode_id = ?1 "
+      "ORDER BY robot_index");
+  q.BindInt(1, episode.value);
+  std::vector<StoredRobot> robots;
+  while (q.Step()) {
+    robots.push_back({StoredRobotId{q.ColumnInt(0)}, episode, static_cast<int>(q.ColumnInt(1)),
+                      q.ColumnText(2), SpecFromJson(q.ColumnText(3), path())});
+  }
+  return robots;
+}
+
+DecisionId RunStore::RecordDecision(const NewDecision& d) {
+  RequireFinite(d.stamp_s, "decision stamp");
+  RequireFinite(d.pose.x, "pose x");
+  RequireFinite(d.pose.y, "pose y");
+  RequireFinite(d.pose.yaw, "pose yaw");
+  if (d.target) {
+    RequireFinite(d.target->x, "target x");
+    RequireFinite(d.target->y, "target y");
+  }
+  for (const Point2& p : d.cell) {
+    RequireFinite(p.x, "cell vertex x");
+    RequireFinite(p.y, "cell vertex y");
+  }
+  Transaction transaction(db_);
+  // The robot's row is found by its index; no row is inserted when the robot is not registered
+  // in the episode or the episode is not running.
+  Statement insert = db_.Prepare(R"sql(
+INSERT INTO decisions (episode_id, robot_id, step, stamp_s, pose_x, pose_y, pose_yaw,
+                       target_x, target_y, cell, decided_at)
+SELECT ?1, r.id, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11
+FROM robots r JOIN episodes e ON e.id = r.episode_id
+WHERE r.episode_id = ?1 AND r.robot_index = ?2 AND e.status = 'running'
+)sql");
+  insert.BindInt(1, d.episode.value)
+      .BindInt(2, d.robot_index)
+      .BindInt(3, d.step)
+      .BindDouble(4, d.stamp_s)
+      .BindDouble(5, d.pose.x)
+      .BindDouble(6, d.pose.y)
+      .BindDouble(7, d.pose.yaw)
+      .BindOptionalDouble(8, d.target ? std::optional(d.target->x) : std::nullopt)
+      .BindOptionalDouble(9, d.target ? std::optional(d.target->y) : std::nullopt)
+      .BindOptionalText(10, d.cell.empty() ? std::nullopt : std::optional(CellToJson(d.cell)))
+      .BindText(11, Now())
+      .Run();
+  if (db_.Changes() != 1) {
+    const auto episode = GetEpisode(d.episode);
+    const std::string which = "episode " + std::to_string(d.episode.value);
+    if (!episode) throw StorageError("cannot record a decision: no " + which);
+    if (episode->status != EpisodeStatus::kRunning) {
+      throw StorageError("cannot record a decision: " + which + " is " +
+                         std::string(ToString(episode->status)));
+    }
+    throw StorageError("cannot record a decision: robot " + std::to_string(d.robot_index) +
+                       " is not registered in " + which);
+  }
+  const DecisionId id{db_.LastInsertRowId()};
+  transaction.Commit();
+  return id;
+}
+
+void RunStore::SetDecisionOutcome(DecisionId id, GoalStatus outcome, double stamp_s) {
+  if (outcome == GoalStatus::kActive) {
+    throw StorageError("a decision outcome cannot be 'active'");
+  }
+  RequireFinite(stamp_s, "outcome stamp");
+  Transaction transaction(db_);
+  db_.Prepare("UPDATE decisions SET outcome = ?2, outcome_stamp_s = ?3 WHERE id = ?1")
+      .BindInt(1, id.value)
+      .BindText(2, ToString(outcome))
+      .BindDouble(3, stamp_s)
+      .Run();
+  if (db_.Changes() != 1) {
+    throw StorageError("no decision " + std::to_string(id.value) + " to set the outcome of");
+  }
+  transaction.Commit();
+}
+
+std::vector<StoredDecision> RunStore::ListDecisions(EpisodeId episode) {
+  Statement q = db_.Prepare(R"sql(
+SELECT d.id, r.robot_index, r.name, d.step, d.stamp_s, d.pose_x, d.pose_y, d.pose_yaw,
+       d.target_x, d.target_y, d.cell, d.outcome, d.outcome_stamp_s, d.decided_at
+FROM decisions d JOIN robots r ON r.id = d.robot_id
+WHERE d.episode_id = ?1 ORDER BY d.id
+)sql");
+  q.BindInt(1, episode.value);
+  std::vector<StoredDecision> decisions;
+  while (q.Step()) {
+    StoredDecision d;
+    d.id = DecisionId{q.ColumnInt(0)};
+    d.episode = episode;
+    d.robot_index = static_cast<int>(q.ColumnInt(1));
+    d.robot_name = q.ColumnText(2);
+    d.step = static_cast<int>(q.ColumnInt(3));
+    d.stamp_s = q.ColumnDouble(4);
+    d.pose = {q.ColumnDouble(5), q.ColumnDouble(6), q.ColumnDouble(7)};
+    if (!q.IsNull(8)) d.target = Point2{q.ColumnDouble(8), q.ColumnDouble(9)};
+    if (!q.IsNull(10)) d.cell = CellFromJson(q.ColumnText(10), path());
+    if (const auto outcome = q.ColumnOptionalText(11)) {
+      d.outcome = ParseOrThrow(ParseGoalStatus(*outcome), *outcome, "decision outcome");
+    }
+    d.outcome_stamp_s = q.ColumnOptionalDouble(12);
+    d.decided_at = q.ColumnText(13);
+    decisions.push_back(std::move(d));
+  }
+  return decisions;
+}
+
+void RunStore::RecordStepMetrics(EpisodeId episode, const StepMetrics& m) {
+  RequireFinite(m.stamp_s, "metrics stamp");
+  RequireFinite(m.coverage, "coverage");
+  RequireFinite(m.explored_m2, "explored area");
+  if (m.true_coverage) RequireFinite(*m.true_coverage, "true coverage");
+  Transaction transaction(db_);
+  db_.Prepare(R"sql(
+INSERT INTO step_metrics (episode_id, step, stamp_s, coverage, explored_m2, true_coverage,
+                          recorded_at)
+VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)
+ON CONFLICT (episode_id, step) DO UPDATE SET
+  stamp_s = excluded.stamp_s, coverage = excluded.coverage, explored_m2 = excluded.explored_m2,
+  true_coverage = excluded.true_coverage, recorded_at = excluded.recorded_at
+)sql")
+      .BindInt(1, episode.value)
+      .BindInt(2, m.step)
+      .BindDouble(3, m.stamp_s)
+      .BindDouble(4, m.coverage)
+      .BindDouble(5, m.explored_m2)
+      .BindOptionalDouble(6, m.true_coverage)
+      .BindText(7, Now())
+      .Run();
+  transaction.Commit();
+}
+
+std::vector<StepMetrics> RunStore::ListStepMetrics(EpisodeId episode) {
+  Statement q = db_.Prepare(
+      "SELECT step, stamp_s, coverage, explored_m2, true_coverage FROM step_metrics "
+      "WHERE episode_id = ?1 ORDER BY step");
+  q.BindInt(1, episode.value);
+  std::vector<StepMetrics> metrics;
+  while (q.Step()) {
+    metrics.push_back({static_cast<int>(q.ColumnInt(0)), q.ColumnDouble(1), q.ColumnDouble(2),
+                       q.ColumnDouble(3), q.ColumnOptionalDouble(4)});
+  }
+  return metrics;
+}
+
+void RunStore::SaveMapSnapshot(EpisodeId episode, int step, const OccupancyGrid& grid) {
+  const GridGeometry& g = grid.geometry();
+  const std::vector<int8_t>& cells = grid.data();
+  Transaction transaction(db_);
+  db_.Prepare(R"sql(
+INSERT INTO map_snapshots (episode_id, step, resolution, origin_x, origin_y, width, height,
+                           created_at, data)
+VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)
+ON CONFLICT (episode_id, step) DO UPDATE SET
+  resolution = excluded.resolution, origin_x = excluded.origin_x, origin_y = excluded.origin_y,
+  width = excluded.width, height = excluded.height, created_at = excluded.created_at,
+  data = excluded.data
+)sql")
+      .BindInt(1, episode.value)
+      .BindInt(2, step)
+      .BindDouble(3, g.resolution())
+      .BindDouble(4, g.origin().x)
+      .BindDouble(5, g.origin().y)
+      .BindInt(6, g.width())
+      .BindInt(7, g.height())
+      .BindText(8, Now())
+      .BindBlob(9, std::span(reinterpret_cast<const uint8_t*>(cells.data()), cells.size()))
+      .Run();
+  transaction.Commit();
+}
+
+std::optional<MapSnapshot> RunStore::LoadMapSnapshot(EpisodeId episode, std::optional<int> step) {
+  Statement q = db_.Prepare(R"sql(
+SELECT step, resolution, origin_x, origin_y, width, height, data FROM map_snapshots
+WHERE episode_id = ?1 AND (?2 IS NULL OR step = ?2)
+ORDER BY step DESC LIMIT 1
+)sql");
+  q.BindInt(1, episode.value);
+  q.BindOptionalInt(2, step ? std::optional<int64_t>(*step) : std::nullopt);
+  if (!q.Step()) return std::nullopt;
+  const GridGeometry geometry(
+      q.ColumnDouble(1), Point2{q.ColumnDouble(2), q.ColumnDouble(3)},
+      GridSize{static_cast<int>(q.ColumnInt(4)), static_cast<int>(q.ColumnInt(5))});
+  const std::vector<uint8_t> bytes = q.ColumnBlob(6);
+  if (static_cast<int64_t>(bytes.size()) != geometry.cell_count()) {
+    throw StorageError("map snapshot of episode " + std::to_string(episode.value) + " in '" +
+                       path().string() + "' has the wrong number of cells");
+  }
+  std::vector<int8_t> cells(bytes.size());
+  if (!bytes.empty()) std::memcpy(cells.data(), bytes.data(), bytes.size());
+  return MapSnapshot{static_cast<int>(q.ColumnInt(0)), OccupancyGrid(geometry, std::move(cells))};
+}
+
+CheckpointId RunStore::SaveCheckpoint(const NewCheckpoint& c, std::span<const uint8_t> bytes) {
+  RequireJson(c.config_json, "checkpoint config");
+  const std::string sha256 = Sha256Hex(bytes);
+  Transaction transaction(db_);
+  db_.Prepare(R"sql(
+INSERT INTO checkpoints (name, algo, episode, run_id, created_at, config, size, sha256, blob)
+VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)
+)sql")
+      .BindText(1, c.name)
+      .BindText(2, c.algo)
+      .BindInt(3, c.episode)
+      .BindOptionalInt(4, c.run ? std::optional<int64_t>(c.run->value) : std::nullopt)
+      .BindText(5, Now())
+      .BindText(6, c.config_json)
+      .BindInt(7, static_cast<int64_t>(bytes.size()))
+      .BindText(8, sha256)
+      .BindBlob(9, bytes)
+      .Run();
+  const CheckpointId id{db_.LastInsertRowId()};
+  transaction.Commit();
+  return id;
+}
+
+std::optional<Checkpoint> RunStore::LoadCheckpoint(CheckpointId id) {
+  Statement q = db_.Prepare("SELECT " + std::string(kCheckpointColumns) +
+                            ", blob FROM checkpoints WHERE id = ?1");
+  q.BindInt(1, id.value);
+  if (!q.Step()) return std::nullopt;
+  return ReadCheckpoint(q, path());
+}
+
+std::optional<Checkpoint> RunStore::LoadLatestCheckpoint(std::string_view name) {
+  Statement q = db_.Prepare("SELECT " + std::string(kCheckpointColumns) +
+                            ", blob FROM checkpoints WHERE name = ?1 ORDER BY id DESC LIMIT 1");
+  q.BindText(1, name);
+  if (!q.Step()) return std::nullopt;
+  return ReadCheckpoint(q, path());
+}
+
+std::vector<CheckpointInfo> RunStore::ListCheckpoints() {
+  Statement q =
+      db_.Prepare("SELECT " + std::string(kCheckpointColumns) + " FROM checkpoints ORDER BY id");
+  std::vector<CheckpointInfo> checkpoints;
+  while (q.Step()) checkpoints.push_back(ReadCheckpointInfo(q));
+  return checkpoints;
+}
+
+void RunStore::CheckpointWal() {
+  if (db_.read_only()) return;
+  db_.Prepare("PRAGMA wal_checkpoint(TRUNCATE)").Run();
+}
+
+}  // namespace vorex

@@ -1,0 +1,283 @@
+#pragma once
+// The typed API over the vorex database: runs, their episodes, the robots of each episode,
+// every decision (goal) with its outcome, per-step metrics, merged-map snapshots and policy
+// checkpoints. The tables are documented in storage/SCHEMA.md.
+//
+// Durability: every call that writes commits before it returns (in WAL mode with
+// synchronous=NORMAL, see storage/sqlite.h), so a decision recorded before a robot is answered
+// survives a kill -9 of the process right after. A caller that holds a Transaction on
+// database() makes the calls inside it one atomic unit instead (each call is then a savepoint).
+//
+// Failures (SQLite errors, constraint violations such as an unknown episode, malformed stored
+// values) throw StorageError. Not thread-safe: use one RunStore from one thread (or strand) at a
+// time; several processes may share the file (busy_timeout).
+
+#include <chrono>
+#include <compare>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/goal_status.h"
+#include "core/occupancy_grid.h"
+#include "core/pose.h"
+#include "core/robot_spec.h"
+#include "storage/sqlite.h"
+
+namespace vorex {
+
+// A row id of one table; distinct types so a run id is never passed as an episode id.
+template <typename Tag>
+struct StoredId {
+  int64_t value = 0;
+  friend auto operator<=>(const StoredId&, const StoredId&) = default;
+};
+using RunId = StoredId<struct RunIdTag>;
+using EpisodeId = StoredId<struct EpisodeIdTag>;
+using StoredRobotId = StoredId<struct StoredRobotIdTag>;
+using DecisionId = StoredId<struct DecisionIdTag>;
+using CheckpointId = StoredId<struct CheckpointIdTag>;
+
+enum class RunStatus { kRunning, kFinished, kInterrupted };
+enum class EpisodeStatus {
+  kRunning,
+  kSuccess,      // the target coverage was reached
+  kStepCap,      // the step cap was reached first
+  kTimeCap,      // the time cap was reached first
+  kNoFrontier,   // nothing left to explore before the target coverage
+  kInterrupted,  // the process ended (or was killed) while the episode ran
+};
+// The names stored in the database: "running", "finished", "step_cap", ...
+std::string_view ToString(RunStatus status);
+std::string_view ToString(EpisodeStatus status);
+std::optional<RunStatus> ParseRunStatus(std::string_view name);
+std::optional<EpisodeStatus> ParseEpisodeStatus(std::string_view name);
+// The inverse of ToString(GoalStatus).
+std::optional<GoalStatus> ParseGoalStatus(std::string_view name);
+
+struct NewRun {
+  std::string strategy{};          // e.g. "cost", "vrmatd3"
+  std::string world{};             // world name or map source ("office", "maps/x.yaml", "live")
+  std::string config_json = "{}";  // the effective configuration; must be valid JSON
+  std::string host{};              // empty: this machine's host name
+};
+
+struct StoredRun {
+  RunId id{};
+  std::string started_at{};               // ISO 8601 UTC, "2025-01-31T12:00:00.123Z"
+  std::optional<std::string> ended_at{};  // ISO 8601 UTC; none while running
+  std::string strategy{};
+  std::string world{};
+  std::string config_json{};
+  std::string host{};
+  RunStatus status = RunStatus::kRunning;
+  int episode_count = 0;
+};
+
+// How an episode ended, as EndEpisode records it.
+struct EpisodeTotals {
+  EpisodeStatus status = EpisodeStatus::kSuccess;  // not kRunning
+  int steps = 0;                                   // decision rounds (the paper's T)
+  double time_s = 0.0;                             // [s] exploration time (the paper's tau)
+  double coverage = 0.0;                           // [0, 1] as the server sees it
+  double overlap = 0.0;                            // [0, 1]
+  double path_m = 0.0;                             // [m] summed over robots
+  std::optional<double> true_coverage{};           // [0, 1], where a simulator reports it
+};
+
+struct StoredEpisode {
+  EpisodeId id{};
+  RunId run{};
+  int index = 0;  // 0, 1, 2 ... within the run
+  uint64_t seed = 0;
+  std::string started_at{};
+  std::optional<std::string> ended_at{};
+  EpisodeStatus status = EpisodeStatus::kRunning;
+  // The totals: none while running. For an interrupted episode, steps, coverage and
+  // true_coverage are the last recorded step metrics (when there are any) and the rest none.
+  std::optional<int> steps{};
+  std::optional<double> time_s{};
+  std::optional<double> coverage{};
+  std::optional<double> overlap{};
+  std::optional<double> path_m{};
+  std::optional<double> true_coverage{};
+};
+
+struct RunDetails {
+  StoredRun run{};
+  std::vector<StoredEpisode> episodes{};  // by index
+};
+
+struct StoredRobot {
+  StoredRobotId id{};
+  EpisodeId episode{};
+  int index = 0;  // the decision service's RobotId within the episode
+  std::string name{};
+  RobotSpec spec{};
+};
+
+// One answered goal request.
+struct NewDecision {
+  EpisodeId episode{};
+  int robot_index = 0;             // as given to AddRobot
+  int step = 0;                    // the decision round
+  double stamp_s = 0.0;            // [s], the request's time stamp
+  Pose2 pose{};                    // the robot's pose when decided, map frame; finite
+  std::optional<Point2> target{};  // [m], map frame; none when there was nothing left to explore
+  std::vector<Point2> cell{};      // the robot's Voronoi cell polygon [m]; empty: not known
+};
+
+struct StoredDecision {
+  DecisionId id{};
+  EpisodeId episode{};
+  int robot_index = 0;
+  std::string robot_name{};
+  int step = 0;
+  double stamp_s = 0.0;
+  Pose2 pose{};
+  std::optional<Point2> target{};
+  std::vector<Point2> cell{};
+  std::optional<GoalStatus> outcome{};      // none until SetDecisionOutcome
+  std::optional<double> outcome_stamp_s{};  // [s]
+  std::string decided_at{};                 // ISO 8601 UTC, wall clock
+};
+
+struct StepMetrics {
+  int step = 0;
+  double stamp_s = 0.0;                   // [s]
+  double coverage = 0.0;                  // [0, 1] of the merged map, as the server sees it
+  double explored_m2 = 0.0;               // [m^2] known free area of the merged map
+  std::optional<double> true_coverage{};  // [0, 1], where a simulator reports it
+};
+
+struct MapSnapshot {
+  int step = 0;
+  OccupancyGrid grid{};
+};
+
+struct NewCheckpoint {
+  std::string name{};              // e.g. "vrmatd3-office"; several may share a name
+  std::string algo{};              // e.g. "matd3", "vrmatd3"
+  int64_t episode = 0;             // the training episode the weights are from
+  std::string config_json = "{}";  // hyper-parameters etc.; must be valid JSON
+  std::optional<RunId> run{};      // the run that produced it, if any
+};
+
+struct CheckpointInfo {
+  CheckpointId id{};
+  std::string name{};
+  std::string algo{};
+  int64_t episode = 0;
+  std::optional<RunId> run{};
+  std::string created_at{};
+  std::string config_json{};
+  int64_t size = 0;      // [bytes]
+  std::string sha256{};  // of the bytes, 64 lower-case hex digits
+};
+
+struct Checkpoint {
+  CheckpointInfo info{};
+  std::vector<uint8_t> bytes{};
+};
+
+struct InterruptedCounts {
+  int runs = 0;
+  int episodes = 0;
+};
+
+struct RunStoreOptions {
+  // Query only: no schema change, no writes, the file must exist at the latest version.
+  bool read_only = false;
+  int busy_timeout_ms = 5000;  // [ms]
+  // The wall clock for the *_at columns; the system clock when empty.
+  std::function<std::chrono::system_clock::time_point()> clock{};
+};
+
+class RunStore {
+ public:
+  // Opens "path" (creating it unless read-only), brings the schema up to date and switches it
+  // to WAL mode; see EnsureSchema for what is refused. Throws StorageError naming the file.
+  explicit RunStore(const std::filesystem::path& path, RunStoreOptions options = {});
+
+  // Marks every run and episode still "running" as "interrupted": what a server calls once,
+  // on start, to close what a previous (killed) process left open. An interrupted episode's
+  // ended_at is the time of its last stored decision or metrics (its last sign of life).
+  // Only the one server that owns the database may call it: it would also close the runs of
+  // another live process.
+  InterruptedCounts MarkInterrupted();
+
+  RunId CreateRun(const NewRun& run);
+  // Ends a running run with "status" (kFinished or kInterrupted); any of its episodes still
+  // running become interrupted. Throws StorageError if the run is not running.
+  void FinishRun(RunId run, RunStatus status = RunStatus::kFinished);
+  std::vector<StoredRun> ListRuns();  // by id
+  std::optional<RunDetails> GetRun(RunId run);
+
+  // Starts episode "index" (unique within the run) of a run.
+  EpisodeId BeginEpisode(RunId run, int index, uint64_t seed);
+  // Ends a running episode. Throws StorageError if it is not running or "totals" says
+  // kRunning.
+  void EndEpisode(EpisodeId episode, const EpisodeTotals& totals);
+  std::optional<StoredEpisode> GetEpisode(EpisodeId episode);
+
+  // Registers robot "index" (unique within the episode) under "name".
+  StoredRobotId AddRobot(EpisodeId episode, int index, std::string_view name,
+                         const RobotSpec& spec);
+  std::vector<StoredRobot> ListRobots(EpisodeId episode);  // by index
+
+  // Stores one decision; committed when this returns (unless inside a caller's Transaction).
+  // Throws StorageError when the robot is not registered in the episode, the episode is not
+  // running, or a pose or target value is not finite.
+  DecisionId RecordDecision(const NewDecision& decision);
+  // How decision "id" ended ("outcome" is not kActive), at "stamp_s" [s]. Overwrites an
+  // earlier outcome. Throws StorageError for an unknown id.
+  void SetDecisionOutcome(DecisionId id, GoalStatus outcome, double stamp_s);
+  std::vector<StoredDecision> ListDecisions(EpisodeId episode);  // in the order recorded
+
+  // Stores the metrics of one step; a second call for the same step replaces the first.
+  void RecordStepMetrics(EpisodeId episode, const StepMetrics& metrics);
+  std::vector<StepMetrics> ListStepMetrics(EpisodeId episode);  // by step
+
+  // Stores "grid" (cells bit for bit) as the merged map at "step"; replaces an earlier
+  // snapshot of the same step.
+  void SaveMapSnapshot(EpisodeId episode, int step, const OccupancyGrid& grid);
+  // The snapshot at "step", or the one with the highest step when "step" is none; none when
+  // there is no such snapshot.
+  std::optional<MapSnapshot> LoadMapSnapshot(EpisodeId episode, std::optional<int> step = {});
+
+  // Stores "bytes" as a checkpoint, with their size and SHA-256.
+  CheckpointId SaveCheckpoint(const NewCheckpoint& checkpoint, std::span<const uint8_t> bytes);
+  // The checkpoint, bytes identical to those saved; none for an unknown id. Throws
+  // StorageError when the stored bytes no longer match their size or SHA-256.
+  std::optional<Checkpoint> LoadCheckpoint(CheckpointId id);
+  // The newest checkpoint called "name", verified like LoadCheckpoint.
+  std::optional<Checkpoint> LoadLatestCheckpoint(std::string_view name);
+  std::vector<CheckpointInfo> ListCheckpoints();  // by id, without the bytes
+
+  // Copies the WAL into the main file and truncates it (for a clean shutdown); harmless while
+  // other connections read.
+  void CheckpointWal();
+
+  // The connection, for a caller's Transaction or for ad-hoc queries.
+  Database& database() { return db_; }
+  const std::filesystem::path& path() const { return db_.path(); }
+
+ private:
+  std::string Now() const;
+  // Interrupts the running episodes (of "run", or all) and returns how many; "ended_at" none
+  // means each episode's last sign of life.
+  int InterruptEpisodes(std::optional<RunId> run, const std::optional<std::string>& ended_at);
+
+  Database db_;
+  std::function<std::chrono::system_clock::time_point()> clock_;
+};
+
+// "time" as ISO 8601 UTC with milliseconds: "2025-01-31T12:00:00.123Z".
+std::string FormatIso8601Utc(std::chrono::system_clock::time_point time);
+
+}  // namespace vorex

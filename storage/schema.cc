@@ -1,0 +1,194 @@
+#include "storage/schema.h"
+
+#include <array>
+#include <cassert>
+#include <string>
+
+namespace vorex {
+namespace {
+
+// Version 1. Keep storage/SCHEMA.md in step with every change; never edit a released
+// migration, add a new one.
+constexpr std::string_view kSchemaV1 = R"sql(
+CREATE TABLE runs (
+  id          INTEGER PRIMARY KEY,
+  started_at  TEXT NOT NULL,
+  ended_at    TEXT,
+  strategy    TEXT NOT NULL,
+  world       TEXT NOT NULL,
+  config      TEXT NOT NULL DEFAULT '{}' CHECK (json_valid(config)),
+  host        TEXT NOT NULL,
+  status      TEXT NOT NULL DEFAULT 'running'
+              CHECK (status IN ('running', 'finished', 'interrupted'))
+);
+
+CREATE TABLE episodes (
+  id             INTEGER PRIMARY KEY,
+  run_id         INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  episode_index  INTEGER NOT NULL CHECK (episode_index >= 0),
+  seed           INTEGER NOT NULL,
+  started_at     TEXT NOT NULL,
+  ended_at       TEXT,
+  status         TEXT NOT NULL DEFAULT 'running'
+                 CHECK (status IN ('running', 'success', 'step_cap', 'time_cap', 'no_frontier',
+                                   'interrupted')),
+  steps          INTEGER,
+  time_s         REAL,
+  coverage       REAL,
+  overlap        REAL,
+  path_m         REAL,
+  true_coverage  REAL,
+  UNIQUE (run_id, episode_index)
+);
+
+CREATE TABLE robots (
+  id           INTEGER PRIMARY KEY,
+  episode_id   INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE,
+  robot_index  INTEGER NOT NULL CHECK (robot_index >= 0),
+  name         TEXT NOT NULL,
+  spec         TEXT NOT NULL DEFAULT '{}' CHECK (json_valid(spec)),
+  UNIQUE (episode_id, robot_index),
+  UNIQUE (id, episode_id)
+);
+
+CREATE TABLE decisions (
+  id               INTEGER PRIMARY KEY,
+  episode_id       INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE,
+  robot_id         INTEGER NOT NULL,
+  step             INTEGER NOT NULL,
+  stamp_s          REAL NOT NULL,
+  pose_x           REAL NOT NULL,
+  pose_y           REAL NOT NULL,
+  pose_yaw         REAL NOT NULL,
+  target_x         REAL,
+  target_y         REAL,
+  cell             TEXT CHECK (cell IS NULL OR json_valid(cell)),
+  outcome          TEXT CHECK (outcome IS NULL OR
+                               outcome IN ('reached', 'unreachable', 'blocked', 'timed_out')),
+  outcome_stamp_s  REAL,
+  decided_at       TEXT NOT NULL,
+  CHECK ((target_x IS NULL) = (target_y IS NULL)),
+  FOREIGN KEY (robot_id, episode_id) REFERENCES robots(id, episode_id) ON DELETE CASCADE
+);
+CREATE INDEX decisions_by_episode ON decisions(episode_id, step);
+CREATE INDEX decisions_by_robot ON decisions(robot_id, episode_id);
+
+CREATE TABLE step_metrics (
+  episode_id     INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE,
+  step           INTEGER NOT NULL,
+  stamp_s        REAL NOT NULL,
+  coverage       REAL NOT NULL,
+  explored_m2    REAL NOT NULL,
+  true_coverage  REAL,
+  recorded_at    TEXT NOT NULL,
+  PRIMARY KEY (episode_id, step)
+) WITHOUT ROWID;
+
+CREATE TABLE map_snapshots (
+  id          INTEGER PRIMARY KEY,
+  episode_id  INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE,
+  step        INTEGER NOT NULL,
+  resolution  REAL NOT NULL CHECK (resolution > 0),
+  origin_x    REAL NOT NULL,
+  origin_y    REAL NOT NULL,
+  width       INTEGER NOT NULL CHECK (width >= 0),
+  height      INTEGER NOT NULL CHECK (height >= 0),
+  created_at  TEXT NOT NULL,
+  data        BLOB NOT NULL CHECK (typeof(data) = 'blob' AND length(data) = width * height),
+  UNIQUE (episode_id, step)
+);
+
+CREATE TABLE checkpoints (
+  id          INTEGER PRIMARY KEY,
+  name        TEXT NOT NULL,
+  algo        TEXT NOT NULL,
+  episode     INTEGER NOT NULL,
+  run_id      INTEGER REFERENCES runs(id) ON DELETE SET NULL,
+  created_at  TEXT NOT NULL,
+  config      TEXT NOT NULL DEFAULT '{}' CHECK (json_valid(config)),
+  size        INTEGER NOT NULL,
+  sha256      TEXT NOT NULL CHECK (length(sha256) = 64),
+  blob        BLOB NOT NULL CHECK (typeof(blob) = 'blob' AND length(blob) = size)
+);
+CREATE INDEX checkpoints_by_name ON checkpoints(name, id);
+CREATE INDEX checkpoints_by_run ON checkpoints(run_id);
+)sql";
+
+constexpr std::array kMigrations = {
+    Migration{1, kSchemaV1},
+};
+
+std::string Quoted(const Database& db) { return "'" + db.path().string() + "'"; }
+
+}  // namespace
+
+std::span<const Migration> VorexMigrations() { return kMigrations; }
+
+int LatestSchemaVersion() { return kMigrations.back().version; }
+
+void EnsureSchema(Database& db, std::span<const Migration> migrations) {
+  assert(!migrations.empty());
+  for (size_t i = 0; i < migrations.size(); ++i) {
+    assert(migrations[i].version == static_cast<int>(i) + 1);
+  }
+  const int latest = migrations.back().version;
+
+  // Reads only: a file that is refused here is left exactly as it was. A file that is not a
+  // database at all fails on the first read with SQLITE_NOTADB.
+  const int64_t version = db.QueryInt("PRAGMA user_version");
+  const int64_t application_id = db.QueryInt("PRAGMA application_id");
+  const int64_t objects = db.QueryInt("SELECT count(*) FROM sqlite_schema");
+  if (version > latest) {
+    throw StorageError("database " + Quoted(db) + " has schema version " + std::to_string(version) +
+                       ", newer than version " + std::to_string(latest) +
+                       ", the latest this build of vorex knows; it was written by a newer "
+                       "vorex. Refusing to open it (the file was not modified).");
+  }
+  if (version > 0 && application_id != kVorexApplicationId) {
+    throw StorageError(Quoted(db) + " is a SQLite database but not a vorex one (application_id " +
+                       std::to_string(application_id) + "); refusing to modify it");
+  }
+  if (version == 0 && objects > 0 && application_id != kVorexApplicationId) {
+    throw StorageError(Quoted(db) +
+                       " is a SQLite database but not a vorex one (it has tables and no vorex "
+                       "schema version); refusing to modify it");
+  }
+  if (db.read_only()) {
+    if (version < latest) {
+      throw StorageError("database " + Quoted(db) + " has schema version " +
+                         std::to_string(version) + " and needs version " + std::to_string(latest) +
+                         "; open it read-write once to upgrade it");
+    }
+    return;
+  }
+
+  const std::optional<std::string> mode = db.QueryText("PRAGMA journal_mode = WAL");
+  const bool in_memory = db.path() == ":memory:" || db.path().empty();
+  if (mode != "wal" && !(in_memory && mode == "memory")) {
+    throw StorageError("cannot switch database " + Quoted(db) + " to WAL mode (journal_mode " +
+                       mode.value_or("?") + ")");
+  }
+
+  for (const Migration& migration : migrations) {
+    if (migration.version <= version) continue;
+    Transaction transaction(db);
+    // Another process may have migrated while this one waited for the write lock.
+    const int64_t current = db.QueryInt("PRAGMA user_version");
+    if (current >= migration.version) continue;  // rolls the empty transaction back
+    try {
+      db.Execute(migration.sql);
+    } catch (const StorageError& e) {
+      throw StorageError("migration of " + Quoted(db) + " to schema version " +
+                             std::to_string(migration.version) + " failed: " + e.what(),
+                         e.sqlite_code());
+    }
+    // Both header fields are written inside the transaction.
+    db.Execute("PRAGMA user_version = " + std::to_string(migration.version));
+    if (migration.version == 1) {
+      db.Execute("PRAGMA application_id = " + std::to_string(kVorexApplicationId));
+    }
+    transaction.Commit();
+  }
+}
+
+}  // namespace vorex
