@@ -775,5 +775,109 @@ TEST(Iso8601Test, FormatsUtcWithMilliseconds) {
             "1969-12-31T23:59:59.999Z");
 }
 
+// --- kill -9 -------------------------------------------------------------------------------
+
+// What the writer child reports through the pipe after each commit. 16 bytes: a pipe write
+// of at most PIPE_BUF bytes is atomic, so a report is never torn.
+struct CommitReport {
+  int64_t decision_id;
+  int64_t step;
+};
+
+// The child: writes decisions (and metrics, outcomes, snapshots) as a server would, reporting
+// each committed decision, until it is killed. Never returns.
+[[noreturn]] void WriteUntilKilled(const fs::path& path, EpisodeId episode, int report_fd) {
+  try {
+    RunStore store(path);
+    const OccupancyGrid map = RandomGrid(5, GridGeometry(0.05, {}, {160, 120}));
+    for (int step = 0; step < 1000000; ++step) {
+      const DecisionId id = store.RecordDecision(DecisionAt(episode, step % 2, step));
+      const CommitReport report{id.value, step};
+      if (write(report_fd, &report, sizeof report) != sizeof report) _exit(3);
+      store.SetDecisionOutcome(id, GoalStatus::kReached, step + 0.25);
+      store.RecordStepMetrics(episode, {.step = step,
+                                        .stamp_s = 0.5 * step,
+                                        .coverage = 0.001 * step,
+                                        .explored_m2 = static_cast<double>(step)});
+      if (step % 7 == 0) store.SaveMapSnapshot(episode, step, map);
+    }
+  } catch (...) {
+    _exit(2);
+  }
+  _exit(0);
+}
+
+TEST_F(StorageTest, SurvivesKillNineAtRandomMoments) {
+  const fs::path path = Path("crash.db");
+  std::mt19937 random(20250101);
+  std::vector<std::pair<EpisodeId, CommitReport>> committed;
+  constexpr int kTrials = 8;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    EpisodeId episode;
+    {
+      RunStore store(path);
+      store.MarkInterrupted();
+      episode = MakeRunningEpisode(store, trial).episode;
+    }
+    int fds[2];
+    ASSERT_EQ(pipe(fds), 0);
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      close(fds[0]);
+      WriteUntilKilled(path, episode, fds[1]);
+    }
+    close(fds[1]);
+
+    // Let it commit a seeded number of decisions, then kill it a seeded time later, most
+    // likely in the middle of a write.
+    const int reports_before_kill = std::uniform_int_distribution<int>(1, 150)(random);
+    const int delay_us = std::uniform_int_distribution<int>(0, 3000)(random);
+    int received = 0;
+    CommitReport report{};
+    while (received < reports_before_kill &&
+           read(fds[0], &report, sizeof report) == sizeof report) {
+      committed.emplace_back(episode, report);
+      ++received;
+    }
+    ASSERT_EQ(received, reports_before_kill) << "the writer stopped early";
+    usleep(delay_us);
+    ASSERT_EQ(kill(child, SIGKILL), 0);
+    int status = 0;
+    ASSERT_EQ(waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+        << "the writer exited by itself with status " << status;
+    // Reports written before the kill are committed too.
+    while (read(fds[0], &report, sizeof report) == sizeof report) {
+      committed.emplace_back(episode, report);
+    }
+    close(fds[0]);
+
+    RunStore store(path);
+    ASSERT_EQ(store.database().QueryText("PRAGMA integrity_check"), "ok") << "trial " << trial;
+    EXPECT_FALSE(store.database().Prepare("PRAGMA foreign_key_check").Step());
+    std::set<EpisodeId> episodes;
+    for (const auto& [e, r] : committed) episodes.insert(e);
+    std::map<int64_t, StoredDecision> by_id;
+    for (EpisodeId e : episodes) {
+      for (StoredDecision& d : store.ListDecisions(e)) by_id.emplace(d.id.value, std::move(d));
+    }
+    for (const auto& [e, r] : committed) {
+      const auto it = by_id.find(r.decision_id);
+      ASSERT_NE(it, by_id.end()) << "committed decision " << r.decision_id << " is lost";
+      const int step = static_cast<int>(r.step);
+      EXPECT_EQ(it->second.episode, e);
+      EXPECT_EQ(it->second.step, step);
+      EXPECT_EQ(it->second.pose, DecisionAt(e, step % 2, step).pose);
+    }
+    EXPECT_EQ(store.GetEpisode(episode)->status, EpisodeStatus::kRunning);
+    const InterruptedCounts counts = store.MarkInterrupted();
+    EXPECT_EQ(counts.episodes, 1);
+    EXPECT_EQ(counts.runs, 1);
+    EXPECT_EQ(store.GetEpisode(episode)->status, EpisodeStatus::kInterrupted);
+  }
+  EXPECT_GE(committed.size(), static_cast<size_t>(kTrials));
+}
+
 }  // namespace
 }  // namespace vorex
