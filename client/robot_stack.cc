@@ -1,13 +1,18 @@
 #include "client/robot_stack.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <utility>
 
 #include "core/raycast.h"
 
 namespace vorex {
 namespace {
+
+// A linear command at least this fast is an attempt to drive somewhere [m/s].
+constexpr double kDrivingSpeed = 0.05;
 
 bool IsZero(const VelocityCommand& c) { return c.linear == 0.0 && c.angular == 0.0; }
 
@@ -43,6 +48,9 @@ void RobotStack::SetGoal(Point2 target, double now_s) {
   follower_.SetPath({});
   stuck_elapsed_s_ = 0.0;
   stuck_anchor_valid_ = false;
+  driving_stuck_s_ = 0.0;
+  backup_until_s_ = -1.0;
+  backed_up_ = false;
 }
 
 void RobotStack::Cancel() {
@@ -116,25 +124,82 @@ std::optional<Cell> RobotStack::NearestTraversable(Cell c, double radius) const 
   return best_known ? best_known : best_unknown;
 }
 
-double RobotStack::ClearDistanceAhead(const Pose2& pose) const {
-  const double horizon =
-      spec_.max_linear_speed * spec_.max_linear_speed / (2.0 * spec_.max_linear_accel) +
-      spec_.radius + params_.obstacle_stop_margin + 0.5;
-  const auto is_obstacle = [this](Cell c) {
-    return map_.ValueAt(c) >= OccupancyGrid::kObstacleThreshold;
-  };
-  // Three rays across the front of the disc; the outer ones inside its edge, so that a wall
-  // the robot passes alongside does not count.
-  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
-  const double half_width = 0.5 * spec_.radius;
-  double nearest = std::numeric_limits<double>::infinity();
-  for (const double offset : {0.0, half_width, -half_width}) {
-    const Point2 origin{pose.x - s * offset, pose.y + c * offset};
-    const double d = CastRay(extent_, origin, pose.yaw, horizon, is_obstacle);
-    if (d < horizon) nearest = std::min(nearest, d);
+bool RobotStack::CommandCollides(const Pose2& pose, const VelocityCommand& cmd,
+                                 double min_horizon) const {
+  const double v = cmd.linear, w = cmd.angular;
+  if (v == 0.0) return false;  // a disc turning in place sweeps nothing new
+  // The arc length the base needs to stop from |v| (braking at max_linear_accel), plus a
+  // little, and at least "min_horizon" of driving at |v|.
+  const double stop_m = v * v / (2.0 * spec_.max_linear_accel) + 0.1;
+  const double horizon = std::max(min_horizon, stop_m / std::abs(v));  // [s]
+  const double radius = spec_.radius + params_.collision_clearance;
+  const double res = extent_.resolution();
+  const double step = std::max(0.5 * res, 0.02) / std::abs(v);  // [s] per sample
+  const int reach = static_cast<int>(std::ceil(radius / res));
+  Pose2 p = pose;
+  for (double t = step; t <= horizon + 1e-9; t += step) {
+    p.x += v * step * std::cos(p.yaw + 0.5 * w * step);
+    p.y += v * step * std::sin(p.yaw + 0.5 * w * step);
+    p.yaw += w * step;
+    const Cell centre = extent_.UnboundedCellOf(p.position());
+    for (int dy = -reach; dy <= reach; ++dy) {
+      for (int dx = -reach; dx <= reach; ++dx) {
+        const Cell c{centre.x + dx, centre.y + dy};
+        if (!extent_.Contains(c) || map_.ValueAt(c) < OccupancyGrid::kObstacleThreshold) continue;
+        // Distance from the disc centre to the cell's square.
+        const Point2 lo{extent_.origin().x + c.x * res, extent_.origin().y + c.y * res};
+        const double ex = std::max({lo.x - p.x, 0.0, p.x - (lo.x + res)});
+        const double ey = std::max({lo.y - p.y, 0.0, p.y - (lo.y + res)});
+        if (std::hypot(ex, ey) < radius) {
+          // Only obstacles the motion gets closer to count: a disc already touching a wall
+          // may still drive away from or along it.
+          const Point2 cell_centre = extent_.CenterOf(c);
+          if (Distance(p.position(), cell_centre) < Distance(pose.position(), cell_centre)) {
+            return true;
+          }
+        }
+      }
+    }
   }
-  if (!std::isfinite(nearest)) return nearest;
-  return std::max(0.0, nearest - spec_.radius - params_.obstacle_stop_margin);
+  return false;
+}
+
+VelocityCommand RobotStack::SafeCommand(const Pose2& pose, VelocityCommand cmd, double dt) const {
+  if (!CommandCollides(pose, cmd, 0.5)) return cmd;
+  // Slow down as fast as the base can and try the same arc slower.
+  const double slower = std::max(0.0, std::abs(cmd.linear) - spec_.max_linear_accel * dt);
+  for (const double v : {slower, 0.5 * slower}) {
+    const VelocityCommand c{std::copysign(v, cmd.linear), cmd.angular};
+    if (v >= kDrivingSpeed && !CommandCollides(pose, c, 0.5)) return c;
+  }
+  // A small dynamic-window search: the slow collision-free arc that ends nearest to the point
+  // the follower is steering for (as a local planner would), else a turn towards it.
+  const Point2 aim = follower_.PointAhead(params_.follower.lookahead_distance);
+  constexpr double kHorizon = 1.0;  // [s]
+  constexpr int kTurnSamples = 6;   // per side
+  std::optional<VelocityCommand> best;
+  double best_score = std::numeric_limits<double>::infinity();
+  for (const double v : {0.05, 0.1, 0.2}) {
+    for (int k = -kTurnSamples; k <= kTurnSamples; ++k) {
+      const VelocityCommand c{v, spec_.max_angular_speed * k / kTurnSamples};
+      if (CommandCollides(pose, c, kHorizon)) continue;
+      Pose2 p = pose;
+      for (int i = 0; i < 10; ++i) {
+        const double h = kHorizon / 10;
+        p.x += c.linear * h * std::cos(p.yaw + 0.5 * c.angular * h);
+        p.y += c.linear * h * std::sin(p.yaw + 0.5 * c.angular * h);
+        p.yaw += c.angular * h;
+      }
+      const double score = Distance(p.position(), aim);
+      if (score < best_score) {
+        best_score = score;
+        best = c;
+      }
+    }
+  }
+  if (best) return *best;
+  const double bearing = NormalizeAngle(std::atan2(aim.y - pose.y, aim.x - pose.x) - pose.yaw);
+  return {0.0, std::copysign(0.5 * spec_.max_angular_speed, bearing)};
 }
 
 RobotStack::PlanOutcome RobotStack::Replan(Point2 position, double now_s) {
@@ -261,20 +326,43 @@ VelocityCommand RobotStack::Update(const Pose2& pose, double now_s, double dt) {
     }
   }
 
+  // Recovery in progress: reverse, then replan from wherever it got to.
+  if (backup_until_s_ >= 0.0) {
+    if (now_s < backup_until_s_) {
+      const VelocityCommand back{-params_.backup_speed, 0.0};
+      if (!CommandCollides(pose, back, 0.5)) {
+        last_command_ = back;
+        return last_command_;
+      }
+    }
+    backup_until_s_ = -1.0;
+    blocked_pending_ = true;  // replan on the next tick
+    last_command_ = {};
+    return last_command_;
+  }
+
   // Stuck: commanded to move without getting anywhere.
   if (!stuck_anchor_valid_ || Distance(position, stuck_anchor_) >= params_.stuck_radius) {
     stuck_anchor_ = position;
     stuck_anchor_valid_ = true;
     stuck_elapsed_s_ = 0.0;
+    driving_stuck_s_ = 0.0;
+    backed_up_ = false;
   } else if (!IsZero(last_command_)) {
     stuck_elapsed_s_ += dt;
+    // Only time spent trying to drive counts towards the back-up; turning in place does not.
+    if (std::abs(last_command_.linear) >= kDrivingSpeed) driving_stuck_s_ += dt;
     if (stuck_elapsed_s_ >= params_.stuck_timeout) {
       EndGoal(GoalStatus::kBlocked);
       return {};
     }
+    if (!backed_up_ && driving_stuck_s_ >= params_.backup_after) {
+      backed_up_ = true;
+      backup_until_s_ = now_s + params_.backup_duration;
+    }
   }
 
-  last_command_ = follower_.ComputeCommand(pose, last_command_, dt, ClearDistanceAhead(pose));
+  last_command_ = SafeCommand(pose, follower_.ComputeCommand(pose, last_command_, dt), dt);
   return last_command_;
 }
 

@@ -37,8 +37,16 @@ struct RobotStackParams {
   // traversable cell within this distance instead [m]; none there gives kUnreachable.
   double goal_snap_radius = 0.5;
   double start_snap_radius = 0.3;
-  // The robot brakes so as to stop this far [m] short of an obstacle straight ahead on its map.
-  double obstacle_stop_margin = 0.05;
+  // Every command is checked along its arc against the robot's own map before it is sent: a
+  // command whose disc (radius + this clearance) would meet a known obstacle within its
+  // stopping horizon is slowed, and finally replaced by a turn in place [m].
+  double collision_clearance = 0.02;
+  // Recovery, as Nav2's back-up behaviour: after "backup_after" [s] of commanded motion without
+  // progress, reverse for "backup_duration" [s] at "backup_speed" [m/s] (when the way behind is
+  // clear), then replan. The stuck timeout still ends the goal if this does not help.
+  double backup_after = 3.0;
+  double backup_duration = 1.5;
+  double backup_speed = 0.15;
   // Time budget of a goal [s], fixed when the first path is planned:
   //   budget = time_budget_factor * path_length / max_linear_speed + time_budget_slack,
   // counted from SetGoal(); replans do not extend it. Exceeding it gives kTimedOut.
@@ -130,9 +138,11 @@ class RobotStack {
   // The traversable cell nearest to "c" within "radius" [m], known cells before unknown ones;
   // "c" itself when traversable; nullopt when there is none.
   std::optional<Cell> NearestTraversable(Cell c, double radius) const;
-  // The distance [m] the robot at "pose" can drive straight ahead before it comes within
-  // "obstacle_stop_margin" of an obstacle on its map; infinity when none is near.
-  double ClearDistanceAhead(const Pose2& pose) const;
+  // True when the disc driven from "pose" at "cmd" meets a known obstacle of the robot's map
+  // within the distance it needs to stop (and at least "min_horizon" [s] of driving).
+  bool CommandCollides(const Pose2& pose, const VelocityCommand& cmd, double min_horizon) const;
+  // "cmd" if it is collision-free, else the slowest safe variant (a turn in place at worst).
+  VelocityCommand SafeCommand(const Pose2& pose, VelocityCommand cmd, double dt) const;
   void EndGoal(GoalStatus status);
 
   GridGeometry extent_;
@@ -162,6 +172,9 @@ class RobotStack {
   bool stuck_anchor_valid_ = false;
   Point2 stuck_anchor_;
   double stuck_elapsed_s_ = 0.0;
+  double driving_stuck_s_ = 0.0;  // the part of stuck_elapsed_s_ spent commanding |v| > 0
+  double backup_until_s_ = -1.0;  // reversing until this time (recovery)
+  bool backed_up_ = false;        // the recovery ran since the robot last made progress
 };
 
 }  // namespace vorex
