@@ -13,6 +13,8 @@ packages=(
   libcli11-dev nlohmann-json3-dev libspdlog-dev
   # storage/
   libsqlite3-dev sqlite3
+  # proto/ and server/: protobuf (TCP wire), Cyclone DDS with idlc (ROS 2 wire), Boost.Asio
+  protobuf-compiler libprotobuf-dev cyclonedds-dev cyclonedds-tools libboost-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # BLAS for the learned policy (libtorch's matrix products are ~12x faster with it)
