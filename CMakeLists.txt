@@ -72,6 +72,7 @@ endfunction()
 
 # Layers, each a library; a layer links only the layers above it (see ../shared/DESIGN.md).
 add_subdirectory(core)
+add_subdirectory(proto)
 add_subdirectory(policy)
 add_subdirectory(client)
 add_subdirectory(sim)
