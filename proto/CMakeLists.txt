@@ -1,5 +1,6 @@
 # proto/: the wire layer. vorex.proto is the TCP protocol; framing.* is protobuf's delimited
-# framing for a byte stream. Depends on core/ only.
+# framing for a byte stream; convert.* turns wire messages into core types and back, checking
+# every field. Depends on core/ only.
 find_package(Protobuf 3.21 REQUIRED)
 
 # protoc runs with the project root as its import path, so the schema is known as
@@ -20,6 +21,7 @@ add_custom_command(
 
 add_library(vorex_wire
   ${VOREX_WIRE_GEN_SRCS}
+  convert.cc
   framing.cc
 )
 target_include_directories(vorex_wire PUBLIC ${PROJECT_SOURCE_DIR})
@@ -29,3 +31,4 @@ target_include_directories(vorex_wire SYSTEM PUBLIC ${VOREX_WIRE_GEN_DIR})
 target_link_libraries(vorex_wire PUBLIC protobuf::libprotobuf vorex_core)
 
 vorex_add_test(framing_test framing_test.cc vorex_wire)
+vorex_add_test(convert_test convert_test.cc vorex_wire)
