@@ -26,7 +26,10 @@ add_library(vorex_wire
 )
 target_include_directories(vorex_wire PUBLIC ${PROJECT_SOURCE_DIR})
 # The generated header is SYSTEM so that code including it is not warned about protoc's
-# output, which we do not own; our own sources keep every warning.
+# output, which we do not own; our own sources keep every warning. The generated vorex.pb.cc
+# itself compiles warning-free with -Wall -Wextra -Wpedantic -Werror (protoc 3.21, GCC 12 and
+# Clang 14), so it keeps the project's flags; should a later protoc bring warnings, silence
+# them with set_source_files_properties(... COMPILE_OPTIONS) on that one file only.
 target_include_directories(vorex_wire SYSTEM PUBLIC ${VOREX_WIRE_GEN_DIR})
 target_link_libraries(vorex_wire PUBLIC protobuf::libprotobuf vorex_core)
 
