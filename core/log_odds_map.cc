@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <optional>
 
 #include "core/raycast.h"
@@ -38,47 +40,108 @@ LogOddsMap::LogOddsMap(GridGeometry geometry, LogOddsParams params)
       log_odds_(static_cast<size_t>(geometry.cell_count()), 0.0f),
       observed_(static_cast<size_t>(geometry.cell_count()), 0) {}
 
+namespace {
+
+// The cells every beam of one scan passes through, in beam order: what Integrate applies.
+// Tracing is the expensive part of an integration and depends only on the grid geometry, the
+// sensor pose and the scan, so the last trace is kept per thread and reused when the same scan
+// is integrated again into another map of the same geometry (a robot's own map and the merged
+// map both integrate every scan). Keys compare bit for bit, so a reuse is exact.
+struct ScanTrace {
+  struct Beam {
+    int32_t end;    // one past the beam's last cell in "cells"
+    bool mark_end;  // the last cell is hit (else it is cleared like the others)
+  };
+  GridGeometry geometry;
+  Pose2 pose;
+  LaserScan scan;
+  bool valid = false;
+  std::vector<int32_t> cells;  // row-major indices
+  std::vector<Beam> beams;     // only beams that touch the grid
+
+  static ScanTrace& ForThisThread() {
+    thread_local ScanTrace trace;
+    return trace;
+  }
+
+  bool Matches(const GridGeometry& g, const Pose2& p, const LaserScan& s) const {
+    const auto same = [](const auto& a, const auto& b) {
+      return std::memcmp(&a, &b, sizeof(a)) == 0;
+    };
+    return valid && g == geometry && same(p.x, pose.x) && same(p.y, pose.y) &&
+           same(p.yaw, pose.yaw) && same(s.angle_min, scan.angle_min) &&
+           same(s.angle_increment, scan.angle_increment) && same(s.range_min, scan.range_min) &&
+           same(s.range_max, scan.range_max) && s.ranges.size() == scan.ranges.size() &&
+           std::memcmp(s.ranges.data(), scan.ranges.data(), s.ranges.size() * sizeof(float)) == 0;
+  }
+
+  // Traces "s" taken at "p" over grid "g" (see LogOddsMap::Integrate for the beam model).
+  void Trace(const GridGeometry& g, const Pose2& p, const LaserScan& s) {
+    valid = false;
+    geometry = g;
+    pose = p;
+    scan = s;
+    cells.clear();
+    beams.clear();
+    const Point2 origin = p.position();
+    const double range_max = s.range_max;
+    const bool can_clear_to_max = std::isfinite(range_max) && range_max > 0.0;
+    const double surface_depth = 0.01 * g.resolution();  // [m]
+    const int64_t width = g.width();
+    for (size_t beam = 0; beam < s.ranges.size(); ++beam) {
+      const double r = s.ranges[beam];
+      if (std::isnan(r) || r < s.range_min) continue;
+      const bool hit = r < range_max;
+      if (!hit && !can_clear_to_max) continue;
+      // A hit is a point on an obstacle's surface; a surface that lies on a cell boundary
+      // belongs to the cell behind it, so the end point is pushed 1 % of a cell past it.
+      const double length = hit ? r + surface_depth : range_max;
+      const double angle = p.yaw + s.AngleOf(beam);
+      const Point2 end{origin.x + length * std::cos(angle), origin.y + length * std::sin(angle)};
+      // The hit goes to the cell containing the end point; when that lies outside the grid the
+      // beam only clears. TraverseSegment ends exactly in CellOf(end) when it is inside.
+      const bool mark_end = hit && g.CellOf(end).has_value();
+      const size_t before = cells.size();
+      TraverseSegment(g, origin, end, [&](Cell c) {
+        cells.push_back(static_cast<int32_t>(c.y * width + c.x));
+        return true;
+      });
+      if (cells.size() > before) beams.push_back({static_cast<int32_t>(cells.size()), mark_end});
+    }
+    valid = true;
+  }
+};
+
+}  // namespace
+
 void LogOddsMap::Integrate(const Pose2& sensor_pose, const LaserScan& scan) {
   if (geometry_.cell_count() == 0) return;
-  const Point2 origin = sensor_pose.position();
-  const double range_max = scan.range_max;
-  const bool can_clear_to_max = std::isfinite(range_max) && range_max > 0.0;
-  const double surface_depth = 0.01 * geometry_.resolution();  // [m]
+  assert(geometry_.cell_count() <= std::numeric_limits<int32_t>::max());
+  ScanTrace& trace = ScanTrace::ForThisThread();
+  if (!trace.Matches(geometry_, sensor_pose, scan)) trace.Trace(geometry_, sensor_pose, scan);
 
+  float* const log_odds = log_odds_.data();
+  uint8_t* const observed = observed_.data();
+  const float lo = params_.clamp_min, hi = params_.clamp_max;
   // Adds "delta" to cell "index", clamped, and records the cell the first time it is touched.
-  const auto update = [this](int64_t index, float delta) {
-    float& l = log_odds_[static_cast<size_t>(index)];
-    l = std::clamp(l + delta, params_.clamp_min, params_.clamp_max);
-    uint8_t& seen = observed_[static_cast<size_t>(index)];
-    if (seen == 0) {
-      seen = 1;
+  const auto update = [&](int32_t index, float delta) {
+    float& l = log_odds[index];
+    l = std::clamp(l + delta, lo, hi);
+    if (observed[index] == 0) {
+      observed[index] = 1;
       ++known_count_;
       if (track_newly_known_) newly_known_.push_back(index);
     }
   };
-
-  for (size_t beam = 0; beam < scan.ranges.size(); ++beam) {
-    const double r = scan.ranges[beam];
-    if (std::isnan(r) || r < scan.range_min) continue;
-    const bool hit = r < range_max;
-    if (!hit && !can_clear_to_max) continue;
-    // A hit is a point on an obstacle's surface; a surface that lies on a cell boundary
-    // belongs to the cell behind it, so the end point is pushed 1 % of a cell past it.
-    const double length = hit ? r + surface_depth : range_max;
-    const double angle = sensor_pose.yaw + scan.AngleOf(beam);
-    const Point2 end{origin.x + length * std::cos(angle), origin.y + length * std::sin(angle)};
-    // The hit goes to the cell containing the end point; when that lies outside the grid the
-    // beam only clears. TraverseSegment ends exactly in CellOf(end) when it is inside.
-    const bool mark_end = hit && geometry_.CellOf(end).has_value();
-
-    // Each cell is cleared once the walk has moved past it; the last one is decided after.
-    int64_t previous = -1;
-    TraverseSegment(geometry_, origin, end, [&](Cell c) {
-      if (previous >= 0) update(previous, params_.miss);
-      previous = geometry_.IndexOf(c);
-      return true;
-    });
-    if (previous >= 0) update(previous, mark_end ? params_.hit : params_.miss);
+  // Each beam clears the cells it passes; its last cell is hit or cleared. Cells are updated
+  // beam by beam, in the order the beams were traced, as the clamp makes the order matter.
+  const int32_t* const cells = trace.cells.data();
+  int32_t begin = 0;
+  for (const ScanTrace::Beam& beam : trace.beams) {
+    const int32_t last = beam.end - 1;
+    for (int32_t k = begin; k < last; ++k) update(cells[k], params_.miss);
+    update(cells[last], beam.mark_end ? params_.hit : params_.miss);
+    begin = beam.end;
   }
 }
 
