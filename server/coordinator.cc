@@ -81,6 +81,7 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
     reply.robot = id;
     reply.target = it == decisions.end() ? std::nullopt : it->target;
     robot.goal = reply.target;
+    robot.known_at_goal = merged_.CountKnown();
     if (reply.target) {
       robot.past_goals.push_back(*reply.target);
       ++robot.goals_issued;
@@ -100,7 +101,10 @@ void Coordinator::ReportOutcome(RobotId id, GoalStatus status, double /*stamp_s*
   Robot& robot = Get(id);
   if (robot.goal) {
     strategy_->OnOutcome(id, *robot.goal, status);
-    if (status != GoalStatus::kReached && status != GoalStatus::kActive) {
+    // A goal that failed, or that was reached without the merged map learning anything
+    // (a frontier no scan can see into, e.g. a nook behind clutter), is not worth a second try.
+    const bool no_progress = merged_.CountKnown() - robot.known_at_goal < kMinProgressCells;
+    if ((status != GoalStatus::kReached && status != GoalStatus::kActive) || no_progress) {
       failed_targets_.push_back(*robot.goal);
     }
   }

@@ -63,10 +63,14 @@ class Coordinator final : public DecisionService {
     std::optional<Point2> goal;
     std::vector<Point2> past_goals;
     int goals_issued = 0;
-    int open_decision = -1;  // index into decisions_ of the goal in progress
+    int open_decision = -1;     // index into decisions_ of the goal in progress
+    int64_t known_at_goal = 0;  // merged-map known cells when its goal was decided
     bool active = true;
   };
   Robot& Get(RobotId id);
+
+  // A goal during which the merged map gained fewer known cells than this made no progress.
+  static constexpr int64_t kMinProgressCells = 5;
 
   CoordinatorConfig config_;
   std::unique_ptr<Strategy> strategy_;
