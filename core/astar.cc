@@ -50,7 +50,15 @@ double Octile(int dx, int dy) {
 // never depends on the heap. Without the quantisation, rounding noise decides among the many
 // equal-f cells of an open grid and A* expands all of them.
 constexpr double kKeyQuantum = 1e-9;  // [m]
-int64_t Key(double cost) { return std::llround(cost / kKeyQuantum); }
+// std::llround(cost / kKeyQuantum) for cost >= 0 (half away from zero), without the call: the
+// truncation and the fraction are exact in double arithmetic.
+int64_t Key(double cost) {
+  const double q = cost / kKeyQuantum;
+  if (!(q >= 0.0 && q < 0x1p62)) return std::llround(q);
+  int64_t k = static_cast<int64_t>(q);
+  if (q - static_cast<double>(k) >= 0.5) ++k;
+  return k;
+}
 struct OpenEntry {
   int64_t key;
   float tie;
@@ -118,6 +126,82 @@ class Workspace {
   uint32_t generation_ = 0;
 };
 
+// The open list of the Dijkstra distance field, popping entries in exactly the order of the
+// binary heap PlanPath uses (smallest key, then smallest index; "tie" is 0 in Dijkstra) but
+// cheaper: entries are kept in a ring of buckets each "width" keys wide, narrower than the
+// cheapest step, so that no entry pushed while a bucket is being emptied falls into that
+// bucket. A bucket is sorted once when it becomes the current one and then read in order.
+// Reused across calls on one thread.
+class BucketQueue {
+ public:
+  static BucketQueue& ForThisThread() {
+    thread_local BucketQueue queue;
+    return queue;
+  }
+
+  // Starts empty for steps whose keys lie in ["min_step_key", "max_step_key"] (>= 0).
+  void Begin(int64_t min_step_key, int64_t max_step_key) {
+    // Key(g + step) >= Key(g) + Key(step) - 1, so a width of Key(min_step) - 2 keeps every
+    // push at least one bucket ahead of the entry being expanded.
+    width_ = std::max<int64_t>(1, min_step_key - 2);
+    const size_t rings = static_cast<size_t>((max_step_key + 2) / width_ + 2);
+    // Guard against degenerate weights: then one bucket holds everything and is a heap.
+    heap_mode_ = min_step_key < 3 || rings > 4096;
+    buckets_.resize(heap_mode_ ? 1 : rings);
+    for (auto& b : buckets_) b.clear();
+    current_ = 0;
+    head_ = 0;
+    size_ = 0;
+    sorted_ = false;
+  }
+  bool Empty() const { return size_ == 0; }
+  void Push(OpenEntry e) {
+    ++size_;
+    if (heap_mode_) {
+      buckets_[0].push_back(e);
+      std::push_heap(buckets_[0].begin(), buckets_[0].end(), ExpandsLater);
+      return;
+    }
+    const int64_t b = e.key / width_;
+    assert(!sorted_ || b > current_);
+    buckets_[static_cast<size_t>(b) % buckets_.size()].push_back(e);
+  }
+  // The entry that expands first. Not empty.
+  OpenEntry Pop() {
+    assert(size_ > 0);
+    --size_;
+    if (heap_mode_) {
+      std::vector<OpenEntry>& h = buckets_[0];
+      std::pop_heap(h.begin(), h.end(), ExpandsLater);
+      const OpenEntry e = h.back();
+      h.pop_back();
+      return e;
+    }
+    for (;;) {
+      std::vector<OpenEntry>& b = buckets_[static_cast<size_t>(current_) % buckets_.size()];
+      if (!sorted_) {
+        std::sort(b.begin(), b.end(),
+                  [](const OpenEntry& x, const OpenEntry& y) { return ExpandsLater(y, x); });
+        sorted_ = true;
+        head_ = 0;
+      }
+      if (head_ < b.size()) return b[head_++];
+      b.clear();
+      ++current_;
+      sorted_ = false;
+    }
+  }
+
+ private:
+  std::vector<std::vector<OpenEntry>> buckets_;
+  int64_t width_ = 1;    // [keys]
+  int64_t current_ = 0;  // bucket being emptied, as key / width_
+  size_t head_ = 0;      // next entry of the current bucket
+  size_t size_ = 0;      // entries not yet popped
+  bool sorted_ = false;  // the current bucket is sorted
+  bool heap_mode_ = false;
+};
+
 // The moves out of a cell over one costmap and one set of options.
 class MoveModel {
  public:
@@ -134,10 +218,28 @@ class MoveModel {
     }
   }
 
+  // The cheapest and the dearest step into an enterable cell [m].
+  double min_step() const {
+    double lo = kInfinity;
+    for (int k = 0; k < 8; ++k) {
+      for (const float w : weight_) {
+        if (w >= 0.0f) lo = std::min(lo, length_[k] * w);
+      }
+    }
+    return lo;
+  }
+  double max_step() const {
+    double hi = 0.0;
+    for (int k = 0; k < 8; ++k) {
+      for (const float w : weight_) hi = std::max(hi, length_[k] * w);
+    }
+    return hi;
+  }
+
   // Calls "relax(next, move, step_cost [m])" for every move out of cell (x, y), index "i", into
   // an enterable cell; a diagonal move only when both orthogonal cells it passes are enterable.
   template <typename Relax>
-  void ForEachMove(int x, int y, int64_t i, Relax&& relax) const {
+  [[gnu::always_inline]] void ForEachMove(int x, int y, int64_t i, Relax&& relax) const {
     bool enterable[4];
     for (int k = 0; k < 4; ++k) {
       enterable[k] = false;
@@ -262,12 +364,14 @@ DistanceField ComputeDistanceField(const Costmap& costmap, Cell source,
   const MoveModel moves(costmap, options);
   Workspace& ws = Workspace::ForThisThread();
   ws.Begin(geometry.cell_count());
+  BucketQueue& open = BucketQueue::ForThisThread();
+  open.Begin(Key(moves.min_step()), Key(moves.max_step()));
   const int64_t source_index = geometry.IndexOf(source);
   ws.Open(source_index, 0.0, -1);
-  ws.Push({0, 0.0f, static_cast<int32_t>(source_index)});
+  open.Push({0, 0.0f, static_cast<int32_t>(source_index)});
   int64_t expansions = 0;
-  while (!ws.Empty()) {
-    const int64_t i = ws.Pop().index;
+  while (!open.Empty()) {
+    const int64_t i = open.Pop().index;
     if (ws.Closed(i)) continue;
     if (expansions++ % kDeadlineCheckInterval == 0 && options.deadline.Expired()) {
       field.complete = false;
@@ -278,13 +382,14 @@ DistanceField ComputeDistanceField(const Costmap& costmap, Cell source,
     field.cost[i] = static_cast<float>(g_here);
     const int x = static_cast<int>(i % width);
     const int y = static_cast<int>(i / width);
-    moves.ForEachMove(x, y, i, [&](int64_t next, int, double step) {
-      if (ws.Closed(next)) return;
-      const double g_next = g_here + step;
-      if (g_next >= ws.G(next)) return;
-      ws.Open(next, g_next, static_cast<int32_t>(i));
-      ws.Push({Key(g_next), 0.0f, static_cast<int32_t>(next)});
-    });
+    moves.ForEachMove(
+        x, y, i, [&](int64_t next, int, double step) __attribute__((always_inline)) {
+          if (ws.Closed(next)) return;
+          const double g_next = g_here + step;
+          if (g_next >= ws.G(next)) return;
+          ws.Open(next, g_next, static_cast<int32_t>(i));
+          open.Push({Key(g_next), 0.0f, static_cast<int32_t>(next)});
+        });
   }
   return field;
 }
