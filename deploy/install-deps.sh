@@ -9,6 +9,8 @@ packages=(
   # core/: geometry, map I/O, inflation (OpenCV distance transform), PNG output
   libeigen3-dev libyaml-cpp-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
+  # core/: the Voronoi allocator (Delaunay triangulation, exact predicates)
+  libcgal-dev libgmp-dev libmpfr-dev
   # cli/ and the JSON output
   libcli11-dev nlohmann-json3-dev libspdlog-dev
   # storage/
