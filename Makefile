@@ -16,7 +16,8 @@ build: deps
 	cmake --build --preset release -j $(JOBS)
 
 demo: build
-	$(VOREX) sim --world hall --robots 2 --strategy cost --seed 7
+	$(VOREX) sim --world hall --robots 2 --strategy cost --seed 7 --png build/demo-hall.png
+	@echo "picture of the run: build/demo-hall.png"
 
 # Release build with -Werror, every test; then the unit tests again under ASan + UBSan.
 test: deps test-release test-asan
