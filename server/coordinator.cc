@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <stdexcept>
 
 namespace vorex {
@@ -36,13 +37,30 @@ void Coordinator::Observe(RobotId id, double stamp_s, const Pose2& pose, const L
   robot.last_scan = scan;
   robot.has_scan = true;
   merged_.Integrate(pose, scan);
+  // Integrate touches only cells within the beams' reach of the sensor (range_max, plus the
+  // 1 %-of-a-cell push of a hit, within one cell).
+  const GridGeometry& geometry = merged_.geometry();
+  const CellBox touched =
+      std::isfinite(scan.range_max)
+          ? geometry.BoxAround(pose.position(), scan.range_max + geometry.resolution())
+          : CellBox{0, 0, geometry.width(), geometry.height()};
+  dirty_ = dirty_.Union(touched);
 }
+
+namespace {
+
+bool SameInflation(const InflationParams& a, const InflationParams& b) {
+  return a.robot_radius == b.robot_radius && a.inflation_radius == b.inflation_radius &&
+         a.cost_scaling_factor == b.cost_scaling_factor &&
+         a.unknown_is_obstacle == b.unknown_is_obstacle;
+}
+
+}  // namespace
 
 std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, double stamp_s) {
   if (first_stamp_s_ < 0.0) first_stamp_s_ = stamp_s;
   for (RobotId id : ids) Get(id);  // validates every id before any state changes
 
-  const OccupancyGrid map = merged_.ToOccupancyGrid();
   InflationParams inflation = config_.inflation;
   for (const auto& [id, robot] : robots_) {
     if (robot.active) {
@@ -51,7 +69,20 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
     }
   }
   inflation.unknown_is_obstacle = false;
-  const Costmap costmap = InflateObstacles(map, inflation);
+  // Equal to ToOccupancyGrid() and InflateObstacles() of the whole map, recomputed only where
+  // scans since the last decision can have changed it.
+  if (!has_costmap_ || !SameInflation(inflation, decision_inflation_)) {
+    map_ = merged_.ToOccupancyGrid();
+    costmap_ = InflateObstacles(map_, inflation);
+    decision_inflation_ = inflation;
+    has_costmap_ = true;
+  } else if (!dirty_.empty()) {
+    merged_.RefreshOccupancyGrid(map_, dirty_);
+    costmap_.Reinflate(map_, inflation, dirty_);
+  }
+  dirty_ = {};
+  const OccupancyGrid& map = map_;
+  const Costmap& costmap = costmap_;
 
   std::vector<RobotView> views;
   for (const auto& [id, robot] : robots_) {

@@ -75,6 +75,14 @@ class Coordinator final : public DecisionService {
   CoordinatorConfig config_;
   std::unique_ptr<Strategy> strategy_;
   LogOddsMap merged_;
+  // The decision map and costmap, kept up to date window by window: "dirty_" holds every cell
+  // a scan may have touched since they were last brought up to date with "merged_", and
+  // "decision_inflation_" the parameters "costmap_" was inflated with ("has_costmap_").
+  OccupancyGrid map_;
+  Costmap costmap_;
+  InflationParams decision_inflation_;
+  bool has_costmap_ = false;
+  CellBox dirty_;
   std::map<RobotId, Robot> robots_;
   std::vector<DecisionRecord> decisions_;
   std::vector<Point2> failed_targets_;
