@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <random>
+#include <vector>
 
 #include "core/astar.h"
 #include "core/costmap.h"
@@ -34,14 +35,19 @@ void BM_SimulateScan720(benchmark::State& state) {
 }
 BENCHMARK(BM_SimulateScan720)->Unit(benchmark::kMicrosecond);
 
+// Two scans from two poses, integrated in turn, so that every call traces its beams afresh
+// (LogOddsMap reuses the trace of a scan integrated twice in a row into another map).
 void BM_IntegrateScan720(benchmark::State& state) {
   const World& world = Hall();
-  const Pose2 pose = StartOf(world);
+  const std::vector<Pose2> poses = world.SampleStarts(2, 0.105, 3);
   std::mt19937_64 rng(1);
-  const LaserScan scan = SimulateScan(world, pose, LidarSpec{}, {}, rng);
+  const LaserScan scans[2] = {SimulateScan(world, poses[0], LidarSpec{}, {}, rng),
+                              SimulateScan(world, poses[1], LidarSpec{}, {}, rng)};
   LogOddsMap map(world.geometry());
+  int k = 0;
   for (auto _ : state) {
-    map.Integrate(pose, scan);
+    map.Integrate(poses[k], scans[k]);
+    k ^= 1;
     benchmark::ClobberMemory();
   }
 }
