@@ -75,11 +75,15 @@ std::vector<std::vector<int>> DelaunayNeighbours(std::span<const Point2> robots,
   return neighbours;
 }
 
-// Sutherland-Hodgman against one half-plane: keeps the part of convex "polygon" where
-// side(q) <= 0, "side" affine in q.
-std::vector<Point2> ClipByHalfPlane(const std::vector<Point2>& polygon, Point2 normal,
-                                    double offset) {
-  auto side = [&](Point2 q) { return Dot(normal, q) - offset; };
+// Sutherland-Hodgman against one half-plane: keeps the part of convex "polygon" closer to "p"
+// than to "q" (the bisector counts as closer). The half-plane is evaluated as n . (v - m) with m
+// the midpoint and n = q - p scaled to a largest component of 1, all halved before subtracting,
+// so that no intermediate overflows for any finite coordinates.
+std::vector<Point2> ClipByBisector(const std::vector<Point2>& polygon, Point2 p, Point2 q) {
+  const Point2 mid = 0.5 * p + 0.5 * q;
+  Point2 normal = 0.5 * q - 0.5 * p;
+  normal = (1.0 / std::max(std::abs(normal.x), std::abs(normal.y))) * normal;
+  auto side = [&](Point2 v) { return Dot(normal, v - mid); };
   std::vector<Point2> out;
   out.reserve(polygon.size() + 1);
   for (size_t k = 0; k < polygon.size(); ++k) {
@@ -227,10 +231,7 @@ std::vector<VoronoiCell> EuclideanVoronoi(std::span<const Point2> robots, WorldB
         bounds.min, {bounds.max.x, bounds.min.y}, bounds.max, {bounds.min.x, bounds.max.y}};
     const Point2 pi = robots[i];
     for (const int j : cell.neighbours) {
-      // Closer to p_i than to p_j: (p_j - p_i) . q <= (p_j - p_i) . (p_i + p_j) / 2.
-      const Point2 pj = robots[j];
-      const Point2 normal = pj - pi;
-      polygon = ClipByHalfPlane(polygon, normal, Dot(normal, 0.5 * (pi + pj)));
+      polygon = ClipByBisector(polygon, pi, robots[j]);
       if (polygon.empty()) break;
     }
     cell.polygon.vertices = Cleaned(std::move(polygon), tolerance);

@@ -54,8 +54,9 @@ struct VoronoiCell {
 // Equation 1: V(i) = {q in Q : |q - p_i| <= |q - p_j| for every j in N_i}, with Q = "bounds" [m]
 // and N_i the Delaunay neighbours of robot i (CGAL's Delaunay_triangulation_2 with exact
 // predicates). Each cell is "bounds" clipped by the bisector half-plane towards each neighbour
-// (Sutherland-Hodgman in doubles: vertices are accurate to rounding, about 1e-12 m on maps of
-// hundreds of metres). Returns one cell per robot, in input order (cell k has robot k).
+// (Sutherland-Hodgman in doubles, overflow-free for any finite coordinates: vertices are
+// accurate to rounding, about 1e-12 m on maps of hundreds of metres). Returns one cell per robot,
+// in input order (cell k has robot k).
 //
 // Degenerate input never fails:
 // - 0 robots: no cells. 1 robot: the whole bounds, no neighbours.

@@ -290,6 +290,14 @@ TEST(EuclideanVoronoiTest, NonFiniteRobotsAreAbsent) {
   EXPECT_EQ(CellOwner(cells, {nan, nan}), -1);
 }
 
+TEST(EuclideanVoronoiTest, NearlyCoincidentAndFarAwayRobotsDoNotBreakTheTiling) {
+  const std::vector<Point2> close = {{1.0, 1.0}, {1.0 + 1e-12, 1.0}, {4.0, 3.0}};
+  ExpectCellsTileByNearestRobot(close, EuclideanVoronoi(close, kBox), kBox);
+  // Coordinates whose squares and differences overflow still give exact-enough bisectors.
+  const std::vector<Point2> far = {{1.0, 1.0}, {1e300, -1e300}, {-1e300, 1e300}};
+  ExpectCellsTileByNearestRobot(far, EuclideanVoronoi(far, kBox), kBox);
+}
+
 TEST(EuclideanVoronoiTest, EmptyBoundsGiveEmptyCells) {
   const std::vector<Point2> robots = {{1.0, 1.0}, {2.0, 3.0}};
   const std::vector<VoronoiCell> cells = EuclideanVoronoi(robots, WorldBox{{5.0, 5.0}, {1.0, 1.0}});
