@@ -10,14 +10,18 @@ add_library(vorex_core
   log_odds_map.cc
   map_io.cc
   occupancy_grid.cc
-  voronoi.cc
 )
 target_include_directories(vorex_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_core
   PUBLIC Eigen3::Eigen
   PRIVATE yaml-cpp opencv::imgproc opencv::core opencv::imgcodecs)
-# CGAL (header-only; GMP/MPFR) only in voronoi.cc.
-target_link_libraries(vorex_core PRIVATE CGAL::CGAL)
+# CGAL only in voronoi.cc: its target adds -frounding-math, which must not reach the hot loops
+# of the other sources, so voronoi.cc is compiled on its own and its object joins vorex_core.
+add_library(vorex_core_voronoi OBJECT voronoi.cc)
+target_include_directories(vorex_core_voronoi PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_core_voronoi PRIVATE CGAL::CGAL Eigen3::Eigen)
+target_sources(vorex_core PRIVATE $<TARGET_OBJECTS:vorex_core_voronoi>)
+target_link_libraries(vorex_core PRIVATE gmp mpfr)
 
 vorex_add_test(astar_test astar_test.cc vorex_core)
 vorex_add_test(costmap_test costmap_test.cc vorex_core)
