@@ -6,6 +6,9 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
+#include <vector>
+
+#include "core/voronoi.h"
 
 namespace vorex {
 namespace {
@@ -56,6 +59,19 @@ void WriteEpisodePng(const World& world, const EpisodeResult& result,
     return cv::Point(static_cast<int>(fx), static_cast<int>(img.rows - fy));
   };
   const int thickness = std::max(1, scale / 2);
+  // The Voronoi cells of the robots' final positions, as thin outlines in their colours.
+  std::vector<Point2> finals;
+  for (const RobotTrack& track : result.tracks) {
+    if (!track.poses.empty()) finals.push_back(track.poses.back().position());
+  }
+  const std::vector<VoronoiCell> cells = EuclideanVoronoi(finals, BoundsOf(g));
+  for (size_t r = 0; r < cells.size(); ++r) {
+    std::vector<cv::Point> outline;
+    for (const Point2& v : cells[r].polygon.vertices) outline.push_back(to_px(v));
+    if (outline.size() >= 3) {
+      cv::polylines(img, outline, /*isClosed=*/true, ColourOf(r), 1, cv::LINE_AA);
+    }
+  }
   for (size_t r = 0; r < result.tracks.size(); ++r) {
     const RobotTrack& track = result.tracks[r];
     const cv::Scalar colour = ColourOf(r);
