@@ -3,3 +3,5 @@ vorex_add_integration_test(episode_test episode_test.cc vorex_sim vorex_server)
 vorex_add_integration_test(cli_test cli_test.cc nlohmann_json::nlohmann_json)
 add_dependencies(cli_test vorex)
 target_compile_definitions(cli_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>")
+vorex_add_integration_test(episode_png_test episode_png_test.cc vorex_web_export vorex_server
+  opencv::imgcodecs opencv::core)
