@@ -172,8 +172,13 @@ std::optional<Point2> RrtStrategy::Assign(const DecisionContext& context, const 
     const Point2 p = points_[i];
     const auto cell = NearestReachableCell(robot, p, params_.snap_radius);
     if (!cell) continue;
-    eligible[i] = true;
     goal[i] = geometry.CenterOf(*cell);
+    // A target that failed before in this episode is not tried again.
+    const bool failed_before = std::any_of(
+        context.failed_targets.begin(), context.failed_targets.end(),
+        [&](Point2 t) { return Distance(t, goal[i]) < SnapshotOptions{}.failed_target_radius; });
+    if (failed_before) continue;
+    eligible[i] = true;
     double gain = UnknownAreaInDisc(context.map, p, params_.info_radius);
     if (Distance(p, previous) <= params_.hysteresis_radius) gain *= params_.hysteresis_gain;
     revenue[i] = params_.info_multiplier * gain - robot.PathCost(*cell);

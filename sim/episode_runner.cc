@@ -23,6 +23,8 @@ std::string_view ToString(EpisodeEnd end) {
       return "time_cap";
     case EpisodeEnd::kNoFrontier:
       return "no_frontier";
+    case EpisodeEnd::kStalled:
+      return "stalled";
   }
   return "unknown";
 }
@@ -62,6 +64,7 @@ class MetricTracker {
       if (n < 255) ++n;
     }
   }
+  int64_t explored_cells() const { return explored_; }
   double coverage() const {
     return area_.cell_count() ? static_cast<double>(explored_) / area_.cell_count() : 0.0;
   }
@@ -173,6 +176,8 @@ EpisodeResult RunEpisode(const World& world, const EpisodeConfig& config,
   // Sync: a round starts when no robot has a goal in progress. Async: a robot asks as soon as
   // it has none; one that was told "nothing left" asks again only after another goal ended.
   bool retry_idle = false;
+  int64_t explored_at_last_round = -1;
+  int stalled_requests = 0;  // goal requests since the explored area last grew
   while (!finished) {
     std::vector<size_t> requesting;
     for (size_t i = 0; i < robots.size(); ++i) {
@@ -186,6 +191,16 @@ EpisodeResult RunEpisode(const World& world, const EpisodeConfig& config,
       if (steps_capped()) {
         end = EpisodeEnd::kStepCap;
         break;
+      }
+      if (metrics.explored_cells() == explored_at_last_round) {
+        stalled_requests += static_cast<int>(requesting.size());
+        if (stalled_requests >= config.max_stalled_rounds * static_cast<int>(robots.size())) {
+          end = EpisodeEnd::kStalled;
+          break;
+        }
+      } else {
+        stalled_requests = 0;
+        explored_at_last_round = metrics.explored_cells();
       }
       assign(requesting);
       retry_idle = false;

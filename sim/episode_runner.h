@@ -24,6 +24,7 @@ enum class EpisodeEnd {
   kStepCap,     // the step cap was reached
   kTimeCap,     // the simulated-time cap was reached
   kNoFrontier,  // the service had no goal left for any robot before the target was reached
+  kStalled,     // max_stalled_rounds decision rounds in a row explored nothing new
 };
 std::string_view ToString(EpisodeEnd end);
 std::string_view ToString(Schedule schedule);
@@ -34,6 +35,9 @@ struct EpisodeConfig {
   double target_coverage = 0.9;  // [0, 1]
   std::optional<int> max_steps;  // none by default; 20 is the paper's protocol
   double max_time_s = 3600.0;    // [s] simulated
+  // A strategy that keeps choosing goals that reveal nothing is stopped after this many
+  // rounds in a row without the explored area growing (a round: every robot asked once).
+  int max_stalled_rounds = 50;
   Schedule schedule = Schedule::kSync;
   double control_period_s = 0.1;  // [s] simulated, controller and physics tick
   double scan_period_s = 0.2;     // [s], the LiDAR rate (TurtleBot3 LDS: 5 Hz)

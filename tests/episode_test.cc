@@ -115,6 +115,41 @@ TEST(EpisodeTest, EightRobotsExploreTogether) {
   ExpectPhysicallyPossible(r, config);
 }
 
+// A service that always sends each robot to where it already stands: nothing new is ever seen.
+class StandStillService final : public DecisionService {
+ public:
+  RobotId Register(const RobotHello& hello) override {
+    poses_.push_back(hello.start_pose);
+    return static_cast<RobotId>(poses_.size() - 1);
+  }
+  void Observe(RobotId robot, double, const Pose2& pose, const LaserScan&) override {
+    poses_[robot] = pose;
+  }
+  std::vector<GoalReply> RequestGoals(std::span<const RobotId> robots, double) override {
+    std::vector<GoalReply> replies;
+    ++step_;
+    for (RobotId r : robots) replies.push_back({r, step_, poses_[r].position()});
+    return replies;
+  }
+  void ReportOutcome(RobotId, GoalStatus, double) override {}
+  void Leave(RobotId) override {}
+
+ private:
+  std::vector<Pose2> poses_;
+  int step_ = 0;
+};
+
+TEST(EpisodeTest, AStrategyThatExploresNothingIsStoppedAndSaysSo) {
+  const World world = MakeWorld("office");
+  EpisodeConfig config;
+  config.seed = 1;
+  StandStillService service;
+  const EpisodeResult r = RunEpisode(world, config, service);
+  EXPECT_EQ(r.end, EpisodeEnd::kStalled);
+  EXPECT_FALSE(r.success);
+  EXPECT_LT(r.time_s, 60.0);
+}
+
 class EveryStrategyTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EveryStrategyTest, ExploresTheCorridorWorld) {
