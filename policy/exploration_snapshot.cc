@@ -88,6 +88,11 @@ double MinDistanceToCells(const GridGeometry& geometry, Point2 p, std::span<cons
   return std::sqrt(best2);
 }
 
+bool NearFailedTarget(const DecisionContext& context, Point2 goal, double radius) {
+  return std::any_of(context.failed_targets.begin(), context.failed_targets.end(),
+                     [&](Point2 t) { return Distance(t, goal) < radius; });
+}
+
 ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
                                             const SnapshotOptions& options) {
   ExplorationSnapshot snapshot;
@@ -112,10 +117,7 @@ ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
     const Frontier& f = snapshot.frontiers[i];
     if (!f.nearest_reachable) continue;
     const Point2 goal = context.map.geometry().CenterOf(*f.nearest_reachable);
-    const bool failed_before =
-        std::any_of(context.failed_targets.begin(), context.failed_targets.end(),
-                    [&](Point2 t) { return Distance(t, goal) < options.failed_target_radius; });
-    if (failed_before) continue;
+    if (NearFailedTarget(context, goal, options.failed_target_radius)) continue;
     snapshot.candidates.push_back({i, *f.nearest_reachable, goal});
   }
   return snapshot;

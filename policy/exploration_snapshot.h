@@ -55,6 +55,11 @@ struct ExplorationSnapshot {
 // so "reachable" agrees with Frontier::nearest_reachable; cost weighting as PlanPath's default.
 PlanOptions ExplorationPlanOptions();
 
+// True when "goal" [m] lies within "radius" [m] of a target that failed earlier in the episode
+// (DecisionContext::failed_targets).
+bool NearFailedTarget(const DecisionContext& context, Point2 goal,
+                      double radius = SnapshotOptions{}.failed_target_radius);
+
 ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
                                             const SnapshotOptions& options = {});
 

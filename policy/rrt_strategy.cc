@@ -174,10 +174,7 @@ std::optional<Point2> RrtStrategy::Assign(const DecisionContext& context, const 
     if (!cell) continue;
     goal[i] = geometry.CenterOf(*cell);
     // A target that failed before in this episode is not tried again.
-    const bool failed_before = std::any_of(
-        context.failed_targets.begin(), context.failed_targets.end(),
-        [&](Point2 t) { return Distance(t, goal[i]) < SnapshotOptions{}.failed_target_radius; });
-    if (failed_before) continue;
+    if (NearFailedTarget(context, goal[i])) continue;
     eligible[i] = true;
     double gain = UnknownAreaInDisc(context.map, p, params_.info_radius);
     if (Distance(p, previous) <= params_.hysteresis_radius) gain *= params_.hysteresis_gain;
