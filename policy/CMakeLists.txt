@@ -4,6 +4,7 @@ add_library(vorex_policy
   exploration_snapshot.cc
   information_gain.cc
   nearest_strategy.cc
+  observation.cc
   rrt_strategy.cc
   strategy_factory.cc
   utility_strategy.cc
@@ -14,6 +15,7 @@ target_link_libraries(vorex_policy PUBLIC vorex_core)
 
 vorex_add_test(cost_strategy_test cost_strategy_test.cc vorex_policy)
 vorex_add_test(nearest_strategy_test nearest_strategy_test.cc vorex_policy)
+vorex_add_test(observation_test observation_test.cc vorex_policy)
 vorex_add_test(strategy_factory_test strategy_factory_test.cc vorex_policy)
 vorex_add_test(rrt_strategy_test rrt_strategy_test.cc vorex_policy)
 vorex_add_test(utility_strategy_test utility_strategy_test.cc vorex_policy)
