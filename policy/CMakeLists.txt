@@ -1,5 +1,6 @@
 # policy/: the Strategy interface and every strategy. Depends on core/ only.
 add_library(vorex_policy
+  action_transform.cc
   cost_strategy.cc
   exploration_snapshot.cc
   information_gain.cc
@@ -13,6 +14,7 @@ add_library(vorex_policy
 target_include_directories(vorex_policy PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_policy PUBLIC vorex_core)
 
+vorex_add_test(action_transform_test action_transform_test.cc vorex_policy)
 vorex_add_test(cost_strategy_test cost_strategy_test.cc vorex_policy)
 vorex_add_test(nearest_strategy_test nearest_strategy_test.cc vorex_policy)
 vorex_add_test(observation_test observation_test.cc vorex_policy)

@@ -1,0 +1,184 @@
+#include "policy/action_transform.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <limits>
+#include <numbers>
+
+#include "core/raycast.h"
+
+namespace vorex {
+namespace {
+
+double CleanAction(double a) { return std::isnan(a) ? 0.0 : std::clamp(a, -1.0, 1.0); }
+
+}  // namespace
+
+DecodedAction DecodeAction(std::array<double, 2> action, const ActionConfig& config) {
+  const double a0 = CleanAction(action[0]), a1 = CleanAction(action[1]);
+  return {a0 * std::numbers::pi, config.d_min + (a1 + 1.0) / 2.0 * (config.d_max - config.d_min)};
+}
+
+std::vector<bool> FeasibleBeams(const LaserScan& scan, const ActionConfig& config) {
+  const size_t n = scan.ranges.size();
+  std::vector<bool> feasible(n, false);
+  if (n == 0) return feasible;
+  const bool full_circle = std::abs(static_cast<double>(n) * scan.angle_increment) >=
+                           2.0 * std::numbers::pi - std::abs(scan.angle_increment) / 2.0;
+  auto capped = [&](size_t i) { return std::min<double>(scan.ranges[i], scan.range_max); };
+  for (size_t i = 0; i < n; ++i) {
+    if (std::isnan(scan.ranges[i])) continue;
+    if (scan.IsMaxRange(i)) feasible[i] = true;
+  }
+  const size_t pairs = full_circle ? n : n - 1;
+  for (size_t i = 0; i < pairs && n > 1; ++i) {
+    const size_t j = (i + 1) % n;
+    if (std::isnan(scan.ranges[i]) || std::isnan(scan.ranges[j])) continue;
+    if (std::abs(capped(i) - capped(j)) > config.discontinuity) {
+      feasible[i] = true;
+      feasible[j] = true;
+    }
+  }
+  return feasible;
+}
+
+std::optional<int> NearestFeasibleBeam(const LaserScan& scan, const std::vector<bool>& feasible,
+                                       double yaw, double direction) {
+  assert(feasible.size() == scan.ranges.size());
+  std::optional<int> best;
+  double best_gap = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < feasible.size(); ++i) {
+    if (!feasible[i]) continue;
+    const double gap = std::abs(NormalizeAngle(yaw + scan.AngleOf(i) - direction));
+    if (gap < best_gap) {
+      best_gap = gap;
+      best = static_cast<int>(i);
+    }
+  }
+  return best;
+}
+
+Point2 ClampToCell(const Polygon& cell, Point2 from, Point2 to, double inset) {
+  if (cell.empty() || cell.Contains(to)) return to;
+  const Point2 ray = to - from;
+  // Largest s with from + s * ray inside every edge's half-plane (convex, counter-clockwise:
+  // the inside is to the left of each edge).
+  double s_max = 1.0;
+  const size_t n = cell.vertices.size();
+  for (size_t k = 0; k < n; ++k) {
+    const Point2 a = cell.vertices[k], b = cell.vertices[(k + 1) % n];
+    const Point2 outward{b.y - a.y, a.x - b.x};
+    const double offset = Dot(outward, from - a);  // > 0 when "from" is outside this edge
+    const double rate = Dot(outward, ray);
+    if (rate > 0.0) {
+      s_max = std::min(s_max, -offset / rate);
+    } else if (offset > 0.0) {
+      s_max = 0.0;  // "from" is outside and the ray never comes back in
+    }
+  }
+  const double length = Norm(ray);
+  if (!(s_max > 0.0) || length == 0.0) return from;
+  const double along = std::max(0.0, s_max * length - inset);
+  return from + (along / length) * ray;
+}
+
+ReachableTarget ReachableAlongRay(const Costmap& costmap, Point2 from, Point2 to,
+                                  const ActionConfig& config) {
+  const GridGeometry& g = costmap.geometry();
+  const std::optional<Cell> start = g.CellOf(from);
+  if (!start) return {from, !(from == to), false};
+
+  // 4-connected flood over usable cells inside the search box.
+  const CellBox box = g.BoxAround(from, config.reach_search_radius);
+  const int bw = box.x1 - box.x0, bh = box.y1 - box.y0;
+  std::vector<uint8_t> reached(static_cast<size_t>(std::max(0, bw) * std::max(0, bh)), 0);
+  auto in_box = [&](Cell c) {
+    return c.x >= box.x0 && c.x < box.x1 && c.y >= box.y0 && c.y < box.y1;
+  };
+  auto slot = [&](Cell c) { return static_cast<size_t>((c.y - box.y0) * bw + (c.x - box.x0)); };
+  std::deque<Cell> queue;
+  if (in_box(*start)) {
+    reached[slot(*start)] = 1;
+    queue.push_back(*start);
+  }
+  while (!queue.empty()) {
+    const Cell c = queue.front();
+    queue.pop_front();
+    for (const Cell d : {Cell{1, 0}, Cell{-1, 0}, Cell{0, 1}, Cell{0, -1}}) {
+      const Cell m{c.x + d.x, c.y + d.y};
+      if (!in_box(m) || reached[slot(m)] || !costmap.IsTraversable(m, false)) continue;
+      reached[slot(m)] = 1;
+      queue.push_back(m);
+    }
+  }
+  auto usable = [&](Cell c) {
+    return in_box(c) && reached[slot(c)] && (costmap.IsTraversable(c, false) || c == *start);
+  };
+
+  if (const std::optional<Cell> goal = g.CellOf(to); goal && usable(*goal))
+    return {to, false, true};
+
+  std::optional<Cell> hit;
+  TraverseSegment(g, to, from, [&](Cell c) {
+    if (!usable(c)) return true;
+    hit = c;
+    return false;
+  });
+  if (!hit) return {from, !(from == to), false};
+  // The middle of the chord of the segment "from" -> "to" through the cell (slab method).
+  const double res = g.resolution();
+  const Point2 lo{g.origin().x + hit->x * res, g.origin().y + hit->y * res};
+  const Point2 ray = to - from;
+  double t0 = 0.0, t1 = 1.0;
+  const double origin[2] = {from.x, from.y}, dir[2] = {ray.x, ray.y}, low[2] = {lo.x, lo.y};
+  for (int axis = 0; axis < 2; ++axis) {
+    if (dir[axis] == 0.0) continue;
+    double ta = (low[axis] - origin[axis]) / dir[axis];
+    double tb = (low[axis] + res - origin[axis]) / dir[axis];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  const Point2 mid = from + (0.5 * (t0 + t1)) * ray;
+  // Rounding at a cell border could put the chord's middle in the neighbour; then the centre.
+  const std::optional<Cell> mid_cell = g.CellOf(mid);
+  const Point2 target = mid_cell && *mid_cell == *hit ? mid : g.CenterOf(*hit);
+  return {target, true, true};
+}
+
+ActionResult TransformAction(std::array<double, 2> action, const Pose2& pose, const LaserScan* scan,
+                             const Polygon* cell, const Costmap& costmap,
+                             const ActionConfig& config) {
+  const DecodedAction decoded = DecodeAction(action, config);
+  ActionResult result;
+  result.distance = decoded.distance;
+  result.direction = NormalizeAngle(pose.yaw + decoded.relative_direction);
+  if (scan != nullptr) {
+    const std::optional<int> beam =
+        NearestFeasibleBeam(*scan, FeasibleBeams(*scan, config), pose.yaw, result.direction);
+    if (beam) {
+      result.beam = *beam;
+      result.snapped = true;
+      result.direction = NormalizeAngle(pose.yaw + scan->AngleOf(static_cast<size_t>(*beam)));
+    }
+  }
+  const Point2 position = pose.position();
+  Point2 target =
+      position + decoded.distance * Point2{std::cos(result.direction), std::sin(result.direction)};
+  if (cell != nullptr) {
+    const Point2 clamped = ClampToCell(*cell, position, target, config.cell_inset);
+    result.clamped_to_cell = !(clamped == target);
+    target = clamped;
+  }
+  const ReachableTarget reachable = ReachableAlongRay(costmap, position, target, config);
+  result.target = reachable.target;
+  result.moved_for_reachability = reachable.moved;
+  result.reachable = reachable.found;
+  return result;
+}
+
+}  // namespace vorex
