@@ -6,6 +6,7 @@ add_library(vorex_policy
   information_gain.cc
   nearest_strategy.cc
   observation.cc
+  reward.cc
   rrt_strategy.cc
   strategy_factory.cc
   utility_strategy.cc
@@ -18,6 +19,7 @@ vorex_add_test(action_transform_test action_transform_test.cc vorex_policy)
 vorex_add_test(cost_strategy_test cost_strategy_test.cc vorex_policy)
 vorex_add_test(nearest_strategy_test nearest_strategy_test.cc vorex_policy)
 vorex_add_test(observation_test observation_test.cc vorex_policy)
+vorex_add_test(reward_test reward_test.cc vorex_policy)
 vorex_add_test(strategy_factory_test strategy_factory_test.cc vorex_policy)
 vorex_add_test(rrt_strategy_test rrt_strategy_test.cc vorex_policy)
 vorex_add_test(utility_strategy_test utility_strategy_test.cc vorex_policy)
