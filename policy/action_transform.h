@@ -64,7 +64,8 @@ Point2 ClampToCell(const Polygon& cell, Point2 from, Point2 to, double inset);
 // The target repaired for reachability. A cell is usable when it is traversable through known
 // space (Costmap::IsTraversable(c, false): known, neither lethal nor inscribed) and connected to
 // the robot's cell by 4-connected usable cells inside the box of "reach_search_radius" around
-// "from" (the robot's own cell seeds the search even when it is not traversable itself). Returns
+// "from" (the robot's own cell seeds the search even when it is not traversable itself); without
+// corner cutting, PlanPath's 8-connected moves reach exactly the same cells. Returns
 // "to" when its cell is usable; else the walk from "to" back to "from" (TraverseSegment) stops at
 // the first usable cell, and the result is the middle of the ray's chord through that cell (on
 // the ray, inside the cell); with none, "from". "moved" tells whether the target changed.
