@@ -34,10 +34,20 @@ struct SimOptions {
   bool json = false;
   bool verbose = false;
   std::string png;
+  std::string db;  // record the run in this SQLite file when set
   EpisodeFlags episode;
 };
 void AddSimOptions(CLI::App& app, SimOptions& options);
 int RunSim(const SimOptions& options);
+
+struct RunsOptions {
+  std::string db = "vorex.db";
+  bool json = false;
+  int64_t run = 0;  // for `runs show`
+};
+void AddRunsCommands(CLI::App& runs, RunsOptions& options, CLI::App** list, CLI::App** show);
+int RunRunsList(const RunsOptions& options);
+int RunRunsShow(const RunsOptions& options);
 
 struct EvalOptions {
   std::string worlds = "corridor,hall,office";

@@ -26,6 +26,12 @@ int main(int argc, char** argv) {
       "eval", "Run every strategy on every world over many seeds and print the paper's table 3");
   vorex::AddEvalOptions(*eval_cmd, eval);
 
+  vorex::RunsOptions runs;
+  CLI::App* runs_cmd = app.add_subcommand("runs", "Query the runs stored in a vorex SQLite file");
+  CLI::App* runs_list = nullptr;
+  CLI::App* runs_show = nullptr;
+  vorex::AddRunsCommands(*runs_cmd, runs, &runs_list, &runs_show);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -40,6 +46,8 @@ int main(int argc, char** argv) {
   try {
     if (*sim_cmd) return vorex::RunSim(sim);
     if (*eval_cmd) return vorex::RunEval(eval);
+    if (*runs_list) return vorex::RunRunsList(runs);
+    if (*runs_show) return vorex::RunRunsShow(runs);
   } catch (const vorex::UsageError& e) {
     std::fprintf(stderr, "vorex: %s\n", e.what());
     return 2;

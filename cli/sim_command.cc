@@ -1,10 +1,12 @@
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <stdexcept>
 
 #include "cli/commands.h"
 #include "cli/episodes.h"
 #include "policy/strategy.h"
+#include "storage/run_store.h"
 #include "web_export/map_image.h"
 
 namespace vorex {
@@ -51,6 +53,9 @@ void AddSimOptions(CLI::App& app, SimOptions& o) {
       ->capture_default_str();
   app.add_flag("--json", o.json, "Print one JSON object per episode, one per line");
   app.add_flag("-v,--verbose", o.verbose, "Print every robot's goals and their outcomes to stderr");
+  app.add_option("--db", o.db,
+                 "Record the run (episodes, robots, decisions, final map) in this SQLite file; "
+                 "see `vorex runs`");
   app.add_option("--png", o.png,
                  "Draw the last episode's explored map, trajectories and goals to this PNG");
   AddEpisodeFlags(app, o.episode);
@@ -59,9 +64,28 @@ void AddSimOptions(CLI::App& app, SimOptions& o) {
 int RunSim(const SimOptions& o) {
   CheckStrategy(o.strategy, "--strategy");
   const World world = LoadWorldOrUsageError(o.world);
+  std::optional<RunStore> store;
+  RunId run{};
+  if (!o.db.empty()) {
+    store.emplace(o.db);
+    const nlohmann::json run_config = {{"robots", o.episode.robots},
+                                       {"seed", o.seed},
+                                       {"episodes", o.episodes},
+                                       {"schedule", o.episode.schedule},
+                                       {"max_time_s", o.episode.max_time_s},
+                                       {"target_coverage", o.episode.target_coverage},
+                                       {"lidar_noise_m", o.episode.noise_m}};
+    run = store->CreateRun({o.strategy, o.world, run_config.dump(), ""});
+  }
   for (int k = 0; k < o.episodes; ++k) {
     const EpisodeConfig config = MakeEpisodeConfig(o.episode, o.seed + k);
-    const EpisodeResult r = RunInProcess(world, o.strategy, config);
+    EpisodeDone record = nullptr;
+    if (store) {
+      record = [&](const Coordinator& coordinator, const EpisodeResult& result) {
+        RecordEpisode(*store, run.value, k, config, coordinator, result);
+      };
+    }
+    const EpisodeResult r = RunInProcess(world, o.strategy, config, record);
     if (o.json) {
       std::cout << EpisodeJson(r, o.strategy, config).dump() << std::endl;
     } else {
@@ -85,6 +109,11 @@ int RunSim(const SimOptions& o) {
       }
     }
     if (!o.png.empty() && k + 1 == o.episodes) WriteEpisodePng(world, r, o.png);
+  }
+  if (store) {
+    store->FinishRun(run);
+    if (!o.json)
+      std::printf("recorded as run %lld in %s\n", static_cast<long long>(run.value), o.db.c_str());
   }
   return 0;
 }

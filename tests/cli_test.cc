@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -77,6 +78,39 @@ TEST(CliTest, SameSeedGivesTheSameJsonButWallTime) {
     return j;
   };
   EXPECT_EQ(run(), run());
+}
+
+TEST(CliTest, SimRecordsItsRunAndRunsShowsIt) {
+  const std::string db =
+      std::string(::testing::TempDir()) + "vorex_cli_test_" + std::to_string(getpid()) + ".db";
+  std::remove(db.c_str());
+  ASSERT_EQ(RunVorex("sim --world office --strategy nearest --seed 3 --episodes 2 --max-steps 4 "
+                     "--json --db " +
+                     db)
+                .exit_code,
+            0);
+  const Output list = RunVorex("runs list --json --db " + db);
+  ASSERT_EQ(list.exit_code, 0);
+  const auto run = nlohmann::json::parse(list.out);
+  EXPECT_EQ(run["strategy"], "nearest");
+  EXPECT_EQ(run["world"], "office");
+  EXPECT_EQ(run["status"], "finished");
+  EXPECT_EQ(run["episodes"], 2);
+
+  const Output show =
+      RunVorex("runs show " + std::to_string(run["id"].get<int>()) + " --json --db " + db);
+  ASSERT_EQ(show.exit_code, 0);
+  const auto details = nlohmann::json::parse(show.out);
+  ASSERT_EQ(details["episodes"].size(), 2u);
+  for (const auto& e : details["episodes"]) {
+    EXPECT_EQ(e["status"], "step_cap");
+    EXPECT_EQ(e["steps"], 4);
+    EXPECT_EQ(e["decisions"]["robot0"]["goals"], 4);
+    EXPECT_EQ(e["decisions"]["robot1"]["goals"], 4);
+  }
+  EXPECT_EQ(RunVorex("runs show 999 --db " + db).exit_code, 2);
+  EXPECT_EQ(RunVorex("runs list --db " + db + ".missing").exit_code, 2);
+  std::remove(db.c_str());
 }
 
 }  // namespace
