@@ -64,7 +64,7 @@ int RunEval(const EvalOptions& options);
 // Shared by the commands: the episode config of "flags" with "seed"; the world of a --world
 // value, or UsageError naming the flag; a check that a strategy name is known.
 struct EpisodeConfig;
-struct World;
+class World;
 EpisodeConfig MakeEpisodeConfig(const EpisodeFlags& flags, uint64_t seed);
 World LoadWorldOrUsageError(const std::string& spec);
 void CheckStrategy(const std::string& name, const char* flag);
