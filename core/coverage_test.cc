@@ -5,23 +5,15 @@
 #include <string>
 #include <vector>
 
+#include "core/test_maps.h"
+
 namespace vorex {
 namespace {
 
 constexpr double kResolution = 0.5;  // [m/cell]
 
-// A map drawn as text, row 0 first: '.' free, '#' occupied, '?' unknown.
 OccupancyGrid Draw(const std::vector<std::string>& rows) {
-  const int height = static_cast<int>(rows.size());
-  const int width = static_cast<int>(rows.front().size());
-  OccupancyGrid map(GridGeometry(kResolution, {0.0, 0.0}, {width, height}), kUnknown);
-  for (int y = 0; y < height; ++y) {
-    for (int x = 0; x < width; ++x) {
-      const char ch = rows[y][x];
-      map.Set({x, y}, ch == '.' ? kFree : ch == '#' ? kOccupied : kUnknown);
-    }
-  }
-  return map;
+  return testing::DrawMap(rows, kResolution);
 }
 
 Point2 CentreOf(int x, int y) { return {(x + 0.5) * kResolution, (y + 0.5) * kResolution}; }

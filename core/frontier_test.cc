@@ -3,28 +3,18 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstdio>
-#include <ctime>
 #include <string>
 #include <vector>
+
+#include "core/test_maps.h"
 
 namespace vorex {
 namespace {
 
 constexpr double kResolution = 0.1;  // [m/cell]
 
-// A map drawn as text, row 0 first: '.' free, '#' occupied, '?' unknown.
 OccupancyGrid Draw(const std::vector<std::string>& rows) {
-  const int height = static_cast<int>(rows.size());
-  const int width = static_cast<int>(rows.front().size());
-  OccupancyGrid map(GridGeometry(kResolution, {0.0, 0.0}, {width, height}), kUnknown);
-  for (int y = 0; y < height; ++y) {
-    for (int x = 0; x < width; ++x) {
-      const char ch = rows[y][x];
-      map.Set({x, y}, ch == '.' ? kFree : ch == '#' ? kOccupied : kUnknown);
-    }
-  }
-  return map;
+  return testing::DrawMap(rows, kResolution);
 }
 
 // A costmap with no inflation: obstacles lethal, unknown 255, free 0.
