@@ -4,6 +4,7 @@
 // No strategy ever sees the ground truth.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -64,10 +65,24 @@ class Strategy {
   virtual void OnOutcome(RobotId /*robot*/, Point2 /*target*/, GoalStatus /*status*/) {}
 };
 
-// The strategies MakeStrategy knows, in the order `vorex eval` lists them.
+// What a strategy may be built with beyond its name.
+struct StrategyOptions {
+  // A learned strategy's checkpoint file; empty: the checkpoint shipped for that strategy.
+  // Classical strategies ignore it.
+  std::string policy;
+};
+
+using StrategyMaker = std::function<std::unique_ptr<Strategy>(const StrategyOptions&)>;
+
+// The strategies MakeStrategy knows, in the order `vorex eval` lists them: the classical ones,
+// then every one added with RegisterStrategy, in the order added.
 std::vector<std::string> StrategyNames();
 // A new strategy by name. Throws std::invalid_argument naming the unknown strategy and listing
-// the known ones.
-std::unique_ptr<Strategy> MakeStrategy(std::string_view name);
+// the known ones; a maker may throw std::runtime_error (e.g. a checkpoint that does not load).
+std::unique_ptr<Strategy> MakeStrategy(std::string_view name, const StrategyOptions& options = {});
+// Adds (or replaces) a strategy for MakeStrategy. Layers below policy/ cannot be linked from
+// here, so the learned strategies are added at start-up by the programs that link them (see
+// policy/learned/). Not thread-safe: call before any MakeStrategy from another thread.
+void RegisterStrategy(std::string name, StrategyMaker make);
 
 }  // namespace vorex

@@ -13,17 +13,17 @@ namespace vorex {
 namespace {
 
 struct Entry {
-  std::string_view name;
-  std::function<std::unique_ptr<Strategy>()> make;
+  std::string name;
+  StrategyMaker make;
 };
 
-const std::vector<Entry>& Registry() {
-  static const std::vector<Entry> registry = {
-      {"nearest", [] { return std::make_unique<NearestStrategy>(); }},
-      {"cost", [] { return std::make_unique<CostStrategy>(); }},
-      {"utility", [] { return std::make_unique<UtilityStrategy>(); }},
-      {"rrt", [] { return std::make_unique<RrtStrategy>(); }},
-      {"voronoi", [] { return std::make_unique<VoronoiStrategy>(); }},
+std::vector<Entry>& Registry() {
+  static std::vector<Entry> registry = {
+      {"nearest", [](const StrategyOptions&) { return std::make_unique<NearestStrategy>(); }},
+      {"cost", [](const StrategyOptions&) { return std::make_unique<CostStrategy>(); }},
+      {"utility", [](const StrategyOptions&) { return std::make_unique<UtilityStrategy>(); }},
+      {"rrt", [](const StrategyOptions&) { return std::make_unique<RrtStrategy>(); }},
+      {"voronoi", [](const StrategyOptions&) { return std::make_unique<VoronoiStrategy>(); }},
   };
   return registry;
 }
@@ -36,9 +36,9 @@ std::vector<std::string> StrategyNames() {
   return names;
 }
 
-std::unique_ptr<Strategy> MakeStrategy(std::string_view name) {
+std::unique_ptr<Strategy> MakeStrategy(std::string_view name, const StrategyOptions& options) {
   for (const Entry& e : Registry()) {
-    if (e.name == name) return e.make();
+    if (e.name == name) return e.make(options);
   }
   std::string known;
   for (const Entry& e : Registry()) {
@@ -46,6 +46,16 @@ std::unique_ptr<Strategy> MakeStrategy(std::string_view name) {
     known += e.name;
   }
   throw std::invalid_argument("unknown strategy \"" + std::string(name) + "\"; known: " + known);
+}
+
+void RegisterStrategy(std::string name, StrategyMaker make) {
+  for (Entry& e : Registry()) {
+    if (e.name == name) {
+      e.make = std::move(make);
+      return;
+    }
+  }
+  Registry().push_back(Entry{std::move(name), std::move(make)});
 }
 
 }  // namespace vorex

@@ -8,9 +8,13 @@
 namespace vorex {
 
 Coordinator::Coordinator(CoordinatorConfig config)
+    : Coordinator(config, MakeStrategy(config.strategy, StrategyOptions{config.policy})) {}
+
+Coordinator::Coordinator(CoordinatorConfig config, std::unique_ptr<Strategy> strategy)
     : config_(std::move(config)),
-      strategy_(MakeStrategy(config_.strategy)),
+      strategy_(std::move(strategy)),
       merged_(config_.map_geometry, config_.log_odds) {
+  if (!strategy_) throw std::invalid_argument("Coordinator: no strategy");
   strategy_->Reset(config_.seed);
 }
 

@@ -18,6 +18,7 @@ namespace vorex {
 struct CoordinatorConfig {
   GridGeometry map_geometry;  // the extent and resolution of the merged map
   std::string strategy = "cost";
+  std::string policy;  // StrategyOptions::policy: a learned strategy's checkpoint file
   uint64_t seed = 0;  // handed to the strategy's Reset
   LogOddsParams log_odds;
   // Inflation for the decision costmap; robot_radius is raised to the largest robot's radius
@@ -40,6 +41,9 @@ class Coordinator final : public DecisionService {
  public:
   // Throws std::invalid_argument for an unknown strategy name.
   explicit Coordinator(CoordinatorConfig config);
+  // With a strategy made by the caller (the trainer's, which learns as it decides);
+  // config.strategy and config.policy are then ignored.
+  Coordinator(CoordinatorConfig config, std::unique_ptr<Strategy> strategy);
 
   RobotId Register(const RobotHello& hello) override;
   void Observe(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) override;
