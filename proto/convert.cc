@@ -302,6 +302,8 @@ Hello ToWire(const HelloInfo& hello) {
   wire.set_robot_name(hello.robot_name);
   *wire.mutable_spec() = ToWire(hello.spec);
   *wire.mutable_start_pose() = ToWire(hello.start_pose);
+  wire.set_fleet_size(hello.fleet_size);
+  if (hello.map_hint) *wire.mutable_map_hint() = ToWire(*hello.map_hint);
   return wire;
 }
 
@@ -316,8 +318,15 @@ Decoded<HelloInfo> FromWire(const Hello& hello) {
   if (!hello.has_start_pose()) return Missing("hello.start_pose");
   Decoded<vorex::Pose2> start = FromWire(hello.start_pose(), "hello.start_pose");
   if (!start.ok()) return start.error();
-  return HelloInfo{hello.protocol_version(), hello.fleet_token(), hello.robot_name(),
-                   std::move(spec).value(), start.value()};
+  std::optional<GridGeometry> map_hint;
+  if (hello.has_map_hint()) {
+    Decoded<GridGeometry> map = FromWire(hello.map_hint(), "hello.map_hint");
+    if (!map.ok()) return map.error();
+    map_hint = map.value();
+  }
+  return HelloInfo{hello.protocol_version(), hello.fleet_token(),     hello.robot_name(),
+                   std::move(spec).value(),  start.value(),           hello.fleet_size(),
+                   map_hint};
 }
 
 Welcome ToWire(const WelcomeInfo& welcome) {

@@ -79,6 +79,8 @@ struct HelloInfo {
   std::string robot_name;  // 1 to kMaxRobotNameBytes of [A-Za-z0-9_], starting with a letter
   vorex::RobotSpec spec;
   vorex::Pose2 start_pose;  // "map" frame
+  uint32_t fleet_size = 0;  // 0: not stated
+  std::optional<GridGeometry> map_hint;
 };
 
 struct WelcomeInfo {

@@ -73,7 +73,8 @@ void ExpectScanEq(const vorex::LaserScan& a, const vorex::LaserScan& b) {
 // Round trips.
 
 TEST(ConvertTest, HelloRoundTrips) {
-  const HelloInfo in{kProtocolVersion, "token", "robot_7", SampleSpec(), {1.0, -2.0, 0.75}};
+  const HelloInfo in{kProtocolVersion,  "token", "robot_7", SampleSpec(), {1.0, -2.0, 0.75}, 3,
+                     GridGeometry(0.05, {-10.0, -7.5}, {400, 300})};
   const Decoded<HelloInfo> out = FromWire(ThroughAFrame(ToWire(in)));
   ASSERT_TRUE(out.ok()) << out.error().ToString();
   EXPECT_EQ(out.value().protocol_version, in.protocol_version);
@@ -81,6 +82,17 @@ TEST(ConvertTest, HelloRoundTrips) {
   EXPECT_EQ(out.value().robot_name, in.robot_name);
   ExpectSpecEq(out.value().spec, in.spec);
   EXPECT_EQ(out.value().start_pose, in.start_pose);
+  EXPECT_EQ(out.value().fleet_size, 3u);
+  ASSERT_TRUE(out.value().map_hint.has_value());
+  EXPECT_EQ(out.value().map_hint->size().width, 400);
+}
+
+TEST(ConvertTest, HelloWithABadMapHintNamesIt) {
+  Hello hello = ToWire(HelloInfo{kProtocolVersion, "", "robot0", SampleSpec(), {}, 0, {}});
+  hello.mutable_map_hint()->set_resolution(-1.0);
+  const Decoded<HelloInfo> out = FromWire(hello);
+  ASSERT_FALSE(out.ok());
+  EXPECT_EQ(out.error().field.rfind("hello.map_hint", 0), 0u) << out.error().ToString();
 }
 
 TEST(ConvertTest, DefaultSpecRoundTrips) {

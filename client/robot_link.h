@@ -1,0 +1,47 @@
+#pragma once
+// One robot's connection to vorexd, whatever carries it: a TCP connection (client/tcp_link.h)
+// or a DDS participant speaking ROS 2 types (client/dds_link.h). A link moves the protocol's
+// messages (proto/vorex.proto) and nothing more; RobotClient (client/robot_client.h) gives
+// them their meaning. A user writing their own robot client needs this file, robot_client.h
+// and proto/README.md.
+//
+// Threading: one thread uses a link at a time. Failures of the transport (refused, reset,
+// closed by the server, unreachable DDS domain) throw LinkError; a message the server sends
+// that the link cannot carry is never silently dropped: it is a LinkError too.
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "proto/vorex.pb.h"
+
+namespace vorex {
+
+class LinkError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class RobotLink {
+ public:
+  virtual ~RobotLink() = default;
+
+  // Sends one message to the server. Throws LinkError when the link is down.
+  virtual void Send(const wire::ClientMessage& message) = 0;
+  // The next message from the server, waiting at most "timeout"; nullopt when none came in
+  // time. Throws LinkError when the link went down (after the server's last message, e.g. an
+  // Error or a Bye, has been returned).
+  virtual std::optional<wire::ServerMessage> Receive(std::chrono::milliseconds timeout) = 0;
+  // Closes the link; later Send/Receive throw LinkError. Idempotent.
+  virtual void Close() = 0;
+  // "tcp://127.0.0.1:7411", "dds://7": where the link goes, for messages.
+  virtual std::string Describe() const = 0;
+};
+
+// A link to "url": "tcp://HOST:PORT" or "dds://DOMAIN". Throws LinkError when it cannot be
+// opened, std::invalid_argument naming the url when it is malformed.
+std::unique_ptr<RobotLink> OpenLink(const std::string& url);
+
+}  // namespace vorex
