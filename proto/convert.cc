@@ -304,6 +304,7 @@ Hello ToWire(const HelloInfo& hello) {
   *wire.mutable_start_pose() = ToWire(hello.start_pose);
   wire.set_fleet_size(hello.fleet_size);
   if (hello.map_hint) *wire.mutable_map_hint() = ToWire(*hello.map_hint);
+  wire.set_episode_seed(hello.episode_seed);
   return wire;
 }
 
@@ -326,7 +327,7 @@ Decoded<HelloInfo> FromWire(const Hello& hello) {
   }
   return HelloInfo{hello.protocol_version(), hello.fleet_token(),     hello.robot_name(),
                    std::move(spec).value(),  start.value(),           hello.fleet_size(),
-                   map_hint};
+                   map_hint,                 hello.episode_seed()};
 }
 
 Welcome ToWire(const WelcomeInfo& welcome) {

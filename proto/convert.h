@@ -81,6 +81,7 @@ struct HelloInfo {
   vorex::Pose2 start_pose;  // "map" frame
   uint32_t fleet_size = 0;  // 0: not stated
   std::optional<GridGeometry> map_hint;
+  uint64_t episode_seed = 0;  // 0: not stated
 };
 
 struct WelcomeInfo {
