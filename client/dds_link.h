@@ -1,0 +1,44 @@
+#pragma once
+// RobotLink over DDS (Cyclone DDS, ROS 2 types): one robot's connection to vorexd through a DDS
+// domain. The link has its own DomainParticipant, as a robot of a real fleet would. Send
+// publishes each wire::ClientMessage as DDS samples: an Observation as a ROS 2 LaserScan on
+// "rt/<robot>/scan" plus a PoseStamped on "rt/<robot>/pose" with the same header stamp, every
+// other message as the vorex type of proto/dds/vorex_msgs.idl. Receive returns the
+// wire::ServerMessage built from the samples vorexd addressed to this robot (by name until
+// the Welcome, then by name and id). proto/README.md, section DDS, has the topics and QoS.
+//
+// Timing: Send(Hello) first waits (at most DdsLinkOptions::discovery_timeout) until the link
+// and the server have discovered each other; with no vorexd on the domain it throws LinkError.
+// The first Send(Observation) after the Welcome likewise waits until the server's readers of
+// this robot's scan and pose topics are matched. Once the server's participant has gone
+// (deleted, or its liveliness lost), Send and Receive throw LinkError, after the messages
+// already received have been returned.
+//
+// Stamps travel as builtin_interfaces/Time in the ROS types: an Observation's stamp_s arrives
+// rounded to the nearest nanosecond; the stamps of the vorex types are exact doubles.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "client/robot_link.h"
+
+namespace vorex {
+
+struct DdsLinkOptions {
+  // Cyclone DDS configuration for the domain when this process has not joined it yet: an XML
+  // document, or "file:///path/to/cyclonedds.xml" (what CYCLONEDDS_URI takes). Empty: Cyclone's
+  // default configuration, i.e. the CYCLONEDDS_URI environment variable if it is set. A domain
+  // this process has already joined (another link, or a DdsTransport in the same process) keeps
+  // the configuration it was created with.
+  std::string cyclone_config;
+  // How long Send waits for discovery of the server's endpoints (see above) [ms].
+  std::chrono::milliseconds discovery_timeout{10000};
+};
+
+// A link on DDS domain "domain" (0 to 232). Throws LinkError when the domain cannot be joined
+// (a bad configuration, no usable network interface, no free participant index).
+std::unique_ptr<RobotLink> MakeDdsLink(uint32_t domain, DdsLinkOptions options = {});
+
+}  // namespace vorex
