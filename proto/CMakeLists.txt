@@ -35,3 +35,46 @@ target_link_libraries(vorex_wire PUBLIC protobuf::libprotobuf vorex_core)
 
 vorex_add_test(framing_test framing_test.cc vorex_wire)
 vorex_add_test(convert_test convert_test.cc vorex_wire)
+
+# DDS (proto/dds/): the ROS 2 types and the vorex types as IDL, compiled by Cyclone DDS's idlc
+# into C (vorex_dds_types); vorex_dds adds the wire <-> DDS translation, QoS and the shared
+# domain handling that server/dds_transport and client/dds_link use. The generated headers are
+# included as "proto/dds/vorex_msgs.h" and "proto/dds/ros2_types.h".
+find_package(CycloneDDS 0.10 REQUIRED)
+# Debian's cyclonedds-tools ships idlc without the CycloneDDS::idlc CMake target.
+find_program(VOREX_IDLC idlc REQUIRED)
+enable_language(C)
+set(VOREX_DDS_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen/proto/dds)
+set(VOREX_DDS_IDL ros2_types vorex_msgs)
+set(VOREX_DDS_GEN_SRCS)
+foreach(idl ${VOREX_DDS_IDL})
+  set(outputs ${VOREX_DDS_GEN_DIR}/${idl}.c ${VOREX_DDS_GEN_DIR}/${idl}.h)
+  set(depends ${CMAKE_CURRENT_SOURCE_DIR}/dds/${idl}.idl)
+  if(NOT idl STREQUAL "ros2_types")
+    list(APPEND depends ${CMAKE_CURRENT_SOURCE_DIR}/dds/ros2_types.idl)
+  endif()
+  add_custom_command(
+    OUTPUT ${outputs}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${VOREX_DDS_GEN_DIR}
+    # -x final: plain CDR, the extensibility ROS 2's types have (idlc's default may change).
+    COMMAND ${VOREX_IDLC} -x final -I ${CMAKE_CURRENT_SOURCE_DIR}/dds -o ${VOREX_DDS_GEN_DIR}
+            ${CMAKE_CURRENT_SOURCE_DIR}/dds/${idl}.idl
+    DEPENDS ${depends}
+    COMMENT "idlc: proto/dds/${idl}.idl"
+    VERBATIM)
+  list(APPEND VOREX_DDS_GEN_SRCS ${outputs})
+endforeach()
+add_library(vorex_dds_types ${VOREX_DDS_GEN_SRCS})
+# idlc's C is not ours to fix; keep its warnings out of -Werror builds.
+target_compile_options(vorex_dds_types PRIVATE -w)
+target_include_directories(vorex_dds_types SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
+target_link_libraries(vorex_dds_types PUBLIC CycloneDDS::ddsc)
+
+add_library(vorex_dds
+  dds/convert.cc
+  dds/participant.cc
+)
+target_include_directories(vorex_dds PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_dds PUBLIC vorex_wire vorex_dds_types CycloneDDS::ddsc)
+
+vorex_add_test(dds_convert_test dds/convert_test.cc vorex_dds)

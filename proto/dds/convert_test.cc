@@ -1,0 +1,218 @@
+#include "proto/dds/convert.h"
+
+#include <google/protobuf/util/message_differencer.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "proto/framing.h"
+#include "proto/wire_samples.h"
+
+namespace vorex::dds {
+namespace {
+
+using google::protobuf::util::MessageDifferencer;
+namespace samples = wire::testing;
+
+wire::LidarSpec Declared(const wire::ClientMessage& hello) { return hello.hello().spec().lidar(); }
+
+TEST(DdsConvertTest, HelloRoundTripsEveryField) {
+  wire::ClientMessage hello = samples::SampleHello();
+  hello.mutable_hello()->set_fleet_size(4);
+  hello.mutable_hello()->set_episode_seed(77);
+  wire::MapGeometry* hint = hello.mutable_hello()->mutable_map_hint();
+  hint->set_resolution(0.05);
+  hint->mutable_origin()->set_x(-3.5);
+  hint->mutable_origin()->set_y(2.25);
+  hint->set_width(400);
+  hint->set_height(300);
+  const Sample<HelloMsg> sample = ToDds(hello.hello(), 1, true);
+  EXPECT_EQ(sample.msg.seq, 1u);
+  EXPECT_TRUE(sample.msg.await_discovery);
+  EXPECT_TRUE(MessageDifferencer::Equals(FromDds(sample.msg), hello));
+}
+
+TEST(DdsConvertTest, HelloWithoutMapHintHasNone) {
+  const wire::ClientMessage hello = samples::SampleHello();
+  ASSERT_FALSE(hello.hello().has_map_hint());
+  EXPECT_FALSE(FromDds(ToDds(hello.hello(), 1, false).msg).hello().has_map_hint());
+}
+
+TEST(DdsConvertTest, SessionMessagesRoundTripWithTheirOrder) {
+  const Order order{5, 12};
+  const wire::ClientMessage request = samples::SampleGoalRequest();
+  const Sample<GoalRequestMsg> r = ToDds(request.goal_request(), "robot0", order);
+  EXPECT_STREQ(r.msg.robot_name, "robot0");
+  EXPECT_EQ(r.msg.seq, 5u);
+  EXPECT_EQ(r.msg.observations_before, 12u);
+  EXPECT_TRUE(MessageDifferencer::Equals(FromDds(r.msg), request));
+
+  const wire::ClientMessage outcome = samples::SampleGoalOutcome();
+  EXPECT_TRUE(
+      MessageDifferencer::Equals(FromDds(ToDds(outcome.goal_outcome(), "r", order).msg), outcome));
+  const wire::ClientMessage bye = samples::SampleClientBye();
+  EXPECT_TRUE(MessageDifferencer::Equals(FromDds(ToDds(bye.bye(), "r", order).msg), bye));
+
+  wire::ClientMessage report;
+  wire::EpisodeReport* rep = report.mutable_report();
+  rep->set_robot_id(1);
+  rep->set_end(wire::EpisodeReport::STALLED);
+  rep->set_steps(31);
+  rep->set_time_s(123.25);
+  rep->set_true_coverage(0.875);
+  rep->set_overlap(0.125);
+  rep->set_path_m(42.5);
+  EXPECT_TRUE(MessageDifferencer::Equals(FromDds(ToDds(report.report(), "r", order).msg), report));
+}
+
+TEST(DdsConvertTest, UnknownEnumValuesReachTheServerAsSent) {
+  wire::GoalOutcome outcome;
+  Sample<GoalOutcomeMsg> s = ToDds(outcome, "r", {});
+  s.msg.status = 77;
+  EXPECT_EQ(static_cast<int>(FromDds(s.msg).goal_outcome().status()), 77);
+}
+
+TEST(DdsConvertTest, ObservationRoundTripsRangesAndPoseExactly) {
+  const wire::ClientMessage hello = samples::SampleHello();
+  const wire::ClientMessage observation = samples::SampleObservation();
+  const ObservationSamples s = ToDds(observation.observation(), "robot0");
+  EXPECT_STREQ(s.scan.msg.header.frame_id, "robot0/base_link");
+  EXPECT_STREQ(s.pose.msg.header.frame_id, "map");
+  EXPECT_TRUE(SameTime(s.scan.msg.header.stamp, s.pose.msg.header.stamp));
+  const wire::Observation back = FromDds(s.scan.msg, s.pose.msg, 3, Declared(hello));
+  // 12.75 s is a whole number of nanoseconds, and the sample's scan matches its Hello's LiDAR.
+  EXPECT_TRUE(MessageDifferencer::Equals(back, observation.observation()))
+      << back.DebugString();
+}
+
+TEST(DdsConvertTest, ScanFloatsNotMatchingTheDeclaredLidarKeepTheirFloatValue) {
+  const wire::ClientMessage observation = samples::SampleObservation();
+  const ObservationSamples s = ToDds(observation.observation(), "robot0");
+  wire::LidarSpec other;
+  other.set_beams(720);
+  other.set_angle_min(0.0);
+  other.set_range_min(0.5);
+  other.set_range_max(3.5);
+  const wire::Observation back = FromDds(s.scan.msg, s.pose.msg, 3, other);
+  EXPECT_EQ(back.scan().angle_min(), static_cast<float>(-std::numbers::pi));
+  EXPECT_EQ(back.scan().range_min(), static_cast<float>(0.12));
+  EXPECT_EQ(back.scan().ranges_size(), 8);
+}
+
+TEST(DdsConvertTest, NanPoseAndWrongLengthScanPassThroughUnchecked) {
+  wire::ClientMessage observation = samples::SampleObservation();
+  observation.mutable_observation()->mutable_pose()->set_x(std::nan(""));
+  observation.mutable_observation()->mutable_pose()->set_yaw(std::nan(""));
+  observation.mutable_observation()->mutable_scan()->add_ranges(1.0f);
+  const ObservationSamples s = ToDds(observation.observation(), "robot0");
+  const wire::Observation back = FromDds(s.scan.msg, s.pose.msg, 3, std::nullopt);
+  EXPECT_TRUE(std::isnan(back.pose().x()));
+  EXPECT_TRUE(std::isnan(back.pose().yaw()));
+  EXPECT_EQ(back.scan().ranges_size(), 9);
+}
+
+TEST(DdsConvertTest, StampsRoundToTheNanosecondAndNonFiniteStampsReadAsNan) {
+  EXPECT_EQ(FromTime(ToTime(12.75)), 12.75);
+  EXPECT_EQ(FromTime(ToTime(-1.5)), -1.5);
+  EXPECT_NEAR(FromTime(ToTime(0.1 + 0.2)), 0.3, 1e-9);
+  const TimeMsg t = ToTime(1.9999999999);
+  EXPECT_EQ(t.sec, 2);
+  EXPECT_EQ(t.nanosec, 0u);
+  EXPECT_TRUE(std::isnan(FromTime(ToTime(std::nan("")))));
+  EXPECT_TRUE(std::isnan(FromTime(ToTime(INFINITY))));
+  EXPECT_TRUE(std::isnan(FromTime(ToTime(1e12))));
+}
+
+TEST(DdsConvertTest, YawsComeBackBitIdenticalThroughTheQuaternion) {
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> yaw(-std::numbers::pi, std::numbers::pi);
+  int exact = 0;
+  constexpr int kYaws = 20000;
+  for (int i = 0; i < kYaws; ++i) {
+    const double y = yaw(rng);
+    if (QuaternionToYaw(YawToQuaternion(y)) == y) ++exact;
+  }
+  EXPECT_EQ(exact, kYaws);
+  for (double y : {0.0, -std::numbers::pi, std::numbers::pi / 2, -std::numbers::pi / 2, 1e-300,
+                   -0.5, 3.0}) {
+    EXPECT_EQ(QuaternionToYaw(YawToQuaternion(y)), y) << y;
+  }
+}
+
+TEST(DdsConvertTest, YawOfAGeneralQuaternionIsItsEulerYaw) {
+  // 90 degrees about x, then 0.5 rad about z: yaw 0.5.
+  const double c = std::cos(0.25), s = std::sin(0.25), r = std::sqrt(0.5);
+  const QuaternionMsg q{c * r, s * r, s * r, c * r};
+  EXPECT_NEAR(QuaternionToYaw(q), 0.5, 1e-12);
+}
+
+TEST(DdsConvertTest, ServerMessagesRoundTripWithTheirAddress) {
+  const Address to{"robot0", Guid{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16}, 9};
+  wire::ServerMessage welcome;
+  wire::Welcome* w = welcome.mutable_welcome();
+  w->set_robot_id(2);
+  w->set_run_id(10);
+  w->set_episode_id(11);
+  w->set_protocol_version(1);
+  w->mutable_map()->set_resolution(0.05);
+  w->mutable_map()->mutable_origin()->set_x(-1);
+  w->mutable_map()->set_width(10);
+  w->mutable_map()->set_height(20);
+  w->set_max_frame_bytes(65536);
+  w->set_silence_timeout_s(5.5);
+  const Sample<WelcomeMsg> ws = ToDds(welcome.welcome(), to);
+  EXPECT_TRUE(AddressedTo(ws.msg.robot_name, ws.msg.participant_guid, "robot0", to.participant));
+  EXPECT_FALSE(AddressedTo(ws.msg.robot_name, ws.msg.participant_guid, "robot1", to.participant));
+  EXPECT_FALSE(AddressedTo(ws.msg.robot_name, ws.msg.participant_guid, "robot0", Guid{}));
+  EXPECT_EQ(ws.msg.seq, 9u);
+  EXPECT_TRUE(MessageDifferencer::Equals(FromDds(ws.msg), welcome));
+
+  wire::ServerMessage goal;
+  wire::Goal* g = goal.mutable_goal();
+  g->set_robot_id(2);
+  g->set_step(3);
+  g->mutable_target()->set_x(1.25);
+  g->mutable_target()->set_y(-2.5);
+  g->mutable_target()->set_yaw(0.75);
+  for (auto [x, y] : {std::pair{0.0, 0.0}, {1.0, 0.0}, {0.5, 1.0}}) {
+    wire::Point2* p = g->add_cell();
+    p->set_x(x);
+    p->set_y(y);
+  }
+  EXPECT_TRUE(MessageDifferencer::Equals(FromDds(ToDds(goal.goal(), to).msg), goal));
+  const Sample<PoseStampedMsg> pose = GoalPose(goal.goal());
+  EXPECT_STREQ(pose.msg.header.frame_id, "map");
+  EXPECT_EQ(pose.msg.pose.position.x, 1.25);
+  EXPECT_EQ(QuaternionToYaw(pose.msg.pose.orientation), 0.75);
+
+  wire::ServerMessage no_target;
+  no_target.mutable_goal()->set_robot_id(2);
+  no_target.mutable_goal()->set_step(4);
+  EXPECT_FALSE(FromDds(ToDds(no_target.goal(), to).msg).goal().has_target());
+
+  const wire::ServerMessage error =
+      wire::MakeError(wire::Error::BAD_VALUE, "observation.pose.x: is NaN");
+  EXPECT_TRUE(MessageDifferencer::Equals(FromDds(ToDds(error.error(), to).msg), error));
+  wire::ServerMessage bye;
+  bye.mutable_bye()->set_reason("episode finished");
+  EXPECT_TRUE(MessageDifferencer::Equals(FromDds(ToDds(bye.bye(), to).msg), bye));
+}
+
+TEST(DdsConvertTest, MapIsAnOccupancyGridInFrameMap) {
+  OccupancyGrid grid(GridGeometry(0.25, {-1.0, 2.0}, {3, 2}), std::vector<int8_t>{-1, 0, 100, 0, 0, 50});
+  const Sample<OccupancyGridMsg> s = ToDds(grid, 7.5);
+  EXPECT_STREQ(s.msg.header.frame_id, "map");
+  EXPECT_EQ(s.msg.header.stamp.sec, 7);
+  EXPECT_EQ(s.msg.info.width, 3u);
+  EXPECT_EQ(s.msg.info.origin.orientation.w, 1.0);
+  const std::optional<OccupancyGrid> back = FromDds(s.msg);
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->data(), grid.data());
+  EXPECT_EQ(back->geometry().origin().x, -1.0);
+  EXPECT_EQ(back->geometry().resolution(), 0.25);
+}
+
+}  // namespace
+}  // namespace vorex::dds

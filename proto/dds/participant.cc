@@ -1,0 +1,148 @@
+#include "proto/dds/participant.h"
+
+#include <cstring>
+#include <map>
+#include <mutex>
+#include <vector>
+
+namespace vorex::dds {
+namespace {
+
+// The domains this process created, with how many Participants use each.
+struct DomainUse {
+  dds_entity_t domain = 0;  // 0: the domain existed already (made elsewhere); not ours to delete
+  int participants = 0;
+};
+std::mutex domains_mutex;
+std::map<uint32_t, DomainUse>& Domains() {
+  static std::map<uint32_t, DomainUse> domains;
+  return domains;
+}
+
+void ReleaseDomain(uint32_t domain) {
+  std::lock_guard lock(domains_mutex);
+  auto it = Domains().find(domain);
+  if (it == Domains().end()) return;
+  if (--it->second.participants == 0) {
+    if (it->second.domain > 0) dds_delete(it->second.domain);
+    Domains().erase(it);
+  }
+}
+
+constexpr dds_duration_t kMaxBlocking = DDS_SECS(10);
+
+}  // namespace
+
+dds_entity_t Check(dds_entity_t rc, const char* what) {
+  if (rc < 0) throw DdsError(std::string(what) + ": " + dds_strretcode(rc));
+  return rc;
+}
+
+Guid ToGuid(const dds_guid_t& guid) {
+  Guid out;
+  static_assert(sizeof(guid.v) == out.size());
+  std::memcpy(out.data(), guid.v, out.size());
+  return out;
+}
+
+Participant::Participant(uint32_t domain, const std::string& config) : domain_(domain) {
+  {
+    std::lock_guard lock(domains_mutex);
+    DomainUse& use = Domains()[domain];
+    if (use.participants == 0 && !config.empty()) {
+      const dds_entity_t created = dds_create_domain(domain, config.c_str());
+      if (created < 0 && created != DDS_RETCODE_PRECONDITION_NOT_MET) {
+        Domains().erase(domain);
+        throw DdsError("dds_create_domain(" + std::to_string(domain) +
+                       "): " + dds_strretcode(created) + " (is the Cyclone DDS configuration valid?)");
+      }
+      use.domain = created > 0 ? created : 0;
+    }
+    ++use.participants;
+  }
+  participant_ = dds_create_participant(domain, nullptr, nullptr);
+  if (participant_ < 0) {
+    const dds_entity_t rc = participant_;
+    ReleaseDomain(domain);
+    throw DdsError("dds_create_participant(" + std::to_string(domain) + "): " +
+                   dds_strretcode(rc));
+  }
+  dds_guid_t guid;
+  if (dds_get_guid(participant_, &guid) == DDS_RETCODE_OK) guid_ = ToGuid(guid);
+}
+
+Participant::~Participant() {
+  dds_delete(participant_);
+  ReleaseDomain(domain_);
+}
+
+QosPtr SessionQos() {
+  QosPtr qos(dds_create_qos());
+  dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, kMaxBlocking);
+  dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_ALL, 0);
+  return qos;
+}
+
+QosPtr ScanReaderQos(bool reliable) {
+  if (reliable) return SessionQos();
+  QosPtr qos(dds_create_qos());
+  dds_qset_reliability(qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 10);
+  return qos;
+}
+
+QosPtr GoalPoseQos() {
+  QosPtr qos(dds_create_qos());
+  dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, kMaxBlocking);
+  dds_qset_durability(qos.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 1);
+  return qos;
+}
+
+QosPtr MapQos() { return GoalPoseQos(); }
+
+uint32_t MatchedCount(dds_entity_t endpoint, bool is_writer) {
+  if (is_writer) {
+    dds_publication_matched_status_t status;
+    if (dds_get_publication_matched_status(endpoint, &status) != DDS_RETCODE_OK) return 0;
+    return status.current_count;
+  }
+  dds_subscription_matched_status_t status;
+  if (dds_get_subscription_matched_status(endpoint, &status) != DDS_RETCODE_OK) return 0;
+  return status.current_count;
+}
+
+bool MatchedWith(dds_entity_t endpoint, bool is_writer, const Guid& participant) {
+  std::vector<dds_instance_handle_t> handles(64);
+  dds_return_t n = 0;
+  for (;;) {
+    n = is_writer ? dds_get_matched_subscriptions(endpoint, handles.data(), handles.size())
+                  : dds_get_matched_publications(endpoint, handles.data(), handles.size());
+    if (n < 0) return false;
+    if (static_cast<size_t>(n) <= handles.size()) break;
+    handles.resize(static_cast<size_t>(n));
+  }
+  for (dds_return_t i = 0; i < n; ++i) {
+    dds_builtintopic_endpoint_t* data =
+        is_writer ? dds_get_matched_subscription_data(endpoint, handles[i])
+                  : dds_get_matched_publication_data(endpoint, handles[i]);
+    if (data == nullptr) continue;
+    const bool same = ToGuid(data->participant_key) == participant;
+    dds_builtintopic_free_endpoint(data);
+    if (same) return true;
+  }
+  return false;
+}
+
+std::optional<Guid> WriterParticipant(dds_entity_t reader,
+                                      dds_instance_handle_t publication_handle) {
+  dds_builtintopic_endpoint_t* data = dds_get_matched_publication_data(reader, publication_handle);
+  if (data == nullptr) return std::nullopt;
+  const Guid guid = ToGuid(data->participant_key);
+  dds_builtintopic_free_endpoint(data);
+  return guid;
+}
+
+}  // namespace vorex::dds

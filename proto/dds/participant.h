@@ -1,0 +1,90 @@
+#pragma once
+// What the DDS transport (server/) and the DDS link (client/) share below the messages: joining
+// a domain with an explicit Cyclone DDS configuration, the QoS of every vorex topic (one place,
+// so both sides always agree), and who is matched with whom. Cyclone DDS C API.
+//
+// Errors from Cyclone are thrown as DdsError, naming the call and Cyclone's return code.
+
+#include <dds/dds.h>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace vorex::dds {
+
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Throws DdsError "what: <Cyclone's text for rc>" when "rc" (an entity handle or a return
+// code) is negative; returns it otherwise.
+dds_entity_t Check(dds_entity_t rc, const char* what);
+
+// A DomainParticipant on "domain", and the domain it lives in. Cyclone has at most one instance
+// of a domain per process: the first Participant of a domain in this process creates it with
+// "config" (an XML document or "file://path", what CYCLONEDDS_URI takes; empty: Cyclone's
+// default, which reads CYCLONEDDS_URI), later ones on the same domain share it and their
+// "config" is ignored. The domain is deleted with the last Participant made here. Deleting the
+// participant deletes every reader, writer, topic and condition created in it.
+using Guid = std::array<uint8_t, 16>;
+
+class Participant {
+ public:
+  // Throws DdsError when the domain cannot be created or joined (bad configuration, no usable
+  // interface, no free participant index).
+  Participant(uint32_t domain, const std::string& config);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  dds_entity_t handle() const { return participant_; }
+  uint32_t domain() const { return domain_; }
+  // The participant's GUID (16 bytes, prefix then entity id), as remote endpoints report it
+  // in dds_builtintopic_endpoint_t::participant_key.
+  const Guid& guid() const { return guid_; }
+
+ private:
+  uint32_t domain_;
+  dds_entity_t participant_ = 0;
+  Guid guid_{};
+};
+
+Guid ToGuid(const dds_guid_t& guid);
+
+// QoS of the vorex topics (proto/README.md, section DDS, explains each choice). The caller
+// owns the returned dds_qos_t and frees it with dds_delete_qos (QosPtr does).
+struct QosDeleter {
+  void operator()(dds_qos_t* qos) const { dds_delete_qos(qos); }
+};
+using QosPtr = std::unique_ptr<dds_qos_t, QosDeleter>;
+
+// Session messages (the vorex types), scan and pose from a vorex link: reliable, volatile,
+// keep all: nothing is dropped, and the writer blocks (at most "max_blocking") rather than
+// drop when the reader falls behind.
+QosPtr SessionQos();
+// The server's reader of rt/<robot>/scan: "reliable" as SessionQos (matches reliable writers
+// only), else best effort keep last 10 (matches any writer, e.g. ROS 2's SensorDataQoS).
+QosPtr ScanReaderQos(bool reliable);
+// rt/<robot>/pose reader: reliable keep all (as SessionQos).
+// rt/<robot>/goal_pose: reliable, transient local, keep last 1 (a late Nav2 gets the goal).
+QosPtr GoalPoseQos();
+// rt/map: reliable, transient local, keep last 1, as Nav2's map_server publishes it.
+QosPtr MapQos();
+
+// Whether "endpoint" (a reader or a writer) is matched with at least one remote endpoint of
+// the participant with GUID "participant".
+bool MatchedWith(dds_entity_t endpoint, bool is_writer, const Guid& participant);
+// How many endpoints "endpoint" is matched with (publication / subscription matched status).
+uint32_t MatchedCount(dds_entity_t endpoint, bool is_writer);
+
+// The participant GUID of the writer of a sample that "reader" received with
+// "publication_handle" (dds_sample_info_t); nullopt when the writer is no longer known.
+std::optional<Guid> WriterParticipant(dds_entity_t reader,
+                                      dds_instance_handle_t publication_handle);
+
+}  // namespace vorex::dds
