@@ -1,0 +1,28 @@
+# policy/learned/: the learned strategies and their trainer. The only target that links libtorch;
+# its public headers (learned_strategies.h, learned_config.h, trainer.h, decision_step.h) do not
+# include torch, so nothing else in the build compiles torch headers. networks.h is internal.
+find_package(Torch REQUIRED)
+
+add_library(vorex_learned
+  decision_step.cc
+  learned_config.cc
+  learned_strategy.cc
+  networks.cc
+  trainer.cc
+)
+target_include_directories(vorex_learned PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_learned PUBLIC vorex_policy PRIVATE ${TORCH_LIBRARIES}
+  nlohmann_json::nlohmann_json)
+target_compile_definitions(vorex_learned PRIVATE
+  VOREX_POLICY_DIR="${PROJECT_SOURCE_DIR}/policies")
+# Torch's headers trip -Wpedantic / -Wextra; they are system headers here.
+target_include_directories(vorex_learned SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+
+# vorex_add_torch_test(NAME SOURCE LIBS...): a unit test that links torch. Labelled "torch", not
+# "unit", and not part of `unit_tests`: the sanitizer build does not build or run it.
+function(vorex_add_torch_test name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main GTest::gmock)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120
+    PROPERTIES LABELS torch ENVIRONMENT "VOREX_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()

@@ -1,0 +1,49 @@
+#include "policy/learned/decision_step.h"
+
+#include <algorithm>
+
+#include "core/voronoi.h"
+
+namespace vorex {
+
+RoundObservation ObserveRound(const DecisionContext& context, const ObservationConfig& config) {
+  RoundObservation round;
+  for (const RobotView& view : context.robots) {
+    if (!view.needs_goal) continue;
+    round.robots.push_back(view.id);
+    round.obs.push_back(MakeObservation(view, context.robots, config));
+  }
+  return round;
+}
+
+std::vector<GoalDecision> TargetsOf(const DecisionContext& context,
+                                    const std::vector<RobotId>& robots,
+                                    const std::vector<std::array<float, 2>>& actions, bool voronoi,
+                                    const ActionConfig& config) {
+  std::vector<VoronoiCell> cells;
+  if (voronoi) {
+    std::vector<Point2> positions;
+    for (const RobotView& view : context.robots) positions.push_back(view.pose.position());
+    cells = EuclideanVoronoi(positions, BoundsOf(context.map.geometry()));
+  }
+  std::vector<GoalDecision> decisions;
+  for (size_t k = 0; k < robots.size(); ++k) {
+    const auto it = std::find_if(context.robots.begin(), context.robots.end(),
+                                 [&](const RobotView& v) { return v.id == robots[k]; });
+    if (it == context.robots.end()) continue;
+    const size_t index = static_cast<size_t>(it - context.robots.begin());
+    const Polygon* cell = voronoi && index < cells.size() ? &cells[index].polygon : nullptr;
+    const ActionResult result =
+        TransformAction({actions[k][0], actions[k][1]}, it->pose, it->scan, cell,
+                        context.costmap, config);
+    decisions.push_back({it->id, result.target});
+  }
+  return decisions;
+}
+
+double KnownFraction(const OccupancyGrid& map) {
+  const int64_t cells = map.geometry().cell_count();
+  return cells > 0 ? static_cast<double>(map.CountKnown()) / static_cast<double>(cells) : 0.0;
+}
+
+}  // namespace vorex

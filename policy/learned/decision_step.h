@@ -1,0 +1,34 @@
+#pragma once
+// One decision round of a learned strategy without its network: the observations of the robots
+// that ask for a goal, and the targets their actions become (section 3.3 with the Voronoi clamp
+// for the V- variants). Plain C++: no torch.
+
+#include <array>
+#include <vector>
+
+#include "policy/action_transform.h"
+#include "policy/observation.h"
+#include "policy/strategy.h"
+
+namespace vorex {
+
+struct RoundObservation {
+  std::vector<RobotId> robots;            // the asking robots, ascending id
+  std::vector<std::vector<float>> obs;    // their observations, ObservationSize floats each
+};
+RoundObservation ObserveRound(const DecisionContext& context, const ObservationConfig& config);
+
+// The targets of "actions" (one per entry of "robots", each in (-1, 1)) by TransformAction;
+// with "voronoi" each target is kept in its robot's Euclidean Voronoi cell among all active
+// robots, over the map's bounds. A robot with no reachable point on its ray gets its own position
+// as target (the round still counts, and the step penalty teaches the policy to avoid it).
+std::vector<GoalDecision> TargetsOf(const DecisionContext& context,
+                                    const std::vector<RobotId>& robots,
+                                    const std::vector<std::array<float, 2>>& actions, bool voronoi,
+                                    const ActionConfig& config);
+
+// The known share of "map"'s cells, in [0, 1]: the coverage the strategy itself can measure
+// (it never sees the ground truth, so the explorable area is unknown to it).
+double KnownFraction(const OccupancyGrid& map);
+
+}  // namespace vorex

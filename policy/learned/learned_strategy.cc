@@ -1,0 +1,87 @@
+// The learned strategies for inference: the shared actor of a checkpoint, acting greedily.
+
+#include <cstdlib>
+#include <stdexcept>
+
+#include "policy/learned/decision_step.h"
+#include "policy/learned/learned_strategies.h"
+#include "policy/learned/networks.h"
+
+#ifndef VOREX_POLICY_DIR
+#define VOREX_POLICY_DIR "policies"
+#endif
+
+namespace vorex {
+namespace {
+
+class LearnedStrategy final : public Strategy {
+ public:
+  LearnedStrategy(learned::LoadedActor loaded, std::string name)
+      : loaded_(std::move(loaded)), name_(std::move(name)) {}
+
+  std::string_view Name() const override { return name_; }
+  void Reset(uint64_t /*seed*/) override { runner_.Reset(); }
+  std::vector<GoalDecision> Decide(const DecisionContext& context) override {
+    const RoundObservation round = ObserveRound(context, loaded_.config.observation);
+    const std::vector<std::array<float, 2>> actions = runner_.Step(loaded_.actor, round);
+    return TargetsOf(context, round.robots, actions, UsesVoronoi(loaded_.config.algo),
+                     loaded_.config.action);
+  }
+
+ private:
+  learned::LoadedActor loaded_;
+  std::string name_;
+  learned::ActorRunner runner_;
+};
+
+}  // namespace
+
+namespace learned {
+std::unique_ptr<Strategy> MakeGreedyStrategy(LoadedActor loaded) {
+  const std::string name(AlgoName(loaded.config.algo));
+  return std::make_unique<LearnedStrategy>(std::move(loaded), name);
+}
+}  // namespace learned
+
+std::vector<std::string> LearnedStrategyNames() {
+  return {"vrmatd3", "rmatd3", "matd3", "mappo"};
+}
+
+std::string ShippedPolicyDir() {
+  const char* env = std::getenv("VOREX_POLICY_DIR");
+  if (env != nullptr && env[0] != '\0') return env;
+  return VOREX_POLICY_DIR;
+}
+
+std::string ShippedPolicyPath(std::string_view algo) {
+  return ShippedPolicyDir() + "/" + std::string(algo) + ".pt";
+}
+
+std::unique_ptr<Strategy> LoadLearnedStrategy(const std::string& path,
+                                              std::string_view expected_algo) {
+  learned::LoadedActor loaded = learned::LoadActor(path);
+  const std::string_view algo = AlgoName(loaded.config.algo);
+  if (!expected_algo.empty() && algo != expected_algo) {
+    throw std::runtime_error("policy checkpoint " + path + " holds a " + std::string(algo) +
+                             " actor, not " + std::string(expected_algo));
+  }
+  return learned::MakeGreedyStrategy(std::move(loaded));
+}
+
+void SetTorchThreads(int threads) { learned::ApplyThreads(threads); }
+
+void RegisterLearnedStrategies() {
+  static bool threads_set = false;
+  if (!threads_set) {
+    threads_set = true;
+    learned::ApplyThreads(1);
+  }
+  for (const std::string& name : LearnedStrategyNames()) {
+    RegisterStrategy(name, [name](const StrategyOptions& options) {
+      const std::string path = options.policy.empty() ? ShippedPolicyPath(name) : options.policy;
+      return LoadLearnedStrategy(path, name);
+    });
+  }
+}
+
+}  // namespace vorex
