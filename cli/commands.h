@@ -61,6 +61,19 @@ struct EvalOptions {
 void AddEvalOptions(CLI::App& app, EvalOptions& options);
 int RunEval(const EvalOptions& options);
 
+struct FleetOptions {
+  std::string server = "tcp://127.0.0.1:7411";
+  std::string token;
+  std::string world = "hall";
+  uint64_t seed = 7;
+  int episodes = 1;
+  double timeout_s = 60.0;
+  bool json = false;
+  EpisodeFlags episode;
+};
+void AddFleetOptions(CLI::App& app, FleetOptions& options);
+int RunFleet(const FleetOptions& options);
+
 // Shared by the commands: the episode config of "flags" with "seed"; the world of a --world
 // value, or UsageError naming the flag; a check that a strategy name is known.
 struct EpisodeConfig;

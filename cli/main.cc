@@ -26,6 +26,11 @@ int main(int argc, char** argv) {
       "eval", "Run every strategy on every world over many seeds and print the paper's table 3");
   vorex::AddEvalOptions(*eval_cmd, eval);
 
+  vorex::FleetOptions fleet;
+  CLI::App* fleet_cmd = app.add_subcommand(
+      "fleet", "Run the simulated fleet as a client of a running vorexd (TCP or DDS)");
+  vorex::AddFleetOptions(*fleet_cmd, fleet);
+
   vorex::RunsOptions runs;
   CLI::App* runs_cmd = app.add_subcommand("runs", "Query the runs stored in a vorex SQLite file");
   CLI::App* runs_list = nullptr;
@@ -46,6 +51,7 @@ int main(int argc, char** argv) {
   try {
     if (*sim_cmd) return vorex::RunSim(sim);
     if (*eval_cmd) return vorex::RunEval(eval);
+    if (*fleet_cmd) return vorex::RunFleet(fleet);
     if (*runs_list) return vorex::RunRunsList(runs);
     if (*runs_show) return vorex::RunRunsShow(runs);
   } catch (const vorex::UsageError& e) {

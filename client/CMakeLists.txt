@@ -7,5 +7,17 @@ add_library(vorex_client
 target_include_directories(vorex_client PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_client PUBLIC vorex_core vorex_policy)
 
+# The connection library: one robot's link to vorexd (TCP; DDS when built), the typed session
+# over it, and the simulated fleet as a DecisionService over many such sessions.
+find_package(Boost 1.74 REQUIRED)
+add_library(vorex_connect
+  open_link.cc
+  remote_fleet.cc
+  robot_client.cc
+  tcp_link.cc
+)
+target_include_directories(vorex_connect PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_connect PUBLIC vorex_client vorex_wire Boost::headers)
+
 vorex_add_test(path_follower_test path_follower_test.cc vorex_client)
 vorex_add_test(robot_stack_test robot_stack_test.cc vorex_client)

@@ -339,6 +339,7 @@ Welcome ToWire(const WelcomeInfo& welcome) {
   *wire.mutable_map() = ToWire(welcome.map);
   wire.set_max_frame_bytes(welcome.max_frame_bytes);
   wire.set_silence_timeout_s(welcome.silence_timeout_s);
+  wire.set_strategy(welcome.strategy);
   return wire;
 }
 
@@ -360,7 +361,8 @@ Decoded<WelcomeInfo> FromWire(const Welcome& welcome) {
                      welcome.protocol_version(),
                      map.value(),
                      welcome.max_frame_bytes(),
-                     welcome.silence_timeout_s()};
+                     welcome.silence_timeout_s(),
+                     welcome.strategy()};
 }
 
 Observation ToWire(const ObservationInfo& observation) {

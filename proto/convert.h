@@ -92,6 +92,7 @@ struct WelcomeInfo {
   GridGeometry map;
   uint32_t max_frame_bytes = 0;  // [bytes]; 0: not stated
   double silence_timeout_s = 0;  // [s]; 0: not stated
+  std::string strategy;          // empty: not stated
 };
 
 struct ObservationInfo {

@@ -1,8 +1,27 @@
-# server/: the coordinator (merged map, strategy, episode; no network in it).
+# server/: the coordinator (merged map, strategy, episode; no network in it), the fleet hub
+# (sessions, checks, storage) and the daemon vorexd around them (TCP; DDS when built).
+find_package(spdlog REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
+
 add_library(vorex_server
   coordinator.cc
 )
 target_include_directories(vorex_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_server PUBLIC vorex_core vorex_policy vorex_client)
+
+# The daemon's parts, apart from the coordinator so that `vorex sim` does not link them.
+add_library(vorex_daemon
+  daemon_config.cc
+  decision_hub.cc
+  tcp_server.cc
+)
+target_include_directories(vorex_daemon PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_daemon PUBLIC
+  vorex_server vorex_wire vorex_storage spdlog::spdlog Boost::headers
+  Threads::Threads yaml-cpp)
+
+add_executable(vorexd vorexd_main.cc)
+target_link_libraries(vorexd PRIVATE vorex_daemon CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 vorex_add_test(coordinator_test coordinator_test.cc vorex_server)

@@ -24,6 +24,12 @@ Coordinator::Robot& Coordinator::Get(RobotId id) {
   return it->second;
 }
 
+Pose2 Coordinator::robot_pose(RobotId id) const {
+  const auto it = robots_.find(id);
+  if (it == robots_.end()) throw std::out_of_range("unknown robot id " + std::to_string(id));
+  return it->second.pose;
+}
+
 RobotId Coordinator::Register(const RobotHello& hello) {
   const RobotId id = next_id_++;
   Robot robot;

@@ -55,6 +55,9 @@ class Coordinator final : public DecisionService {
   const std::vector<DecisionRecord>& decisions() const { return decisions_; }
   // The highest step any robot has reached (the episode's step count T).
   int step() const { return step_; }
+  // The latest pose of a registered robot (its start pose before any scan). Throws
+  // std::out_of_range for an unknown id.
+  Pose2 robot_pose(RobotId robot) const;
   std::string_view strategy_name() const { return strategy_->Name(); }
 
  private:

@@ -261,7 +261,8 @@ RunStore::RunStore(const std::filesystem::path& path, RunStoreOptions options)
 std::string RunStore::Now() const { return FormatIso8601Utc(clock_()); }
 
 int RunStore::InterruptEpisodes(std::optional<RunId> run,
-                                const std::optional<std::string>& ended_at) {
+                                const std::optional<std::string>& ended_at,
+                                std::optional<EpisodeId> episode) {
   Statement update = db_.Prepare(R"sql(
 UPDATE episodes SET
   status = 'interrupted',
@@ -277,12 +278,21 @@ UPDATE episodes SET
               ORDER BY step DESC LIMIT 1),
   true_coverage = (SELECT true_coverage FROM step_metrics m WHERE m.episode_id = episodes.id
                    ORDER BY step DESC LIMIT 1)
-WHERE status = 'running' AND (?2 IS NULL OR run_id = ?2)
+WHERE status = 'running' AND (?2 IS NULL OR run_id = ?2) AND (?3 IS NULL OR id = ?3)
 )sql");
   update.BindOptionalText(1, ended_at);
   update.BindOptionalInt(2, run ? std::optional<int64_t>(run->value) : std::nullopt);
+  update.BindOptionalInt(3, episode ? std::optional<int64_t>(episode->value) : std::nullopt);
   update.Run();
   return static_cast<int>(db_.Changes());
+}
+
+void RunStore::InterruptEpisode(EpisodeId episode) {
+  Transaction transaction(db_);
+  if (InterruptEpisodes(std::nullopt, Now(), episode) != 1) {
+    throw StorageError("episode " + std::to_string(episode.value) + " is not running");
+  }
+  transaction.Commit();
 }
 
 InterruptedCounts RunStore::MarkInterrupted() {

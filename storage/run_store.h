@@ -224,6 +224,10 @@ class RunStore {
   // kRunning.
   void EndEpisode(EpisodeId episode, const EpisodeTotals& totals);
   std::optional<StoredEpisode> GetEpisode(EpisodeId episode);
+  // Ends a running episode as interrupted (its fleet left without finishing it), its totals
+  // taken from its last step metrics as MarkInterrupted does. Throws StorageError if it is not
+  // running.
+  void InterruptEpisode(EpisodeId episode);
 
   // Registers robot "index" (unique within the episode) under "name".
   StoredRobotId AddRobot(EpisodeId episode, int index, std::string_view name,
@@ -271,7 +275,8 @@ class RunStore {
   std::string Now() const;
   // Interrupts the running episodes (of "run", or all) and returns how many; "ended_at" none
   // means each episode's last sign of life.
-  int InterruptEpisodes(std::optional<RunId> run, const std::optional<std::string>& ended_at);
+  int InterruptEpisodes(std::optional<RunId> run, const std::optional<std::string>& ended_at,
+                        std::optional<EpisodeId> episode = std::nullopt);
 
   Database db_;
   std::function<std::chrono::system_clock::time_point()> clock_;

@@ -1,0 +1,102 @@
+// `vorex fleet`: the bundled simulator as a real client of a running vorexd. Each simulated
+// robot opens its own connection (TCP) or participant (DDS), registers, reports its scans and
+// asks for goals; the episode runner is the one `vorex sim` uses, so with the sync schedule
+// and the same seed and strategy the two print the same episode.
+
+#include <cstdio>
+#include <iostream>
+
+#include "cli/commands.h"
+#include "cli/episodes.h"
+#include "client/remote_fleet.h"
+#include "sim/episode_runner.h"
+
+namespace vorex {
+namespace {
+
+wire::EpisodeReport::End ToWire(EpisodeEnd end) {
+  switch (end) {
+    case EpisodeEnd::kCoverage:
+      return wire::EpisodeReport::COVERAGE;
+    case EpisodeEnd::kStepCap:
+      return wire::EpisodeReport::STEP_CAP;
+    case EpisodeEnd::kTimeCap:
+      return wire::EpisodeReport::TIME_CAP;
+    case EpisodeEnd::kNoFrontier:
+      return wire::EpisodeReport::NO_FRONTIER;
+    case EpisodeEnd::kStalled:
+      return wire::EpisodeReport::STALLED;
+  }
+  return wire::EpisodeReport::NO_FRONTIER;
+}
+
+}  // namespace
+
+void AddFleetOptions(CLI::App& app, FleetOptions& o) {
+  app.add_option("--server", o.server, "vorexd to join: tcp://HOST:PORT or dds://DOMAIN")
+      ->capture_default_str();
+  app.add_option("--token", o.token, "The fleet token the server was started with");
+  app.add_option("--world", o.world, "corridor, hall, office, random:SEED, or a ROS map YAML file")
+      ->capture_default_str();
+  app.add_option("--seed", o.seed, "Seed of the first episode; episode k uses seed + k")
+      ->capture_default_str();
+  app.add_option("--episodes", o.episodes, "Episodes to run, one after the other")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--timeout", o.timeout_s, "Seconds to wait for any answer from the server")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_flag("--json", o.json, "Print one JSON object per episode, one per line");
+  AddEpisodeFlags(app, o.episode);
+}
+
+int RunFleet(const FleetOptions& o) {
+  const World world = LoadWorldOrUsageError(o.world);
+  if (o.server.rfind("tcp://", 0) != 0 && o.server.rfind("dds://", 0) != 0) {
+    throw UsageError("--server: \"" + o.server + "\": expected tcp://HOST:PORT or dds://DOMAIN");
+  }
+  for (int k = 0; k < o.episodes; ++k) {
+    const EpisodeConfig config = MakeEpisodeConfig(o.episode, o.seed + k);
+    RemoteFleetOptions fo;
+    fo.url = o.server;
+    fo.fleet_token = o.token;
+    fo.fleet_size = static_cast<uint32_t>(config.robots);
+    fo.map_hint = world.geometry();
+    fo.episode_seed = config.seed;
+    fo.timeout = std::chrono::milliseconds(static_cast<int64_t>(o.timeout_s * 1000.0));
+    RemoteFleet fleet(fo);
+    EpisodeResult r;
+    try {
+      r = RunEpisode(world, config, fleet);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--server: ") + e.what());
+    }
+    wire::EpisodeReport report;
+    report.set_end(ToWire(r.end));
+    report.set_steps(static_cast<uint32_t>(r.steps));
+    report.set_time_s(r.time_s);
+    report.set_true_coverage(r.coverage);
+    report.set_overlap(r.overlap);
+    report.set_path_m(r.path_m);
+    fleet.Finish(report);
+    if (o.json) {
+      nlohmann::json j = EpisodeJson(r, fleet.strategy(), config);
+      j["server"] = {{"url", o.server}, {"run", fleet.run_id()}, {"episode", fleet.episode_id()}};
+      std::cout << j.dump() << std::endl;
+    } else {
+      std::printf(
+          "%s | %s over %s | %d robots | seed %llu | %s\n"
+          "  steps %d  time %.1f s (simulated)  coverage %.1f%%  overlap %.1f%%  path %.1f m\n"
+          "  ended: %s  wall %.3f s  (%.0fx real time)  stored as run %llu episode %llu\n",
+          r.world.c_str(), fleet.strategy().c_str(), o.server.c_str(), r.robots,
+          static_cast<unsigned long long>(r.seed), r.success ? "SUCCESS" : "not reached", r.steps,
+          r.time_s, 100.0 * r.coverage, 100.0 * r.overlap, r.path_m,
+          std::string(ToString(r.end)).c_str(), r.wall_s, r.wall_s > 0 ? r.time_s / r.wall_s : 0.0,
+          static_cast<unsigned long long>(fleet.run_id()),
+          static_cast<unsigned long long>(fleet.episode_id()));
+    }
+  }
+  return 0;
+}
+
+}  // namespace vorex

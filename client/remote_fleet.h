@@ -1,0 +1,62 @@
+#pragma once
+// The simulated fleet's side of the wire: a DecisionService whose robots each have their own
+// RobotClient (their own TCP connection or DDS participant), as a real fleet would. The
+// episode runner (sim/episode_runner.h) drives it exactly as it drives the in-process
+// coordinator, so `vorex fleet` and `vorex sim` run the same episode.
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "client/decision_service.h"
+#include "client/robot_client.h"
+#include "core/grid_geometry.h"
+
+namespace vorex {
+
+struct RemoteFleetOptions {
+  std::string url;          // "tcp://HOST:PORT" or "dds://DOMAIN" (see OpenLink)
+  std::string fleet_token;  // vorexd --token; empty for a loopback server without one
+  uint32_t fleet_size = 0;  // the robots that will register (Hello.fleet_size)
+  std::optional<GridGeometry> map_hint;  // the world's extent (Hello.map_hint)
+  uint64_t episode_seed = 0;             // Hello.episode_seed
+  std::chrono::milliseconds timeout{60000};  // per answer
+};
+
+class RemoteFleet final : public DecisionService {
+ public:
+  explicit RemoteFleet(RemoteFleetOptions options);
+  ~RemoteFleet() override;
+
+  // Opens the robot's link and registers it. Throws LinkError or ServerError.
+  RobotId Register(const RobotHello& hello) override;
+  void Observe(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) override;
+  // Sends every robot's request first, then collects the goals: the server's sync round
+  // needs all of them before it answers any.
+  std::vector<GoalReply> RequestGoals(std::span<const RobotId> robots, double stamp_s) override;
+  void ReportOutcome(RobotId robot, GoalStatus status, double stamp_s) override;
+  void Leave(RobotId robot) override;
+
+  // Sends the episode's summary (from the first robot still connected), then says Bye for
+  // every robot.
+  void Finish(const wire::EpisodeReport& report);
+
+  // The run and episode the server stored the fleet's episode under (from the Welcome).
+  uint64_t run_id() const { return run_id_; }
+  uint64_t episode_id() const { return episode_id_; }
+  // The strategy the server decides with (from the Welcome).
+  const std::string& strategy() const { return strategy_; }
+
+ private:
+  RobotClient& Client(RobotId robot);
+
+  RemoteFleetOptions options_;
+  std::vector<std::pair<RobotId, std::unique_ptr<RobotClient>>> clients_;
+  uint64_t run_id_ = 0;
+  uint64_t episode_id_ = 0;
+  std::string strategy_;
+};
+
+}  // namespace vorex

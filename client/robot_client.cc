@@ -1,0 +1,86 @@
+#include "client/robot_client.h"
+
+namespace vorex {
+
+RobotClient::RobotClient(std::unique_ptr<RobotLink> link, std::chrono::milliseconds timeout)
+    : link_(std::move(link)), timeout_(timeout) {}
+
+wire::ServerMessage RobotClient::Next(const char* waiting_for) {
+  std::optional<wire::ServerMessage> message = link_->Receive(timeout_);
+  if (!message) {
+    throw LinkError(link_->Describe() + ": no " + waiting_for + " within " +
+                    std::to_string(timeout_.count()) + " ms");
+  }
+  if (message->has_error()) throw ServerError(message->error().code(), message->error().message());
+  if (message->has_bye()) {
+    throw LinkError(link_->Describe() + ": the server ended the session: " +
+                    message->bye().reason());
+  }
+  return std::move(*message);
+}
+
+wire::WelcomeInfo RobotClient::Hello(const wire::HelloInfo& hello) {
+  wire::ClientMessage message;
+  *message.mutable_hello() = wire::ToWire(hello);
+  link_->Send(message);
+  const wire::ServerMessage reply = Next("welcome");
+  if (!reply.has_welcome()) throw LinkError(link_->Describe() + ": expected a welcome");
+  wire::Decoded<wire::WelcomeInfo> welcome = wire::FromWire(reply.welcome());
+  if (!welcome.ok()) {
+    throw LinkError(link_->Describe() + ": bad welcome: " + welcome.error().ToString());
+  }
+  welcome_ = std::move(welcome).value();
+  robot_id_ = welcome_.robot;
+  return welcome_;
+}
+
+void RobotClient::Observe(double stamp_s, const Pose2& pose, const LaserScan& scan) {
+  wire::ClientMessage message;
+  *message.mutable_observation() = wire::ToWire(wire::ObservationInfo{robot_id_, stamp_s, pose, scan});
+  link_->Send(message);
+}
+
+void RobotClient::SendGoalRequest(double stamp_s) {
+  wire::ClientMessage message;
+  *message.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{robot_id_, stamp_s});
+  link_->Send(message);
+}
+
+wire::GoalInfo RobotClient::AwaitGoal() {
+  const wire::ServerMessage reply = Next("goal");
+  if (!reply.has_goal()) throw LinkError(link_->Describe() + ": expected a goal");
+  wire::Decoded<wire::GoalInfo> goal = wire::FromWire(reply.goal());
+  if (!goal.ok()) throw LinkError(link_->Describe() + ": bad goal: " + goal.error().ToString());
+  return std::move(goal).value();
+}
+
+wire::GoalInfo RobotClient::RequestGoal(double stamp_s) {
+  SendGoalRequest(stamp_s);
+  return AwaitGoal();
+}
+
+void RobotClient::ReportOutcome(GoalStatus status, double stamp_s) {
+  wire::ClientMessage message;
+  *message.mutable_goal_outcome() = wire::ToWire(wire::OutcomeInfo{robot_id_, status, stamp_s});
+  link_->Send(message);
+}
+
+void RobotClient::Report(wire::EpisodeReport report) {
+  report.set_robot_id(static_cast<uint32_t>(robot_id_));
+  wire::ClientMessage message;
+  *message.mutable_report() = std::move(report);
+  link_->Send(message);
+}
+
+void RobotClient::Bye(const std::string& reason) {
+  try {
+    wire::ClientMessage message;
+    message.mutable_bye()->set_reason(reason);
+    link_->Send(message);
+  } catch (const LinkError&) {
+    // already gone
+  }
+  link_->Close();
+}
+
+}  // namespace vorex

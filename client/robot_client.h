@@ -1,0 +1,63 @@
+#pragma once
+// One robot's session with vorexd, typed: the messages of proto/vorex.proto over a RobotLink
+// (TCP or DDS), in the order proto/README.md gives: Hello -> Welcome, then observations, goal
+// requests (each answered by one Goal) and outcomes, then Bye.
+//
+// Errors: an Error from the server is thrown as ServerError (its code and message), a link
+// failure as LinkError, no answer within the timeout as LinkError too. RATE_LIMITED is the
+// one error that leaves the session open (the request was dropped; ask again later).
+
+#include <chrono>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "client/robot_link.h"
+#include "core/goal_status.h"
+#include "core/laser_scan.h"
+#include "core/pose.h"
+#include "proto/convert.h"
+
+namespace vorex {
+
+class ServerError : public std::runtime_error {
+ public:
+  ServerError(wire::Error::Code code, const std::string& message)
+      : std::runtime_error(std::string(wire::Error::Code_Name(code)) + ": " + message),
+        code(code) {}
+  wire::Error::Code code;
+};
+
+class RobotClient {
+ public:
+  explicit RobotClient(std::unique_ptr<RobotLink> link,
+                       std::chrono::milliseconds timeout = std::chrono::seconds(60));
+
+  // Registers; returns the Welcome. Throws ServerError (e.g. BAD_TOKEN) or LinkError.
+  wire::WelcomeInfo Hello(const wire::HelloInfo& hello);
+  void Observe(double stamp_s, const Pose2& pose, const LaserScan& scan);
+  // Sends a GoalRequest; AwaitGoal then waits for its Goal. RequestGoal does both.
+  void SendGoalRequest(double stamp_s);
+  wire::GoalInfo AwaitGoal();
+  wire::GoalInfo RequestGoal(double stamp_s);
+  void ReportOutcome(GoalStatus status, double stamp_s);
+  void Report(wire::EpisodeReport report);  // robot_id is filled in
+  // Says Bye and closes the link. Never throws.
+  void Bye(const std::string& reason);
+
+  int robot_id() const { return robot_id_; }
+  const wire::WelcomeInfo& welcome() const { return welcome_; }
+  RobotLink& link() { return *link_; }
+
+ private:
+  // The next message, or LinkError after the timeout; an Error becomes ServerError, a Bye
+  // from the server a LinkError saying why.
+  wire::ServerMessage Next(const char* waiting_for);
+
+  std::unique_ptr<RobotLink> link_;
+  std::chrono::milliseconds timeout_;
+  int robot_id_ = -1;
+  wire::WelcomeInfo welcome_;
+};
+
+}  // namespace vorex

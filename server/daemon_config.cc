@@ -1,0 +1,146 @@
+#include "server/daemon_config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <charconv>
+#include <set>
+
+namespace vorex {
+namespace {
+
+template <class T>
+T Get(const YAML::Node& node, const std::string& where) {
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    throw ConfigError(where + ": bad value \"" + (node.IsScalar() ? node.Scalar() : "...") + "\"");
+  }
+}
+
+void CheckKeys(const YAML::Node& node, const std::set<std::string>& known,
+               const std::string& where) {
+  if (!node.IsMap()) throw ConfigError(where + ": expected a mapping");
+  for (const auto& kv : node) {
+    const std::string key = kv.first.as<std::string>();
+    if (!known.count(key)) {
+      std::string list;
+      for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw ConfigError(where + ": unknown key \"" + key + "\" (known: " + list + ")");
+    }
+  }
+}
+
+double Positive(const YAML::Node& node, const std::string& where) {
+  const double v = Get<double>(node, where);
+  if (!(v > 0.0) || !std::isfinite(v)) throw ConfigError(where + ": must be > 0");
+  return v;
+}
+
+}  // namespace
+
+void ParseListen(const std::string& value, TcpServerConfig& config, const std::string& what) {
+  const size_t colon = value.rfind(':');
+  if (colon == std::string::npos || colon == 0) {
+    throw ConfigError(what + ": \"" + value + "\" is not HOST:PORT");
+  }
+  std::string host = value.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  const std::string port_text = value.substr(colon + 1);
+  unsigned port = 0;
+  const auto [end, ec] = std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
+  if (ec != std::errc() || end != port_text.data() + port_text.size() || port > 65535) {
+    throw ConfigError(what + ": \"" + port_text + "\" is not a port (0-65535)");
+  }
+  config.host = host;
+  config.port = static_cast<uint16_t>(port);
+}
+
+HubSchedule ParseSchedule(const std::string& value, const std::string& what) {
+  if (value == "sync") return HubSchedule::kSync;
+  if (value == "async") return HubSchedule::kAsync;
+  throw ConfigError(what + ": \"" + value + "\" is not sync or async");
+}
+
+DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
+  DaemonConfig c;
+  YAML::Node root;
+  const std::string file = path.string();
+  try {
+    root = YAML::LoadFile(file);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(file + ": cannot read");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file + ": not YAML: " + e.what());
+  }
+  if (root.IsNull()) return c;
+  CheckKeys(root,
+            {"listen", "db", "strategy", "policy", "token", "seed", "schedule", "dds", "limits",
+             "map", "log_level", "snapshot_every_steps"},
+            file);
+  const auto at = [&](const std::string& key) { return file + ": " + key; };
+  if (root["listen"]) ParseListen(Get<std::string>(root["listen"], at("listen")), c.tcp, at("listen"));
+  if (root["db"]) c.db = Get<std::string>(root["db"], at("db"));
+  if (root["strategy"]) c.hub.strategy = Get<std::string>(root["strategy"], at("strategy"));
+  if (root["policy"]) c.hub.policy = Get<std::string>(root["policy"], at("policy"));
+  if (root["token"]) c.hub.fleet_token = Get<std::string>(root["token"], at("token"));
+  if (root["seed"]) c.hub.seed = Get<uint64_t>(root["seed"], at("seed"));
+  if (root["schedule"]) {
+    c.hub.schedule = ParseSchedule(Get<std::string>(root["schedule"], at("schedule")), at("schedule"));
+  }
+  if (root["log_level"]) c.log_level = Get<std::string>(root["log_level"], at("log_level"));
+  if (root["snapshot_every_steps"]) {
+    c.hub.snapshot_every_steps = Get<int>(root["snapshot_every_steps"], at("snapshot_every_steps"));
+  }
+  if (const YAML::Node dds = root["dds"]) {
+    CheckKeys(dds, {"enabled", "domain", "config"}, at("dds"));
+    if (dds["enabled"]) c.dds_enabled = Get<bool>(dds["enabled"], at("dds.enabled"));
+    if (dds["domain"]) {
+      c.dds_domain = Get<uint32_t>(dds["domain"], at("dds.domain"));
+      if (c.dds_domain > 232) throw ConfigError(at("dds.domain") + ": must be 0-232");
+    }
+    if (dds["config"]) c.dds_config = Get<std::string>(dds["config"], at("dds.config"));
+  }
+  if (const YAML::Node l = root["limits"]) {
+    CheckKeys(l,
+              {"max_robots", "max_connections", "max_frame_bytes", "max_goal_requests_per_s",
+               "goal_request_burst", "silence_timeout_s", "hello_timeout_s"},
+              at("limits"));
+    if (l["max_robots"]) c.hub.max_robots = static_cast<int>(Positive(l["max_robots"], at("limits.max_robots")));
+    if (l["max_connections"]) {
+      c.tcp.max_connections = static_cast<int>(Positive(l["max_connections"], at("limits.max_connections")));
+    }
+    if (l["max_frame_bytes"]) {
+      const double v = Positive(l["max_frame_bytes"], at("limits.max_frame_bytes"));
+      if (v < 1024 || v > 0x7fffffff) throw ConfigError(at("limits.max_frame_bytes") + ": must be 1024 to 2147483647");
+      c.tcp.max_frame_bytes = static_cast<size_t>(v);
+      c.hub.max_frame_bytes = static_cast<uint32_t>(v);
+    }
+    if (l["max_goal_requests_per_s"]) {
+      c.hub.max_goal_requests_per_s = Positive(l["max_goal_requests_per_s"], at("limits.max_goal_requests_per_s"));
+    }
+    if (l["goal_request_burst"]) {
+      c.hub.goal_request_burst = Positive(l["goal_request_burst"], at("limits.goal_request_burst"));
+    }
+    if (l["silence_timeout_s"]) c.hub.silence_timeout_s = Positive(l["silence_timeout_s"], at("limits.silence_timeout_s"));
+    if (l["hello_timeout_s"]) c.hub.hello_timeout_s = Positive(l["hello_timeout_s"], at("limits.hello_timeout_s"));
+  }
+  if (const YAML::Node m = root["map"]) {
+    CheckKeys(m, {"resolution", "origin", "width", "height", "max_cells"}, at("map"));
+    double res = c.hub.default_map.resolution();
+    Point2 origin = c.hub.default_map.origin();
+    GridSize size = c.hub.default_map.size();
+    if (m["resolution"]) res = Positive(m["resolution"], at("map.resolution"));
+    if (m["origin"]) {
+      const YAML::Node o = m["origin"];
+      if (!o.IsSequence() || o.size() < 2) throw ConfigError(at("map.origin") + ": expected [x, y]");
+      origin = {Get<double>(o[0], at("map.origin")), Get<double>(o[1], at("map.origin"))};
+    }
+    if (m["width"]) size.width = static_cast<int>(Positive(m["width"], at("map.width")));
+    if (m["height"]) size.height = static_cast<int>(Positive(m["height"], at("map.height")));
+    if (m["max_cells"]) c.hub.max_map_cells = static_cast<int64_t>(Positive(m["max_cells"], at("map.max_cells")));
+    c.hub.default_map = GridGeometry(res, origin, size);
+  }
+  return c;
+}
+
+}  // namespace vorex

@@ -1,0 +1,560 @@
+#include "server/decision_hub.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "core/voronoi.h"
+#include "proto/framing.h"
+
+namespace vorex {
+namespace {
+
+using wire::Error;
+
+double Seconds(std::chrono::steady_clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
+EpisodeStatus StatusOfReport(wire::EpisodeReport::End end) {
+  switch (end) {
+    case wire::EpisodeReport::COVERAGE:
+      return EpisodeStatus::kSuccess;
+    case wire::EpisodeReport::STEP_CAP:
+      return EpisodeStatus::kStepCap;
+    case wire::EpisodeReport::TIME_CAP:
+      return EpisodeStatus::kTimeCap;
+    default:  // NO_FRONTIER, STALLED (schema v1 has no "stalled": nothing useful was left)
+      return EpisodeStatus::kNoFrontier;
+  }
+}
+
+bool Finite(double v) { return std::isfinite(v); }
+
+}  // namespace
+
+bool ConstantTimeEquals(std::string_view a, std::string_view b) {
+  // Every byte of the longer string is looked at, whatever the contents.
+  const size_t n = std::max(a.size(), b.size());
+  unsigned diff = a.size() == b.size() ? 0u : 1u;
+  for (size_t i = 0; i < n; ++i) {
+    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
+    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
+    diff |= static_cast<unsigned>(x ^ y);
+  }
+  return diff == 0;
+}
+
+DecisionHub::DecisionHub(HubConfig config, RunStore* store, std::optional<RunId> run, Clock clock)
+    : config_(std::move(config)), store_(store), run_(run), clock_(std::move(clock)) {
+  if (!clock_) clock_ = [] { return std::chrono::steady_clock::now(); };
+  // Fail at start-up, not at the first robot, for a strategy that does not exist or a
+  // checkpoint that does not load.
+  MakeStrategy(config_.strategy, StrategyOptions{config_.policy});
+  if (store_ && !run_) throw std::invalid_argument("DecisionHub: a store needs a run");
+}
+
+DecisionHub::~DecisionHub() = default;
+
+int DecisionHub::robot_count() const {
+  if (!episode_) return 0;
+  return static_cast<int>(std::count_if(episode_->robots.begin(), episode_->robots.end(),
+                                        [](const auto& r) { return r.second.active; }));
+}
+
+void DecisionHub::SetMapListener(MapListener listener) { map_listener_ = std::move(listener); }
+
+SessionId DecisionHub::Open(std::shared_ptr<SessionSink> sink) {
+  const SessionId id = next_session_++;
+  const auto now = clock_();
+  Session session{sink, now, now, std::nullopt, config_.goal_request_burst, now, false};
+  sessions_.emplace(id, std::move(session));
+  spdlog::debug("session {} opened: {}", id, sink->Describe());
+  if (shut_down_) Fail(id, Error::SHUTTING_DOWN, "the server is stopping");
+  return id;
+}
+
+void DecisionHub::Fail(SessionId id, Error::Code code, const std::string& message) {
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end()) return;
+  Session& session = it->second;
+  if (session.closing) return;
+  spdlog::warn("session {} ({}): {}: {}", id, session.sink->Describe(), Error::Code_Name(code),
+               message);
+  session.sink->Send(wire::MakeError(code, message));
+  if (wire::ClosesConnection(code)) {
+    session.closing = true;
+    session.sink->Close();
+  }
+}
+
+void DecisionHub::Reject(SessionId session, Error::Code code, const std::string& message) {
+  Fail(session, code, message);
+  const auto it = sessions_.find(session);
+  if (it != sessions_.end() && !it->second.closing) {
+    it->second.closing = true;
+    it->second.sink->Close();
+  }
+}
+
+void DecisionHub::Closed(SessionId id) {
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end()) return;
+  const std::optional<RobotId> robot = it->second.robot;
+  spdlog::debug("session {} closed", id);
+  sessions_.erase(it);
+  if (robot && episode_) RobotLeaves(*robot, "disconnected");
+}
+
+void DecisionHub::StoreSafely(const char* what, const std::function<void()>& write) {
+  if (!store_) return;
+  try {
+    write();
+  } catch (const std::exception& e) {
+    // The database refusing a write must not take the fleet down; it is logged loudly.
+    spdlog::error("storage: {}: {}", what, e.what());
+  }
+}
+
+void DecisionHub::Receive(SessionId id, const wire::ClientMessage& message) {
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end()) return;
+  Session& session = it->second;
+  if (session.closing) return;
+  session.last_heard = clock_();
+  try {
+    switch (message.message_case()) {
+      case wire::ClientMessage::kHello:
+        OnHello(id, session, message.hello());
+        break;
+      case wire::ClientMessage::kObservation:
+        OnObservation(session, message.observation());
+        break;
+      case wire::ClientMessage::kGoalRequest:
+        OnGoalRequest(id, session, message.goal_request());
+        break;
+      case wire::ClientMessage::kGoalOutcome:
+        OnOutcome(session, message.goal_outcome());
+        break;
+      case wire::ClientMessage::kReport:
+        OnReport(session, message.report());
+        break;
+      case wire::ClientMessage::kBye: {
+        spdlog::info("session {} says bye: {}", id, message.bye().reason());
+        const std::optional<RobotId> robot = session.robot;
+        session.robot.reset();
+        session.closing = true;
+        session.sink->Close();
+        if (robot && episode_) RobotLeaves(*robot, "said bye");
+        break;
+      }
+      default:
+        Fail(id, Error::UNKNOWN_MESSAGE, "the message holds none of the known messages");
+    }
+  } catch (const HubError& e) {
+    Fail(id, e.code, e.what());
+  } catch (const std::exception& e) {
+    Fail(id, Error::INTERNAL, e.what());
+  }
+}
+
+void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hello) {
+  if (session.robot) throw HubError(Error::ALREADY_REGISTERED, "this session already said hello");
+  const wire::Decoded<wire::HelloInfo> info = wire::FromWire(hello);
+  if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
+  const wire::HelloInfo& h = info.value();
+  if (config_.fleet_token.empty()) {
+    if (!session.sink->IsLoopback()) {
+      throw HubError(Error::BAD_TOKEN,
+                     "this server has no fleet token and admits only loopback clients");
+    }
+  } else if (!ConstantTimeEquals(h.fleet_token, config_.fleet_token)) {
+    throw HubError(Error::BAD_TOKEN, h.fleet_token.empty() ? "hello.fleet_token: missing"
+                                                           : "hello.fleet_token: wrong token");
+  }
+  if (episode_) {
+    for (const auto& [rid, r] : episode_->robots) {
+      if (r.active && r.name == h.robot_name) {
+        throw HubError(Error::ALREADY_REGISTERED,
+                       "hello.robot_name: \"" + h.robot_name + "\" is in the fleet already");
+      }
+    }
+    if (robot_count() >= config_.max_robots) {
+      throw HubError(Error::FLEET_FULL, "the episode has the maximum of " +
+                                            std::to_string(config_.max_robots) + " robots");
+    }
+  }
+  if (!episode_) StartEpisode(h);
+  Episode& episode = *episode_;
+  const RobotId robot =
+      episode.coordinator->Register(RobotHello{h.robot_name, h.spec, h.start_pose});
+  EpisodeRobot er;
+  er.session = id;
+  er.name = h.robot_name;
+  er.beams = h.spec.lidar.beams;
+  episode.robots[robot] = er;
+  session.robot = robot;
+  if (episode.stored) {
+    StoreSafely("add robot", [&] { store_->AddRobot(*episode.stored, robot, h.robot_name, h.spec); });
+  }
+  wire::WelcomeInfo welcome;
+  welcome.robot = robot;
+  welcome.run_id = run_ ? static_cast<uint64_t>(run_->value) : 0;
+  welcome.episode_id = episode.stored ? static_cast<uint64_t>(episode.stored->value) : 0;
+  welcome.map = episode.coordinator->merged_map().geometry();
+  welcome.max_frame_bytes = config_.max_frame_bytes;
+  welcome.silence_timeout_s = config_.silence_timeout_s;
+  welcome.strategy = std::string(episode.coordinator->strategy_name());
+  wire::ServerMessage reply;
+  *reply.mutable_welcome() = wire::ToWire(welcome);
+  session.sink->Send(reply);
+  spdlog::info("robot {} \"{}\" joined episode {} ({})", robot, h.robot_name, episodes_started_ - 1,
+               session.sink->Describe());
+  if (map_listener_) {
+    map_listener_(episode.coordinator->merged_map().ToOccupancyGrid(), episode.last_stamp_s);
+  }
+}
+
+void DecisionHub::StartEpisode(const wire::HelloInfo& hello) {
+  CoordinatorConfig cc;
+  cc.map_geometry = config_.default_map;
+  if (hello.map_hint) {
+    if (hello.map_hint->cell_count() > config_.max_map_cells) {
+      throw HubError(Error::BAD_VALUE,
+                     "hello.map_hint: " + std::to_string(hello.map_hint->cell_count()) +
+                         " cells, the server allows at most " +
+                         std::to_string(config_.max_map_cells));
+    }
+    cc.map_geometry = *hello.map_hint;
+  }
+  cc.strategy = config_.strategy;
+  cc.policy = config_.policy;
+  cc.seed = hello.episode_seed != 0 ? hello.episode_seed : config_.seed;
+  Episode episode;
+  episode.coordinator = std::make_unique<Coordinator>(cc);
+  episode.fleet_size = hello.fleet_size;
+  const int index = episodes_started_;
+  if (store_) {
+    StoreSafely("begin episode",
+                [&] { episode.stored = store_->BeginEpisode(*run_, index, cc.seed); });
+  }
+  episode_ = std::move(episode);
+  ++episodes_started_;
+  spdlog::info("episode {} started: strategy {}, seed {}, map {}x{} cells at {} m", index,
+               config_.strategy, cc.seed, cc.map_geometry.size().width,
+               cc.map_geometry.size().height, cc.map_geometry.resolution());
+}
+
+DecisionHub::EpisodeRobot* DecisionHub::RobotOf(SessionId /*id*/, Session& session,
+                                                uint32_t quoted_id, const char* field) {
+  if (!session.robot || !episode_) {
+    throw HubError(Error::NOT_REGISTERED, "say hello first");
+  }
+  if (quoted_id != static_cast<uint32_t>(*session.robot)) {
+    throw HubError(Error::WRONG_ROBOT, std::string(field) + ": " + std::to_string(quoted_id) +
+                                           " is not this session's robot (" +
+                                           std::to_string(*session.robot) + ")");
+  }
+  return &episode_->robots.at(*session.robot);
+}
+
+void DecisionHub::OnObservation(Session& session, const wire::Observation& observation) {
+  EpisodeRobot* robot = RobotOf(0, session, observation.robot_id(), "observation.robot_id");
+  wire::Decoded<wire::ObservationInfo> info = wire::FromWire(observation, robot->beams);
+  if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
+  Episode& episode = *episode_;
+  wire::ObservationInfo obs = std::move(info).value();
+  if (config_.schedule == HubSchedule::kAsync) {
+    episode.coordinator->Observe(obs.robot, obs.stamp_s, obs.pose, obs.scan);
+    episode.last_stamp_s = std::max(episode.last_stamp_s, obs.stamp_s);
+    return;
+  }
+  const double stamp = obs.stamp_s;
+  const RobotId id = obs.robot;
+  episode.pending.push_back(PendingEvent{stamp, 0, id, episode.next_seq++, std::move(obs)});
+}
+
+void DecisionHub::OnOutcome(Session& session, const wire::GoalOutcome& outcome) {
+  EpisodeRobot* robot = RobotOf(0, session, outcome.robot_id(), "goal_outcome.robot_id");
+  const wire::Decoded<wire::OutcomeInfo> info = wire::FromWire(outcome);
+  if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
+  const wire::OutcomeInfo& o = info.value();
+  if (robot->open_decision) {
+    const DecisionId decision = *robot->open_decision;
+    StoreSafely("goal outcome", [&] { store_->SetDecisionOutcome(decision, o.status, o.stamp_s); });
+    robot->open_decision.reset();
+  }
+  Episode& episode = *episode_;
+  if (config_.schedule == HubSchedule::kAsync) {
+    episode.coordinator->ReportOutcome(o.robot, o.status, o.stamp_s);
+    return;
+  }
+  episode.pending.push_back(PendingEvent{o.stamp_s, 1, o.robot, episode.next_seq++, o.status});
+}
+
+void DecisionHub::OnReport(Session& session, const wire::EpisodeReport& report) {
+  RobotOf(0, session, report.robot_id(), "report.robot_id");
+  if (report.end() == wire::EpisodeReport::END_UNSPECIFIED ||
+      !wire::EpisodeReport::End_IsValid(report.end())) {
+    throw HubError(Error::BAD_VALUE, "report.end: must be set");
+  }
+  const std::pair<const char*, double> checks[] = {{"report.time_s", report.time_s()},
+                                                   {"report.true_coverage", report.true_coverage()},
+                                                   {"report.overlap", report.overlap()},
+                                                   {"report.path_m", report.path_m()}};
+  for (const auto& [field, v] : checks) {
+    if (!Finite(v) || v < 0.0) {
+      throw HubError(Error::BAD_VALUE, std::string(field) + ": must be finite and >= 0");
+    }
+  }
+  if (report.true_coverage() > 1.0 || report.overlap() > 1.0) {
+    throw HubError(Error::BAD_VALUE, "report: coverage and overlap are fractions in [0, 1]");
+  }
+  episode_->report = report;
+}
+
+void DecisionHub::OnGoalRequest(SessionId id, Session& session, const wire::GoalRequest& request) {
+  EpisodeRobot* robot = RobotOf(id, session, request.robot_id(), "goal_request.robot_id");
+  const wire::Decoded<wire::GoalRequestInfo> info = wire::FromWire(request);
+  if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
+  // Token bucket: refills at the limit's rate, holds at most the burst.
+  const auto now = clock_();
+  session.request_tokens =
+      std::min(config_.goal_request_burst,
+               session.request_tokens + Seconds(now - session.tokens_at) *
+                                            config_.max_goal_requests_per_s);
+  session.tokens_at = now;
+  if (session.request_tokens < 1.0) {
+    throw HubError(Error::RATE_LIMITED,
+                   "more than " + std::to_string(config_.max_goal_requests_per_s) +
+                       " goal requests per second; this one was dropped");
+  }
+  session.request_tokens -= 1.0;
+  if (robot->pending_request) {
+    throw HubError(Error::BAD_VALUE, "goal_request: the robot's previous request is unanswered");
+  }
+  robot->pending_request = info.value().stamp_s;
+  if (config_.schedule == HubSchedule::kAsync) {
+    Decide({*session.robot}, info.value().stamp_s);
+    return;
+  }
+  TryRound();
+}
+
+void DecisionHub::ApplyPending() {
+  Episode& episode = *episode_;
+  // Sorted by index, not in place: the events hold whole scans.
+  std::vector<size_t> order(episode.pending.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t i, size_t j) {
+    const PendingEvent& a = episode.pending[i];
+    const PendingEvent& b = episode.pending[j];
+    if (a.stamp_s != b.stamp_s) return a.stamp_s < b.stamp_s;
+    if (a.kind != b.kind) return a.kind < b.kind;
+    if (a.robot != b.robot) return a.robot < b.robot;
+    return a.seq < b.seq;
+  });
+  for (size_t i : order) {
+    const PendingEvent& e = episode.pending[i];
+    if (!episode.robots.at(e.robot).active) continue;
+    if (const auto* obs = std::get_if<wire::ObservationInfo>(&e.what)) {
+      episode.coordinator->Observe(obs->robot, obs->stamp_s, obs->pose, obs->scan);
+    } else {
+      episode.coordinator->ReportOutcome(e.robot, std::get<GoalStatus>(e.what), e.stamp_s);
+    }
+    episode.last_stamp_s = std::max(episode.last_stamp_s, e.stamp_s);
+  }
+  episode.pending.clear();
+}
+
+void DecisionHub::TryRound() {
+  if (!episode_) return;
+  Episode& episode = *episode_;
+  std::vector<RobotId> asking;
+  double stamp = -INFINITY;
+  int active = 0;
+  for (const auto& [id, r] : episode.robots) {
+    if (!r.active) continue;
+    ++active;
+    if (!r.pending_request) return;  // the round waits for everyone
+    asking.push_back(id);
+    stamp = std::max(stamp, *r.pending_request);
+  }
+  if (asking.empty()) return;
+  // The first round waits for the whole fleet; a fleet that lost robots since goes on.
+  if (episode.rounds == 0 && active < static_cast<int>(episode.fleet_size)) return;
+  ApplyPending();
+  Decide(asking, stamp);
+}
+
+void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
+  Episode& episode = *episode_;
+  Coordinator& coordinator = *episode.coordinator;
+  const std::vector<GoalReply> replies = coordinator.RequestGoals(robots, stamp_s);
+  ++episode.rounds;
+  episode.last_stamp_s = std::max(episode.last_stamp_s, stamp_s);
+
+  // Every robot's Voronoi cell over the map, from the positions the coordinator decided on.
+  std::vector<RobotId> order;
+  std::vector<Point2> positions;
+  for (const auto& [id, r] : episode.robots) {
+    if (!r.active) continue;
+    order.push_back(id);
+  }
+  for (RobotId id : order) positions.push_back(coordinator.robot_pose(id).position());
+  const std::vector<VoronoiCell> cells =
+      EuclideanVoronoi(positions, BoundsOf(coordinator.merged_map().geometry()));
+
+  const size_t first = coordinator.decisions().size() - replies.size();
+  for (size_t k = 0; k < replies.size(); ++k) {
+    const GoalReply& reply = replies[k];
+    EpisodeRobot& robot = episode.robots.at(reply.robot);
+    const DecisionRecord& record = coordinator.decisions()[first + k];
+    robot.pending_request.reset();
+    robot.last_goal_empty = !reply.target.has_value();
+    wire::GoalInfo goal;
+    goal.robot = reply.robot;
+    goal.step = reply.step;
+    if (reply.target) {
+      const Point2 d = *reply.target - record.pose.position();
+      const double yaw = (d.x == 0.0 && d.y == 0.0) ? record.pose.yaw : std::atan2(d.y, d.x);
+      goal.target = Pose2{reply.target->x, reply.target->y, yaw};
+    }
+    const auto pos = std::find(order.begin(), order.end(), reply.robot) - order.begin();
+    if (pos < static_cast<long>(cells.size())) goal.cell = cells[pos].polygon.vertices;
+    // Stored before it is sent: an answered goal is never lost.
+    robot.open_decision.reset();
+    if (episode.stored) {
+      StoreSafely("record decision", [&] {
+        const DecisionId id = store_->RecordDecision({*episode.stored, reply.robot, reply.step,
+                                                      stamp_s, record.pose, reply.target,
+                                                      goal.cell});
+        if (reply.target) robot.open_decision = id;
+      });
+    }
+    wire::ServerMessage message;
+    *message.mutable_goal() = wire::ToWire(goal);
+    const auto session = sessions_.find(robot.session);
+    if (session != sessions_.end()) session->second.sink->Send(message);
+  }
+
+  const bool snapshot =
+      config_.snapshot_every_steps > 0 && episode.rounds % config_.snapshot_every_steps == 0;
+  if (episode.stored || map_listener_) {
+    const OccupancyGrid map = coordinator.merged_map().ToOccupancyGrid();
+    if (episode.stored) {
+      StoreSafely("step metrics", [&] {
+        int64_t free_cells = 0;
+        for (int8_t v : map.data()) free_cells += v == 0 ? 1 : 0;
+        StepMetrics m;
+        m.step = coordinator.step();
+        m.stamp_s = stamp_s;
+        m.coverage = static_cast<double>(map.CountKnown()) /
+                     static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count()));
+        m.explored_m2 = static_cast<double>(free_cells) * map.geometry().resolution() *
+                        map.geometry().resolution();
+        store_->RecordStepMetrics(*episode.stored, m);
+        if (snapshot) store_->SaveMapSnapshot(*episode.stored, coordinator.step(), map);
+      });
+    }
+    if (map_listener_) map_listener_(map, stamp_s);
+  }
+}
+
+void DecisionHub::RobotLeaves(RobotId robot, const char* why) {
+  Episode& episode = *episode_;
+  const auto it = episode.robots.find(robot);
+  if (it == episode.robots.end() || !it->second.active) return;
+  it->second.active = false;
+  episode.coordinator->Leave(robot);
+  spdlog::info("robot {} \"{}\" left the fleet: {}", robot, it->second.name, why);
+  if (robot_count() == 0) {
+    EndEpisode(/*interrupted=*/false);
+    return;
+  }
+  // The others' round may have been waiting for this robot only.
+  if (config_.schedule == HubSchedule::kSync) TryRound();
+}
+
+void DecisionHub::EndEpisode(bool interrupted) {
+  Episode& episode = *episode_;
+  if (episode.stored) {
+    StoreSafely("end episode", [&] {
+      const Coordinator& coordinator = *episode.coordinator;
+      const OccupancyGrid map = coordinator.merged_map().ToOccupancyGrid();
+      store_->SaveMapSnapshot(*episode.stored, coordinator.step(), map);
+      if (interrupted) return;  // FinishRun marks it interrupted
+      EpisodeTotals totals;
+      totals.steps = coordinator.step();
+      totals.time_s = episode.last_stamp_s;
+      totals.coverage = static_cast<double>(map.CountKnown()) /
+                        static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count()));
+      if (episode.report) {
+        const wire::EpisodeReport& r = *episode.report;
+        totals.status = StatusOfReport(r.end());
+        totals.steps = static_cast<int>(r.steps());
+        totals.time_s = r.time_s();
+        totals.overlap = r.overlap();
+        totals.path_m = r.path_m();
+        totals.true_coverage = r.true_coverage();
+      } else {
+        const bool nothing_left =
+            std::all_of(episode.robots.begin(), episode.robots.end(),
+                        [](const auto& r) { return r.second.last_goal_empty; });
+        totals.status = nothing_left ? EpisodeStatus::kNoFrontier : EpisodeStatus::kInterrupted;
+      }
+      if (totals.status == EpisodeStatus::kInterrupted) {
+        // An episode its fleet abandoned: stored as interrupted, with its last metrics.
+        store_->InterruptEpisode(*episode.stored);
+      } else {
+        store_->EndEpisode(*episode.stored, totals);
+      }
+    });
+  }
+  spdlog::info("episode {} ended after {} rounds", episodes_started_ - 1, episode.rounds);
+  episode_.reset();
+}
+
+void DecisionHub::CheckTimeouts() {
+  const auto now = clock_();
+  std::vector<std::pair<SessionId, std::string>> expired;
+  for (const auto& [id, s] : sessions_) {
+    if (s.closing) continue;
+    if (!s.robot && Seconds(now - s.opened) > config_.hello_timeout_s) {
+      expired.emplace_back(id, "no hello within " + std::to_string(config_.hello_timeout_s) + " s");
+    } else if (s.robot && Seconds(now - s.last_heard) > config_.silence_timeout_s) {
+      expired.emplace_back(id, "silent for more than " +
+                                   std::to_string(config_.silence_timeout_s) +
+                                   " s; the robot is dropped from the fleet");
+    }
+  }
+  for (const auto& [id, why] : expired) {
+    const auto it = sessions_.find(id);
+    const std::optional<RobotId> robot = it->second.robot;
+    Fail(id, Error::TIMEOUT, why);
+    // Lost now, not when the transport gets round to closing: the others' cells and rounds
+    // go on without it.
+    if (robot && episode_) {
+      it->second.robot.reset();
+      RobotLeaves(*robot, "lost (silent)");
+    }
+  }
+}
+
+void DecisionHub::Shutdown(const std::string& reason) {
+  shut_down_ = true;
+  for (auto& [id, s] : sessions_) {
+    if (s.closing) continue;
+    wire::ServerMessage bye;
+    bye.mutable_bye()->set_reason(reason);
+    s.sink->Send(bye);
+    s.closing = true;
+    s.sink->Close();
+    s.robot.reset();
+  }
+  if (episode_) EndEpisode(/*interrupted=*/true);
+}
+
+}  // namespace vorex

@@ -1,0 +1,244 @@
+#include "server/tcp_server.h"
+
+#include <spdlog/spdlog.h>
+
+#include <array>
+#include <boost/asio/ip/address.hpp>
+#include <boost/asio/write.hpp>
+#include <deque>
+#include <set>
+#include <stdexcept>
+
+#include "proto/framing.h"
+
+namespace vorex {
+
+namespace asio = boost::asio;
+using asio::ip::tcp;
+
+struct TcpServer::State {
+  State(asio::io_context& io_, FleetHub& hub_, TcpServerConfig config_)
+      : io(io_), hub(hub_), config(std::move(config_)), acceptor(io_) {}
+  asio::io_context& io;
+  FleetHub& hub;
+  TcpServerConfig config;
+  tcp::acceptor acceptor;
+  std::set<std::shared_ptr<Connection>> connections;
+  bool accepting = true;
+};
+
+// One robot's connection: a SessionSink for the hub.
+class TcpServer::Connection final : public SessionSink,
+                                    public std::enable_shared_from_this<Connection> {
+ public:
+  Connection(std::shared_ptr<State> state, tcp::socket socket)
+      : state_(std::move(state)),
+        socket_(std::move(socket)),
+        decoder_(state_->config.max_frame_bytes) {
+    boost::system::error_code ec;
+    const tcp::endpoint peer = socket_.remote_endpoint(ec);
+    if (!ec) {
+      loopback_ = peer.address().is_loopback() ||
+                  (peer.address().is_v6() && peer.address().to_v6().is_v4_mapped() &&
+                   asio::ip::make_address_v4(asio::ip::v4_mapped, peer.address().to_v6())
+                       .is_loopback());
+      describe_ = "tcp " + peer.address().to_string() + ":" + std::to_string(peer.port());
+    } else {
+      describe_ = "tcp (unknown peer)";
+    }
+  }
+
+  void Start() {
+    id_ = state_->hub.Open(shared_from_this());
+    if (!closing_) Read();
+  }
+
+  void Send(const wire::ServerMessage& message) override {
+    if (done_) return;
+    std::string frame = wire::EncodeFrame(message);
+    queued_bytes_ += frame.size();
+    if (queued_bytes_ > state_->config.max_write_queue_bytes) {
+      spdlog::warn("{}: the peer does not read its answers ({} bytes queued); dropped",
+                   describe_, queued_bytes_);
+      Finish();
+      return;
+    }
+    queue_.push_back(std::move(frame));
+    if (!writing_) Write();
+  }
+
+  void Close() override {
+    if (closing_) return;
+    closing_ = true;
+    if (!writing_) Finish();
+  }
+
+  bool IsLoopback() const override { return loopback_; }
+  std::string Describe() const override { return describe_; }
+
+ private:
+  void Read() {
+    auto self = shared_from_this();
+    socket_.async_read_some(asio::buffer(buffer_), [self](boost::system::error_code ec,
+                                                          size_t n) { self->OnRead(ec, n); });
+  }
+
+  void OnRead(boost::system::error_code ec, size_t n) {
+    if (done_ || closing_) return;
+    if (ec) {
+      if (ec == asio::error::eof && decoder_.buffered_bytes() > 0) {
+        // Half-closed inside a frame: say so, then close.
+        state_->hub.Reject(id_, wire::Error::BAD_FRAME,
+                           "truncated frame: the stream ended with " +
+                               std::to_string(decoder_.buffered_bytes()) +
+                               " bytes of an incomplete frame");
+        return;
+      }
+      Finish();
+      return;
+    }
+    decoder_.Feed(std::string_view(buffer_.data(), n));
+    for (;;) {
+      const wire::FrameResult frame = decoder_.Next();
+      if (frame.status == wire::FrameStatus::kNeedMore) break;
+      if (frame.status != wire::FrameStatus::kFrame) {
+        const std::string what =
+            frame.status == wire::FrameStatus::kTooLarge
+                ? "frame of " + std::to_string(frame.declared_bytes) + " bytes, the limit is " +
+                      std::to_string(decoder_.max_frame_bytes())
+                : std::string("bad length prefix: ") + std::string(ToString(frame.status));
+        state_->hub.Reject(id_, wire::ErrorCodeFor(frame.status), what);
+        return;
+      }
+      wire::ParsedClientMessage parsed = wire::ParseClientMessage(frame.body);
+      if (parsed.status != wire::MessageStatus::kOk) {
+        state_->hub.Reject(id_, wire::ErrorCodeFor(parsed.status),
+                           std::string(wire::ToString(parsed.status)) + " (a frame of " +
+                               std::to_string(frame.body.size()) + " bytes)");
+        return;
+      }
+      state_->hub.Receive(id_, parsed.message);
+      if (closing_ || done_) return;
+    }
+    Read();
+  }
+
+  void Write() {
+    writing_ = true;
+    auto self = shared_from_this();
+    asio::async_write(socket_, asio::buffer(queue_.front()),
+                      [self](boost::system::error_code ec, size_t) { self->OnWrite(ec); });
+  }
+
+  void OnWrite(boost::system::error_code ec) {
+    writing_ = false;
+    if (done_) return;
+    if (ec) {
+      Finish();
+      return;
+    }
+    queued_bytes_ -= queue_.front().size();
+    queue_.pop_front();
+    if (!queue_.empty()) {
+      Write();
+    } else if (closing_) {
+      Finish();
+    }
+  }
+
+  // Closes the socket and tells the hub, once.
+  void Finish() {
+    if (done_) return;
+    done_ = true;
+    closing_ = true;
+    boost::system::error_code ignored;
+    socket_.shutdown(tcp::socket::shutdown_both, ignored);
+    socket_.close(ignored);
+    auto self = shared_from_this();
+    state_->connections.erase(self);
+    state_->hub.Closed(id_);
+  }
+
+  std::shared_ptr<State> state_;
+  tcp::socket socket_;
+  wire::FrameDecoder decoder_;
+  std::array<char, 16 * 1024> buffer_{};
+  std::deque<std::string> queue_;
+  size_t queued_bytes_ = 0;
+  SessionId id_ = 0;
+  bool writing_ = false;
+  bool closing_ = false;
+  bool done_ = false;
+  bool loopback_ = false;
+  std::string describe_;
+};
+
+namespace {
+
+void Accept(const std::shared_ptr<TcpServer::State>& state);
+
+}  // namespace
+
+TcpServer::TcpServer(asio::io_context& io, FleetHub& hub, TcpServerConfig config)
+    : state_(std::make_shared<State>(io, hub, std::move(config))) {
+  boost::system::error_code ec;
+  const asio::ip::address address = asio::ip::make_address(state_->config.host, ec);
+  if (ec) throw std::runtime_error("--listen: \"" + state_->config.host + "\" is not an IP address");
+  const tcp::endpoint endpoint(address, state_->config.port);
+  const std::string where = state_->config.host + ":" + std::to_string(state_->config.port);
+  state_->acceptor.open(endpoint.protocol(), ec);
+  if (!ec) state_->acceptor.set_option(tcp::acceptor::reuse_address(true), ec);
+  if (!ec) state_->acceptor.bind(endpoint, ec);
+  if (!ec) state_->acceptor.listen(asio::socket_base::max_listen_connections, ec);
+  if (ec) throw std::runtime_error("cannot listen on " + where + ": " + ec.message());
+  Accept(state_);
+}
+
+TcpServer::~TcpServer() {
+  boost::system::error_code ignored;
+  state_->acceptor.close(ignored);
+  state_->accepting = false;
+}
+
+tcp::endpoint TcpServer::endpoint() const { return state_->acceptor.local_endpoint(); }
+
+void TcpServer::StopAccepting() {
+  state_->accepting = false;
+  boost::system::error_code ignored;
+  state_->acceptor.close(ignored);
+}
+
+int TcpServer::connection_count() const { return static_cast<int>(state_->connections.size()); }
+
+namespace {
+
+void Accept(const std::shared_ptr<TcpServer::State>& state) {
+  state->acceptor.async_accept([state](boost::system::error_code ec, tcp::socket socket) {
+    if (!state->accepting) return;
+    if (ec) {
+      if (ec == asio::error::operation_aborted) return;
+      spdlog::warn("accept: {}", ec.message());
+    } else {
+      boost::system::error_code ignored;
+      socket.set_option(tcp::no_delay(true), ignored);
+      auto connection = std::make_shared<TcpServer::Connection>(state, std::move(socket));
+      if (static_cast<int>(state->connections.size()) >= state->config.max_connections) {
+        spdlog::warn("{}: refused, {} connections open", connection->Describe(),
+                     state->connections.size());
+        state->connections.insert(connection);
+        connection->Start();
+        // The hub has a session for it now; tell it why and close.
+        connection->Send(wire::MakeError(wire::Error::FLEET_FULL, "too many connections"));
+        connection->Close();
+      } else {
+        state->connections.insert(connection);
+        connection->Start();
+      }
+    }
+    Accept(state);
+  });
+}
+
+}  // namespace
+
+}  // namespace vorex

@@ -1,0 +1,50 @@
+#pragma once
+// vorexd's TCP transport: accepts robot connections, splits each byte stream into frames
+// (proto/framing.h), parses them and hands the messages to a FleetHub; writes the hub's
+// answers back. Asynchronous (Boost.Asio), on the io_context's one thread, so it may call the
+// hub directly.
+//
+// Limits, per connection: a frame body over "max_frame_bytes" is refused from its length
+// prefix alone (FRAME_TOO_LARGE, nothing buffered); at most "max_write_queue_bytes" of
+// answers wait for a peer that does not read, then the connection is dropped. Silence is the
+// hub's to judge (DecisionHub::CheckTimeouts). A stream that ends inside a frame is answered
+// with BAD_FRAME when the peer only half-closed it.
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include "server/fleet_hub.h"
+
+namespace vorex {
+
+struct TcpServerConfig {
+  std::string host = "127.0.0.1";  // an address to bind, IPv4 or IPv6 ("0.0.0.0": every one)
+  uint16_t port = 7411;            // 0: any free port (see TcpServer::endpoint)
+  size_t max_frame_bytes = 64 * 1024;
+  size_t max_write_queue_bytes = 4 * 1024 * 1024;
+  int max_connections = 256;  // beyond it a connection is accepted, told FLEET_FULL, closed
+};
+
+class TcpServer {
+ public:
+  // Binds and listens at once; throws std::runtime_error naming the address when it cannot.
+  TcpServer(boost::asio::io_context& io, FleetHub& hub, TcpServerConfig config);
+  ~TcpServer();
+
+  // The address actually bound (with the port chosen when the config said 0).
+  boost::asio::ip::tcp::endpoint endpoint() const;
+  // Stops accepting. Open connections are the hub's to close (DecisionHub::Shutdown).
+  void StopAccepting();
+  int connection_count() const;
+
+  class Connection;
+  struct State;
+
+ private:
+  std::shared_ptr<State> state_;
+};
+
+}  // namespace vorex

@@ -1,0 +1,212 @@
+// vorexd: the vorex decision server. Robots connect over TCP (proto/vorex.proto) or DDS
+// (ROS 2 types, proto/README.md), register with the fleet token, report their scans and ask
+// for goals; every episode, decision and metric goes to the SQLite database as it happens.
+//
+// stdout: one line "listening tcp://HOST:PORT" once the socket is bound (the port it bound,
+// when --listen asked for port 0), for scripts and tests. stderr: the log, one line per event.
+// Exit codes: 0 after SIGTERM/SIGINT and a clean shutdown, 2 for a bad flag or configuration,
+// 1 when the server cannot start (port taken, database unusable).
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "server/daemon_config.h"
+#include "server/decision_hub.h"
+#include "server/tcp_server.h"
+#include "storage/run_store.h"
+#if VOREX_HAVE_DDS
+#include "server/dds_transport.h"
+#endif
+#if VOREX_HAVE_LEARNED
+#include "policy/learned/learned_strategies.h"
+#endif
+
+namespace asio = boost::asio;
+
+namespace vorex {
+namespace {
+
+struct Flags {
+  std::string config;
+  std::optional<std::string> listen, db, strategy, policy, token, schedule, log_level,
+      dds_config;
+  std::optional<uint32_t> dds_domain;
+  bool no_dds = false;
+  std::optional<int> max_robots;
+  std::optional<double> silence_timeout_s, hello_timeout_s;
+};
+
+int Serve(const DaemonConfig& config) {
+  RunStore store(config.db);
+  const InterruptedCounts interrupted = store.MarkInterrupted();
+  if (interrupted.runs > 0 || interrupted.episodes > 0) {
+    spdlog::warn("{}: marked {} run(s) and {} episode(s) left running by an earlier process "
+                 "as interrupted",
+                 config.db, interrupted.runs, interrupted.episodes);
+  }
+  const nlohmann::json run_config = {
+      {"schedule", config.hub.schedule == HubSchedule::kSync ? "sync" : "async"},
+      {"seed", config.hub.seed},
+      {"policy", config.hub.policy},
+      {"max_robots", config.hub.max_robots},
+      {"silence_timeout_s", config.hub.silence_timeout_s},
+      {"listen", config.tcp.host + ":" + std::to_string(config.tcp.port)},
+      {"dds", config.dds_enabled ? nlohmann::json(config.dds_domain) : nlohmann::json(nullptr)}};
+  const RunId run = store.CreateRun({config.hub.strategy, "fleet", run_config.dump(), ""});
+
+  asio::io_context io(1);
+  DecisionHub hub(config.hub, &store, run);
+  TcpServer tcp(io, hub, config.tcp);
+  const auto endpoint = tcp.endpoint();
+  const std::string host = endpoint.address().is_v6() ? "[" + endpoint.address().to_string() + "]"
+                                                      : endpoint.address().to_string();
+  std::printf("listening tcp://%s:%u\n", host.c_str(), static_cast<unsigned>(endpoint.port()));
+  std::fflush(stdout);
+  spdlog::info("run {} in {}: strategy {}, {} schedule, {}", run.value, config.db,
+               config.hub.strategy,
+               config.hub.schedule == HubSchedule::kSync ? "sync" : "async",
+               config.hub.fleet_token.empty() ? "no fleet token (loopback clients only)"
+                                              : "fleet token required");
+
+#if VOREX_HAVE_DDS
+  std::unique_ptr<DdsTransport> dds;
+  if (config.dds_enabled) {
+    DdsTransportConfig dc;
+    dc.config_file = config.dds_config;
+    dds = std::make_unique<DdsTransport>(
+        hub, config.dds_domain, dc, [&io](std::function<void()> f) { asio::post(io, std::move(f)); });
+    spdlog::info("dds: domain {}", config.dds_domain);
+  }
+#else
+  if (config.dds_enabled) spdlog::warn("this build has no DDS; serving TCP only");
+#endif
+
+  asio::steady_timer ticker(io);
+  std::function<void()> tick = [&] {
+    ticker.expires_after(std::chrono::milliseconds(250));
+    ticker.async_wait([&](boost::system::error_code ec) {
+      if (ec) return;
+      hub.CheckTimeouts();
+      tick();
+    });
+  };
+  tick();
+
+  asio::signal_set signals(io, SIGINT, SIGTERM);
+  asio::steady_timer drain(io);
+  signals.async_wait([&](boost::system::error_code ec, int signal) {
+    if (ec) return;
+    spdlog::info("signal {}: shutting down", signal);
+    tcp.StopAccepting();
+    ticker.cancel();
+    hub.Shutdown("the server is shutting down");
+    // Give the robots' last messages (Bye) a moment to go out, then stop.
+    drain.expires_after(std::chrono::milliseconds(500));
+    drain.async_wait([&](boost::system::error_code) { io.stop(); });
+  });
+
+  io.run();
+#if VOREX_HAVE_DDS
+  dds.reset();
+#endif
+  store.FinishRun(run, RunStatus::kFinished);
+  store.CheckpointWal();
+  spdlog::info("run {} finished; {} episode(s); database {} checkpointed", run.value,
+               hub.episode_count(), config.db);
+  return 0;
+}
+
+}  // namespace
+}  // namespace vorex
+
+int main(int argc, char** argv) {
+  using namespace vorex;
+  spdlog::set_default_logger(spdlog::stderr_color_mt("vorexd"));
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
+
+  CLI::App app{"vorexd: the vorex decision server for a fleet of exploring robots"};
+  app.footer(
+      "Flags override the --config file (deploy/vorexd.yaml documents every key).\n"
+      "Prints `listening tcp://HOST:PORT` on stdout once bound; logs to stderr.\n"
+      "SIGTERM or SIGINT: tells the robots, closes the episode, checkpoints the database.");
+  Flags f;
+  app.add_option("--config", f.config, "YAML configuration file")->check(CLI::ExistingFile);
+  app.add_option("--listen", f.listen, "TCP address HOST:PORT (default 127.0.0.1:7411; port 0: any)");
+  app.add_option("--db", f.db, "SQLite database file (default ./vorex.db)");
+  app.add_option("--strategy", f.strategy, "Exploration strategy (default cost)");
+  app.add_option("--policy", f.policy, "Checkpoint of a learned strategy (default: the shipped one)");
+  app.add_option("--token", f.token,
+                 "Fleet token robots must present; without one only loopback clients are admitted");
+  app.add_option("--schedule", f.schedule, "sync (decision rounds, default) or async")
+      ->check(CLI::IsMember({"sync", "async"}));
+  app.add_option("--dds-domain", f.dds_domain, "DDS domain id (default 0)")->check(CLI::Range(0, 232));
+  app.add_option("--dds-config", f.dds_config, "Cyclone DDS XML configuration file");
+  app.add_flag("--no-dds", f.no_dds, "Serve TCP only");
+  app.add_option("--max-robots", f.max_robots, "Robots per episode (default 64)")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--silence-timeout", f.silence_timeout_s,
+                 "Seconds of silence after which a robot is dropped (default 30)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--hello-timeout", f.hello_timeout_s,
+                 "Seconds a new connection has to say hello (default 10)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error (default info)")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+
+  DaemonConfig config;
+  try {
+    if (!f.config.empty()) config = LoadDaemonConfig(f.config);
+    if (f.listen) ParseListen(*f.listen, config.tcp, "--listen");
+    if (f.db) config.db = *f.db;
+    if (f.strategy) config.hub.strategy = *f.strategy;
+    if (f.policy) config.hub.policy = *f.policy;
+    if (f.token) config.hub.fleet_token = *f.token;
+    if (f.schedule) config.hub.schedule = ParseSchedule(*f.schedule, "--schedule");
+    if (f.dds_domain) config.dds_domain = *f.dds_domain;
+    if (f.dds_config) config.dds_config = *f.dds_config;
+    if (f.no_dds) config.dds_enabled = false;
+    if (f.max_robots) config.hub.max_robots = *f.max_robots;
+    if (f.silence_timeout_s) config.hub.silence_timeout_s = *f.silence_timeout_s;
+    if (f.hello_timeout_s) config.hub.hello_timeout_s = *f.hello_timeout_s;
+    if (f.log_level) config.log_level = *f.log_level;
+  } catch (const ConfigError& e) {
+    std::cerr << "vorexd: " << e.what() << "\n";
+    return 2;
+  }
+  spdlog::set_level(spdlog::level::from_str(config.log_level));
+  config.tcp.max_frame_bytes = config.hub.max_frame_bytes;
+
+#if VOREX_HAVE_LEARNED
+  RegisterLearnedStrategies();
+#endif
+  try {
+    MakeStrategy(config.hub.strategy, StrategyOptions{config.hub.policy});
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "vorexd: --strategy: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "vorexd: --policy: " << e.what() << "\n";
+    return 2;
+  }
+  try {
+    return Serve(config);
+  } catch (const std::exception& e) {
+    std::cerr << "vorexd: " << e.what() << "\n";
+    return 1;
+  }
+}
