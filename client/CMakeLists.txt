@@ -21,3 +21,8 @@ target_link_libraries(vorex_connect PUBLIC vorex_client vorex_wire Boost::header
 
 vorex_add_test(path_follower_test path_follower_test.cc vorex_client)
 vorex_add_test(robot_stack_test robot_stack_test.cc vorex_client)
+
+# The DDS link (client/dds_link.h): Cyclone DDS with ROS 2 types, one participant per robot.
+add_library(vorex_dds_link dds_link.cc)
+target_include_directories(vorex_dds_link PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_dds_link PUBLIC vorex_dds)

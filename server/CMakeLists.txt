@@ -25,3 +25,8 @@ add_executable(vorexd vorexd_main.cc)
 target_link_libraries(vorexd PRIVATE vorex_daemon CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 vorex_add_test(coordinator_test coordinator_test.cc vorex_server)
+
+# The DDS transport (server/dds_transport.h): DDS robots as FleetHub sessions.
+add_library(vorex_dds_transport dds_transport.cc)
+target_include_directories(vorex_dds_transport PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_dds_transport PUBLIC vorex_dds vorex_core Threads::Threads)

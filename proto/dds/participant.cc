@@ -145,4 +145,10 @@ std::optional<Guid> WriterParticipant(dds_entity_t reader,
   return guid;
 }
 
+dds_entity_t MakeTopic(dds_entity_t participant, const dds_topic_descriptor_t& descriptor,
+                       const std::string& name) {
+  return Check(dds_create_topic(participant, &descriptor, name.c_str(), nullptr, nullptr),
+               ("dds_create_topic " + name).c_str());
+}
+
 }  // namespace vorex::dds

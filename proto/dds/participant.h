@@ -87,4 +87,27 @@ uint32_t MatchedCount(dds_entity_t endpoint, bool is_writer);
 std::optional<Guid> WriterParticipant(dds_entity_t reader,
                                       dds_instance_handle_t publication_handle);
 
+// Takes every sample "reader" holds, in order, calling f(const T& sample, const
+// dds_sample_info_t& info) for each (also for invalid samples, which carry only a state:
+// check info.valid_data). Returns how many there were, or a negative Cyclone return code.
+template <class T, class F>
+int TakeAll(dds_entity_t reader, F&& f) {
+  constexpr int kBatch = 32;
+  int total = 0;
+  for (;;) {
+    void* samples[kBatch] = {nullptr};
+    dds_sample_info_t infos[kBatch];
+    const dds_return_t n = dds_take(reader, samples, infos, kBatch, kBatch);  // loaned
+    if (n < 0) return total > 0 ? total : n;
+    for (dds_return_t i = 0; i < n; ++i) f(*static_cast<const T*>(samples[i]), infos[i]);
+    if (n > 0) dds_return_loan(reader, samples, n);
+    total += n;
+    if (n < kBatch) return total;
+  }
+}
+
+// A topic of "descriptor" named "name" in "participant" (created, or found when it exists).
+dds_entity_t MakeTopic(dds_entity_t participant, const dds_topic_descriptor_t& descriptor,
+                       const std::string& name);
+
 }  // namespace vorex::dds

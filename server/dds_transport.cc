@@ -1,0 +1,641 @@
+#include "server/dds_transport.h"
+
+#include <algorithm>
+#include <atomic>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <thread>
+#include <tuple>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "proto/dds/convert.h"
+#include "proto/dds/participant.h"
+
+namespace vorex {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using dds::Guid;
+
+// A robot session's identity on DDS: the robot name and its participant.
+using SessionKey = std::pair<std::string, Guid>;
+
+// What the hub's thread hands the DDS thread.
+struct CloseRequest {};
+struct Outgoing {
+  uint64_t session = 0;  // the transport's serial number of the session
+  std::variant<wire::ServerMessage, CloseRequest> what;
+};
+
+// Shared between the DDS thread, the sinks and the map listener (which run on the hub's
+// thread, possibly after the transport is gone).
+struct Mailbox {
+  std::mutex mutex;
+  bool stopped = false;
+  dds_entity_t wakeup = 0;  // guard condition of the DDS thread's waitset
+  std::deque<Outgoing> outgoing;
+  std::optional<dds::Sample<dds::OccupancyGridMsg>> map;  // the latest map not yet written
+
+  void Wake() {  // with "mutex" held
+    if (!stopped) dds_set_guardcondition(wakeup, true);
+  }
+};
+
+// The session's hub-side state, touched only on the hub's thread (in posted functions).
+struct HubSide {
+  std::optional<SessionId> id;
+};
+
+class Sink : public SessionSink {
+ public:
+  Sink(std::weak_ptr<Mailbox> mailbox, uint64_t session, std::string robot, bool loopback)
+      : mailbox_(std::move(mailbox)), session_(session), robot_(std::move(robot)),
+        loopback_(loopback) {}
+
+  void Send(const wire::ServerMessage& message) override { Push({session_, message}); }
+  void Close() override { Push({session_, CloseRequest{}}); }
+  bool IsLoopback() const override { return loopback_; }
+  std::string Describe() const override { return "dds " + robot_; }
+
+ private:
+  void Push(Outgoing outgoing) {
+    std::shared_ptr<Mailbox> mailbox = mailbox_.lock();
+    if (!mailbox) return;
+    std::lock_guard lock(mailbox->mutex);
+    if (mailbox->stopped) return;
+    mailbox->outgoing.push_back(std::move(outgoing));
+    mailbox->Wake();
+  }
+
+  std::weak_ptr<Mailbox> mailbox_;
+  uint64_t session_;
+  std::string robot_;
+  bool loopback_;
+};
+
+// A message of the robot's waiting for its turn.
+struct Held {
+  wire::ClientMessage message;
+  uint32_t observations_before = 0;
+  Clock::time_point since;
+};
+
+struct Session {
+  uint64_t serial = 0;
+  SessionKey key;
+  std::shared_ptr<HubSide> hub_side = std::make_shared<HubSide>();
+  std::shared_ptr<Sink> sink;
+  // Order of the robot's messages.
+  uint32_t next_seq = 0;  // 0: not known yet (set by the first ordered message)
+  std::map<uint32_t, Held> held;
+  uint32_t observations_delivered = 0;
+  // What the Hello said.
+  std::optional<wire::LidarSpec> declared_lidar;
+  uint32_t robot_id = 0;  // from the Welcome the hub sent
+  // Messages to the robot wait until the server has discovered the robot's endpoints.
+  bool ready = true;
+  Clock::time_point hello_time;
+  std::deque<std::variant<wire::ServerMessage, CloseRequest>> pending;
+  uint32_t out_seq = 0;
+  bool owns_robot_topics = false;
+};
+
+// The per-robot topics of one robot name, owned by the first session that said Hello with it.
+struct RobotTopics {
+  uint64_t owner = 0;  // session serial
+  dds_entity_t scan_reader = 0;
+  dds_entity_t pose_reader = 0;
+  dds_entity_t goal_pose_writer = 0;
+  dds_entity_t scan_condition = 0;
+  dds_entity_t pose_condition = 0;
+  // Scans (their float32 fields as doubles, restored when paired) and poses by header stamp.
+  std::deque<std::pair<dds::TimeMsg, wire::LaserScan>> scans;
+  std::deque<std::pair<dds::TimeMsg, wire::Pose2>> poses;
+};
+
+bool Earlier(const dds::TimeMsg& a, const dds::TimeMsg& b) {
+  return std::tie(a.sec, a.nanosec) < std::tie(b.sec, b.nanosec);
+}
+
+// At most this many scans (or poses) wait for their partner [samples].
+constexpr size_t kMaxUnpaired = 64;
+
+}  // namespace
+
+struct DdsTransport::Impl {
+  Impl(FleetHub& hub, uint32_t domain, DdsTransportOptions options, Post post)
+      : hub(hub), options(std::move(options)), post(std::move(post)),
+        participant(domain, this->options.cyclone_config) {
+    const dds_entity_t p = participant.handle();
+    const dds::QosPtr session_qos = dds::SessionQos();
+    auto reader = [&](const dds_topic_descriptor_t& d, const char* name) {
+      return dds::Check(dds_create_reader(p, dds::MakeTopic(p, d, name), session_qos.get(), nullptr),
+                        name);
+    };
+    auto writer = [&](const dds_topic_descriptor_t& d, const char* name, const dds_qos_t* qos) {
+      return dds::Check(dds_create_writer(p, dds::MakeTopic(p, d, name), qos, nullptr), name);
+    };
+    hello_reader = reader(vorex_msgs_msg_dds__Hello__desc, dds::kHelloTopic);
+    request_reader = reader(vorex_msgs_msg_dds__GoalRequest__desc, dds::kGoalRequestTopic);
+    outcome_reader = reader(vorex_msgs_msg_dds__GoalOutcome__desc, dds::kGoalOutcomeTopic);
+    report_reader = reader(vorex_msgs_msg_dds__EpisodeReport__desc, dds::kEpisodeReportTopic);
+    bye_reader = reader(vorex_msgs_msg_dds__Bye__desc, dds::kByeTopic);
+    welcome_writer = writer(vorex_msgs_msg_dds__Welcome__desc, dds::kWelcomeTopic, session_qos.get());
+    goal_writer = writer(vorex_msgs_msg_dds__Goal__desc, dds::kGoalTopic, session_qos.get());
+    error_writer = writer(vorex_msgs_msg_dds__Error__desc, dds::kErrorTopic, session_qos.get());
+    server_bye_writer =
+        writer(vorex_msgs_msg_dds__ServerBye__desc, dds::kServerByeTopic, session_qos.get());
+    map_writer = writer(nav_msgs_msg_dds__OccupancyGrid__desc, dds::kMapTopic, dds::MapQos().get());
+    participants_reader = dds::Check(
+        dds_create_reader(p, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
+        "DCPSParticipant reader");
+
+    waitset = dds::Check(dds_create_waitset(p), "dds_create_waitset");
+    mailbox->wakeup = dds::Check(dds_create_guardcondition(p), "dds_create_guardcondition");
+    dds::Check(dds_waitset_attach(waitset, mailbox->wakeup, 0), "dds_waitset_attach");
+    for (dds_entity_t r : {hello_reader, request_reader, outcome_reader, report_reader, bye_reader,
+                           participants_reader}) {
+      Watch(r);
+    }
+
+    std::weak_ptr<Mailbox> weak = mailbox;
+    this->post([&hub = this->hub, weak] {
+      hub.SetMapListener([weak](const OccupancyGrid& map, double stamp_s) {
+        std::shared_ptr<Mailbox> m = weak.lock();
+        if (!m) return;
+        dds::Sample<dds::OccupancyGridMsg> sample = dds::ToDds(map, stamp_s);
+        std::lock_guard lock(m->mutex);
+        if (m->stopped) return;
+        m->map.reset();
+        m->map.emplace(std::move(sample));
+        m->Wake();
+      });
+    });
+    thread = std::thread([this] { Run(); });
+  }
+
+  ~Impl() {
+    stop = true;
+    {
+      std::lock_guard lock(mailbox->mutex);
+      mailbox->Wake();
+    }
+    thread.join();
+    {
+      std::lock_guard lock(mailbox->mutex);
+      mailbox->stopped = true;
+    }
+    for (auto& [serial, session] : sessions) PostClosed(*session);
+    post([&hub = hub] { hub.SetMapListener({}); });
+    // participant's destructor deletes every entity, then the domain if it is the last.
+  }
+
+  dds_entity_t Watch(dds_entity_t reader) {
+    const dds_entity_t condition =
+        dds::Check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
+    dds::Check(dds_waitset_attach(waitset, condition, 0), "dds_waitset_attach");
+    return condition;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // The DDS thread.
+
+  void Run() {
+    std::vector<dds_attach_t> triggered(16);
+    while (!stop) {
+      const bool gating = std::any_of(sessions.begin(), sessions.end(),
+                                      [](const auto& s) { return !s.second->ready; });
+      const bool holding = std::any_of(sessions.begin(), sessions.end(),
+                                       [](const auto& s) { return !s.second->held.empty(); });
+      const dds_duration_t wait = gating ? DDS_MSECS(5) : holding ? DDS_MSECS(50) : DDS_MSECS(200);
+      dds_waitset_wait(waitset, triggered.data(), triggered.size(), wait);
+      bool woken = false;
+      dds_take_guardcondition(mailbox->wakeup, &woken);
+      if (stop) break;
+      TakeParticipants();
+      TakeHellos();
+      TakeSessionMessages();
+      TakeObservations();
+      DrainMailbox();
+      CheckGates();
+      ReleaseOverdue();
+    }
+  }
+
+  void TakeParticipants() {
+    dds::TakeAll<dds_builtintopic_participant_t>(
+        participants_reader, [&](const dds_builtintopic_participant_t& p, const dds_sample_info_t& info) {
+          if (info.valid_data) {
+            known_participants[info.instance_handle] = dds::ToGuid(p.key);
+          }
+          if (info.instance_state != DDS_IST_ALIVE) {
+            auto it = known_participants.find(info.instance_handle);
+            if (it == known_participants.end()) return;
+            ParticipantLost(it->second);
+            known_participants.erase(it);
+          }
+        });
+  }
+
+  void ParticipantLost(const Guid& guid) {
+    std::vector<uint64_t> lost;
+    for (auto& [serial, session] : sessions) {
+      if (session->key.second == guid) lost.push_back(serial);
+    }
+    for (uint64_t serial : lost) EndSession(serial);
+    for (auto it = closed_keys.begin(); it != closed_keys.end();) {
+      it = it->second == guid ? closed_keys.erase(it) : std::next(it);
+    }
+  }
+
+  // The participant of the writer of a sample, if it is still known.
+  std::optional<Guid> Sender(dds_entity_t reader, const dds_sample_info_t& info) {
+    return dds::WriterParticipant(reader, info.publication_handle);
+  }
+
+  void TakeHellos() {
+    dds::TakeAll<dds::HelloMsg>(hello_reader, [&](const dds::HelloMsg& m,
+                                                  const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      const std::optional<Guid> guid = Sender(hello_reader, info);
+      if (!guid) return;  // the robot is gone already
+      SessionKey key{m.robot_name == nullptr ? "" : m.robot_name, *guid};
+      closed_keys.erase(key);
+      Session* session = Find(key);
+      if (session == nullptr) {
+        session = &OpenSession(key, m.seq);
+        session->declared_lidar = dds::FromDds(m).hello().spec().lidar();
+        session->ready = !m.await_discovery;
+        session->hello_time = Clock::now();
+        if (!robot_topics.contains(key.first)) MakeRobotTopics(*session);
+      }
+      Deliver(*session, dds::FromDds(m), {m.seq, 0});
+    });
+  }
+
+  void TakeSessionMessages() {
+    auto take = [&](dds_entity_t reader, auto tag) {
+      using Msg = decltype(tag);
+      dds::TakeAll<Msg>(reader, [&](const Msg& m, const dds_sample_info_t& info) {
+        if (!info.valid_data) return;
+        const std::optional<Guid> guid = Sender(reader, info);
+        if (!guid) return;
+        SessionKey key{m.robot_name == nullptr ? "" : m.robot_name, *guid};
+        if (closed_keys.contains(key)) return;  // after Close, as bytes after a TCP close
+        Session* session = Find(key);
+        if (session == nullptr) session = &OpenSession(key, m.seq);  // before any Hello
+        Deliver(*session, dds::FromDds(m), {m.seq, m.observations_before});
+      });
+    };
+    take(request_reader, dds::GoalRequestMsg{});
+    take(outcome_reader, dds::GoalOutcomeMsg{});
+    take(report_reader, dds::EpisodeReportMsg{});
+    take(bye_reader, dds::ByeMsg{});
+  }
+
+  void TakeObservations() {
+    for (auto& [robot, topics] : robot_topics) {
+      dds::TakeAll<dds::LaserScanMsg>(
+          topics.scan_reader, [&](const dds::LaserScanMsg& m, const dds_sample_info_t& info) {
+            if (!info.valid_data) return;
+            if (topics.scans.size() == kMaxUnpaired) topics.scans.pop_front();
+            dds::PoseStampedMsg no_pose{};
+            topics.scans.emplace_back(m.header.stamp,
+                                      dds::FromDds(m, no_pose, 0, std::nullopt).scan());
+          });
+      dds::TakeAll<dds::PoseStampedMsg>(
+          topics.pose_reader, [&](const dds::PoseStampedMsg& m, const dds_sample_info_t& info) {
+            if (!info.valid_data) return;
+            if (topics.poses.size() == kMaxUnpaired) topics.poses.pop_front();
+            dds::LaserScanMsg no_scan{};
+            topics.poses.emplace_back(m.header.stamp,
+                                      dds::FromDds(no_scan, m, 0, std::nullopt).pose());
+          });
+      Pair(topics);
+    }
+  }
+
+  void Pair(RobotTopics& topics) {
+    while (!topics.scans.empty() && !topics.poses.empty()) {
+      auto& [scan_stamp, scan] = topics.scans.front();
+      auto& [pose_stamp, pose] = topics.poses.front();
+      if (Earlier(scan_stamp, pose_stamp)) {
+        topics.scans.pop_front();  // its pose will not come: poses arrive in order
+        continue;
+      }
+      if (Earlier(pose_stamp, scan_stamp)) {
+        topics.poses.pop_front();
+        continue;
+      }
+      auto owner = sessions.find(topics.owner);
+      if (owner != sessions.end()) {
+        Session& session = *owner->second;
+        wire::ClientMessage message;
+        wire::Observation* o = message.mutable_observation();
+        o->set_robot_id(session.robot_id);
+        o->set_stamp_s(dds::FromTime(scan_stamp));
+        *o->mutable_pose() = pose;
+        *o->mutable_scan() = RestoreDeclared(std::move(scan), session.declared_lidar);
+        PostReceive(session, std::move(message));
+        ++session.observations_delivered;
+        Release(session);
+      }
+      topics.scans.pop_front();
+      topics.poses.pop_front();
+    }
+  }
+
+  // The scan with its float32 fields replaced by the robot's declared doubles where they match.
+  static wire::LaserScan RestoreDeclared(wire::LaserScan scan,
+                                         const std::optional<wire::LidarSpec>& declared) {
+    if (!declared) return scan;
+    dds::LaserScanMsg floats{};
+    floats.angle_min = static_cast<float>(scan.angle_min());
+    floats.angle_increment = static_cast<float>(scan.angle_increment());
+    floats.range_min = static_cast<float>(scan.range_min());
+    floats.range_max = static_cast<float>(scan.range_max());
+    dds::PoseStampedMsg no_pose{};
+    const wire::LaserScan restored = dds::FromDds(floats, no_pose, 0, declared).scan();
+    scan.set_angle_min(restored.angle_min());
+    scan.set_angle_increment(restored.angle_increment());
+    scan.set_range_min(restored.range_min());
+    scan.set_range_max(restored.range_max());
+    return scan;
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // Sessions.
+
+  Session* Find(const SessionKey& key) {
+    auto it = by_key.find(key);
+    return it == by_key.end() ? nullptr : sessions.at(it->second).get();
+  }
+
+  Session& OpenSession(const SessionKey& key, uint32_t first_seq) {
+    auto session = std::make_unique<Session>();
+    session->serial = ++last_serial;
+    session->key = key;
+    session->next_seq = first_seq;
+    session->sink = std::make_shared<Sink>(mailbox, session->serial, key.first,
+                                           options.peers_are_loopback);
+    post([&hub = hub, hub_side = session->hub_side, sink = session->sink] {
+      hub_side->id = hub.Open(sink);
+    });
+    Session& ref = *session;
+    by_key[key] = session->serial;
+    sessions[session->serial] = std::move(session);
+    return ref;
+  }
+
+  void MakeRobotTopics(Session& session) {
+    const dds_entity_t p = participant.handle();
+    const std::string& robot = session.key.first;
+    RobotTopics topics;
+    topics.owner = session.serial;
+    try {
+      topics.scan_reader = dds::Check(
+          dds_create_reader(p, dds::MakeTopic(p, sensor_msgs_msg_dds__LaserScan__desc, dds::ScanTopic(robot)),
+                            dds::ScanReaderQos(options.reliable_scans).get(), nullptr),
+          "scan reader");
+      topics.pose_reader = dds::Check(
+          dds_create_reader(p, dds::MakeTopic(p, geometry_msgs_msg_dds__PoseStamped__desc, dds::PoseTopic(robot)),
+                            dds::SessionQos().get(), nullptr),
+          "pose reader");
+      topics.goal_pose_writer = dds::Check(
+          dds_create_writer(p, dds::MakeTopic(p, geometry_msgs_msg_dds__PoseStamped__desc, dds::GoalPoseTopic(robot)),
+                            dds::GoalPoseQos().get(), nullptr),
+          "goal_pose writer");
+      topics.scan_condition = Watch(topics.scan_reader);
+      topics.pose_condition = Watch(topics.pose_reader);
+    } catch (const dds::DdsError&) {
+      // A robot name that is not a valid topic name: the hub rejects the Hello anyway.
+      DeleteRobotTopics(topics);
+      return;
+    }
+    session.owns_robot_topics = true;
+    robot_topics.emplace(robot, std::move(topics));
+  }
+
+  void DeleteRobotTopics(RobotTopics& topics) {
+    for (dds_entity_t condition : {topics.scan_condition, topics.pose_condition}) {
+      if (condition > 0) dds_waitset_detach(waitset, condition);
+    }
+    for (dds_entity_t e : {topics.scan_reader, topics.pose_reader, topics.goal_pose_writer}) {
+      if (e > 0) dds_delete(e);  // deleting a reader deletes its conditions
+    }
+  }
+
+  // Hands a message on in the robot's order (see vorex_msgs.idl).
+  void Deliver(Session& session, wire::ClientMessage message, dds::Order order) {
+    if (order.seq == 0) {
+      PostReceive(session, std::move(message));
+      return;
+    }
+    if (session.next_seq == 0) session.next_seq = order.seq;
+    if (order.seq < session.next_seq) {
+      PostReceive(session, std::move(message));  // a robot that restarted its numbering
+      return;
+    }
+    session.held[order.seq] = Held{std::move(message), order.observations_before, Clock::now()};
+    Release(session);
+  }
+
+  void Release(Session& session) {
+    for (;;) {
+      auto it = session.held.find(session.next_seq);
+      if (it == session.held.end()) return;
+      if (it->second.observations_before > session.observations_delivered) return;
+      PostReceive(session, std::move(it->second.message));
+      session.held.erase(it);
+      ++session.next_seq;
+    }
+  }
+
+  // Messages held past the hold timeout go on: a lost scan, or a gap in the numbering.
+  void ReleaseOverdue() {
+    const Clock::time_point now = Clock::now();
+    for (auto& [serial, session] : sessions) {
+      while (!session->held.empty()) {
+        auto first = session->held.begin();
+        if (now - first->second.since < options.hold_timeout) break;
+        session->next_seq = first->first;
+        session->observations_delivered =
+            std::max(session->observations_delivered, first->second.observations_before);
+        Release(*session);
+      }
+    }
+  }
+
+  void PostReceive(Session& session, wire::ClientMessage message) {
+    post([&hub = hub, hub_side = session.hub_side, message = std::move(message)] {
+      if (hub_side->id) hub.Receive(*hub_side->id, message);
+    });
+  }
+
+  void PostClosed(Session& session) {
+    post([&hub = hub, hub_side = session.hub_side] {
+      if (hub_side->id) hub.Closed(*hub_side->id);
+    });
+  }
+
+  // The session is over (closed by the hub, or the robot gone): the hub hears Closed.
+  void EndSession(uint64_t serial) {
+    auto it = sessions.find(serial);
+    if (it == sessions.end()) return;
+    Session& session = *it->second;
+    PostClosed(session);
+    if (session.owns_robot_topics) {
+      auto topics = robot_topics.find(session.key.first);
+      if (topics != robot_topics.end()) {
+        DeleteRobotTopics(topics->second);
+        robot_topics.erase(topics);
+      }
+    }
+    by_key.erase(session.key);
+    sessions.erase(it);
+  }
+
+  // ---------------------------------------------------------------------------------------
+  // To the robots.
+
+  void DrainMailbox() {
+    std::deque<Outgoing> outgoing;
+    std::optional<dds::Sample<dds::OccupancyGridMsg>> map;
+    {
+      std::lock_guard lock(mailbox->mutex);
+      outgoing.swap(mailbox->outgoing);
+      if (mailbox->map) {
+        map.emplace(std::move(*mailbox->map));
+        mailbox->map.reset();
+      }
+    }
+    if (map) dds_write(map_writer, &map->msg);
+    std::set<uint64_t> touched;
+    for (Outgoing& o : outgoing) {
+      auto it = sessions.find(o.session);
+      if (it == sessions.end()) continue;  // gone already
+      it->second->pending.push_back(std::move(o.what));
+      touched.insert(o.session);
+    }
+    for (uint64_t serial : touched) Flush(serial);
+  }
+
+  void CheckGates() {
+    std::vector<uint64_t> opened;
+    for (auto& [serial, session] : sessions) {
+      if (session->ready) continue;
+      if (Clock::now() - session->hello_time >= options.discovery_timeout || Discovered(*session)) {
+        session->ready = true;
+        opened.push_back(serial);
+      }
+    }
+    for (uint64_t serial : opened) Flush(serial);
+  }
+
+  // Whether the server has discovered every endpoint of the session's robot.
+  bool Discovered(const Session& session) const {
+    const Guid& guid = session.key.second;
+    for (dds_entity_t w : {welcome_writer, goal_writer, error_writer, server_bye_writer}) {
+      if (!dds::MatchedWith(w, true, guid)) return false;
+    }
+    for (dds_entity_t r : {request_reader, outcome_reader, report_reader, bye_reader}) {
+      if (!dds::MatchedWith(r, false, guid)) return false;
+    }
+    if (session.owns_robot_topics) {
+      const RobotTopics& topics = robot_topics.at(session.key.first);
+      if (!dds::MatchedWith(topics.scan_reader, false, guid) ||
+          !dds::MatchedWith(topics.pose_reader, false, guid)) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  void Flush(uint64_t serial) {
+    auto it = sessions.find(serial);
+    if (it == sessions.end()) return;
+    Session& session = *it->second;
+    if (!session.ready) return;
+    while (!session.pending.empty()) {
+      auto what = std::move(session.pending.front());
+      session.pending.pop_front();
+      if (std::holds_alternative<CloseRequest>(what)) {
+        closed_keys.insert(session.key);
+        EndSession(serial);
+        return;
+      }
+      Write(session, std::get<wire::ServerMessage>(what));
+    }
+  }
+
+  // A failed write (the robot's reader gone, or blocked past max_blocking) loses the sample;
+  // the robot's disappearance, if that is the cause, closes its session.
+  template <class Msg>
+  static void WriteSample(dds_entity_t writer, const dds::Sample<Msg>& sample) {
+    dds_write(writer, &sample.msg);
+  }
+
+  void Write(Session& session, const wire::ServerMessage& message) {
+    const dds::Address to{session.key.first, session.key.second, ++session.out_seq};
+    switch (message.message_case()) {
+      case wire::ServerMessage::kWelcome:
+        session.robot_id = message.welcome().robot_id();
+        WriteSample(welcome_writer, dds::ToDds(message.welcome(), to));
+        break;
+      case wire::ServerMessage::kGoal: {
+        WriteSample(goal_writer, dds::ToDds(message.goal(), to));
+        auto topics = robot_topics.find(session.key.first);
+        if (message.goal().has_target() && session.owns_robot_topics &&
+            topics != robot_topics.end()) {
+          WriteSample(topics->second.goal_pose_writer, dds::GoalPose(message.goal()));
+        }
+        break;
+      }
+      case wire::ServerMessage::kError:
+        WriteSample(error_writer, dds::ToDds(message.error(), to));
+        break;
+      case wire::ServerMessage::kBye:
+        WriteSample(server_bye_writer, dds::ToDds(message.bye(), to));
+        break;
+      case wire::ServerMessage::MESSAGE_NOT_SET:
+        --session.out_seq;  // nothing to send
+        break;
+    }
+  }
+
+  FleetHub& hub;
+  DdsTransportOptions options;
+  Post post;
+  dds::Participant participant;
+  std::shared_ptr<Mailbox> mailbox = std::make_shared<Mailbox>();
+  std::atomic<bool> stop = false;
+  std::thread thread;
+
+  dds_entity_t hello_reader = 0, request_reader = 0, outcome_reader = 0, report_reader = 0,
+               bye_reader = 0, participants_reader = 0;
+  dds_entity_t welcome_writer = 0, goal_writer = 0, error_writer = 0, server_bye_writer = 0,
+               map_writer = 0;
+  dds_entity_t waitset = 0;
+
+  // DDS thread only.
+  uint64_t last_serial = 0;
+  std::map<uint64_t, std::unique_ptr<Session>> sessions;
+  std::map<SessionKey, uint64_t> by_key;
+  std::set<SessionKey> closed_keys;
+  std::map<std::string, RobotTopics> robot_topics;
+  std::map<dds_instance_handle_t, Guid> known_participants;
+};
+
+DdsTransport::DdsTransport(FleetHub& hub, uint32_t domain, DdsTransportOptions options, Post post)
+    : impl_(std::make_unique<Impl>(hub, domain, std::move(options), std::move(post))) {}
+
+DdsTransport::~DdsTransport() = default;
+
+uint32_t DdsTransport::domain() const { return impl_->participant.domain(); }
+
+}  // namespace vorex

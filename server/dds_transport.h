@@ -1,0 +1,84 @@
+#pragma once
+// vorexd's DDS transport: robots on a DDS domain (the vorex link of client/dds_link.h, or a ROS 2
+// robot publishing the same topics) become FleetHub sessions, exactly as TCP connections do.
+// proto/README.md, section DDS, has the topics, their QoS and the session on DDS.
+//
+// What it does:
+// - one DomainParticipant on "domain"; a Hello on rt/vorex/hello from a participant it has no
+//   session with for that robot name opens a session (FleetHub::Open) and creates the robot's
+//   readers of rt/<robot>/scan and rt/<robot>/pose and its writer of rt/<robot>/goal_pose;
+// - every sample becomes the wire::ClientMessage it says and goes to FleetHub::Receive, bad or
+//   not (the hub's checks answer it); a scan and the pose with the same header stamp are one
+//   wire::Observation; a robot's vorex messages are handed on in the order the robot sent them
+//   and only after the observations it sent before them (vorex_msgs.idl, "seq" and
+//   "observations_before");
+// - what the hub sends on a session's SessionSink goes out as vorex samples addressed to that
+//   robot's participant (a Goal also as a PoseStamped on rt/<robot>/goal_pose);
+// - the map given to the hub's MapListener goes out on rt/map (transient local);
+// - a robot whose participant disappears (deleted, or its lease expired) is FleetHub::Closed;
+//   after SessionSink::Close its later samples are ignored until it says Hello again.
+//
+// Threading: the transport runs one thread of its own for DDS. It calls the hub only through
+// "post": every FleetHub call (Open, Receive, Closed, SetMapListener) is wrapped in a function
+// handed to post, which must run the functions it is given one at a time, in the order given,
+// on the hub's thread (boost::asio::post onto a one-thread io_context does; so does a queue the
+// caller drains). SessionSink::Send and Close may be called from the hub's thread at any time
+// (they never block: the transport's thread writes the samples), also after the transport is
+// gone (they then do nothing).
+//
+// Lifetime: the hub must outlive the transport and every function posted by it. The destructor
+// stops the thread, posts FleetHub::Closed for every open session and SetMapListener({}), and
+// deletes the participant (robots then see the server leave); functions it posted may still
+// be queued, and run harmlessly after it returns.
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "server/fleet_hub.h"
+
+namespace vorex {
+
+struct DdsTransportOptions {
+  // Cyclone DDS configuration for the domain, as DdsLinkOptions::cyclone_config: an XML document
+  // or "file:///path" (deploy/cyclonedds-loopback.xml); empty: Cyclone's default (it reads
+  // CYCLONEDDS_URI). Ignored when this process has already joined the domain.
+  std::string cyclone_config;
+  // The QoS of the server's rt/<robot>/scan readers. true: reliable, keep all: no scan is lost,
+  // which the ordering above relies on; matches only reliable writers (the vorex link's). false:
+  // best effort, keep last 10: also matches ROS 2 SensorDataQoS publishers, at the price of
+  // possibly lost scans (a goal request waiting for a lost scan is then held until
+  // "hold_timeout").
+  bool reliable_scans = true;
+  // What SessionSink::IsLoopback says of every DDS robot. Set it only when "cyclone_config"
+  // restricts the domain to the loopback interface (deploy/cyclonedds-loopback.xml does).
+  bool peers_are_loopback = false;
+  // How long the answer to a Hello that asked for it (Hello_.await_discovery) waits for the
+  // server to discover all of the robot's endpoints before it is sent anyway [ms].
+  std::chrono::milliseconds discovery_timeout{10000};
+  // How long a robot's message waits for the observations it says were sent before it before
+  // it is handed on anyway [ms] (only lost scans make it wait that long).
+  std::chrono::milliseconds hold_timeout{10000};
+};
+
+class DdsTransport {
+ public:
+  using Post = std::function<void(std::function<void()>)>;
+
+  // Joins "domain" (0 to 232) and starts serving. Throws dds::DdsError (proto/dds/participant.h,
+  // a std::runtime_error) when the domain cannot be joined or an entity cannot be created.
+  DdsTransport(FleetHub& hub, uint32_t domain, DdsTransportOptions options, Post post);
+  ~DdsTransport();
+  DdsTransport(const DdsTransport&) = delete;
+  DdsTransport& operator=(const DdsTransport&) = delete;
+
+  uint32_t domain() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vorex

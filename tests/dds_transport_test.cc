@@ -1,0 +1,617 @@
+// DdsTransport and the DDS link in one process over loopback: a fake FleetHub (the hub's
+// contract, server/fleet_hub.h, with just enough behaviour to answer) behind the transport,
+// DdsLinks as robots. Every test joins its own DDS domain (from the pid) with
+// deploy/cyclonedds-loopback.xml and names its robots after the pid, so that tests running at
+// the same time (ctest -j) never see each other. No timing asserts: waits have generous
+// deadlines and fail only when something never happens.
+
+#include <google/protobuf/util/message_differencer.h>
+#include <gtest/gtest.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <deque>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <numbers>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "client/dds_link.h"
+#include "proto/dds/convert.h"
+#include "proto/dds/participant.h"
+#include "proto/framing.h"
+#include "server/dds_transport.h"
+
+extern char** environ;
+
+namespace vorex {
+namespace {
+
+using google::protobuf::util::MessageDifferencer;
+using namespace std::chrono_literals;
+
+constexpr auto kWait = 20s;                          // for anything that must happen
+constexpr std::chrono::milliseconds kReceive = 20s;  // one Link::Receive
+
+std::string Config() { return std::string("file://") + VOREX_CYCLONE_LOOPBACK; }
+
+uint32_t TestDomain() { return 20 + static_cast<uint32_t>(getpid()) % 200; }
+
+std::string RobotName(int i) {
+  return "r" + std::to_string(getpid()) + "_" + std::to_string(i);
+}
+
+// The hub's thread: runs posted functions in order until destroyed.
+class HubThread {
+ public:
+  HubThread() : thread_([this] { Run(); }) {}
+  ~HubThread() {
+    {
+      std::lock_guard lock(mutex_);
+      done_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  void Post(std::function<void()> f) {
+    {
+      std::lock_guard lock(mutex_);
+      queue_.push_back(std::move(f));
+    }
+    cv_.notify_all();
+  }
+
+ private:
+  void Run() {
+    std::unique_lock lock(mutex_);
+    for (;;) {
+      cv_.wait(lock, [&] { return done_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // done, and everything posted has run
+      std::function<void()> f = std::move(queue_.front());
+      queue_.pop_front();
+      lock.unlock();
+      f();
+      lock.lock();
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<std::function<void()>> queue_;
+  bool done_ = false;
+  std::thread thread_;  // last: starts after the rest is built
+};
+
+// What the fake hub saw, in order.
+struct Event {
+  enum Kind { kOpen, kReceive, kClosed } kind;
+  SessionId session;
+  wire::ClientMessage message;
+};
+
+// A FleetHub that answers Hello with Welcome (or ALREADY_REGISTERED for a name in use),
+// GoalRequest with a Goal, anything before Hello with NOT_REGISTERED, and records every call.
+// Its members run on the hub's thread; the test thread reads the record through WaitFor.
+class FakeHub : public FleetHub {
+ public:
+  SessionId Open(std::shared_ptr<SessionSink> sink) override {
+    std::lock_guard lock(mutex_);
+    const SessionId id = next_id_++;
+    sessions_[id].sink = std::move(sink);
+    Record({Event::kOpen, id, {}});
+    return id;
+  }
+
+  void Receive(SessionId id, const wire::ClientMessage& message) override {
+    std::lock_guard lock(mutex_);
+    Record({Event::kReceive, id, message});
+    auto it = sessions_.find(id);
+    if (it == sessions_.end() || it->second.closed) return;
+    SessionState& s = it->second;
+    if (message.has_hello()) {
+      const std::string& name = message.hello().robot_name();
+      bool in_use = !s.name.empty();
+      for (const auto& [other_id, other] : sessions_) {
+        in_use = in_use || (other_id != id && !other.closed && other.name == name);
+      }
+      if (in_use) return Refuse(s, wire::Error::ALREADY_REGISTERED, "hello.robot_name: in use");
+      s.name = name;
+      s.robot = next_robot_++;
+      wire::ServerMessage welcome;
+      welcome.mutable_welcome()->set_robot_id(static_cast<uint32_t>(s.robot));
+      welcome.mutable_welcome()->set_protocol_version(1);
+      welcome.mutable_welcome()->set_run_id(7);
+      s.sink->Send(welcome);
+      return;
+    }
+    if (s.name.empty()) return Refuse(s, wire::Error::NOT_REGISTERED, "no hello yet");
+    if (message.has_goal_request()) {
+      wire::ServerMessage goal;
+      wire::Goal* g = goal.mutable_goal();
+      g->set_robot_id(static_cast<uint32_t>(s.robot));
+      g->set_step(static_cast<uint32_t>(++s.step));
+      g->mutable_target()->set_x(1.5 + s.step);
+      g->mutable_target()->set_y(-0.25);
+      g->mutable_target()->set_yaw(0.3);
+      for (auto [x, y] : {std::pair{0.0, 0.0}, {4.0, 0.0}, {2.0, 3.0}}) {
+        wire::Point2* p = g->add_cell();
+        p->set_x(x);
+        p->set_y(y);
+      }
+      s.sink->Send(goal);
+    }
+  }
+
+  void Reject(SessionId id, wire::Error::Code code, const std::string& message) override {
+    std::lock_guard lock(mutex_);
+    auto it = sessions_.find(id);
+    if (it != sessions_.end()) Refuse(it->second, code, message);
+  }
+
+  void Closed(SessionId id) override {
+    std::lock_guard lock(mutex_);
+    Record({Event::kClosed, id, {}});
+    auto it = sessions_.find(id);
+    if (it != sessions_.end()) it->second.closed = true;
+  }
+
+  void SetMapListener(MapListener listener) override {
+    std::lock_guard lock(mutex_);
+    listener_ = std::move(listener);
+  }
+
+  // On the hub's thread: what the hub does after a decision round.
+  void PublishMap(const OccupancyGrid& map, double stamp_s) {
+    MapListener listener;
+    {
+      std::lock_guard lock(mutex_);
+      listener = listener_;
+    }
+    if (listener) listener(map, stamp_s);
+  }
+
+  // Waits until "pred" holds for the record; false after kWait.
+  bool WaitFor(const std::function<bool(const std::vector<Event>&)>& pred) {
+    std::unique_lock lock(mutex_);
+    return cv_.wait_for(lock, kWait, [&] { return pred(events_); });
+  }
+
+  std::vector<Event> Events() {
+    std::lock_guard lock(mutex_);
+    return events_;
+  }
+
+ private:
+  struct SessionState {
+    std::shared_ptr<SessionSink> sink;
+    std::string name;
+    int robot = -1;
+    int step = 0;
+    bool closed = false;
+  };
+
+  void Refuse(SessionState& s, wire::Error::Code code, const std::string& text) {
+    s.sink->Send(wire::MakeError(code, text));
+    s.sink->Close();
+  }
+
+  void Record(Event e) {
+    events_.push_back(std::move(e));
+    cv_.notify_all();
+  }
+
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::vector<Event> events_;
+  std::map<SessionId, SessionState> sessions_;
+  SessionId next_id_ = 1;
+  int next_robot_ = 0;
+  MapListener listener_;
+};
+
+wire::ClientMessage Hello(const std::string& name) {
+  wire::ClientMessage m;
+  wire::Hello* h = m.mutable_hello();
+  h->set_protocol_version(1);
+  h->set_robot_name(name);
+  h->set_fleet_size(2);
+  h->set_episode_seed(5);
+  wire::RobotSpec* s = h->mutable_spec();
+  s->set_radius(0.105);
+  s->set_max_linear_speed(1.0);
+  s->set_max_linear_accel(0.3);
+  s->set_max_angular_speed(2.0);
+  s->set_max_angular_accel(3.0);
+  wire::LidarSpec* l = s->mutable_lidar();
+  l->set_beams(720);
+  l->set_angle_min(-std::numbers::pi);
+  l->set_range_min(0.12);
+  l->set_range_max(5.0);
+  h->mutable_start_pose()->set_x(1.0);
+  h->mutable_start_pose()->set_y(2.0);
+  h->mutable_start_pose()->set_yaw(0.25);
+  return m;
+}
+
+// A 720-beam observation whose LiDAR matches Hello(), with random ranges.
+wire::ClientMessage Observation(uint32_t robot, double stamp_s, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> range(0.0f, 5.0f);
+  std::uniform_real_distribution<double> coord(-20.0, 20.0);
+  wire::ClientMessage m;
+  wire::Observation* o = m.mutable_observation();
+  o->set_robot_id(robot);
+  o->set_stamp_s(stamp_s);
+  o->mutable_pose()->set_x(coord(rng));
+  o->mutable_pose()->set_y(coord(rng));
+  o->mutable_pose()->set_yaw(coord(rng) / 20.0 * 3.0);
+  wire::LaserScan* s = o->mutable_scan();
+  s->set_angle_min(-std::numbers::pi);
+  s->set_angle_increment(2.0 * std::numbers::pi / 720);
+  s->set_range_min(0.12);
+  s->set_range_max(5.0);
+  for (int i = 0; i < 720; ++i) s->add_ranges(range(rng));
+  return m;
+}
+
+wire::ClientMessage GoalRequest(uint32_t robot, double stamp_s) {
+  wire::ClientMessage m;
+  m.mutable_goal_request()->set_robot_id(robot);
+  m.mutable_goal_request()->set_stamp_s(stamp_s);
+  return m;
+}
+
+// The hub's record of the session whose Hello named "robot" (its Receive events, in order).
+std::vector<wire::ClientMessage> ReceivedBy(const std::vector<Event>& events, SessionId session) {
+  std::vector<wire::ClientMessage> out;
+  for (const Event& e : events) {
+    if (e.kind == Event::kReceive && e.session == session) out.push_back(e.message);
+  }
+  return out;
+}
+
+std::optional<SessionId> SessionOf(const std::vector<Event>& events, const std::string& robot) {
+  for (const Event& e : events) {
+    if (e.kind == Event::kReceive && e.message.has_hello() &&
+        e.message.hello().robot_name() == robot) {
+      return e.session;
+    }
+  }
+  return std::nullopt;
+}
+
+bool IsClosed(const std::vector<Event>& events, SessionId session) {
+  for (const Event& e : events) {
+    if (e.kind == Event::kClosed && e.session == session) return true;
+  }
+  return false;
+}
+
+class DdsTransportTest : public ::testing::Test {
+ protected:
+  DdsTransportTest() {
+    DdsTransportOptions options;
+    options.cyclone_config = Config();
+    options.peers_are_loopback = true;
+    transport_ = std::make_unique<DdsTransport>(
+        hub_, domain_, options, [this](std::function<void()> f) { hub_thread_.Post(std::move(f)); });
+  }
+
+  std::unique_ptr<RobotLink> Link() {
+    DdsLinkOptions options;
+    options.cyclone_config = Config();
+    return MakeDdsLink(domain_, options);
+  }
+
+  // A link that has said Hello as "name" and been welcomed; its robot id in "robot".
+  std::unique_ptr<RobotLink> Welcomed(const std::string& name, uint32_t* robot = nullptr) {
+    std::unique_ptr<RobotLink> link = Link();
+    link->Send(Hello(name));
+    std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
+    EXPECT_TRUE(welcome && welcome->has_welcome()) << (welcome ? welcome->DebugString() : "none");
+    if (robot != nullptr && welcome) *robot = welcome->welcome().robot_id();
+    return link;
+  }
+
+  SessionId WaitSession(const std::string& name) {
+    std::optional<SessionId> id;
+    EXPECT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) {
+      id = SessionOf(e, name);
+      return id.has_value();
+    }));
+    return id.value_or(0);
+  }
+
+  const uint32_t domain_ = TestDomain();
+  FakeHub hub_;
+  HubThread hub_thread_;
+  std::unique_ptr<DdsTransport> transport_;
+};
+
+TEST_F(DdsTransportTest, HelloIsAnsweredWithWelcomeAndReachesTheHubUnchanged) {
+  const std::string name = RobotName(0);
+  std::unique_ptr<RobotLink> link = Link();
+  EXPECT_EQ(link->Describe(), "dds://" + std::to_string(domain_));
+  link->Send(Hello(name));
+  std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
+  ASSERT_TRUE(welcome.has_value());
+  ASSERT_TRUE(welcome->has_welcome()) << welcome->DebugString();
+  EXPECT_EQ(welcome->welcome().run_id(), 7u);
+
+  const SessionId session = WaitSession(name);
+  const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), session);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_TRUE(MessageDifferencer::Equals(got[0], Hello(name))) << got[0].DebugString();
+}
+
+TEST_F(DdsTransportTest, ObservationArrivesAsTheSameWireMessage) {
+  const std::string name = RobotName(0);
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot);
+  const SessionId session = WaitSession(name);
+  // 12.75 s is a whole number of nanoseconds, so even the stamp is exact.
+  const wire::ClientMessage sent = Observation(robot, 12.75, 1);
+  link->Send(sent);
+  ASSERT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) {
+    return ReceivedBy(e, session).size() == 2;
+  }));
+  const wire::ClientMessage got = ReceivedBy(hub_.Events(), session)[1];
+  ASSERT_TRUE(got.has_observation()) << got.DebugString();
+  EXPECT_TRUE(MessageDifferencer::Equals(got, sent));
+  ASSERT_EQ(got.observation().scan().ranges_size(), 720);
+  for (int i = 0; i < 720; ++i) {
+    // Bit-identical, not just equal (also for the 0.0 of an invalid reading).
+    const float a = got.observation().scan().ranges(i), b = sent.observation().scan().ranges(i);
+    EXPECT_EQ(std::memcmp(&a, &b, sizeof a), 0) << i;
+  }
+}
+
+TEST_F(DdsTransportTest, GoalReachesTheLinkAndNav2sGoalPose) {
+  const std::string name = RobotName(0);
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot);
+  link->Send(Observation(robot, 1.0, 2));
+  link->Send(GoalRequest(robot, 1.0));
+  std::optional<wire::ServerMessage> goal = link->Receive(kReceive);
+  ASSERT_TRUE(goal.has_value());
+  ASSERT_TRUE(goal->has_goal()) << goal->DebugString();
+  EXPECT_EQ(goal->goal().step(), 1u);
+  EXPECT_EQ(goal->goal().target().x(), 2.5);
+  EXPECT_EQ(goal->goal().target().yaw(), 0.3);
+  EXPECT_EQ(goal->goal().cell_size(), 3);
+
+  // A Nav2 stack joining now still gets the goal: rt/<robot>/goal_pose is transient local.
+  dds::Participant nav2(domain_, Config());
+  const dds_entity_t topic = dds::MakeTopic(nav2.handle(), geometry_msgs_msg_dds__PoseStamped__desc,
+                                            dds::GoalPoseTopic(name));
+  const dds_entity_t reader = dds_create_reader(nav2.handle(), topic, dds::GoalPoseQos().get(), nullptr);
+  ASSERT_GT(reader, 0);
+  bool got = false;
+  const auto deadline = std::chrono::steady_clock::now() + kWait;
+  while (!got && std::chrono::steady_clock::now() < deadline) {
+    dds::TakeAll<dds::PoseStampedMsg>(reader, [&](const dds::PoseStampedMsg& m,
+                                                  const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      EXPECT_STREQ(m.header.frame_id, "map");
+      EXPECT_EQ(m.pose.position.x, 2.5);
+      EXPECT_EQ(m.pose.position.y, -0.25);
+      EXPECT_EQ(dds::QuaternionToYaw(m.pose.orientation), 0.3);
+      got = true;
+    });
+    std::this_thread::sleep_for(10ms);
+  }
+  EXPECT_TRUE(got);
+}
+
+TEST_F(DdsTransportTest, MapIsTransientLocalForALateReader) {
+  OccupancyGrid map(GridGeometry(0.05, {-2.0, -1.0}, {40, 30}), kUnknown);
+  for (int x = 0; x < 40; ++x) map.Set({x, 3}, kOccupied);
+  map.Set({5, 5}, kFree);
+  hub_thread_.Post([&] { hub_.PublishMap(map, 3.5); });
+  // The map was handed to the transport before the hub answered this Hello, and the transport
+  // writes what it is handed in order: once welcomed, the map is out.
+  std::unique_ptr<RobotLink> link = Welcomed(RobotName(0));
+
+  dds::Participant late(domain_, Config());
+  const dds_entity_t topic =
+      dds::MakeTopic(late.handle(), nav_msgs_msg_dds__OccupancyGrid__desc, dds::kMapTopic);
+  const dds_entity_t reader = dds_create_reader(late.handle(), topic, dds::MapQos().get(), nullptr);
+  ASSERT_GT(reader, 0);
+  std::optional<OccupancyGrid> got;
+  const auto deadline = std::chrono::steady_clock::now() + kWait;
+  while (!got && std::chrono::steady_clock::now() < deadline) {
+    dds::TakeAll<dds::OccupancyGridMsg>(reader, [&](const dds::OccupancyGridMsg& m,
+                                                    const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      EXPECT_STREQ(m.header.frame_id, "map");
+      EXPECT_EQ(m.header.stamp.sec, 3);
+      EXPECT_EQ(m.header.stamp.nanosec, 500000000u);
+      got = dds::FromDds(m);
+    });
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->data(), map.data());
+  EXPECT_EQ(got->geometry().width(), 40);
+  EXPECT_EQ(got->geometry().origin().x, -2.0);
+}
+
+TEST_F(DdsTransportTest, OrderHoldsUnderABurstOfObservationsThenARequest) {
+  const std::string name = RobotName(0);
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot);
+  const SessionId session = WaitSession(name);
+  constexpr int kRounds = 3;
+  constexpr int kBurst = 40;
+  std::vector<wire::ClientMessage> sent;
+  for (int round = 0; round < kRounds; ++round) {
+    for (int i = 0; i < kBurst; ++i) {
+      sent.push_back(Observation(robot, round * 10.0 + i * 0.125, round * 100 + i));
+      link->Send(sent.back());
+    }
+    if (round > 0) {
+      wire::ClientMessage outcome;
+      outcome.mutable_goal_outcome()->set_robot_id(robot);
+      outcome.mutable_goal_outcome()->set_status(wire::GoalOutcome::REACHED);
+      outcome.mutable_goal_outcome()->set_stamp_s(round * 10.0 + 5.0);
+      sent.push_back(outcome);
+      link->Send(outcome);
+    }
+    sent.push_back(GoalRequest(robot, round * 10.0 + 6.0));
+    link->Send(sent.back());
+    std::optional<wire::ServerMessage> goal = link->Receive(kReceive);
+    ASSERT_TRUE(goal && goal->has_goal());
+    EXPECT_EQ(goal->goal().step(), static_cast<uint32_t>(round + 1));
+  }
+  ASSERT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) {
+    return ReceivedBy(e, session).size() == sent.size() + 1;
+  }));
+  const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), session);
+  for (size_t i = 0; i < sent.size(); ++i) {
+    EXPECT_TRUE(MessageDifferencer::Equals(got[i + 1], sent[i]))
+        << "message " << i << ": got " << got[i + 1].ShortDebugString().substr(0, 120);
+  }
+}
+
+TEST_F(DdsTransportTest, ALinkWhoseParticipantIsDeletedIsClosed) {
+  const std::string a = RobotName(0), b = RobotName(1);
+  std::unique_ptr<RobotLink> first = Welcomed(a);
+  std::unique_ptr<RobotLink> second = Welcomed(b);
+  const SessionId sa = WaitSession(a), sb = WaitSession(b);
+  first->Close();  // deletes its participant
+  EXPECT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) { return IsClosed(e, sa); }));
+  EXPECT_THROW(first->Send(GoalRequest(0, 1.0)), LinkError);
+  second.reset();  // the destructor deletes it too
+  EXPECT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) { return IsClosed(e, sb); }));
+}
+
+TEST_F(DdsTransportTest, BadSamplesReachTheHubAsTheMessagesTheySay) {
+  const std::string name = RobotName(0);
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot);
+  const SessionId session = WaitSession(name);
+  wire::ClientMessage nan_pose = Observation(robot, 1.0, 3);
+  nan_pose.mutable_observation()->mutable_pose()->set_x(std::nan(""));
+  wire::ClientMessage short_scan = Observation(robot, 2.0, 4);
+  short_scan.mutable_observation()->mutable_scan()->mutable_ranges()->RemoveLast();
+  wire::ClientMessage bad_outcome;
+  bad_outcome.mutable_goal_outcome()->set_robot_id(robot + 5);
+  bad_outcome.mutable_goal_outcome()->set_stamp_s(std::nan(""));
+  link->Send(nan_pose);
+  link->Send(short_scan);
+  link->Send(bad_outcome);
+  ASSERT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) {
+    return ReceivedBy(e, session).size() == 4;
+  }));
+  const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), session);
+  EXPECT_TRUE(std::isnan(got[1].observation().pose().x()));
+  EXPECT_EQ(got[2].observation().scan().ranges_size(), 719);
+  EXPECT_EQ(got[3].goal_outcome().robot_id(), robot + 5);
+  EXPECT_TRUE(std::isnan(got[3].goal_outcome().stamp_s()));
+  EXPECT_EQ(got[3].goal_outcome().status(), wire::GoalOutcome::STATUS_UNSPECIFIED);
+}
+
+TEST_F(DdsTransportTest, AMessageBeforeHelloIsAnsweredByTheHub) {
+  std::unique_ptr<RobotLink> link = Link();
+  link->Send(GoalRequest(0, 1.0));
+  std::optional<wire::ServerMessage> error = link->Receive(kReceive);
+  ASSERT_TRUE(error.has_value());
+  ASSERT_TRUE(error->has_error()) << error->DebugString();
+  EXPECT_EQ(error->error().code(), wire::Error::NOT_REGISTERED);
+  // The hub closed the session after its Error: the link is done.
+  EXPECT_THROW(link->Receive(100ms), LinkError);
+}
+
+TEST_F(DdsTransportTest, AHelloForANameInUseIsRefusedAndTheFirstRobotKeepsItsSession) {
+  const std::string name = RobotName(0);
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> first = Welcomed(name, &robot);
+  std::unique_ptr<RobotLink> imposter = Link();
+  imposter->Send(Hello(name));
+  std::optional<wire::ServerMessage> error = imposter->Receive(kReceive);
+  ASSERT_TRUE(error && error->has_error());
+  EXPECT_EQ(error->error().code(), wire::Error::ALREADY_REGISTERED);
+  // The first robot heard nothing of it and is still served.
+  first->Send(Observation(robot, 1.0, 5));
+  first->Send(GoalRequest(robot, 1.0));
+  std::optional<wire::ServerMessage> goal = first->Receive(kReceive);
+  ASSERT_TRUE(goal.has_value());
+  EXPECT_TRUE(goal->has_goal()) << goal->DebugString();
+}
+
+TEST_F(DdsTransportTest, TheLinkFailsWhenTheServerIsGone) {
+  std::unique_ptr<RobotLink> link = Welcomed(RobotName(0));
+  transport_.reset();
+  EXPECT_THROW(link->Receive(kReceive), LinkError);
+}
+
+TEST_F(DdsTransportTest, SixteenLinksInOneProcessAllGetTheirWelcome) {
+  std::vector<std::unique_ptr<RobotLink>> links;
+  for (int i = 0; i < 16; ++i) {
+    links.push_back(Link());
+    links.back()->Send(Hello(RobotName(i)));
+  }
+  std::set<uint32_t> ids;
+  for (auto& link : links) {
+    std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
+    ASSERT_TRUE(welcome && welcome->has_welcome());
+    ids.insert(welcome->welcome().robot_id());
+  }
+  EXPECT_EQ(ids.size(), 16u);
+}
+
+// Each robot of a real fleet is its own process, and each process on a domain takes a DDS
+// participant index of its own: with Cyclone's default MaxAutoParticipantIndex (9) the 11th
+// process could not join. 16 robot processes (this test is the 17th) all get their Welcome.
+TEST_F(DdsTransportTest, SixteenRobotProcessesJoinTheDomain) {
+  constexpr int kRobots = 16;
+  std::vector<pid_t> children;
+  for (int i = 0; i < kRobots; ++i) {
+    const std::string filter = "--gtest_filter=DdsRobotProcess.SaysHelloAndWaitsForWelcome";
+    const std::string robot_env = "VOREX_DDS_TEST_ROBOT=" + RobotName(i);
+    const std::string domain_env = "VOREX_DDS_TEST_DOMAIN=" + std::to_string(domain_);
+    std::vector<std::string> env_strings = {robot_env, domain_env};
+    for (char** e = environ; *e != nullptr; ++e) env_strings.emplace_back(*e);
+    std::vector<char*> env;
+    for (std::string& s : env_strings) env.push_back(s.data());
+    env.push_back(nullptr);
+    std::string self = "/proc/self/exe";
+    std::vector<char*> argv = {self.data(), const_cast<char*>(filter.c_str()), nullptr};
+    pid_t pid = 0;
+    ASSERT_EQ(posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv.data(), env.data()), 0);
+    children.push_back(pid);
+  }
+  int welcomed = 0;
+  for (pid_t pid : children) {
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) ++welcomed;
+  }
+  EXPECT_EQ(welcomed, kRobots);
+}
+
+// The robot process of the test above; skipped when run on its own.
+TEST(DdsRobotProcess, SaysHelloAndWaitsForWelcome) {
+  const char* robot = std::getenv("VOREX_DDS_TEST_ROBOT");
+  const char* domain = std::getenv("VOREX_DDS_TEST_DOMAIN");
+  if (robot == nullptr || domain == nullptr) GTEST_SKIP() << "run by SixteenRobotProcessesJoinTheDomain";
+  DdsLinkOptions options;
+  options.cyclone_config = Config();
+  options.discovery_timeout = 60s;
+  std::unique_ptr<RobotLink> link = MakeDdsLink(static_cast<uint32_t>(std::atoi(domain)), options);
+  link->Send(Hello(robot));
+  std::optional<wire::ServerMessage> welcome = link->Receive(60s);
+  ASSERT_TRUE(welcome.has_value());
+  ASSERT_TRUE(welcome->has_welcome());
+}
+
+}  // namespace
+}  // namespace vorex
