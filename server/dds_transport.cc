@@ -97,9 +97,12 @@ struct Session {
   // What the Hello said.
   std::optional<wire::LidarSpec> declared_lidar;
   uint32_t robot_id = 0;  // from the Welcome the hub sent
+  bool welcomed = false;
   // Messages to the robot wait until the server has discovered the robot's endpoints.
   bool ready = true;
   Clock::time_point hello_time;
+  std::set<dds_entity_t> matched;  // the server's endpoints known to have matched the robot
+  bool writers_only = false;       // only the server's writers need to have matched
   std::deque<std::variant<wire::ServerMessage, CloseRequest>> pending;
   uint32_t out_seq = 0;
   bool owns_robot_topics = false;
@@ -288,7 +291,12 @@ struct DdsTransport::Impl {
         SessionKey key{m.robot_name == nullptr ? "" : m.robot_name, *guid};
         if (closed_keys.contains(key)) return;  // after Close, as bytes after a TCP close
         Session* session = Find(key);
-        if (session == nullptr) session = &OpenSession(key, m.seq);  // before any Hello
+        if (session == nullptr) {  // a message before any Hello: the hub will answer it
+          session = &OpenSession(key, m.seq);
+          session->ready = false;  // until the robot's readers of our answers are discovered
+          session->writers_only = true;
+          session->hello_time = Clock::now();
+        }
         Deliver(*session, dds::FromDds(m), {m.seq, m.observations_before});
       });
     };
@@ -333,7 +341,9 @@ struct DdsTransport::Impl {
         continue;
       }
       auto owner = sessions.find(topics.owner);
-      if (owner != sessions.end()) {
+      // A robot's scan and pose topics are its ROS 2 topics, not session messages: what they
+      // carry before the robot is welcomed (a ROS 2 robot streams regardless) is not handed on.
+      if (owner != sessions.end() && owner->second->welcomed) {
         Session& session = *owner->second;
         wire::ClientMessage message;
         wire::Observation* o = message.mutable_observation();
@@ -537,21 +547,26 @@ struct DdsTransport::Impl {
     for (uint64_t serial : opened) Flush(serial);
   }
 
-  // Whether the server has discovered every endpoint of the session's robot.
-  bool Discovered(const Session& session) const {
+  // Whether the server has discovered every endpoint of the session's robot. Endpoints found
+  // matched are remembered, so each is looked up only until it matches.
+  bool Discovered(Session& session) const {
     const Guid& guid = session.key.second;
+    auto matched = [&](dds_entity_t endpoint, bool is_writer) {
+      if (session.matched.contains(endpoint)) return true;
+      if (!dds::MatchedWith(endpoint, is_writer, guid)) return false;
+      session.matched.insert(endpoint);
+      return true;
+    };
     for (dds_entity_t w : {welcome_writer, goal_writer, error_writer, server_bye_writer}) {
-      if (!dds::MatchedWith(w, true, guid)) return false;
+      if (!matched(w, true)) return false;
     }
+    if (session.writers_only) return true;
     for (dds_entity_t r : {request_reader, outcome_reader, report_reader, bye_reader}) {
-      if (!dds::MatchedWith(r, false, guid)) return false;
+      if (!matched(r, false)) return false;
     }
     if (session.owns_robot_topics) {
       const RobotTopics& topics = robot_topics.at(session.key.first);
-      if (!dds::MatchedWith(topics.scan_reader, false, guid) ||
-          !dds::MatchedWith(topics.pose_reader, false, guid)) {
-        return false;
-      }
+      if (!matched(topics.scan_reader, false) || !matched(topics.pose_reader, false)) return false;
     }
     return true;
   }
@@ -585,6 +600,7 @@ struct DdsTransport::Impl {
     switch (message.message_case()) {
       case wire::ServerMessage::kWelcome:
         session.robot_id = message.welcome().robot_id();
+        session.welcomed = true;
         WriteSample(welcome_writer, dds::ToDds(message.welcome(), to));
         break;
       case wire::ServerMessage::kGoal: {

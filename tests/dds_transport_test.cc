@@ -568,9 +568,13 @@ TEST_F(DdsTransportTest, SixteenLinksInOneProcessAllGetTheirWelcome) {
   EXPECT_EQ(ids.size(), 16u);
 }
 
+constexpr int kProcessObservations = 5;  // what each robot process sends before its request
+
 // Each robot of a real fleet is its own process, and each process on a domain takes a DDS
 // participant index of its own: with Cyclone's default MaxAutoParticipantIndex (9) the 11th
-// process could not join. 16 robot processes (this test is the 17th) all get their Welcome.
+// process could not join. 16 robot processes (this test is the 17th) all get their Welcome,
+// and then a Goal for observations and a request sent at once after it (discovery between
+// processes is not instantaneous: nothing may be lost to it).
 TEST_F(DdsTransportTest, SixteenRobotProcessesJoinTheDomain) {
   constexpr int kRobots = 16;
   std::vector<pid_t> children;
@@ -589,13 +593,25 @@ TEST_F(DdsTransportTest, SixteenRobotProcessesJoinTheDomain) {
     ASSERT_EQ(posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv.data(), env.data()), 0);
     children.push_back(pid);
   }
-  int welcomed = 0;
+  int served = 0;
   for (pid_t pid : children) {
     int status = 0;
     ASSERT_EQ(waitpid(pid, &status, 0), pid);
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) ++welcomed;
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) ++served;
   }
-  EXPECT_EQ(welcomed, kRobots);
+  EXPECT_EQ(served, kRobots);
+  // Across processes too, each robot's observations came before its request.
+  const std::vector<Event> events = hub_.Events();
+  for (int i = 0; i < kRobots; ++i) {
+    const std::optional<SessionId> session = SessionOf(events, RobotName(i));
+    ASSERT_TRUE(session.has_value()) << RobotName(i);
+    const std::vector<wire::ClientMessage> got = ReceivedBy(events, *session);
+    ASSERT_EQ(got.size(), kProcessObservations + 2u) << RobotName(i);
+    for (int k = 0; k < kProcessObservations; ++k) {
+      EXPECT_TRUE(got[1 + k].has_observation()) << RobotName(i) << " message " << 1 + k;
+    }
+    EXPECT_TRUE(got.back().has_goal_request()) << RobotName(i);
+  }
 }
 
 // The robot process of the test above; skipped when run on its own.
@@ -611,6 +627,12 @@ TEST(DdsRobotProcess, SaysHelloAndWaitsForWelcome) {
   std::optional<wire::ServerMessage> welcome = link->Receive(60s);
   ASSERT_TRUE(welcome.has_value());
   ASSERT_TRUE(welcome->has_welcome());
+  const uint32_t id = welcome->welcome().robot_id();
+  for (int i = 0; i < kProcessObservations; ++i) link->Send(Observation(id, i * 0.25, i));
+  link->Send(GoalRequest(id, 2.0));
+  std::optional<wire::ServerMessage> goal = link->Receive(60s);
+  ASSERT_TRUE(goal.has_value());
+  ASSERT_TRUE(goal->has_goal()) << goal->DebugString();
 }
 
 }  // namespace

@@ -50,7 +50,10 @@ Participant::Participant(uint32_t domain, const std::string& config) : domain_(d
     std::lock_guard lock(domains_mutex);
     DomainUse& use = Domains()[domain];
     if (use.participants == 0 && !config.empty()) {
-      const dds_entity_t created = dds_create_domain(domain, config.c_str());
+      // A bare path is a file; anything else (XML, file:// URIs) goes to Cyclone as it is.
+      const bool bare_path = config.front() != '<' && config.find("://") == std::string::npos;
+      const std::string uri = bare_path ? "file://" + config : config;
+      const dds_entity_t created = dds_create_domain(domain, uri.c_str());
       if (created < 0 && created != DDS_RETCODE_PRECONDITION_NOT_MET) {
         Domains().erase(domain);
         throw DdsError("dds_create_domain(" + std::to_string(domain) +

@@ -25,14 +25,14 @@ class DdsError : public std::runtime_error {
 // code) is negative; returns it otherwise.
 dds_entity_t Check(dds_entity_t rc, const char* what);
 
-// A DomainParticipant on "domain", and the domain it lives in. Cyclone has at most one instance
-// of a domain per process: the first Participant of a domain in this process creates it with
-// "config" (an XML document or "file://path", what CYCLONEDDS_URI takes; empty: Cyclone's
-// default, which reads CYCLONEDDS_URI), later ones on the same domain share it and their
-// "config" is ignored. The domain is deleted with the last Participant made here. Deleting the
-// participant deletes every reader, writer, topic and condition created in it.
 using Guid = std::array<uint8_t, 16>;
 
+// A DomainParticipant on "domain", and the domain it lives in. Cyclone has at most one instance
+// of a domain per process: the first Participant of a domain in this process creates it with
+// "config" (an XML document, "file:///path" as CYCLONEDDS_URI takes, or a bare file path;
+// empty: Cyclone's default, which reads CYCLONEDDS_URI); later ones on the same domain share
+// it and their "config" is ignored. The domain is deleted with the last Participant made here. Deleting the
+// participant deletes every reader, writer, topic and condition created in it.
 class Participant {
  public:
   // Throws DdsError when the domain cannot be created or joined (bad configuration, no usable
