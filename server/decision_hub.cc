@@ -374,17 +374,16 @@ void DecisionHub::TryRound() {
   Episode& episode = *episode_;
   std::vector<RobotId> asking;
   double stamp = -INFINITY;
-  int active = 0;
   for (const auto& [id, r] : episode.robots) {
     if (!r.active) continue;
-    ++active;
     if (!r.pending_request) return;  // the round waits for everyone
     asking.push_back(id);
     stamp = std::max(stamp, *r.pending_request);
   }
   if (asking.empty()) return;
-  // The first round waits for the whole fleet; a fleet that lost robots since goes on.
-  if (episode.rounds == 0 && active < static_cast<int>(episode.fleet_size)) return;
+  // The first round waits for the whole fleet to have joined; robots lost since (even before
+  // that round) no longer hold it up.
+  if (episode.rounds == 0 && episode.robots.size() < episode.fleet_size) return;
   ApplyPending();
   Decide(asking, stamp);
 }
@@ -524,7 +523,10 @@ void DecisionHub::CheckTimeouts() {
     if (s.closing) continue;
     if (!s.robot && Seconds(now - s.opened) > config_.hello_timeout_s) {
       expired.emplace_back(id, "no hello within " + std::to_string(config_.hello_timeout_s) + " s");
-    } else if (s.robot && Seconds(now - s.last_heard) > config_.silence_timeout_s) {
+    } else if (s.robot && Seconds(now - s.last_heard) > config_.silence_timeout_s &&
+               !(episode_ && episode_->robots.count(*s.robot) &&
+                 episode_->robots.at(*s.robot).pending_request)) {
+      // (A robot waiting for its goal is waiting for us, not silent.)
       expired.emplace_back(id, "silent for more than " +
                                    std::to_string(config_.silence_timeout_s) +
                                    " s; the robot is dropped from the fleet");

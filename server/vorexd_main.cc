@@ -64,6 +64,8 @@ int Serve(const DaemonConfig& config) {
   const RunId run = store.CreateRun({config.hub.strategy, "fleet", run_config.dump(), ""});
 
   asio::io_context io(1);
+  // Before the "listening" line: a SIGTERM sent as soon as the port is known is handled.
+  asio::signal_set signals(io, SIGINT, SIGTERM);
   DecisionHub hub(config.hub, &store, run);
   TcpServer tcp(io, hub, config.tcp);
   const auto endpoint = tcp.endpoint();
@@ -101,17 +103,26 @@ int Serve(const DaemonConfig& config) {
   };
   tick();
 
-  asio::signal_set signals(io, SIGINT, SIGTERM);
   asio::steady_timer drain(io);
+  std::chrono::steady_clock::time_point give_up;
+  std::function<void()> wait_closed = [&] {
+    if (tcp.connection_count() == 0 || std::chrono::steady_clock::now() > give_up) {
+      io.stop();
+      return;
+    }
+    drain.expires_after(std::chrono::milliseconds(10));
+    drain.async_wait([&](boost::system::error_code) { wait_closed(); });
+  };
   signals.async_wait([&](boost::system::error_code ec, int signal) {
     if (ec) return;
     spdlog::info("signal {}: shutting down", signal);
     tcp.StopAccepting();
     ticker.cancel();
     hub.Shutdown("the server is shutting down");
-    // Give the robots' last messages (Bye) a moment to go out, then stop.
-    drain.expires_after(std::chrono::milliseconds(500));
-    drain.async_wait([&](boost::system::error_code) { io.stop(); });
+    // Let the robots' last messages (Bye) go out: stop once every connection has closed, or
+    // after 2 s at most.
+    give_up = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    wait_closed();
   });
 
   io.run();

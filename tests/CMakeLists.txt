@@ -5,6 +5,11 @@ add_dependencies(cli_test vorex)
 target_compile_definitions(cli_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>")
 vorex_add_integration_test(episode_png_test episode_png_test.cc vorex_web_export vorex_server
   opencv::imgcodecs opencv::core)
+vorex_add_integration_test(vorexd_test vorexd_test.cc vorex_connect vorex_storage
+  nlohmann_json::nlohmann_json)
+add_dependencies(vorexd_test vorex vorexd)
+target_compile_definitions(vorexd_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
+  VOREXD="$<TARGET_FILE:vorexd>")
 vorex_add_integration_test(dds_transport_test dds_transport_test.cc vorex_dds_transport vorex_dds_link)
 target_compile_definitions(dds_transport_test PRIVATE
   VOREX_CYCLONE_LOOPBACK="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")

@@ -1,0 +1,69 @@
+# vorexd configuration. Every key is optional; the value shown is the default. Flags given on
+# the command line override what is here (vorexd --help lists them).
+
+# TCP address to serve robots on, HOST:PORT. Port 0 picks a free port (vorexd prints the one
+# it bound as "listening tcp://HOST:PORT"). 0.0.0.0 serves every interface: then set a token.
+listen: 127.0.0.1:7411
+
+# The SQLite database: runs, episodes, robots, decisions, metrics, map snapshots, checkpoints
+# (storage/SCHEMA.md). Relative paths are relative to the working directory; the systemd unit
+# runs in /var/lib/vorex.
+db: vorex.db
+
+# The strategy choosing every goal: nearest, cost, utility, rrt, voronoi, or a learned one
+# (vrmatd3, rmatd3, matd3, mappo) when this build has them.
+strategy: cost
+
+# A learned strategy's checkpoint file; empty: the one shipped for that strategy.
+policy: ""
+
+# The fleet's shared secret; a robot presents it in its Hello. Empty: only clients on this
+# machine (loopback) are admitted.
+token: ""
+
+# The strategy's seed for an episode whose fleet states none (Hello.episode_seed = 0).
+seed: 0
+
+# sync: a decision round starts once every robot of the episode has asked (the paper's steps;
+# a simulated fleet then gets exactly `vorex sim`'s decisions). async: each request is
+# answered at once.
+schedule: sync
+
+# Store a merged-map snapshot every this many rounds (and always at the end of an episode);
+# 0: only at the end.
+snapshot_every_steps: 0
+
+# trace, debug, info, warn, error, off. The log goes to stderr, one line per event.
+log_level: info
+
+dds:
+  # Serve ROS 2 robots over DDS too (proto/README.md has the topics and QoS).
+  enabled: true
+  # The DDS domain id (ROS_DOMAIN_ID), 0-232.
+  domain: 0
+  # A Cyclone DDS XML configuration; empty: deploy/cyclonedds-loopback.xml (loopback only).
+  config: ""
+
+limits:
+  # Robots in one episode; one more is refused with FLEET_FULL.
+  max_robots: 64
+  # TCP connections open at once.
+  max_connections: 256
+  # The largest frame a robot may send [bytes] (a 720-beam observation is about 3 KiB).
+  max_frame_bytes: 65536
+  # Goal requests per robot and second, and the burst above that rate.
+  max_goal_requests_per_s: 100
+  goal_request_burst: 20
+  # A robot silent this long [s] is dropped from the fleet; the others go on without it.
+  silence_timeout_s: 30
+  # A new connection has this long [s] to say Hello.
+  hello_timeout_s: 10
+
+# The merged map of an episode whose first robot proposes none (Hello.map_hint), and the most
+# cells a proposed map may have.
+map:
+  resolution: 0.05    # [m/cell]
+  origin: [-25, -25]  # [m], the outer corner of cell (0, 0) in "map"
+  width: 1000         # [cells]
+  height: 1000        # [cells]
+  max_cells: 16000000

@@ -1,0 +1,497 @@
+// vorexd as a user runs it: a real daemon process on loopback (port 0, its own temporary
+// directory and database), real robot clients over TCP, the `vorex` binary as the fleet.
+// Covers: the fleet over the wire equals `vorex sim` in-process; runs land in SQLite and
+// `vorex runs` shows them; kill -9 loses no answered decision; every bad input of issue 4
+// gets one clear error while the server keeps serving; lost robots; clean shutdown.
+
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "client/robot_client.h"
+#include "client/tcp_link.h"
+#include "proto/framing.h"
+#include "storage/run_store.h"
+#include "tests/daemon_process.h"
+
+namespace vorex {
+namespace {
+
+using testing::Daemon;
+using testing::RunCommand;
+using testing::TempDir;
+using wire::Error;
+
+// ---------------------------------------------------------------------------------------
+// Helpers.
+
+nlohmann::json WithoutWall(nlohmann::json j) {
+  j.erase("wall_s");
+  j.erase("server");
+  return j;
+}
+
+nlohmann::json RunJson(const std::string& args) {
+  const auto [out, code] = RunCommand(std::string(VOREX_CLI) + " " + args + " --json");
+  EXPECT_EQ(code, 0) << args << "\n" << out;
+  return nlohmann::json::parse(out.substr(0, out.find('\n')));
+}
+
+// A scan of a robot in open space: every beam at max range.
+LaserScan OpenScan(const RobotSpec& spec) {
+  LaserScan scan;
+  scan.angle_min = spec.lidar.angle_min;
+  scan.angle_increment = spec.lidar.angle_increment();
+  scan.range_min = spec.lidar.range_min;
+  scan.range_max = spec.lidar.range_max;
+  scan.ranges.assign(static_cast<size_t>(spec.lidar.beams),
+                     static_cast<float>(spec.lidar.range_max));
+  return scan;
+}
+
+wire::HelloInfo HelloFor(const std::string& name, const std::string& token = "",
+                         uint32_t fleet_size = 0) {
+  wire::HelloInfo hello;
+  hello.fleet_token = token;
+  hello.robot_name = name;
+  hello.start_pose = {0.0, 0.0, 0.0};
+  hello.fleet_size = fleet_size;
+  hello.map_hint = GridGeometry(0.1, {-10.0, -10.0}, {200, 200});
+  return hello;
+}
+
+std::unique_ptr<RobotClient> Connect(const Daemon& d) {
+  return std::make_unique<RobotClient>(MakeTcpLink("127.0.0.1", d.port()),
+                                       std::chrono::seconds(20));
+}
+
+// A raw TCP connection for bytes no well-behaved client sends.
+class RawConnection {
+ public:
+  explicit RawConnection(uint16_t port) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(port);
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+      throw std::runtime_error("connect failed");
+    }
+  }
+  ~RawConnection() { ::close(fd_); }
+  void Write(std::string_view bytes) {
+    ASSERT_EQ(::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL),
+              static_cast<ssize_t>(bytes.size()));
+  }
+  void Write(const wire::ClientMessage& message) { Write(wire::EncodeFrame(message)); }
+  void ShutdownWrite() { ::shutdown(fd_, SHUT_WR); }
+  // The next server message, nullopt when the server closed the connection (or after 20 s).
+  std::optional<wire::ServerMessage> Read() {
+    for (;;) {
+      const wire::FrameResult frame = decoder_.Next();
+      if (frame.status == wire::FrameStatus::kFrame) {
+        return wire::ParseServerMessage(frame.body).message;
+      }
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 20000) <= 0) return std::nullopt;
+      char buffer[4096];
+      const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+      if (n <= 0) return std::nullopt;
+      decoder_.Feed(std::string_view(buffer, static_cast<size_t>(n)));
+    }
+  }
+  // Expects one Error with "code", then the connection closed by the server.
+  void ExpectErrorAndClose(Error::Code code) {
+    const std::optional<wire::ServerMessage> m = Read();
+    ASSERT_TRUE(m.has_value()) << "no answer";
+    ASSERT_TRUE(m->has_error()) << m->DebugString();
+    EXPECT_EQ(m->error().code(), code) << m->error().message();
+    EXPECT_FALSE(m->error().message().empty());
+    EXPECT_FALSE(Read().has_value()) << "the server should close the connection";
+  }
+  wire::WelcomeInfo Hello(const wire::HelloInfo& hello) {
+    wire::ClientMessage m;
+    *m.mutable_hello() = wire::ToWire(hello);
+    Write(m);
+    const std::optional<wire::ServerMessage> reply = Read();
+    if (!reply || !reply->has_welcome()) throw std::runtime_error("no welcome");
+    return wire::FromWire(reply->welcome()).value();
+  }
+
+ private:
+  int fd_ = -1;
+  wire::FrameDecoder decoder_{1 << 20};
+};
+
+std::string IntegrityCheck(const std::filesystem::path& db) {
+  RunStore store(db, RunStoreOptions{.read_only = true});
+  Statement s = store.database().Prepare("PRAGMA integrity_check");
+  s.Step();
+  return s.ColumnText(0);
+}
+
+// ---------------------------------------------------------------------------------------
+// The fleet over TCP is the in-process episode.
+
+class FleetMatchesSimTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(FleetMatchesSimTest, OfficeSyncEpisodeIsIdenticalOverTcp) {
+  const std::string strategy = GetParam();
+  TempDir dir("fleet-" + strategy);
+  Daemon d(dir.path(), {"--strategy", strategy});
+  const std::string episode = "--world office --robots 2 --seed 3 --schedule sync";
+  const nlohmann::json fleet = RunJson("fleet --server " + d.url() + " " + episode);
+  const nlohmann::json sim = RunJson("sim --strategy " + strategy + " " + episode);
+  EXPECT_EQ(WithoutWall(fleet), WithoutWall(sim));
+  EXPECT_TRUE(fleet["success"].get<bool>());
+  ASSERT_TRUE(fleet.contains("server"));
+  const int64_t run = fleet["server"]["run"].get<int64_t>();
+  EXPECT_EQ(d.Stop(), 0) << d.process().Log();
+
+  // Stored: the run, its episode with the simulator's true coverage, every decision.
+  RunStore store(d.db(), RunStoreOptions{.read_only = true});
+  const std::optional<RunDetails> details = store.GetRun(RunId{run});
+  ASSERT_TRUE(details.has_value());
+  EXPECT_EQ(details->run.status, RunStatus::kFinished);
+  EXPECT_EQ(details->run.strategy, strategy);
+  ASSERT_EQ(details->episodes.size(), 1u);
+  const StoredEpisode& e = details->episodes[0];
+  EXPECT_EQ(e.status, EpisodeStatus::kSuccess);
+  EXPECT_EQ(e.steps, fleet["steps"].get<int>());
+  ASSERT_TRUE(e.true_coverage.has_value());
+  EXPECT_DOUBLE_EQ(*e.true_coverage, fleet["coverage"].get<double>());
+  const std::vector<StoredDecision> decisions = store.ListDecisions(e.id);
+  EXPECT_GE(static_cast<int>(decisions.size()), 2 * fleet["steps"].get<int>() - 1);
+  for (const StoredDecision& dec : decisions) EXPECT_GE(dec.cell.size(), 3u) << "a Voronoi cell";
+  EXPECT_FALSE(store.ListStepMetrics(e.id).empty());
+
+  // And `vorex runs` shows it.
+  const auto [shown, code] = RunCommand(std::string(VOREX_CLI) + " runs show " +
+                                        std::to_string(run) + " --db " + d.db().string());
+  EXPECT_EQ(code, 0);
+  EXPECT_NE(shown.find("success"), std::string::npos) << shown;
+  EXPECT_NE(shown.find("robot1"), std::string::npos) << shown;
+}
+
+INSTANTIATE_TEST_SUITE_P(Strategies, FleetMatchesSimTest, ::testing::Values("cost", "rrt"));
+
+TEST(VorexdTest, SuccessiveFleetsAreSuccessiveEpisodesOfOneRun) {
+  TempDir dir("episodes");
+  Daemon d(dir.path());
+  const nlohmann::json a = RunJson("fleet --server " + d.url() + " --world corridor --seed 1");
+  const nlohmann::json b = RunJson("fleet --server " + d.url() + " --world corridor --seed 2");
+  EXPECT_EQ(a["server"]["run"], b["server"]["run"]);
+  EXPECT_NE(a["server"]["episode"], b["server"]["episode"]);
+  EXPECT_EQ(d.Stop(), 0);
+  RunStore store(d.db(), RunStoreOptions{.read_only = true});
+  EXPECT_EQ(store.GetRun(RunId{a["server"]["run"].get<int64_t>()})->episodes.size(), 2u);
+}
+
+// ---------------------------------------------------------------------------------------
+// Durability.
+
+TEST(VorexdTest, KillNineKeepsEveryAnsweredDecision) {
+  TempDir dir("kill9");
+  std::vector<wire::GoalInfo> answered;
+  std::filesystem::path db;
+  {
+    Daemon d(dir.path());
+    db = d.db();
+    auto robot = Connect(d);
+    const RobotSpec spec;
+    robot->Hello(HelloFor("robot0", "", 1));
+    Pose2 pose{0.0, 0.0, 0.0};
+    for (int k = 0; k < 6; ++k) {
+      robot->Observe(k * 10.0, pose, OpenScan(spec));
+      answered.push_back(robot->RequestGoal(k * 10.0 + 0.1));
+      if (answered.back().target) pose = *answered.back().target;
+      robot->ReportOutcome(GoalStatus::kReached, k * 10.0 + 5.0);
+    }
+    d.process().Signal(SIGKILL);
+    EXPECT_EQ(d.process().Wait(), 128 + SIGKILL);
+  }
+  EXPECT_EQ(IntegrityCheck(db), "ok");
+  {
+    RunStore store(db, RunStoreOptions{.read_only = true});
+    const std::vector<StoredRun> runs = store.ListRuns();
+    ASSERT_EQ(runs.size(), 1u);
+    EXPECT_EQ(runs[0].status, RunStatus::kRunning);  // nobody has closed it yet
+    const std::optional<RunDetails> details = store.GetRun(runs[0].id);
+    ASSERT_EQ(details->episodes.size(), 1u);
+    const std::vector<StoredDecision> stored = store.ListDecisions(details->episodes[0].id);
+    ASSERT_EQ(stored.size(), answered.size());
+    for (size_t k = 0; k < answered.size(); ++k) {
+      EXPECT_EQ(stored[k].step, answered[k].step);
+      ASSERT_EQ(stored[k].target.has_value(), answered[k].target.has_value());
+      if (stored[k].target) {
+        EXPECT_EQ(stored[k].target->x, answered[k].target->x);
+        EXPECT_EQ(stored[k].target->y, answered[k].target->y);
+      }
+    }
+  }
+  // The next daemon on the same file marks what the killed one left open.
+  {
+    Daemon again(dir.path());
+    EXPECT_EQ(again.Stop(), 0);
+  }
+  RunStore store(db, RunStoreOptions{.read_only = true});
+  const std::vector<StoredRun> runs = store.ListRuns();
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].status, RunStatus::kInterrupted);
+  EXPECT_EQ(store.GetRun(runs[0].id)->episodes[0].status, EpisodeStatus::kInterrupted);
+  EXPECT_EQ(runs[1].status, RunStatus::kFinished);
+}
+
+TEST(VorexdTest, KillNineDuringAFleetLeavesAnIntactDatabase) {
+  TempDir dir("kill9-fleet");
+  Daemon d(dir.path());
+  // A long episode in the background; the daemon dies under it.
+  const std::string command = std::string(VOREX_CLI) + " fleet --server " + d.url() +
+                              " --world hall --robots 4 --seed 5 --timeout 5 >/dev/null 2>&1 &";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  // Wait until decisions are being written.
+  for (int i = 0; i < 400; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    if (!std::filesystem::exists(d.db())) continue;
+    RunStore store(d.db(), RunStoreOptions{.read_only = true});
+    Statement s = store.database().Prepare("SELECT count(*) FROM decisions");
+    s.Step();
+    if (s.ColumnInt(0) >= 8) break;
+  }
+  d.process().Signal(SIGKILL);
+  d.process().Wait();
+  EXPECT_EQ(IntegrityCheck(d.db()), "ok");
+  RunStore store(d.db(), RunStoreOptions{.read_only = true});
+  Statement s = store.database().Prepare("SELECT count(*) FROM decisions");
+  s.Step();
+  EXPECT_GE(s.ColumnInt(0), 8);
+}
+
+// ---------------------------------------------------------------------------------------
+// Sessions: shutdown, lost robots, the token.
+
+TEST(VorexdTest, SigtermSaysByeToTheRobotsAndFinishesTheRun) {
+  TempDir dir("sigterm");
+  Daemon d(dir.path());
+  auto robot = Connect(d);
+  robot->Hello(HelloFor("robot0"));
+  d.process().Signal(SIGTERM);
+  const std::optional<wire::ServerMessage> bye = robot->link().Receive(std::chrono::seconds(20));
+  ASSERT_TRUE(bye.has_value());
+  EXPECT_TRUE(bye->has_bye()) << bye->DebugString();
+  EXPECT_EQ(d.process().Wait(), 0) << d.process().Log();
+  EXPECT_EQ(IntegrityCheck(d.db()), "ok");
+  RunStore store(d.db(), RunStoreOptions{.read_only = true});
+  EXPECT_EQ(store.ListRuns().at(0).status, RunStatus::kFinished);
+  const std::string log = d.process().Log();
+  EXPECT_NE(log.find("shutting down"), std::string::npos) << log;
+}
+
+TEST(VorexdTest, ASilentRobotIsDroppedAndTheRoundGoesOnWithoutIt) {
+  TempDir dir("lost");
+  Daemon d(dir.path(), {"--silence-timeout", "1"});
+  const RobotSpec spec;
+  auto a = Connect(d);
+  auto b = Connect(d);
+  a->Hello(HelloFor("alive", "", 2));
+  b->Hello(HelloFor("silent", "", 2));
+  a->Observe(0.0, {0.0, 0.0, 0.0}, OpenScan(spec));
+  b->Observe(0.0, {1.0, 0.0, 0.0}, OpenScan(spec));
+  // The sync round waits for "silent", which never asks; after its timeout "alive" is served.
+  a->SendGoalRequest(0.0);
+  const wire::GoalInfo goal = a->AwaitGoal();
+  EXPECT_EQ(goal.step, 1);
+  const std::optional<wire::ServerMessage> dropped = b->link().Receive(std::chrono::seconds(20));
+  ASSERT_TRUE(dropped.has_value());
+  ASSERT_TRUE(dropped->has_error());
+  EXPECT_EQ(dropped->error().code(), Error::TIMEOUT);
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+// ---------------------------------------------------------------------------------------
+// Bad input: each gets one clear error and its connection closed; a robot registered before
+// keeps being served; nothing stored is lost.
+
+class BadInputTest : public ::testing::Test {
+ protected:
+  static constexpr const char* kToken = "fleet-secret";
+
+  void SetUp() override {
+    daemon_.emplace(dir_.path(), std::vector<std::string>{"--token", kToken, "--hello-timeout", "1"});
+    good_ = Connect(*daemon_);
+    good_->Hello(HelloFor("good", kToken));
+    good_->Observe(0.0, {0.0, 0.0, 0.0}, OpenScan(spec_));
+    const wire::GoalInfo first = good_->RequestGoal(0.1);
+    EXPECT_EQ(first.step, 1);
+  }
+
+  void TearDown() override {
+    // Still serving the good robot, and its decisions are all stored.
+    good_->Observe(1.0, {0.0, 0.0, 0.0}, OpenScan(spec_));
+    const wire::GoalInfo second = good_->RequestGoal(1.1);
+    EXPECT_EQ(second.step, 2);
+    good_->Bye("done");
+    EXPECT_EQ(daemon_->Stop(), 0) << daemon_->process().Log();
+    EXPECT_EQ(IntegrityCheck(daemon_->db()), "ok");
+    RunStore store(daemon_->db(), RunStoreOptions{.read_only = true});
+    const std::optional<RunDetails> run = store.GetRun(store.ListRuns().at(0).id);
+    ASSERT_FALSE(run->episodes.empty());
+    int good_decisions = 0;
+    for (const StoredDecision& d : store.ListDecisions(run->episodes[0].id)) {
+      good_decisions += d.robot_name == "good" ? 1 : 0;
+    }
+    EXPECT_EQ(good_decisions, 2);
+  }
+
+  wire::ClientMessage HelloMessage(const std::string& name, const std::string& token = kToken) {
+    wire::ClientMessage m;
+    *m.mutable_hello() = wire::ToWire(HelloFor(name, token));
+    return m;
+  }
+
+  wire::ClientMessage ObservationMessage(int robot, Pose2 pose, LaserScan scan) {
+    wire::ClientMessage m;
+    *m.mutable_observation() = wire::ToWire(wire::ObservationInfo{robot, 0.5, pose, scan});
+    return m;
+  }
+
+  TempDir dir_{"bad"};
+  std::optional<Daemon> daemon_;
+  std::unique_ptr<RobotClient> good_;
+  RobotSpec spec_;
+};
+
+TEST_F(BadInputTest, GarbageBytes) {
+  RawConnection c(daemon_->port());
+  c.Write(std::string("\x05hello", 6));  // a 5-byte frame that is not a ClientMessage
+  c.ExpectErrorAndClose(Error::BAD_FRAME);
+}
+
+TEST_F(BadInputTest, AFrameOverTheSizeLimit) {
+  RawConnection c(daemon_->port());
+  c.Write(wire::EncodeVarint(10 * 1024 * 1024));  // 10 MiB announced, nothing sent
+  c.ExpectErrorAndClose(Error::FRAME_TOO_LARGE);
+}
+
+TEST_F(BadInputTest, ATruncatedFrame) {
+  RawConnection c(daemon_->port());
+  const std::string frame = wire::EncodeFrame(HelloMessage("cut"));
+  c.Write(std::string_view(frame).substr(0, frame.size() / 2));
+  c.ShutdownWrite();
+  c.ExpectErrorAndClose(Error::BAD_FRAME);
+}
+
+TEST_F(BadInputTest, AnUnknownMessage) {
+  RawConnection c(daemon_->port());
+  c.Write(wire::ClientMessage());  // an envelope with nothing in it
+  c.ExpectErrorAndClose(Error::UNKNOWN_MESSAGE);
+}
+
+TEST_F(BadInputTest, AWrongToken) {
+  RawConnection c(daemon_->port());
+  c.Write(HelloMessage("intruder", "not-the-token"));
+  c.ExpectErrorAndClose(Error::BAD_TOKEN);
+}
+
+TEST_F(BadInputTest, AMissingToken) {
+  RawConnection c(daemon_->port());
+  c.Write(HelloMessage("intruder", ""));
+  c.ExpectErrorAndClose(Error::BAD_TOKEN);
+}
+
+TEST_F(BadInputTest, ASecondHello) {
+  RawConnection c(daemon_->port());
+  c.Hello(HelloFor("twice", kToken));
+  c.Write(HelloMessage("twice"));
+  c.ExpectErrorAndClose(Error::ALREADY_REGISTERED);
+}
+
+TEST_F(BadInputTest, ANameAlreadyInTheFleet) {
+  RawConnection c(daemon_->port());
+  c.Write(HelloMessage("good"));
+  c.ExpectErrorAndClose(Error::ALREADY_REGISTERED);
+}
+
+TEST_F(BadInputTest, ANaNPose) {
+  RawConnection c(daemon_->port());
+  const wire::WelcomeInfo w = c.Hello(HelloFor("nan", kToken));
+  c.Write(ObservationMessage(w.robot, {std::nan(""), 0.0, 0.0}, OpenScan(spec_)));
+  c.ExpectErrorAndClose(Error::BAD_VALUE);
+}
+
+TEST_F(BadInputTest, AnInfinitePose) {
+  RawConnection c(daemon_->port());
+  const wire::WelcomeInfo w = c.Hello(HelloFor("inf", kToken));
+  c.Write(ObservationMessage(w.robot, {0.0, INFINITY, 0.0}, OpenScan(spec_)));
+  c.ExpectErrorAndClose(Error::BAD_VALUE);
+}
+
+TEST_F(BadInputTest, AScanOfTheWrongLength) {
+  RawConnection c(daemon_->port());
+  const wire::WelcomeInfo w = c.Hello(HelloFor("short", kToken));
+  LaserScan scan = OpenScan(spec_);
+  scan.ranges.pop_back();
+  c.Write(ObservationMessage(w.robot, {0.0, 0.0, 0.0}, scan));
+  c.ExpectErrorAndClose(Error::BAD_VALUE);
+}
+
+TEST_F(BadInputTest, AGoalRequestBeforeRegistering) {
+  RawConnection c(daemon_->port());
+  wire::ClientMessage m;
+  *m.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{0, 0.0});
+  c.Write(m);
+  c.ExpectErrorAndClose(Error::NOT_REGISTERED);
+}
+
+TEST_F(BadInputTest, ARobotIdThatIsNotTheSenders) {
+  RawConnection c(daemon_->port());
+  const wire::WelcomeInfo w = c.Hello(HelloFor("liar", kToken));
+  ASSERT_NE(w.robot, 0);  // "good" is robot 0
+  wire::ClientMessage m;
+  *m.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{0, 0.0});
+  c.Write(m);
+  c.ExpectErrorAndClose(Error::WRONG_ROBOT);
+}
+
+TEST_F(BadInputTest, AClientThatSaysNothing) {
+  RawConnection c(daemon_->port());
+  c.ExpectErrorAndClose(Error::TIMEOUT);  // --hello-timeout 1
+}
+
+// ---------------------------------------------------------------------------------------
+// The command line.
+
+TEST(VorexdCommandTest, HelpAndBadFlags) {
+  auto [help, code] = RunCommand(std::string(VOREXD) + " --help");
+  EXPECT_EQ(code, 0);
+  EXPECT_NE(help.find("--listen"), std::string::npos);
+  EXPECT_NE(help.find("--token"), std::string::npos);
+  EXPECT_EQ(RunCommand(std::string(VOREXD) + " --listen nonsense 2>&1").second, 2);
+  const auto [strategy, scode] = RunCommand(std::string(VOREXD) + " --strategy teleport 2>&1");
+  EXPECT_EQ(scode, 2);
+  EXPECT_NE(strategy.find("teleport"), std::string::npos) << strategy;
+}
+
+TEST(VorexdCommandTest, ABadConfigFileNamesTheKey) {
+  TempDir dir("config");
+  const std::filesystem::path file = dir.path() / "bad.yaml";
+  std::ofstream(file) << "listen: 127.0.0.1:0\nlimits:\n  max_robotz: 3\n";
+  const auto [out, code] = RunCommand(std::string(VOREXD) + " --config " + file.string() + " 2>&1");
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(out.find("max_robotz"), std::string::npos) << out;
+}
+
+TEST(VorexdCommandTest, TheShippedConfigLoads) {
+  TempDir dir("shipped");
+  const std::string source = std::getenv("VOREX_SOURCE_DIR");
+  Daemon d(dir.path(), {"--config", source + "/deploy/vorexd.yaml"});
+  EXPECT_EQ(d.Stop(), 0) << d.process().Log();
+}
+
+}  // namespace
+}  // namespace vorex
