@@ -112,6 +112,7 @@ class DdsLink : public RobotLink {
 
   template <class Msg>
   void Write(dds_entity_t writer, const Msg& sample) {
+    if (!server_seen_) AwaitServer();  // else the first message would be lost to discovery
     if (ServerGone()) throw LinkError(describe_ + ": vorexd left the domain");
     const dds_return_t rc = dds_write(writer, &sample);
     if (rc != DDS_RETCODE_OK) throw LinkError(describe_ + ": dds_write: " + dds_strretcode(rc));
@@ -170,7 +171,12 @@ class DdsLink : public RobotLink {
     }
     if (!observation_topics_matched_) {
       const Clock::time_point deadline = Clock::now() + options_.discovery_timeout;
-      while (dds::MatchedCount(scan_writer_, true) == 0 || dds::MatchedCount(pose_writer_, true) == 0) {
+      // Matched with the server's readers, not just any (rviz may read the scan too); the
+      // server is the participant that sent our messages.
+      auto matched = [&](dds_entity_t writer) {
+        return server_ ? dds::MatchedWith(writer, true, *server_) : dds::MatchedCount(writer, true) > 0;
+      };
+      while (!matched(scan_writer_) || !matched(pose_writer_)) {
         if (ServerGone()) throw LinkError(describe_ + ": vorexd left the domain");
         if (Clock::now() >= deadline) {
           throw LinkError(describe_ + ": vorexd does not read " + dds::ScanTopic(robot_) + " and " +
@@ -203,6 +209,7 @@ class DdsLink : public RobotLink {
     dds::TakeAll<Msg>(reader, [&](const Msg& m, const dds_sample_info_t& info) {
       if (!info.valid_data) return;
       if (!dds::AddressedTo(m.robot_name, m.participant_guid, robot_, participant_->guid())) return;
+      if (!server_) server_ = dds::WriterParticipant(reader, info.publication_handle);
       if (m.seq == 0) {
         unordered_.push_back(dds::FromDds(m));
       } else if (m.seq >= next_in_) {
@@ -238,6 +245,7 @@ class DdsLink : public RobotLink {
   uint32_t observations_sent_ = 0;
   bool observation_topics_matched_ = false;
   bool server_seen_ = false;
+  std::optional<dds::Guid> server_;  // vorexd's participant, once it has answered
   uint32_t next_in_ = 1;  // the server numbers its messages to us from 1
   std::map<uint32_t, wire::ServerMessage> held_;
   std::vector<wire::ServerMessage> unordered_;
