@@ -5,3 +5,11 @@ add_executable(vorex_bench
 )
 target_include_directories(vorex_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_bench PRIVATE vorex_sim vorex_server benchmark::benchmark_main)
+
+# The goal-request round trip through a real vorexd (TCP and DDS): a program of its own, as it
+# starts the daemon and a fleet of client threads.
+add_executable(vorex_roundtrip_bench roundtrip_bench.cc)
+target_include_directories(vorex_roundtrip_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_roundtrip_bench PRIVATE vorex_connect vorex_sim CLI11::CLI11)
+target_compile_definitions(vorex_roundtrip_bench PRIVATE VOREXD="$<TARGET_FILE:vorexd>")
+add_dependencies(vorex_roundtrip_bench vorexd)

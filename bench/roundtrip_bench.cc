@@ -1,0 +1,187 @@
+// Goal-request round trip through a real vorexd: the time from a robot sending its
+// GoalRequest to it holding the Goal, over TCP and over DDS, for fleets of 2, 16 and 64
+// simulated robots, each with its own connection (or participant) and thread.
+//
+// Each round every robot scans its surroundings (ray-cast in the world, the other robots
+// visible), sends the observation, then all ask for goals at once (a sync round: the server
+// answers when the last request is in, so the figures include the round's decision for the
+// whole fleet). A robot is then moved to its goal (teleported: the benchmark measures the
+// server, not the driving) and reports it reached, so the merged map grows as in a real run.
+//
+//   vorex_roundtrip_bench [--transports tcp,dds] [--robots 2,16,64] [--rounds 30]
+//                         [--strategy cost] [--world hall]
+//
+// Prints one table row per transport and fleet size: p50, p90, p99 and max [ms] over every
+// robot's requests after the first round (which includes registration warm-up).
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <barrier>
+#include <chrono>
+#include <cstdio>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#include "client/robot_client.h"
+#include "client/robot_link.h"
+#include "sim/lidar.h"
+#include "sim/world.h"
+#include "tests/daemon_process.h"
+
+namespace vorex {
+namespace {
+
+std::vector<std::string> Split(const std::string& s) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (start <= s.size()) {
+    const size_t comma = s.find(',', start);
+    const std::string item = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (!item.empty()) out.push_back(item);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5));
+  return v[k];
+}
+
+struct Row {
+  std::vector<double> latencies_ms;
+  int nulls = 0;
+};
+
+// Start poses: the simulator's own (a cluster) where the world has room for one, else robots
+// spread over free space at least 0.6 m apart.
+std::vector<Pose2> Starts(const World& world, int robots, double radius) {
+  try {
+    return world.SampleStarts(robots, radius, 11);
+  } catch (const std::runtime_error&) {
+  }
+  std::mt19937_64 rng(11);
+  const GridGeometry& g = world.geometry();
+  std::uniform_real_distribution<double> ux(g.origin().x, g.origin().x + g.size().width * g.resolution());
+  std::uniform_real_distribution<double> uy(g.origin().y, g.origin().y + g.size().height * g.resolution());
+  std::vector<Pose2> starts;
+  for (int attempt = 0; attempt < 1000000 && static_cast<int>(starts.size()) < robots; ++attempt) {
+    const Point2 p{ux(rng), uy(rng)};
+    if (!world.IsFreeDisc(p, 0.3)) continue;
+    bool apart = true;
+    for (const Pose2& o : starts) apart = apart && Distance(o.position(), p) >= 0.6;
+    if (apart) starts.push_back({p.x, p.y, 0.0});
+  }
+  if (static_cast<int>(starts.size()) < robots) throw std::runtime_error("no room for the fleet");
+  return starts;
+}
+
+Row RunFleet(const World& world, const std::string& url, int robots, int rounds) {
+  const RobotSpec spec;
+  const std::vector<Pose2> starts = Starts(world, robots, spec.radius);
+  std::vector<Pose2> poses = starts;
+  std::vector<std::unique_ptr<RobotClient>> clients;
+  for (int i = 0; i < robots; ++i) {
+    clients.push_back(std::make_unique<RobotClient>(OpenLink(url), std::chrono::seconds(60)));
+    wire::HelloInfo hello;
+    hello.robot_name = "robot" + std::to_string(i);
+    hello.spec = spec;
+    hello.start_pose = starts[i];
+    hello.fleet_size = static_cast<uint32_t>(robots);
+    hello.map_hint = world.geometry();
+    hello.episode_seed = 1;
+    clients.back()->Hello(hello);
+  }
+  Row row;
+  std::mutex mutex;
+  std::barrier sync(robots);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < robots; ++i) {
+    threads.emplace_back([&, i] {
+      std::mt19937_64 rng(static_cast<uint64_t>(i) + 1);
+      RobotClient& client = *clients[i];
+      for (int round = 0; round < rounds; ++round) {
+        const double stamp = round * 10.0;
+        std::vector<Disc> others;
+        {
+          std::lock_guard lock(mutex);
+          for (int j = 0; j < robots; ++j) {
+            if (j != i) others.push_back({poses[j].position(), spec.radius});
+          }
+        }
+        const LaserScan scan = SimulateScan(world, poses[i], spec.lidar, others, rng);
+        client.Observe(stamp, poses[i], scan);
+        sync.arrive_and_wait();
+        const auto t0 = std::chrono::steady_clock::now();
+        const wire::GoalInfo goal = client.RequestGoal(stamp + 0.1);
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        {
+          std::lock_guard lock(mutex);
+          if (round > 0) row.latencies_ms.push_back(ms);
+          if (!goal.target) ++row.nulls;
+          if (goal.target && world.IsFreeDisc(goal.target->position(), spec.radius)) {
+            poses[i] = *goal.target;
+          }
+        }
+        client.ReportOutcome(GoalStatus::kReached, stamp + 5.0);
+        sync.arrive_and_wait();
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  for (auto& c : clients) c->Bye("benchmark done");
+  return row;
+}
+
+}  // namespace
+}  // namespace vorex
+
+int main(int argc, char** argv) {
+  using namespace vorex;
+  CLI::App app{"Goal-request round trip through a real vorexd, over TCP and DDS"};
+  std::string transports = "tcp,dds";
+  std::string robots = "2,16,64";
+  std::string strategy = "cost";
+  std::string world_name = "hall";
+  int rounds = 30;
+  app.add_option("--transports", transports, "tcp, dds or both")->capture_default_str();
+  app.add_option("--robots", robots, "Fleet sizes")->capture_default_str();
+  app.add_option("--rounds", rounds, "Decision rounds per fleet")->check(CLI::Range(2, 10000))->capture_default_str();
+  app.add_option("--strategy", strategy, "vorexd --strategy")->capture_default_str();
+  app.add_option("--world", world_name, "The world the fleet explores")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  const World world = MakeWorld(world_name);
+  testing::TempDir dir("roundtrip");
+  std::printf("%-9s %-6s %-10s %6s %9s %9s %9s %9s %7s\n", "transport", "robots", "strategy",
+              "rounds", "p50 ms", "p90 ms", "p99 ms", "max ms", "no-goal");
+  int domain = 150 + static_cast<int>(::getpid() % 50);
+  for (const std::string& transport : Split(transports)) {
+    for (const std::string& n : Split(robots)) {
+      const int count = std::stoi(n);
+      std::vector<std::string> flags = {"--strategy", strategy, "--log-level", "warn"};
+      std::string url;
+      if (transport == "dds") {
+        flags.insert(flags.end(), {"--dds-domain", std::to_string(domain)});
+      }
+      testing::Daemon daemon(dir.path(), flags, transport + n + ".db");
+      url = transport == "dds" ? "dds://" + std::to_string(domain++) : daemon.url();
+      const Row row = RunFleet(world, url, count, rounds);
+      std::printf("%-9s %-6d %-10s %6d %9.3f %9.3f %9.3f %9.3f %7d\n", transport.c_str(), count,
+                  strategy.c_str(), rounds, Percentile(row.latencies_ms, 0.5),
+                  Percentile(row.latencies_ms, 0.9), Percentile(row.latencies_ms, 0.99),
+                  row.latencies_ms.empty() ? 0.0 : *std::max_element(row.latencies_ms.begin(), row.latencies_ms.end()),
+                  row.nulls);
+      std::fflush(stdout);
+      daemon.Stop();
+    }
+  }
+  return 0;
+}
