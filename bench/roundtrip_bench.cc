@@ -151,11 +151,15 @@ int main(int argc, char** argv) {
   std::string strategy = "cost";
   std::string world_name = "hall";
   int rounds = 30;
+  std::string server;
   app.add_option("--transports", transports, "tcp, dds or both")->capture_default_str();
   app.add_option("--robots", robots, "Fleet sizes")->capture_default_str();
   app.add_option("--rounds", rounds, "Decision rounds per fleet")->check(CLI::Range(2, 10000))->capture_default_str();
   app.add_option("--strategy", strategy, "vorexd --strategy")->capture_default_str();
   app.add_option("--world", world_name, "The world the fleet explores")->capture_default_str();
+  app.add_option("--server", server,
+                 "Use this running vorexd (tcp://HOST:PORT or dds://DOMAIN) instead of starting "
+                 "one per row");
   CLI11_PARSE(app, argc, argv);
 
   const World world = MakeWorld(world_name);
@@ -171,8 +175,13 @@ int main(int argc, char** argv) {
       if (transport == "dds") {
         flags.insert(flags.end(), {"--dds-domain", std::to_string(domain)});
       }
-      testing::Daemon daemon(dir.path(), flags, transport + n + ".db");
-      url = transport == "dds" ? "dds://" + std::to_string(domain++) : daemon.url();
+      std::optional<testing::Daemon> daemon;
+      if (server.empty()) {
+        daemon.emplace(dir.path(), flags, transport + n + ".db");
+        url = transport == "dds" ? "dds://" + std::to_string(domain++) : daemon->url();
+      } else {
+        url = server;
+      }
       const Row row = RunFleet(world, url, count, rounds);
       std::printf("%-9s %-6d %-10s %6d %9.3f %9.3f %9.3f %9.3f %7d\n", transport.c_str(), count,
                   strategy.c_str(), rounds, Percentile(row.latencies_ms, 0.5),
@@ -180,7 +189,7 @@ int main(int argc, char** argv) {
                   row.latencies_ms.empty() ? 0.0 : *std::max_element(row.latencies_ms.begin(), row.latencies_ms.end()),
                   row.nulls);
       std::fflush(stdout);
-      daemon.Stop();
+      if (daemon) daemon->Stop();
     }
   }
   return 0;

@@ -25,6 +25,7 @@ add_executable(vorexd vorexd_main.cc)
 target_link_libraries(vorexd PRIVATE vorex_daemon CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 vorex_add_test(coordinator_test coordinator_test.cc vorex_server)
+vorex_add_test(decision_hub_test decision_hub_test.cc vorex_daemon)
 
 # The DDS transport (server/dds_transport.h): DDS robots as FleetHub sessions.
 add_library(vorex_dds_transport dds_transport.cc)
