@@ -220,10 +220,14 @@ struct DdsTransport::Impl {
       bool woken = false;
       dds_take_guardcondition(mailbox->wakeup, &woken);
       if (stop) break;
-      TakeParticipants();
+      // Writers are learnt before their samples are taken (a robot's last message, a Bye,
+      // may be taken after its writer is gone), and participants that left are handled after
+      // the messages they sent before leaving.
+      LearnWriters();
       TakeHellos();
       TakeSessionMessages();
       TakeObservations();
+      TakeParticipants();
       DrainMailbox();
       CheckGates();
       ReleaseOverdue();
@@ -254,11 +258,37 @@ struct DdsTransport::Impl {
     for (auto it = closed_keys.begin(); it != closed_keys.end();) {
       it = it->second == guid ? closed_keys.erase(it) : std::next(it);
     }
+    for (auto it = writers.begin(); it != writers.end();) {
+      it = it->second == guid ? writers.erase(it) : std::next(it);
+    }
   }
 
-  // The participant of the writer of a sample, if it is still known.
+  // Remembers the participant of every writer matched with the session readers.
+  void LearnWriters() {
+    std::vector<dds_instance_handle_t> handles(256);
+    for (dds_entity_t reader :
+         {hello_reader, request_reader, outcome_reader, report_reader, bye_reader}) {
+      dds_return_t n = dds_get_matched_publications(reader, handles.data(), handles.size());
+      if (n > static_cast<dds_return_t>(handles.size())) {
+        handles.resize(static_cast<size_t>(n));
+        n = dds_get_matched_publications(reader, handles.data(), handles.size());
+      }
+      for (dds_return_t i = 0; i < n && i < static_cast<dds_return_t>(handles.size()); ++i) {
+        if (writers.contains(handles[i])) continue;
+        if (std::optional<Guid> guid = dds::WriterParticipant(reader, handles[i])) {
+          writers[handles[i]] = *guid;
+        }
+      }
+    }
+  }
+
+  // The participant of the writer of a sample: known from LearnWriters, or looked up now.
   std::optional<Guid> Sender(dds_entity_t reader, const dds_sample_info_t& info) {
-    return dds::WriterParticipant(reader, info.publication_handle);
+    auto it = writers.find(info.publication_handle);
+    if (it != writers.end()) return it->second;
+    std::optional<Guid> guid = dds::WriterParticipant(reader, info.publication_handle);
+    if (guid) writers[info.publication_handle] = *guid;
+    return guid;
   }
 
   void TakeHellos() {
@@ -544,6 +574,8 @@ struct DdsTransport::Impl {
         opened.push_back(serial);
       }
     }
+    // Their writers are all matched now: learn them before the robots can use them.
+    if (!opened.empty()) LearnWriters();
     for (uint64_t serial : opened) Flush(serial);
   }
 
@@ -645,6 +677,7 @@ struct DdsTransport::Impl {
   std::set<SessionKey> closed_keys;
   std::map<std::string, RobotTopics> robot_topics;
   std::map<dds_instance_handle_t, Guid> known_participants;
+  std::map<dds_instance_handle_t, Guid> writers;  // publication handle -> its participant
 };
 
 DdsTransport::DdsTransport(FleetHub& hub, uint32_t domain, DdsTransportOptions options, Post post)

@@ -486,8 +486,15 @@ TEST_F(DdsTransportTest, ALinkWhoseParticipantIsDeletedIsClosed) {
   std::unique_ptr<RobotLink> first = Welcomed(a);
   std::unique_ptr<RobotLink> second = Welcomed(b);
   const SessionId sa = WaitSession(a), sb = WaitSession(b);
+  // A robot that says Bye and leaves at once: the Bye still reaches the hub, before Closed.
+  wire::ClientMessage bye;
+  bye.mutable_bye()->set_reason("done");
+  first->Send(bye);
   first->Close();  // deletes its participant
   EXPECT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) { return IsClosed(e, sa); }));
+  const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), sa);
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_TRUE(MessageDifferencer::Equals(got[1], bye));
   EXPECT_THROW(first->Send(GoalRequest(0, 1.0)), LinkError);
   second.reset();  // the destructor deletes it too
   EXPECT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) { return IsClosed(e, sb); }));
