@@ -353,6 +353,7 @@ Sample<WelcomeMsg> ToDds(const wire::Welcome& welcome, const Address& to) {
   SetGeometry(s.msg.merged_map, welcome.has_map(), welcome.map());
   s.msg.max_frame_bytes = welcome.max_frame_bytes();
   s.msg.silence_timeout_s = welcome.silence_timeout_s();
+  s.msg.strategy = Dup(welcome.strategy());
   return s;
 }
 
@@ -406,6 +407,7 @@ wire::ServerMessage FromDds(const WelcomeMsg& m) {
   if (m.merged_map.is_set) SetGeometry(welcome->mutable_map(), m.merged_map);
   welcome->set_max_frame_bytes(m.max_frame_bytes);
   welcome->set_silence_timeout_s(m.silence_timeout_s);
+  welcome->set_strategy(Str(m.strategy));
   return out;
 }
 

@@ -16,6 +16,40 @@ namespace {
 using google::protobuf::util::MessageDifferencer;
 namespace samples = wire::testing;
 
+// Sets every field of "message" (and of the messages in it, and two elements of every
+// repeated field) to a value that is not its default, so that a field added to vorex.proto
+// and not to the IDL fails the round trips below.
+void FillEveryField(google::protobuf::Message* message) {
+  using google::protobuf::FieldDescriptor;
+  const google::protobuf::Descriptor* d = message->GetDescriptor();
+  const google::protobuf::Reflection* r = message->GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const FieldDescriptor* f = d->field(i);
+    const int n = f->is_repeated() ? 2 : 1;
+    for (int k = 0; k < n; ++k) {
+      const bool rep = f->is_repeated();
+      switch (f->cpp_type()) {
+        case FieldDescriptor::CPPTYPE_INT32: rep ? r->AddInt32(message, f, 3) : r->SetInt32(message, f, 3); break;
+        case FieldDescriptor::CPPTYPE_INT64: rep ? r->AddInt64(message, f, 3) : r->SetInt64(message, f, 3); break;
+        case FieldDescriptor::CPPTYPE_UINT32: rep ? r->AddUInt32(message, f, 3) : r->SetUInt32(message, f, 3); break;
+        case FieldDescriptor::CPPTYPE_UINT64: rep ? r->AddUInt64(message, f, 3) : r->SetUInt64(message, f, 3); break;
+        case FieldDescriptor::CPPTYPE_DOUBLE: rep ? r->AddDouble(message, f, 2.5) : r->SetDouble(message, f, 2.5); break;
+        case FieldDescriptor::CPPTYPE_FLOAT: rep ? r->AddFloat(message, f, 1.5f) : r->SetFloat(message, f, 1.5f); break;
+        case FieldDescriptor::CPPTYPE_BOOL: rep ? r->AddBool(message, f, true) : r->SetBool(message, f, true); break;
+        case FieldDescriptor::CPPTYPE_STRING: rep ? r->AddString(message, f, "x") : r->SetString(message, f, "x"); break;
+        case FieldDescriptor::CPPTYPE_ENUM: {
+          const int value = f->enum_type()->value(f->enum_type()->value_count() - 1)->number();
+          rep ? r->AddEnumValue(message, f, value) : r->SetEnumValue(message, f, value);
+          break;
+        }
+        case FieldDescriptor::CPPTYPE_MESSAGE:
+          FillEveryField(rep ? r->AddMessage(message, f) : r->MutableMessage(message, f));
+          break;
+      }
+    }
+  }
+}
+
 wire::LidarSpec Declared(const wire::ClientMessage& hello) { return hello.hello().spec().lidar(); }
 
 TEST(DdsConvertTest, HelloRoundTripsEveryField) {
@@ -32,6 +66,41 @@ TEST(DdsConvertTest, HelloRoundTripsEveryField) {
   EXPECT_EQ(sample.msg.seq, 1u);
   EXPECT_TRUE(sample.msg.await_discovery);
   EXPECT_TRUE(MessageDifferencer::Equals(FromDds(sample.msg), hello));
+}
+
+TEST(DdsConvertTest, EveryFieldOfEveryMessageCrossesDds) {
+  const Address to{"robot0", Guid{9}, 1};
+  const Order order{2, 3};
+  auto check = [](const google::protobuf::Message& sent, const google::protobuf::Message& got) {
+    EXPECT_TRUE(MessageDifferencer::Equals(sent, got))
+        << "sent " << sent.ShortDebugString() << "\n got " << got.ShortDebugString();
+  };
+  wire::ClientMessage m;
+  FillEveryField(m.mutable_hello());
+  check(m, FromDds(ToDds(m.hello(), 1, true).msg));
+  FillEveryField(m.mutable_goal_request());
+  check(m, FromDds(ToDds(m.goal_request(), "r", order).msg));
+  FillEveryField(m.mutable_goal_outcome());
+  check(m, FromDds(ToDds(m.goal_outcome(), "r", order).msg));
+  FillEveryField(m.mutable_report());
+  check(m, FromDds(ToDds(m.report(), "r", order).msg));
+  FillEveryField(m.mutable_bye());
+  check(m, FromDds(ToDds(m.bye(), "r", order).msg));
+  wire::Observation o;
+  FillEveryField(&o);
+  o.mutable_pose()->set_yaw(0.5);  // a quaternion's yaw is in [-pi, pi]
+  const ObservationSamples samples = ToDds(o, "r");
+  check(o, FromDds(samples.scan.msg, samples.pose.msg, o.robot_id(), std::nullopt));
+
+  wire::ServerMessage s;
+  FillEveryField(s.mutable_welcome());
+  check(s, FromDds(ToDds(s.welcome(), to).msg));
+  FillEveryField(s.mutable_goal());
+  check(s, FromDds(ToDds(s.goal(), to).msg));
+  FillEveryField(s.mutable_error());
+  check(s, FromDds(ToDds(s.error(), to).msg));
+  FillEveryField(s.mutable_bye());
+  check(s, FromDds(ToDds(s.bye(), to).msg));
 }
 
 TEST(DdsConvertTest, HelloWithoutMapHintHasNone) {
@@ -162,6 +231,7 @@ TEST(DdsConvertTest, ServerMessagesRoundTripWithTheirAddress) {
   w->mutable_map()->set_height(20);
   w->set_max_frame_bytes(65536);
   w->set_silence_timeout_s(5.5);
+  w->set_strategy("vrmatd3");
   const Sample<WelcomeMsg> ws = ToDds(welcome.welcome(), to);
   EXPECT_TRUE(AddressedTo(ws.msg.robot_name, ws.msg.participant_guid, "robot0", to.participant));
   EXPECT_FALSE(AddressedTo(ws.msg.robot_name, ws.msg.participant_guid, "robot1", to.participant));
