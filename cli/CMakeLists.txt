@@ -1,4 +1,15 @@
 # cli/: the `vorex` command.
+
+# `vorex train` and the trainer's episode loop (simulator + coordinator around the learned
+# strategy), a library so that tests/learning_test.cc and bench/train_bench.cc link it too.
+add_library(vorex_training
+  train_command.cc
+  training_env.cc
+)
+target_include_directories(vorex_training PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_training PUBLIC vorex_learned vorex_sim vorex_server vorex_storage
+  CLI11::CLI11)
+
 add_executable(vorex
   episode_flags.cc
   episodes.cc
@@ -10,4 +21,4 @@ add_executable(vorex
 )
 target_include_directories(vorex PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex PRIVATE
-  vorex_sim vorex_server vorex_connect vorex_storage vorex_web_export CLI11::CLI11 nlohmann_json::nlohmann_json)
+  vorex_training vorex_sim vorex_server vorex_connect vorex_storage vorex_web_export CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -35,6 +35,7 @@ struct SimOptions {
   bool verbose = false;
   std::string png;
   std::string db;  // record the run in this SQLite file when set
+  std::string policy;  // a learned strategy's checkpoint; empty: the shipped one
   EpisodeFlags episode;
 };
 void AddSimOptions(CLI::App& app, SimOptions& options);
@@ -56,6 +57,7 @@ struct EvalOptions {
   uint64_t first_seed = 1;
   int jobs = 2;
   bool json = false;
+  std::string policies;  // ALGO=FILE,...: checkpoints for learned strategies
   EpisodeFlags episode;
 };
 void AddEvalOptions(CLI::App& app, EvalOptions& options);
@@ -69,6 +71,8 @@ struct FleetOptions {
   int episodes = 1;
   double timeout_s = 60.0;
   bool json = false;
+  std::string png;
+  std::string dds_config;  // Cyclone DDS configuration for dds:// servers
   EpisodeFlags episode;
 };
 void AddFleetOptions(CLI::App& app, FleetOptions& options);
@@ -80,6 +84,6 @@ struct EpisodeConfig;
 class World;
 EpisodeConfig MakeEpisodeConfig(const EpisodeFlags& flags, uint64_t seed);
 World LoadWorldOrUsageError(const std::string& spec);
-void CheckStrategy(const std::string& name, const char* flag);
+void CheckStrategy(const std::string& name, const char* flag, const std::string& policy = "");
 
 }  // namespace vorex

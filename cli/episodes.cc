@@ -6,10 +6,12 @@
 namespace vorex {
 
 EpisodeResult RunInProcess(const World& world, const std::string& strategy,
-                           const EpisodeConfig& config, const EpisodeDone& done) {
+                           const EpisodeConfig& config, const EpisodeDone& done,
+                           const std::string& policy) {
   CoordinatorConfig coordinator_config;
   coordinator_config.map_geometry = world.geometry();
   coordinator_config.strategy = strategy;
+  coordinator_config.policy = policy;
   coordinator_config.seed = config.seed;
   coordinator_config.inflation.robot_radius = config.spec.radius;
   Coordinator coordinator(coordinator_config);

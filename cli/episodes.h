@@ -20,8 +20,10 @@ using EpisodeDone = std::function<void(const Coordinator&, const EpisodeResult&)
 
 // Runs one episode of "strategy" on "world": a fresh Coordinator over the world's extent,
 // seeded with config.seed, and the simulated fleet against it.
+// "policy": a learned strategy's checkpoint (StrategyOptions::policy; empty: the shipped one).
 EpisodeResult RunInProcess(const World& world, const std::string& strategy,
-                           const EpisodeConfig& config, const EpisodeDone& done = nullptr);
+                           const EpisodeConfig& config, const EpisodeDone& done = nullptr,
+                           const std::string& policy = "");
 
 // Stores a finished in-process episode in "store" as episode "index" of "run": its robots,
 // every decision with its outcome, the totals (with the simulator's true coverage), and the

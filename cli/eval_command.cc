@@ -64,6 +64,9 @@ void AddEvalOptions(CLI::App& app, EvalOptions& o) {
   app.add_option("--jobs", o.jobs, "Episodes run in parallel")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
+  app.add_option("--policy", o.policies,
+                 "Checkpoints for learned strategies, ALGO=FILE[,ALGO=FILE...] [default: the "
+                 "ones shipped in policies/]");
   app.add_flag("--json", o.json, "Print one JSON row per world and strategy instead of the table");
   AddEpisodeFlags(app, o.episode);
 }
@@ -73,7 +76,19 @@ int RunEval(const EvalOptions& o) {
   const std::vector<std::string> strategies = SplitList(o.strategies);
   if (world_specs.empty()) throw UsageError("--worlds: no world given");
   if (strategies.empty()) throw UsageError("--strategies: no strategy given");
-  for (const auto& s : strategies) CheckStrategy(s, "--strategies");
+  std::map<std::string, std::string> policy_of;
+  for (const auto& item : SplitList(o.policies)) {
+    const size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) {
+      throw UsageError("--policy: expected ALGO=FILE, got \"" + item + "\"");
+    }
+    policy_of[item.substr(0, eq)] = item.substr(eq + 1);
+  }
+  auto policy = [&](const std::string& strategy) {
+    const auto it = policy_of.find(strategy);
+    return it == policy_of.end() ? std::string() : it->second;
+  };
+  for (const auto& s : strategies) CheckStrategy(s, "--strategies", policy(s));
   std::vector<World> worlds;
   for (const auto& w : world_specs) worlds.push_back(LoadWorldOrUsageError(w));
 
@@ -100,7 +115,8 @@ int RunEval(const EvalOptions& o) {
     for (size_t i = next++; i < jobs.size(); i = next++) {
       const Job& job = jobs[i];
       const EpisodeConfig config = MakeEpisodeConfig(o.episode, job.seed);
-      results[i] = RunInProcess(worlds[job.world], strategies[job.strategy], config);
+      const std::string& strategy = strategies[job.strategy];
+      results[i] = RunInProcess(worlds[job.world], strategy, config, nullptr, policy(strategy));
       results[i].explored = {};  // keep memory flat over many episodes
       results[i].tracks.clear();
       const int d = ++done;

@@ -8,12 +8,15 @@
 #include <stdexcept>
 
 #include "cli/commands.h"
+#include "cli/training_env.h"
+#include "policy/learned/learned_strategies.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
       "vorex: multi-robot exploration with Voronoi partitioning and learned goal selection.\n"
       "Run `vorex COMMAND --help` for each command's options."};
   app.require_subcommand(1);
+  vorex::RegisterLearnedStrategies();
   app.set_help_all_flag("--help-all", "Print help for every command");
 
   vorex::SimOptions sim;
@@ -30,6 +33,11 @@ int main(int argc, char** argv) {
   CLI::App* fleet_cmd = app.add_subcommand(
       "fleet", "Run the simulated fleet as a client of a running vorexd (TCP or DDS)");
   vorex::AddFleetOptions(*fleet_cmd, fleet);
+
+  vorex::TrainOptions train;
+  CLI::App* train_cmd = app.add_subcommand(
+      "train", "Train a learned strategy (vrmatd3, rmatd3, matd3, mappo) in the simulator");
+  vorex::AddTrainOptions(*train_cmd, train);
 
   vorex::RunsOptions runs;
   CLI::App* runs_cmd = app.add_subcommand("runs", "Query the runs stored in a vorex SQLite file");
@@ -51,6 +59,7 @@ int main(int argc, char** argv) {
   try {
     if (*sim_cmd) return vorex::RunSim(sim);
     if (*eval_cmd) return vorex::RunEval(eval);
+    if (*train_cmd) return vorex::RunTrain(train);
     if (*fleet_cmd) return vorex::RunFleet(fleet);
     if (*runs_list) return vorex::RunRunsList(runs);
     if (*runs_show) return vorex::RunRunsShow(runs);

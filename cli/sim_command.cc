@@ -33,11 +33,13 @@ World LoadWorldOrUsageError(const std::string& spec) {
   }
 }
 
-void CheckStrategy(const std::string& name, const char* flag) {
+void CheckStrategy(const std::string& name, const char* flag, const std::string& policy) {
   try {
-    MakeStrategy(name);
+    MakeStrategy(name, StrategyOptions{policy});
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string(flag) + ": " + e.what());
+  } catch (const std::runtime_error& e) {  // a learned strategy's checkpoint that does not load
+    throw UsageError(std::string(policy.empty() ? flag : "--policy") + ": " + e.what());
   }
 }
 
@@ -56,13 +58,16 @@ void AddSimOptions(CLI::App& app, SimOptions& o) {
   app.add_option("--db", o.db,
                  "Record the run (episodes, robots, decisions, final map) in this SQLite file; "
                  "see `vorex runs`");
+  app.add_option("--policy", o.policy,
+                 "Checkpoint of a learned strategy (vrmatd3, rmatd3, matd3, mappo) [default: the "
+                 "one shipped in policies/]");
   app.add_option("--png", o.png,
                  "Draw the last episode's explored map, trajectories and goals to this PNG");
   AddEpisodeFlags(app, o.episode);
 }
 
 int RunSim(const SimOptions& o) {
-  CheckStrategy(o.strategy, "--strategy");
+  CheckStrategy(o.strategy, "--strategy", o.policy);
   const World world = LoadWorldOrUsageError(o.world);
   std::optional<RunStore> store;
   RunId run{};
@@ -85,7 +90,7 @@ int RunSim(const SimOptions& o) {
         RecordEpisode(*store, run.value, k, config, coordinator, result);
       };
     }
-    const EpisodeResult r = RunInProcess(world, o.strategy, config, record);
+    const EpisodeResult r = RunInProcess(world, o.strategy, config, record, o.policy);
     if (o.json) {
       std::cout << EpisodeJson(r, o.strategy, config).dump() << std::endl;
     } else {

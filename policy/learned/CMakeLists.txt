@@ -26,3 +26,7 @@ function(vorex_add_torch_test name source)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120
     PROPERTIES LABELS torch ENVIRONMENT "VOREX_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
+
+vorex_add_torch_test(learned_test learned_test.cc vorex_learned)
+target_include_directories(learned_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(learned_test PRIVATE ${TORCH_LIBRARIES})

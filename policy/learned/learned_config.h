@@ -42,7 +42,8 @@ struct LearnerConfig {
   double tau = 0.005;             // soft target update
   int replay_episodes = 2000;     // replay capacity [episodes]
   int warmup_episodes = 16;       // episodes collected before the first update
-  int updates_per_episode = 4;    // gradient (critic) updates after each episode
+  int updates_per_episode = 1;    // gradient updates after each episode: 1 sequence batch
+                                  // (64 episodes x 20 steps) per 20 env steps
   // MAPPO.
   int ppo_rollout_episodes = 8;  // episodes per PPO iteration
   int ppo_epochs = 4;

@@ -1,0 +1,88 @@
+#pragma once
+// The trainer's environment: the episode loop that policy/learned/ cannot own (sim/ and
+// server/ sit below policy/). Each episode runs the simulated fleet against a Coordinator that
+// holds the trainer's recording strategy, then hands the end-of-episode signal (the merged map's
+// known share, success) back to the trainer. Also the `vorex train` command's options.
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "policy/learned/trainer.h"
+#include "policy/strategy.h"
+#include "sim/episode_runner.h"
+#include "sim/world.h"
+
+namespace vorex {
+
+// The worlds of a training run: built-in names, YAML maps and random:SEED, plus "random",
+// which stands for a procedural world that changes from episode to episode (one of
+// kRandomPool worlds derived from the training seed), and "mix" for corridor,hall,office,random.
+class TrainingWorlds {
+ public:
+  static constexpr int kRandomPool = 64;
+  // Throws std::invalid_argument naming a world that does not exist.
+  TrainingWorlds(const std::vector<std::string>& specs, uint64_t seed);
+  // The world of episode "episode" (0-based): the specs in turn.
+  const World& For(int episode);
+
+ private:
+  std::vector<std::string> specs_;
+  uint64_t seed_;
+  std::map<std::string, World> cache_;
+};
+
+struct EpisodeOutcome {
+  EpisodeResult result;
+  double known_fraction = 0.0;  // the merged map's KnownFraction at the end
+};
+
+// One episode of "strategy" on "world" with a fresh Coordinator (as `vorex sim` runs it).
+EpisodeOutcome RunWithStrategy(const World& world, const EpisodeConfig& config,
+                               std::unique_ptr<Strategy> strategy);
+
+// The episode config of training and evaluation for "trainer_config": robots, step cap,
+// target coverage 90 %, the sync schedule (one RL step = one decision round).
+EpisodeConfig TrainingEpisodeConfig(const LearnerConfig& trainer_config, uint64_t seed);
+
+// The seed of training episode "episode" (0-based) of a run seeded "seed".
+uint64_t TrainingEpisodeSeed(uint64_t seed, int episode);
+
+struct TrainedEpisode {
+  EpisodeSummary summary;
+  EpisodeOutcome outcome;
+  std::string world;
+};
+// Trains "trainer" for one more episode on "worlds".
+TrainedEpisode TrainOneEpisode(Trainer& trainer, TrainingWorlds& worlds);
+
+// The mean final true coverage, in [0, 1], of the strategies "make" builds, over "seeds" on
+// "world" with the training episode config.
+double MeanCoverage(const std::function<std::unique_ptr<Strategy>()>& make, const World& world,
+                    const LearnerConfig& config, const std::vector<uint64_t>& seeds);
+
+struct TrainOptions {
+  std::string algo = "vrmatd3";
+  std::string world = "hall";
+  int episodes = 800;
+  uint64_t seed = 1;
+  std::string out;        // full training checkpoint; default ALGO.ckpt
+  std::string actor_out;  // actor-only checkpoint; default: --out with .pt
+  std::string resume;
+  std::string csv;  // default: --out with .csv
+  std::string db;   // also store the final checkpoint in this SQLite file
+  int threads = 1;
+  int robots = 2;
+  int max_steps = 20;
+  int updates_per_episode = 1;
+  int save_every = 50;
+  bool quiet = false;
+};
+void AddTrainOptions(CLI::App& app, TrainOptions& options);
+int RunTrain(const TrainOptions& options);
+
+}  // namespace vorex
