@@ -78,3 +78,4 @@ target_include_directories(vorex_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_dds PUBLIC vorex_wire vorex_dds_types CycloneDDS::ddsc)
 
 vorex_add_test(dds_convert_test dds/convert_test.cc vorex_dds)
+vorex_add_test(dds_ros2_msgs_test dds/ros2_msgs_test.cc)

@@ -1,0 +1,3 @@
+# vorex.wire.Point2: a point in "map" [m].
+float64 x
+float64 y

@@ -1,0 +1,5 @@
+# vorex.wire.Bye from the server, on /vorex/server_bye.
+string robot_name
+uint8[16] participant_guid
+uint32 seq
+string reason
