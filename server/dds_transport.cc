@@ -249,10 +249,17 @@ struct DdsTransport::Impl {
         });
   }
 
+  void Log(const std::string& line) const {
+    if (options.log) options.log("dds: " + line);
+  }
+
   void ParticipantLost(const Guid& guid) {
     std::vector<uint64_t> lost;
     for (auto& [serial, session] : sessions) {
-      if (session->key.second == guid) lost.push_back(serial);
+      if (session->key.second == guid) {
+        lost.push_back(serial);
+        Log("robot \"" + session->key.first + "\": its participant left the domain");
+      }
     }
     for (uint64_t serial : lost) EndSession(serial);
     for (auto it = closed_keys.begin(); it != closed_keys.end();) {
@@ -452,8 +459,9 @@ struct DdsTransport::Impl {
           "goal_pose writer");
       topics.scan_condition = Watch(topics.scan_reader);
       topics.pose_condition = Watch(topics.pose_reader);
-    } catch (const dds::DdsError&) {
+    } catch (const dds::DdsError& e) {
       // A robot name that is not a valid topic name: the hub rejects the Hello anyway.
+      Log("robot \"" + robot + "\": no topics for it: " + e.what());
       DeleteRobotTopics(topics);
       return;
     }
@@ -503,6 +511,11 @@ struct DdsTransport::Impl {
       while (!session->held.empty()) {
         auto first = session->held.begin();
         if (now - first->second.since < options.hold_timeout) break;
+        Log("robot \"" + session->key.first + "\": message " + std::to_string(first->first) +
+            " handed on after waiting " + std::to_string(options.hold_timeout.count()) +
+            " ms for the observations sent before it (" +
+            std::to_string(first->second.observations_before) + " sent, " +
+            std::to_string(session->observations_delivered) + " received)");
         session->next_seq = first->first;
         session->observations_delivered =
             std::max(session->observations_delivered, first->second.observations_before);
@@ -554,7 +567,7 @@ struct DdsTransport::Impl {
         mailbox->map.reset();
       }
     }
-    if (map) dds_write(map_writer, &map->msg);
+    if (map) WriteSample(map_writer, *map, "map");
     std::set<uint64_t> touched;
     for (Outgoing& o : outgoing) {
       auto it = sessions.find(o.session);
@@ -623,8 +636,9 @@ struct DdsTransport::Impl {
   // A failed write (the robot's reader gone, or blocked past max_blocking) loses the sample;
   // the robot's disappearance, if that is the cause, closes its session.
   template <class Msg>
-  static void WriteSample(dds_entity_t writer, const dds::Sample<Msg>& sample) {
-    dds_write(writer, &sample.msg);
+  void WriteSample(dds_entity_t writer, const dds::Sample<Msg>& sample, const std::string& what) {
+    const dds_return_t rc = dds_write(writer, &sample.msg);
+    if (rc != DDS_RETCODE_OK) Log("writing " + what + " failed: " + dds_strretcode(rc));
   }
 
   void Write(Session& session, const wire::ServerMessage& message) {
@@ -633,22 +647,23 @@ struct DdsTransport::Impl {
       case wire::ServerMessage::kWelcome:
         session.robot_id = message.welcome().robot_id();
         session.welcomed = true;
-        WriteSample(welcome_writer, dds::ToDds(message.welcome(), to));
+        WriteSample(welcome_writer, dds::ToDds(message.welcome(), to), "welcome to " + to.robot);
         break;
       case wire::ServerMessage::kGoal: {
-        WriteSample(goal_writer, dds::ToDds(message.goal(), to));
+        WriteSample(goal_writer, dds::ToDds(message.goal(), to), "goal to " + to.robot);
         auto topics = robot_topics.find(session.key.first);
         if (message.goal().has_target() && session.owns_robot_topics &&
             topics != robot_topics.end()) {
-          WriteSample(topics->second.goal_pose_writer, dds::GoalPose(message.goal()));
+          WriteSample(topics->second.goal_pose_writer, dds::GoalPose(message.goal()),
+                      "goal_pose of " + to.robot);
         }
         break;
       }
       case wire::ServerMessage::kError:
-        WriteSample(error_writer, dds::ToDds(message.error(), to));
+        WriteSample(error_writer, dds::ToDds(message.error(), to), "error to " + to.robot);
         break;
       case wire::ServerMessage::kBye:
-        WriteSample(server_bye_writer, dds::ToDds(message.bye(), to));
+        WriteSample(server_bye_writer, dds::ToDds(message.bye(), to), "bye to " + to.robot);
         break;
       case wire::ServerMessage::MESSAGE_NOT_SET:
         --session.out_seq;  // nothing to send

@@ -61,6 +61,10 @@ struct DdsTransportOptions {
   // How long a robot's message waits for the observations it says were sent before it before
   // it is handed on anyway [ms] (only lost scans make it wait that long).
   std::chrono::milliseconds hold_timeout{10000};
+  // Called with one line for each thing the hub cannot see and an operator may want to know
+  // (a robot's participant gone, a message handed on after hold_timeout, a failed write), on
+  // the transport's own thread. Empty: not logged.
+  std::function<void(const std::string& line)> log;
 };
 
 class DdsTransport {

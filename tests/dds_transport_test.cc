@@ -11,6 +11,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
@@ -20,6 +21,7 @@
 #include <mutex>
 #include <numbers>
 #include <random>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -301,6 +303,10 @@ class DdsTransportTest : public ::testing::Test {
     DdsTransportOptions options;
     options.cyclone_config = Config();
     options.peers_are_loopback = true;
+    options.log = [this](const std::string& line) {
+      std::lock_guard lock(log_mutex_);
+      log_.push_back(line);
+    };
     transport_ = std::make_unique<DdsTransport>(
         hub_, domain_, options, [this](std::function<void()> f) { hub_thread_.Post(std::move(f)); });
   }
@@ -330,7 +336,15 @@ class DdsTransportTest : public ::testing::Test {
     return id.value_or(0);
   }
 
+  bool Logged(const std::string& text) {
+    std::lock_guard lock(log_mutex_);
+    return std::any_of(log_.begin(), log_.end(),
+                       [&](const std::string& line) { return line.find(text) != std::string::npos; });
+  }
+
   const uint32_t domain_ = TestDomain();
+  std::mutex log_mutex_;
+  std::vector<std::string> log_;
   FakeHub hub_;
   HubThread hub_thread_;
   std::unique_ptr<DdsTransport> transport_;
@@ -495,6 +509,7 @@ TEST_F(DdsTransportTest, ALinkWhoseParticipantIsDeletedIsClosed) {
   const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), sa);
   ASSERT_EQ(got.size(), 2u);
   EXPECT_TRUE(MessageDifferencer::Equals(got[1], bye));
+  EXPECT_TRUE(Logged("robot \"" + a + "\": its participant left the domain"));
   EXPECT_THROW(first->Send(GoalRequest(0, 1.0)), LinkError);
   second.reset();  // the destructor deletes it too
   EXPECT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) { return IsClosed(e, sb); }));
