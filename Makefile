@@ -15,9 +15,9 @@ build: deps
 	cmake --preset release >/dev/null
 	cmake --build --preset release -j $(JOBS)
 
+# vorexd on loopback, a 2-robot simulated fleet on the hall world over TCP, the stored run.
 demo: build
-	$(VOREX) sim --world hall --robots 2 --strategy cost --seed 7 --png build/demo-hall.png
-	@echo "picture of the run: build/demo-hall.png"
+	@bash deploy/demo.sh
 
 # Release build with -Werror, every test; then the unit tests again under ASan + UBSan.
 test: deps test-release test-asan

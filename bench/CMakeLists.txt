@@ -11,5 +11,11 @@ target_link_libraries(vorex_bench PRIVATE vorex_sim vorex_server benchmark::benc
 add_executable(vorex_roundtrip_bench roundtrip_bench.cc)
 target_include_directories(vorex_roundtrip_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_roundtrip_bench PRIVATE vorex_connect vorex_sim CLI11::CLI11)
-target_compile_definitions(vorex_roundtrip_bench PRIVATE VOREXD="$<TARGET_FILE:vorexd>")
+target_compile_definitions(vorex_roundtrip_bench PRIVATE VOREXD="$<TARGET_FILE:vorexd>"
+  VOREX_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 add_dependencies(vorex_roundtrip_bench vorexd)
+
+# Training speed of the learned strategies (links torch through vorex_training).
+add_executable(vorex_train_bench train_bench.cc)
+target_include_directories(vorex_train_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_train_bench PRIVATE vorex_training benchmark::benchmark_main)

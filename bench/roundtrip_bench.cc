@@ -88,7 +88,9 @@ Row RunFleet(const World& world, const std::string& url, int robots, int rounds)
   std::vector<Pose2> poses = starts;
   std::vector<std::unique_ptr<RobotClient>> clients;
   for (int i = 0; i < robots; ++i) {
-    clients.push_back(std::make_unique<RobotClient>(OpenLink(url), std::chrono::seconds(60)));
+    LinkOptions link;
+    link.dds_config = VOREX_DEPLOY_DIR "/cyclonedds-loopback.xml";
+    clients.push_back(std::make_unique<RobotClient>(OpenLink(url, link), std::chrono::seconds(60)));
     wire::HelloInfo hello;
     hello.robot_name = "robot" + std::to_string(i);
     hello.spec = spec;
@@ -166,19 +168,20 @@ int main(int argc, char** argv) {
   testing::TempDir dir("roundtrip");
   std::printf("%-9s %-6s %-10s %6s %9s %9s %9s %9s %7s\n", "transport", "robots", "strategy",
               "rounds", "p50 ms", "p90 ms", "p99 ms", "max ms", "no-goal");
-  int domain = 150 + static_cast<int>(::getpid() % 50);
+  uint32_t domain = testing::LeaseDdsDomain();
   for (const std::string& transport : Split(transports)) {
     for (const std::string& n : Split(robots)) {
       const int count = std::stoi(n);
       std::vector<std::string> flags = {"--strategy", strategy, "--log-level", "warn"};
       std::string url;
       if (transport == "dds") {
-        flags.insert(flags.end(), {"--dds-domain", std::to_string(domain)});
+        flags.insert(flags.end(), {"--dds-domain", std::to_string(domain), "--dds-config",
+                                   VOREX_DEPLOY_DIR "/cyclonedds-loopback.xml", "--dds-loopback"});
       }
       std::optional<testing::Daemon> daemon;
       if (server.empty()) {
         daemon.emplace(dir.path(), flags, transport + n + ".db");
-        url = transport == "dds" ? "dds://" + std::to_string(domain++) : daemon->url();
+        url = transport == "dds" ? "dds://" + std::to_string(domain) : daemon->url();
       } else {
         url = server;
       }

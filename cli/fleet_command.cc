@@ -10,6 +10,7 @@
 #include "cli/episodes.h"
 #include "client/remote_fleet.h"
 #include "sim/episode_runner.h"
+#include "web_export/map_image.h"
 
 namespace vorex {
 namespace {
@@ -36,6 +37,8 @@ void AddFleetOptions(CLI::App& app, FleetOptions& o) {
   app.add_option("--server", o.server, "vorexd to join: tcp://HOST:PORT or dds://DOMAIN")
       ->capture_default_str();
   app.add_option("--token", o.token, "The fleet token the server was started with");
+  app.add_option("--dds-config", o.dds_config,
+                 "Cyclone DDS configuration file for dds:// (default: CYCLONEDDS_URI, if set)");
   app.add_option("--world", o.world, "corridor, hall, office, random:SEED, or a ROS map YAML file")
       ->capture_default_str();
   app.add_option("--seed", o.seed, "Seed of the first episode; episode k uses seed + k")
@@ -47,6 +50,8 @@ void AddFleetOptions(CLI::App& app, FleetOptions& o) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_flag("--json", o.json, "Print one JSON object per episode, one per line");
+  app.add_option("--png", o.png,
+                 "Draw the last episode's explored map, trajectories and goals to this PNG");
   AddEpisodeFlags(app, o.episode);
 }
 
@@ -60,6 +65,7 @@ int RunFleet(const FleetOptions& o) {
     RemoteFleetOptions fo;
     fo.url = o.server;
     fo.fleet_token = o.token;
+    fo.link.dds_config = o.dds_config;
     fo.fleet_size = static_cast<uint32_t>(config.robots);
     fo.map_hint = world.geometry();
     fo.episode_seed = config.seed;
@@ -95,6 +101,7 @@ int RunFleet(const FleetOptions& o) {
           static_cast<unsigned long long>(fleet.run_id()),
           static_cast<unsigned long long>(fleet.episode_id()));
     }
+    if (!o.png.empty() && k + 1 == o.episodes) WriteEpisodePng(world, r, o.png);
   }
   return 0;
 }

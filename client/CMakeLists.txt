@@ -17,7 +17,8 @@ add_library(vorex_connect
   tcp_link.cc
 )
 target_include_directories(vorex_connect PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vorex_connect PUBLIC vorex_client vorex_wire Boost::headers)
+target_link_libraries(vorex_connect PUBLIC vorex_client vorex_wire vorex_dds_link Boost::headers)
+target_compile_definitions(vorex_connect PRIVATE VOREX_HAVE_DDS=1)
 
 vorex_add_test(path_follower_test path_follower_test.cc vorex_client)
 vorex_add_test(robot_stack_test robot_stack_test.cc vorex_client)

@@ -19,7 +19,7 @@ std::optional<uint32_t> ParseNumber(std::string_view text, uint32_t max) {
 
 }  // namespace
 
-std::unique_ptr<RobotLink> OpenLink(const std::string& url) {
+std::unique_ptr<RobotLink> OpenLink(const std::string& url, const LinkOptions& options) {
   const std::string_view u(url);
   if (u.rfind("tcp://", 0) == 0) {
     const std::string_view rest = u.substr(6);
@@ -39,8 +39,11 @@ std::unique_ptr<RobotLink> OpenLink(const std::string& url) {
     const auto domain = ParseNumber(u.substr(6), 232);  // DDS domain ids are 0..232
     if (!domain) throw std::invalid_argument("\"" + url + "\": expected dds://DOMAIN (0-232)");
 #if VOREX_HAVE_DDS
-    return MakeDdsLink(*domain);
+    DdsLinkOptions dds;
+    dds.cyclone_config = options.dds_config;
+    return MakeDdsLink(*domain, dds);
 #else
+    (void)options;
     throw LinkError("\"" + url + "\": this build has no DDS");
 #endif
   }

@@ -20,7 +20,7 @@ RobotClient& RemoteFleet::Client(RobotId robot) {
 }
 
 RobotId RemoteFleet::Register(const RobotHello& hello) {
-  auto client = std::make_unique<RobotClient>(OpenLink(options_.url), options_.timeout);
+  auto client = std::make_unique<RobotClient>(OpenLink(options_.url, options_.link), options_.timeout);
   wire::HelloInfo info;
   info.fleet_token = options_.fleet_token;
   info.robot_name = hello.name;

@@ -18,6 +18,7 @@ namespace vorex {
 
 struct RemoteFleetOptions {
   std::string url;          // "tcp://HOST:PORT" or "dds://DOMAIN" (see OpenLink)
+  LinkOptions link;
   std::string fleet_token;  // vorexd --token; empty for a loopback server without one
   uint32_t fleet_size = 0;  // the robots that will register (Hello.fleet_size)
   std::optional<GridGeometry> map_hint;  // the world's extent (Hello.map_hint)

@@ -40,8 +40,14 @@ class RobotLink {
   virtual std::string Describe() const = 0;
 };
 
+struct LinkOptions {
+  // For dds:// links: the Cyclone DDS configuration (an XML document or "file:///path", as
+  // CYCLONEDDS_URI takes); empty: Cyclone's default, i.e. CYCLONEDDS_URI when it is set.
+  std::string dds_config;
+};
+
 // A link to "url": "tcp://HOST:PORT" or "dds://DOMAIN". Throws LinkError when it cannot be
 // opened, std::invalid_argument naming the url when it is malformed.
-std::unique_ptr<RobotLink> OpenLink(const std::string& url);
+std::unique_ptr<RobotLink> OpenLink(const std::string& url, const LinkOptions& options = {});
 
 }  // namespace vorex

@@ -41,8 +41,15 @@ dds:
   enabled: true
   # The DDS domain id (ROS_DOMAIN_ID), 0-232.
   domain: 0
-  # A Cyclone DDS XML configuration; empty: deploy/cyclonedds-loopback.xml (loopback only).
+  # A Cyclone DDS XML configuration file (or XML text); empty: Cyclone's default, which reads
+  # CYCLONEDDS_URI. deploy/cyclonedds-loopback.xml keeps DDS on this machine.
   config: ""
+  # true only when that configuration keeps DDS on this machine: DDS robots then count as
+  # loopback clients, admitted without a token.
+  loopback: false
+  # Scan readers: reliable (matches the vorex link and ROS 2's default QoS) or, false, best
+  # effort (also matches ROS 2 SensorDataQoS LiDAR drivers, at the price of lost scans).
+  reliable_scans: true
 
 limits:
   # Robots in one episode; one more is refused with FLEET_FULL.

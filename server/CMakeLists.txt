@@ -22,7 +22,9 @@ target_link_libraries(vorex_daemon PUBLIC
   Threads::Threads yaml-cpp)
 
 add_executable(vorexd vorexd_main.cc)
-target_link_libraries(vorexd PRIVATE vorex_daemon CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(vorexd PRIVATE vorex_daemon vorex_dds_transport CLI11::CLI11
+  nlohmann_json::nlohmann_json)
+target_compile_definitions(vorexd PRIVATE VOREX_HAVE_DDS=1)
 
 vorex_add_test(coordinator_test coordinator_test.cc vorex_server)
 vorex_add_test(decision_hub_test decision_hub_test.cc vorex_daemon)

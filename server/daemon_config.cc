@@ -92,7 +92,11 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
     c.hub.snapshot_every_steps = Get<int>(root["snapshot_every_steps"], at("snapshot_every_steps"));
   }
   if (const YAML::Node dds = root["dds"]) {
-    CheckKeys(dds, {"enabled", "domain", "config"}, at("dds"));
+    CheckKeys(dds, {"enabled", "domain", "config", "loopback", "reliable_scans"}, at("dds"));
+    if (dds["loopback"]) c.dds_loopback = Get<bool>(dds["loopback"], at("dds.loopback"));
+    if (dds["reliable_scans"]) {
+      c.dds_reliable_scans = Get<bool>(dds["reliable_scans"], at("dds.reliable_scans"));
+    }
     if (dds["enabled"]) c.dds_enabled = Get<bool>(dds["enabled"], at("dds.enabled"));
     if (dds["domain"]) {
       c.dds_domain = Get<uint32_t>(dds["domain"], at("dds.domain"));

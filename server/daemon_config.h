@@ -26,7 +26,13 @@ struct DaemonConfig {
   std::string db = "vorex.db";
   bool dds_enabled = true;
   uint32_t dds_domain = 0;
-  std::string dds_config;  // a Cyclone DDS XML file; empty: deploy/cyclonedds-loopback.xml
+  // A Cyclone DDS configuration (a file, or an XML document); empty: Cyclone's default, i.e.
+  // CYCLONEDDS_URI when it is set.
+  std::string dds_config;
+  // The configuration keeps DDS on this machine: DDS robots count as loopback peers.
+  bool dds_loopback = false;
+  // Reliable scan readers (the vorex link's writers); false also matches ROS 2 SensorDataQoS.
+  bool dds_reliable_scans = true;
   std::string log_level = "info";
 };
 

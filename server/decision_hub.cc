@@ -3,7 +3,9 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 #include "core/voronoi.h"
@@ -32,6 +34,13 @@ EpisodeStatus StatusOfReport(wire::EpisodeReport::End end) {
 }
 
 bool Finite(double v) { return std::isfinite(v); }
+
+// A stamp in whole nanoseconds; the extremes for stamps beyond +-9e9 s (no robot clock).
+int64_t StampKey(double stamp_s) {
+  if (stamp_s >= 9e9) return INT64_MAX;
+  if (stamp_s <= -9e9) return INT64_MIN;
+  return std::llround(stamp_s * 1e9);
+}
 
 }  // namespace
 
@@ -351,7 +360,14 @@ void DecisionHub::ApplyPending() {
   std::sort(order.begin(), order.end(), [&](size_t i, size_t j) {
     const PendingEvent& a = episode.pending[i];
     const PendingEvent& b = episode.pending[j];
-    if (a.stamp_s != b.stamp_s) return a.stamp_s < b.stamp_s;
+    // Stamps compare at nanosecond resolution: DDS carries a scan's stamp as a ROS Time
+    // (whole nanoseconds), the other messages' as exact doubles.
+    const int64_t ta = StampKey(a.stamp_s);
+    const int64_t tb = StampKey(b.stamp_s);
+    if (ta != tb) return ta < tb;
+    if (ta == INT64_MAX || ta == INT64_MIN) {
+      if (a.stamp_s != b.stamp_s) return a.stamp_s < b.stamp_s;
+    }
     if (a.kind != b.kind) return a.kind < b.kind;
     if (a.robot != b.robot) return a.robot < b.robot;
     return a.seq < b.seq;

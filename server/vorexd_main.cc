@@ -12,6 +12,7 @@
 
 #include <CLI/CLI.hpp>
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/post.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <cstdio>
@@ -41,6 +42,7 @@ struct Flags {
       dds_config;
   std::optional<uint32_t> dds_domain;
   bool no_dds = false;
+  bool dds_loopback = false;
   std::optional<int> max_robots;
   std::optional<double> silence_timeout_s, hello_timeout_s;
 };
@@ -82,11 +84,15 @@ int Serve(const DaemonConfig& config) {
 #if VOREX_HAVE_DDS
   std::unique_ptr<DdsTransport> dds;
   if (config.dds_enabled) {
-    DdsTransportConfig dc;
-    dc.config_file = config.dds_config;
+    DdsTransportOptions options;
+    options.cyclone_config = config.dds_config;
+    options.peers_are_loopback = config.dds_loopback;
+    options.reliable_scans = config.dds_reliable_scans;
     dds = std::make_unique<DdsTransport>(
-        hub, config.dds_domain, dc, [&io](std::function<void()> f) { asio::post(io, std::move(f)); });
-    spdlog::info("dds: domain {}", config.dds_domain);
+        hub, config.dds_domain, options,
+        [&io](std::function<void()> f) { asio::post(io, std::move(f)); });
+    spdlog::info("dds: domain {}{}", config.dds_domain,
+                 config.dds_loopback ? ", peers on loopback" : "");
   }
 #else
   if (config.dds_enabled) spdlog::warn("this build has no DDS; serving TCP only");
@@ -162,6 +168,9 @@ int main(int argc, char** argv) {
   app.add_option("--dds-domain", f.dds_domain, "DDS domain id (default 0)")->check(CLI::Range(0, 232));
   app.add_option("--dds-config", f.dds_config, "Cyclone DDS XML configuration file");
   app.add_flag("--no-dds", f.no_dds, "Serve TCP only");
+  app.add_flag("--dds-loopback", f.dds_loopback,
+               "The DDS configuration restricts DDS to this machine: DDS robots count as "
+               "loopback clients (admitted without a token)");
   app.add_option("--max-robots", f.max_robots, "Robots per episode (default 64)")
       ->check(CLI::Range(1, 1024));
   app.add_option("--silence-timeout", f.silence_timeout_s,
@@ -191,6 +200,7 @@ int main(int argc, char** argv) {
     if (f.dds_domain) config.dds_domain = *f.dds_domain;
     if (f.dds_config) config.dds_config = *f.dds_config;
     if (f.no_dds) config.dds_enabled = false;
+    if (f.dds_loopback) config.dds_loopback = true;
     if (f.max_robots) config.hub.max_robots = *f.max_robots;
     if (f.silence_timeout_s) config.hub.silence_timeout_s = *f.silence_timeout_s;
     if (f.hello_timeout_s) config.hub.hello_timeout_s = *f.hello_timeout_s;

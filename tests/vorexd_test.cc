@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -179,6 +180,45 @@ TEST_P(FleetMatchesSimTest, OfficeSyncEpisodeIsIdenticalOverTcp) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Strategies, FleetMatchesSimTest, ::testing::Values("cost", "rrt"));
+
+// A DDS domain of this test's own, restricted to loopback by the shipped Cyclone
+// configuration.
+uint32_t TestDomain() { return testing::LeaseDdsDomain(); }
+
+std::string LoopbackConfig() {
+  return std::string(std::getenv("VOREX_SOURCE_DIR")) + "/deploy/cyclonedds-loopback.xml";
+}
+
+TEST(VorexdDdsTest, OfficeSyncEpisodeIsIdenticalOverDds) {
+  TempDir dir("fleet-dds");
+  const std::string domain = std::to_string(TestDomain());
+  Daemon d(dir.path(), {"--dds-domain", domain, "--dds-config", LoopbackConfig(), "--dds-loopback"});
+  const std::string episode = "--world office --robots 2 --seed 3 --schedule sync";
+  const nlohmann::json fleet = RunJson("fleet --server dds://" + domain + " --dds-config " +
+                                       LoopbackConfig() + " " + episode);
+  const nlohmann::json sim = RunJson("sim --strategy cost " + episode);
+  EXPECT_EQ(WithoutWall(fleet), WithoutWall(sim));
+  EXPECT_TRUE(fleet["success"].get<bool>());
+  EXPECT_EQ(d.Stop(), 0) << d.process().Log();
+  RunStore store(d.db(), RunStoreOptions{.read_only = true});
+  const std::optional<RunDetails> details = store.GetRun(RunId{fleet["server"]["run"].get<int64_t>()});
+  ASSERT_TRUE(details.has_value());
+  ASSERT_EQ(details->episodes.size(), 1u);
+  EXPECT_EQ(details->episodes[0].status, EpisodeStatus::kSuccess);
+  EXPECT_EQ(details->episodes[0].steps, fleet["steps"].get<int>());
+}
+
+TEST(VorexdDdsTest, ADdsRobotWithoutATokenIsRefusedWhenDdsIsNotLoopback) {
+  TempDir dir("dds-token");
+  const std::string domain = std::to_string(TestDomain());
+  Daemon d(dir.path(), {"--dds-domain", domain, "--dds-config", LoopbackConfig()});
+  const auto [out, code] = RunCommand(std::string(VOREX_CLI) + " fleet --server dds://" + domain +
+                                      " --dds-config " + LoopbackConfig() +
+                                      " --world corridor 2>&1");
+  EXPECT_EQ(code, 1) << out;
+  EXPECT_NE(out.find("BAD_TOKEN"), std::string::npos) << out;
+  EXPECT_EQ(d.Stop(), 0);
+}
 
 TEST(VorexdTest, SuccessiveFleetsAreSuccessiveEpisodesOfOneRun) {
   TempDir dir("episodes");
