@@ -28,10 +28,12 @@ namespace vorex {
 
 struct DdsLinkOptions {
   // Cyclone DDS configuration for the domain when this process has not joined it yet: an XML
-  // document, or "file:///path/to/cyclonedds.xml" (what CYCLONEDDS_URI takes). Empty: Cyclone's
-  // default configuration, i.e. the CYCLONEDDS_URI environment variable if it is set. A domain
-  // this process has already joined (another link, or a DdsTransport in the same process) keeps
-  // the configuration it was created with.
+  // document, "file:///path/to/cyclonedds.xml" (what CYCLONEDDS_URI takes) or a path. Empty:
+  // the CYCLONEDDS_URI environment variable if it is set, else the built-in copy of
+  // deploy/cyclonedds-loopback.xml (vorexd's default too), so that `vorex fleet --server
+  // dds://N` finds a vorexd on this host with no configuration at all. A domain this process
+  // has already joined (another link, or a DdsTransport in the same process) keeps the
+  // configuration it was created with.
   std::string cyclone_config;
   // How long Send waits for discovery of the server's endpoints (see above) [ms].
   std::chrono::milliseconds discovery_timeout{10000};

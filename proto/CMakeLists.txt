@@ -64,6 +64,13 @@ foreach(idl ${VOREX_DDS_IDL})
     VERBATIM)
   list(APPEND VOREX_DDS_GEN_SRCS ${outputs})
 endforeach()
+# deploy/cyclonedds-loopback.xml, built in: the configuration used when none is given and
+# CYCLONEDDS_URI is not set (proto/dds/participant.h).
+set(VOREX_LOOPBACK_XML_FILE ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${VOREX_LOOPBACK_XML_FILE})
+file(READ ${VOREX_LOOPBACK_XML_FILE} VOREX_LOOPBACK_XML)
+configure_file(dds/loopback_config.h.in ${VOREX_DDS_GEN_DIR}/loopback_config.h @ONLY)
+
 add_library(vorex_dds_types ${VOREX_DDS_GEN_SRCS})
 # idlc's C is not ours to fix; keep its warnings out of -Werror builds.
 target_compile_options(vorex_dds_types PRIVATE -w)

@@ -428,8 +428,9 @@ struct DdsTransport::Impl {
     session->serial = ++last_serial;
     session->key = key;
     session->next_seq = first_seq;
-    session->sink = std::make_shared<Sink>(mailbox, session->serial, key.first,
-                                           options.peers_are_loopback);
+    session->sink = std::make_shared<Sink>(
+        mailbox, session->serial, key.first,
+        options.peers_are_loopback || participant.builtin_loopback());
     post([&hub = hub, hub_side = session->hub_side, sink = session->sink] {
       hub_side->id = hub.Open(sink);
     });

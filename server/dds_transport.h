@@ -42,9 +42,10 @@
 namespace vorex {
 
 struct DdsTransportOptions {
-  // Cyclone DDS configuration for the domain, as DdsLinkOptions::cyclone_config: an XML document
-  // or "file:///path" (deploy/cyclonedds-loopback.xml); empty: Cyclone's default (it reads
-  // CYCLONEDDS_URI). Ignored when this process has already joined the domain.
+  // Cyclone DDS configuration for the domain, as DdsLinkOptions::cyclone_config: an XML
+  // document, "file:///path" or a path; empty: CYCLONEDDS_URI if it is set, else the built-in
+  // copy of deploy/cyclonedds-loopback.xml. Ignored when this process has already joined the
+  // domain.
   std::string cyclone_config;
   // The QoS of the server's rt/<robot>/scan readers. true: reliable, keep all: no scan is lost,
   // which the ordering above relies on; matches only reliable writers (the vorex link's). false:
@@ -52,8 +53,9 @@ struct DdsTransportOptions {
   // possibly lost scans (a goal request waiting for a lost scan is then held until
   // "hold_timeout").
   bool reliable_scans = true;
-  // What SessionSink::IsLoopback says of every DDS robot. Set it only when "cyclone_config"
-  // restricts the domain to the loopback interface (deploy/cyclonedds-loopback.xml does).
+  // What SessionSink::IsLoopback says of every DDS robot, besides when the domain runs the
+  // built-in loopback configuration (then always true). Set it when "cyclone_config" restricts
+  // the domain to the loopback interface, as deploy/cyclonedds-loopback.xml does.
   bool peers_are_loopback = false;
   // How long the answer to a Hello that asked for it (Hello_.await_discovery) waits for the
   // server to discover all of the robot's endpoints before it is sent anyway [ms].

@@ -23,6 +23,7 @@
 #include <random>
 #include <set>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -596,7 +597,8 @@ constexpr int kProcessObservations = 5;  // what each robot process sends before
 // participant index of its own: with Cyclone's default MaxAutoParticipantIndex (9) the 11th
 // process could not join. 16 robot processes (this test is the 17th) all get their Welcome,
 // and then a Goal for observations and a request sent at once after it (discovery between
-// processes is not instantaneous: nothing may be lost to it).
+// processes is not instantaneous: nothing may be lost to it). The robots' links are given no
+// configuration: they use the built-in copy of deploy/cyclonedds-loopback.xml.
 TEST_F(DdsTransportTest, SixteenRobotProcessesJoinTheDomain) {
   constexpr int kRobots = 16;
   std::vector<pid_t> children;
@@ -605,7 +607,10 @@ TEST_F(DdsTransportTest, SixteenRobotProcessesJoinTheDomain) {
     const std::string robot_env = "VOREX_DDS_TEST_ROBOT=" + RobotName(i);
     const std::string domain_env = "VOREX_DDS_TEST_DOMAIN=" + std::to_string(domain_);
     std::vector<std::string> env_strings = {robot_env, domain_env};
-    for (char** e = environ; *e != nullptr; ++e) env_strings.emplace_back(*e);
+    // Without CYCLONEDDS_URI the robots' links use the built-in loopback configuration.
+    for (char** e = environ; *e != nullptr; ++e) {
+      if (std::string_view(*e).rfind("CYCLONEDDS_URI=", 0) != 0) env_strings.emplace_back(*e);
+    }
     std::vector<char*> env;
     for (std::string& s : env_strings) env.push_back(s.data());
     env.push_back(nullptr);
@@ -641,8 +646,7 @@ TEST(DdsRobotProcess, SaysHelloAndWaitsForWelcome) {
   const char* robot = std::getenv("VOREX_DDS_TEST_ROBOT");
   const char* domain = std::getenv("VOREX_DDS_TEST_DOMAIN");
   if (robot == nullptr || domain == nullptr) GTEST_SKIP() << "run by SixteenRobotProcessesJoinTheDomain";
-  DdsLinkOptions options;
-  options.cyclone_config = Config();
+  DdsLinkOptions options;  // no configuration: the built-in one (the same file's content)
   options.discovery_timeout = 60s;
   std::unique_ptr<RobotLink> link = MakeDdsLink(static_cast<uint32_t>(std::atoi(domain)), options);
   link->Send(Hello(robot));

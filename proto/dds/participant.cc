@@ -1,5 +1,8 @@
 #include "proto/dds/participant.h"
 
+#include "proto/dds/loopback_config.h"
+
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <mutex>
@@ -12,6 +15,7 @@ namespace {
 struct DomainUse {
   dds_entity_t domain = 0;  // 0: the domain existed already (made elsewhere); not ours to delete
   int participants = 0;
+  bool builtin_loopback = false;  // created with kLoopbackConfig
 };
 std::mutex domains_mutex;
 std::map<uint32_t, DomainUse>& Domains() {
@@ -49,10 +53,12 @@ Participant::Participant(uint32_t domain, const std::string& config) : domain_(d
   {
     std::lock_guard lock(domains_mutex);
     DomainUse& use = Domains()[domain];
-    if (use.participants == 0 && !config.empty()) {
+    const char* env = std::getenv("CYCLONEDDS_URI");
+    const bool builtin = config.empty() && (env == nullptr || *env == '\0');
+    if (use.participants == 0 && (!config.empty() || builtin)) {
       // A bare path is a file; anything else (XML, file:// URIs) goes to Cyclone as it is.
-      const bool bare_path = config.front() != '<' && config.find("://") == std::string::npos;
-      const std::string uri = bare_path ? "file://" + config : config;
+      const bool bare_path = !builtin && config.front() != '<' && config.find("://") == std::string::npos;
+      const std::string uri = builtin ? kLoopbackConfig : bare_path ? "file://" + config : config;
       const dds_entity_t created = dds_create_domain(domain, uri.c_str());
       if (created < 0 && created != DDS_RETCODE_PRECONDITION_NOT_MET) {
         Domains().erase(domain);
@@ -60,8 +66,10 @@ Participant::Participant(uint32_t domain, const std::string& config) : domain_(d
                        "): " + dds_strretcode(created) + " (is the Cyclone DDS configuration valid?)");
       }
       use.domain = created > 0 ? created : 0;
+      use.builtin_loopback = builtin && created > 0;
     }
     ++use.participants;
+    builtin_loopback_ = use.builtin_loopback;
   }
   participant_ = dds_create_participant(domain, nullptr, nullptr);
   if (participant_ < 0) {

@@ -30,8 +30,9 @@ using Guid = std::array<uint8_t, 16>;
 // A DomainParticipant on "domain", and the domain it lives in. Cyclone has at most one instance
 // of a domain per process: the first Participant of a domain in this process creates it with
 // "config" (an XML document, "file:///path" as CYCLONEDDS_URI takes, or a bare file path;
-// empty: Cyclone's default, which reads CYCLONEDDS_URI); later ones on the same domain share
-// it and their "config" is ignored. The domain is deleted with the last Participant made here. Deleting the
+// empty: the configuration in CYCLONEDDS_URI when that is set, else the built-in copy of
+// deploy/cyclonedds-loopback.xml); later ones on the same domain share it and their "config"
+// is ignored. The domain is deleted with the last Participant made here. Deleting the
 // participant deletes every reader, writer, topic and condition created in it.
 class Participant {
  public:
@@ -47,11 +48,15 @@ class Participant {
   // The participant's GUID (16 bytes, prefix then entity id), as remote endpoints report it
   // in dds_builtintopic_endpoint_t::participant_key.
   const Guid& guid() const { return guid_; }
+  // Whether the domain runs the built-in loopback configuration (so that every peer is on this
+  // host).
+  bool builtin_loopback() const { return builtin_loopback_; }
 
  private:
   uint32_t domain_;
   dds_entity_t participant_ = 0;
   Guid guid_{};
+  bool builtin_loopback_ = false;
 };
 
 Guid ToGuid(const dds_guid_t& guid);
