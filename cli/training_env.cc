@@ -24,6 +24,14 @@ TrainingWorlds::TrainingWorlds(const std::vector<std::string>& specs, uint64_t s
   }
 }
 
+TrainingWorlds::TrainingWorlds(std::vector<World> worlds) {
+  for (World& w : worlds) {
+    specs_.push_back(w.name());
+    cache_.emplace(w.name(), std::move(w));
+  }
+  if (specs_.empty()) throw std::invalid_argument("no training world given");
+}
+
 const World& TrainingWorlds::For(int episode) {
   std::string spec = specs_[static_cast<size_t>(episode) % specs_.size()];
   if (spec == "random") {

@@ -27,12 +27,14 @@ class TrainingWorlds {
   static constexpr int kRandomPool = 64;
   // Throws std::invalid_argument naming a world that does not exist.
   TrainingWorlds(const std::vector<std::string>& specs, uint64_t seed);
+  // Exactly "worlds", in turn (for tests with hand-made worlds).
+  explicit TrainingWorlds(std::vector<World> worlds);
   // The world of episode "episode" (0-based): the specs in turn.
   const World& For(int episode);
 
  private:
   std::vector<std::string> specs_;
-  uint64_t seed_;
+  uint64_t seed_ = 0;
   std::map<std::string, World> cache_;
 };
 
@@ -78,7 +80,7 @@ struct TrainOptions {
   int threads = 1;
   int robots = 2;
   int max_steps = 20;
-  int updates_per_episode = 1;
+  int updates_per_episode = 10;
   int save_every = 50;
   bool quiet = false;
 };

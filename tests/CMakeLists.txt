@@ -13,3 +13,10 @@ target_compile_definitions(vorexd_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
 vorex_add_integration_test(dds_transport_test dds_transport_test.cc vorex_dds_transport vorex_dds_link)
 target_compile_definitions(dds_transport_test PRIVATE
   VOREX_CYCLONE_LOOPBACK="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
+
+# Trains vrmatd3 from scratch on a small world (about a minute in Release). Links torch, so it is
+# labelled "torch" and stays out of the sanitizer build.
+add_executable(learning_test learning_test.cc)
+target_link_libraries(learning_test PRIVATE vorex_training GTest::gtest_main)
+gtest_discover_tests(learning_test DISCOVERY_TIMEOUT 120
+  PROPERTIES LABELS "torch;integration" TIMEOUT 600)

@@ -33,7 +33,9 @@ struct LearnerConfig {
   double gamma = 0.9;           // table 1
   double actor_lr = 2.5e-4;     // table 1
   double critic_lr = 2.5e-4;    // table 1
-  int batch = 64;               // table 1: episodes (sequences) per gradient update
+  // Table 1: transitions (RL steps) per gradient update. The update samples whole episodes,
+  // ceil(batch / max_steps) of them: 4 sequences of 20 steps for the defaults.
+  int batch = 64;
   double noise_std = 0.3;       // table 1: Gaussian exploration noise on the actions
   // MATD3 (Fujimoto et al. 2018 defaults).
   double target_noise_std = 0.2;  // target policy smoothing
@@ -42,8 +44,10 @@ struct LearnerConfig {
   double tau = 0.005;             // soft target update
   int replay_episodes = 2000;     // replay capacity [episodes]
   int warmup_episodes = 16;       // episodes collected before the first update
-  int updates_per_episode = 1;    // gradient updates after each episode: 1 sequence batch
-                                  // (64 episodes x 20 steps) per 20 env steps
+  // Gradient updates after each episode; TD3 updates once per environment step, which with
+  // 20-step episodes would be 20. 10 (one per two RL steps) keeps 800 hall episodes within the
+  // issue's 20 minutes on two cores.
+  int updates_per_episode = 10;
   // MAPPO.
   int ppo_rollout_episodes = 8;  // episodes per PPO iteration
   int ppo_epochs = 4;

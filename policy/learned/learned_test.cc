@@ -18,7 +18,7 @@ LearnerConfig SmallConfig(Algo algo) {
   LearnerConfig c;
   c.algo = algo;
   c.hidden = 32;
-  c.batch = 4;
+  c.batch = 80;  // 4 sequences of max_steps 20
   c.seed = 3;
   c.replay_episodes = 8;
   return c;

@@ -324,7 +324,8 @@ struct Trainer::Impl {
 
   std::vector<const EpisodeData*> Sample() {
     const int64_t n = static_cast<int64_t>(replay.size());
-    const int64_t b = std::min<int64_t>(config.batch, n);
+    const int64_t steps = std::max(1, config.max_steps);
+    const int64_t b = std::max<int64_t>(1, (config.batch + steps - 1) / steps);
     std::vector<const EpisodeData*> batch;
     std::uniform_int_distribution<int64_t> pick(0, n - 1);
     for (int64_t k = 0; k < b; ++k) batch.push_back(&replay[pick(rng)]);
