@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -30,7 +29,16 @@ std::filesystem::path Dir() {
   return std::filesystem::path(root == nullptr ? "." : root) / "proto" / "dds";
 }
 
-// The IDL's type in .msg spelling.
+// Without the prefix "prefix" and the suffix "suffix", or "" when "s" does not have both.
+std::string Between(const std::string& s, const std::string& prefix, const std::string& suffix) {
+  if (s.size() < prefix.size() + suffix.size() || s.compare(0, prefix.size(), prefix) != 0 ||
+      s.compare(s.size() - suffix.size(), suffix.size(), suffix) != 0) {
+    return "";
+  }
+  return s.substr(prefix.size(), s.size() - prefix.size() - suffix.size());
+}
+
+// The IDL's type in .msg spelling; "name" loses its array bounds to the type.
 std::string MsgType(std::string idl, std::string& name) {
   static const std::map<std::string, std::string> kPrimitives = {
       {"uint32", "uint32"}, {"uint64", "uint64"}, {"double", "float64"},
@@ -41,39 +49,52 @@ std::string MsgType(std::string idl, std::string& name) {
     array = name.substr(bracket);
     name = name.substr(0, bracket);
   }
-  std::smatch m;
-  if (std::regex_match(idl, m, std::regex(R"(sequence<(.*)>)"))) {
-    idl = m[1];
+  if (const std::string element = Between(idl, "sequence<", ">"); !element.empty()) {
+    idl = element;
     array = "[]";
   }
   if (auto it = kPrimitives.find(idl); it != kPrimitives.end()) return it->second + array;
-  if (std::regex_match(idl, m, std::regex(R"(vorex_msgs::msg::dds_::(\w+)_)"))) {
-    return std::string(m[1]) + array;
+  if (const std::string own = Between(idl, "vorex_msgs::msg::dds_::", "_"); !own.empty()) {
+    return own + array;
   }
-  if (std::regex_match(idl, m, std::regex(R"((\w+)::msg::dds_::(\w+)_)"))) {
-    return std::string(m[1]) + "/" + std::string(m[2]) + array;
+  const size_t sep = idl.find("::msg::dds_::");
+  if (sep != std::string::npos && idl.back() == '_') {
+    return idl.substr(0, sep) + "/" + idl.substr(sep + 13, idl.size() - sep - 14) + array;
   }
   return "?" + idl;
 }
 
+// The IDL without its // comments.
+std::string WithoutComments(const std::string& text) {
+  std::string out;
+  std::stringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) out += line.substr(0, line.find("//")) + "\n";
+  return out;
+}
+
 std::map<std::string, Fields> IdlStructs() {
-  std::string idl = std::regex_replace(Read(Dir() / "vorex_msgs.idl"), std::regex("//[^\n]*"), "");
+  std::string idl = WithoutComments(Read(Dir() / "vorex_msgs.idl"));
   idl = idl.substr(idl.find("module vorex_msgs"));
   std::map<std::string, Fields> out;
-  const std::regex structs(R"(struct (\w+)_ \{([^}]*)\};)");
-  for (auto it = std::sregex_iterator(idl.begin(), idl.end(), structs); it != std::sregex_iterator();
-       ++it) {
+  for (size_t at = idl.find("struct "); at != std::string::npos; at = idl.find("struct ", at)) {
+    const size_t open = idl.find('{', at);
+    const size_t close = idl.find("};", open);
+    std::stringstream head(idl.substr(at, open - at));
+    std::string keyword, type_name;
+    head >> keyword >> type_name;
     Fields fields;
-    std::stringstream body((*it)[2].str());
+    std::stringstream body(idl.substr(open + 1, close - open - 1));
     std::string decl;
     while (std::getline(body, decl, ';')) {
-      std::smatch m;
-      if (!std::regex_search(decl, m, std::regex(R"((\S+)\s+(\S+)\s*$)"))) continue;
-      std::string name = m[2];
-      const std::string type = MsgType(m[1], name);
+      std::stringstream words(decl);
+      std::string type, name;
+      if (!(words >> type >> name)) continue;
+      type = MsgType(type, name);
       fields.emplace_back(type, name);
     }
-    out[(*it)[1]] = fields;
+    out[type_name.substr(0, type_name.size() - 1)] = fields;  // "Hello_" is Hello.msg
+    at = close;
   }
   return out;
 }
