@@ -1,13 +1,16 @@
 // DdsTransport and the DDS link in one process over loopback: a fake FleetHub (the hub's
 // contract, server/fleet_hub.h, with just enough behaviour to answer) behind the transport,
-// DdsLinks as robots. Every test joins its own DDS domain (from the pid) with
-// deploy/cyclonedds-loopback.xml and names its robots after the pid, so that tests running at
-// the same time (ctest -j) never see each other. No timing asserts: waits have generous
+// DdsLinks as robots. Every test joins a DDS domain leased for it alone
+// (testing::LeaseDdsDomain, shared with the vorexd tests) with deploy/cyclonedds-loopback.xml,
+// and names its robots after the pid, so that tests running at the same time (ctest -j) never
+// see each other. No timing asserts: waits have generous
 // deadlines and fail only when something never happens.
 
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <spawn.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -22,6 +25,7 @@
 #include <numbers>
 #include <random>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -46,7 +50,23 @@ constexpr std::chrono::milliseconds kReceive = 20s;  // one Link::Receive
 
 std::string Config() { return std::string("file://") + VOREX_CYCLONE_LOOPBACK; }
 
-uint32_t TestDomain() { return 20 + static_cast<uint32_t>(getpid()) % 200; }
+// A DDS domain id (20 to 229) that no other test process holds: the lease scheme of
+// testing::LeaseDdsDomain (tests/daemon_process.h, which needs the vorexd binary and so is not
+// included here), on the same lock files, so these tests and the vorexd tests never share a
+// domain. The lock stays held until this process exits.
+uint32_t TestDomain() {
+  constexpr uint32_t kFirst = 20, kCount = 210;
+  static uint32_t next = static_cast<uint32_t>(getpid());
+  for (uint32_t tries = 0; tries < kCount; ++tries) {
+    const uint32_t domain = kFirst + (next++ % kCount);
+    const std::string path = "/tmp/vorex-dds-domain-" + std::to_string(domain) + ".lock";
+    const int fd = open(path.c_str(), O_RDWR | O_CREAT, 0666);
+    if (fd < 0) continue;
+    if (flock(fd, LOCK_EX | LOCK_NB) == 0) return domain;  // fd stays open: the lease
+    close(fd);
+  }
+  throw std::runtime_error("no free DDS domain id for the test");
+}
 
 std::string RobotName(int i) {
   return "r" + std::to_string(getpid()) + "_" + std::to_string(i);
