@@ -357,6 +357,8 @@ class DdsTransportTest : public ::testing::Test {
     return id.value_or(0);
   }
 
+  void ServeAPlainRos2Robot(bool sensor_data_scan);
+
   bool Logged(const std::string& text) {
     std::lock_guard lock(log_mutex_);
     return std::any_of(log_.begin(), log_.end(),
@@ -594,6 +596,108 @@ TEST_F(DdsTransportTest, TheLinkFailsWhenTheServerIsGone) {
   std::unique_ptr<RobotLink> link = Welcomed(RobotName(0));
   transport_.reset();
   EXPECT_THROW(link->Receive(kReceive), LinkError);
+}
+
+// Waits until "reader" has a sample addressed to (robot, participant); its wire form.
+template <class Msg>
+std::optional<wire::ServerMessage> TakeAddressed(dds_entity_t reader, const std::string& robot,
+                                                 const dds::Guid& participant) {
+  std::optional<wire::ServerMessage> got;
+  const auto deadline = std::chrono::steady_clock::now() + kWait;
+  while (!got && std::chrono::steady_clock::now() < deadline) {
+    dds::TakeAll<Msg>(reader, [&](const Msg& m, const dds_sample_info_t& info) {
+      if (info.valid_data && dds::AddressedTo(m.robot_name, m.participant_guid, robot, participant)) {
+        got = dds::FromDds(m);
+      }
+    });
+    std::this_thread::sleep_for(5ms);
+  }
+  return got;
+}
+
+bool WaitMatched(dds_entity_t endpoint, bool is_writer) {
+  const auto deadline = std::chrono::steady_clock::now() + kWait;
+  while (dds::MatchedCount(endpoint, is_writer) == 0) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(5ms);
+  }
+  return true;
+}
+
+// What a ROS 2 node with the vorex_msgs package does: plain DDS samples on the documented
+// topics, no message numbers (seq 0, observations_before 0), no await_discovery.
+void DdsTransportTest::ServeAPlainRos2Robot(bool sensor_data_scan) {
+  if (sensor_data_scan) {  // a transport whose scan readers match best-effort publishers
+    transport_.reset();
+    DdsTransportOptions options;
+    options.cyclone_config = Config();
+    options.reliable_scans = false;
+    transport_ = std::make_unique<DdsTransport>(
+        hub_, domain_, options, [this](std::function<void()> f) { hub_thread_.Post(std::move(f)); });
+  }
+  const std::string name = RobotName(0);
+  dds::Participant ros(domain_, Config());
+  const dds_entity_t p = ros.handle();
+  const dds::QosPtr qos = dds::SessionQos();
+  // rclcpp::SensorDataQoS: best effort, volatile, keep last 5.
+  dds::QosPtr sensor_qos(dds_create_qos());
+  dds_qset_reliability(sensor_qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_history(sensor_qos.get(), DDS_HISTORY_KEEP_LAST, 5);
+  auto writer = [&](const dds_topic_descriptor_t& d, const std::string& topic) {
+    return dds_create_writer(p, dds::MakeTopic(p, d, topic), qos.get(), nullptr);
+  };
+  auto reader = [&](const dds_topic_descriptor_t& d, const std::string& topic) {
+    return dds_create_reader(p, dds::MakeTopic(p, d, topic), qos.get(), nullptr);
+  };
+  const dds_entity_t hello_w = writer(vorex_msgs_msg_dds__Hello__desc, dds::kHelloTopic);
+  const dds_entity_t request_w = writer(vorex_msgs_msg_dds__GoalRequest__desc, dds::kGoalRequestTopic);
+  const dds_entity_t scan_w = dds_create_writer(
+      p, dds::MakeTopic(p, sensor_msgs_msg_dds__LaserScan__desc, dds::ScanTopic(name)),
+      sensor_data_scan ? sensor_qos.get() : qos.get(), nullptr);
+  const dds_entity_t pose_w = writer(geometry_msgs_msg_dds__PoseStamped__desc, dds::PoseTopic(name));
+  const dds_entity_t welcome_r = reader(vorex_msgs_msg_dds__Welcome__desc, dds::kWelcomeTopic);
+  const dds_entity_t goal_r = reader(vorex_msgs_msg_dds__Goal__desc, dds::kGoalTopic);
+  ASSERT_TRUE(WaitMatched(hello_w, true) && WaitMatched(welcome_r, false));
+
+  const wire::ClientMessage hello = Hello(name);
+  const dds::Sample<dds::HelloMsg> hello_sample = dds::ToDds(hello.hello(), 0, false);
+  ASSERT_EQ(dds_write(hello_w, &hello_sample.msg), DDS_RETCODE_OK);
+  const std::optional<wire::ServerMessage> welcome =
+      TakeAddressed<dds::WelcomeMsg>(welcome_r, name, ros.guid());
+  ASSERT_TRUE(welcome && welcome->has_welcome());
+  const uint32_t robot = welcome->welcome().robot_id();
+  const SessionId session = WaitSession(name);
+
+  ASSERT_TRUE(WaitMatched(scan_w, true) && WaitMatched(pose_w, true));
+  const wire::ClientMessage observation = Observation(robot, 4.5, 9);
+  const dds::ObservationSamples samples = dds::ToDds(observation.observation(), name);
+  ASSERT_EQ(dds_write(scan_w, &samples.scan.msg), DDS_RETCODE_OK);
+  ASSERT_EQ(dds_write(pose_w, &samples.pose.msg), DDS_RETCODE_OK);
+  // Unnumbered messages are handed on as they come: wait for the observation before asking.
+  ASSERT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) {
+    return ReceivedBy(e, session).size() == 2;
+  }));
+  const wire::ClientMessage request = GoalRequest(robot, 5.0);
+  const dds::Sample<dds::GoalRequestMsg> request_sample =
+      dds::ToDds(request.goal_request(), name, {});
+  ASSERT_EQ(dds_write(request_w, &request_sample.msg), DDS_RETCODE_OK);
+  const std::optional<wire::ServerMessage> goal = TakeAddressed<dds::GoalMsg>(goal_r, name, ros.guid());
+  ASSERT_TRUE(goal && goal->has_goal());
+  EXPECT_EQ(goal->goal().robot_id(), robot);
+
+  const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), session);
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_TRUE(MessageDifferencer::Equals(got[0], hello));
+  EXPECT_TRUE(MessageDifferencer::Equals(got[1], observation));
+  EXPECT_TRUE(MessageDifferencer::Equals(got[2], request));
+}
+
+TEST_F(DdsTransportTest, APlainRos2RobotWithoutMessageNumbersIsServed) {
+  ServeAPlainRos2Robot(false);
+}
+
+TEST_F(DdsTransportTest, AScanPublishedWithSensorDataQosIsReadWithBestEffortScans) {
+  ServeAPlainRos2Robot(true);
 }
 
 TEST_F(DdsTransportTest, SixteenLinksInOneProcessAllGetTheirWelcome) {
