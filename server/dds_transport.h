@@ -14,6 +14,8 @@
 //   "observations_before");
 // - what the hub sends on a session's SessionSink goes out as vorex samples addressed to that
 //   robot's participant (a Goal also as a PoseStamped on rt/<robot>/goal_pose);
+// - scans and poses are observations only once the hub has welcomed the robot (a ROS 2 driver
+//   streams regardless of any session);
 // - the map given to the hub's MapListener goes out on rt/map (transient local);
 // - a robot whose participant disappears (deleted, or its lease expired) is FleetHub::Closed;
 //   after SessionSink::Close its later samples are ignored until it says Hello again.
@@ -29,7 +31,9 @@
 // Lifetime: the hub must outlive the transport and every function posted by it. The destructor
 // stops the thread, posts FleetHub::Closed for every open session and SetMapListener({}), and
 // deletes the participant (robots then see the server leave); functions it posted may still
-// be queued, and run harmlessly after it returns.
+// be queued, and run harmlessly after it returns (they refer to the hub only). It returns at
+// once unless the thread is inside a reliable write that a robot's reader does not
+// acknowledge; that write gives up after 10 s (max_blocking_time).
 
 #include <chrono>
 #include <cstdint>
