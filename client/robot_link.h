@@ -41,8 +41,9 @@ class RobotLink {
 };
 
 struct LinkOptions {
-  // For dds:// links: the Cyclone DDS configuration (an XML document or "file:///path", as
-  // CYCLONEDDS_URI takes); empty: Cyclone's default, i.e. CYCLONEDDS_URI when it is set.
+  // For dds:// links: the Cyclone DDS configuration (an XML document, "file:///path" or a
+  // path); empty: CYCLONEDDS_URI when it is set, else the built-in copy of
+  // deploy/cyclonedds-loopback.xml (DdsLinkOptions::cyclone_config).
   std::string dds_config;
 };
 

@@ -22,9 +22,11 @@ target_link_libraries(vorex_daemon PUBLIC
   Threads::Threads yaml-cpp)
 
 add_executable(vorexd vorexd_main.cc)
-target_link_libraries(vorexd PRIVATE vorex_daemon vorex_dds_transport CLI11::CLI11
+# vorex_learned (torch) is linked into the executable only, so that the hub's unit tests (and
+# the ASan build, which builds them) stay free of libtorch.
+target_link_libraries(vorexd PRIVATE vorex_daemon vorex_dds_transport vorex_learned CLI11::CLI11
   nlohmann_json::nlohmann_json)
-target_compile_definitions(vorexd PRIVATE VOREX_HAVE_DDS=1)
+target_compile_definitions(vorexd PRIVATE VOREX_HAVE_DDS=1 VOREX_HAVE_LEARNED=1)
 
 vorex_add_test(coordinator_test coordinator_test.cc vorex_server)
 vorex_add_test(decision_hub_test decision_hub_test.cc vorex_daemon)

@@ -36,6 +36,7 @@
 #include "proto/dds/participant.h"
 #include "proto/framing.h"
 #include "server/dds_transport.h"
+#include "tests/dds_domain.h"
 
 extern char** environ;
 
@@ -50,23 +51,8 @@ constexpr std::chrono::milliseconds kReceive = 20s;  // one Link::Receive
 
 std::string Config() { return std::string("file://") + VOREX_CYCLONE_LOOPBACK; }
 
-// A DDS domain id (20 to 229) that no other test process holds: the lease scheme of
-// testing::LeaseDdsDomain (tests/daemon_process.h, which needs the vorexd binary and so is not
-// included here), on the same lock files, so these tests and the vorexd tests never share a
-// domain. The lock stays held until this process exits.
-uint32_t TestDomain() {
-  constexpr uint32_t kFirst = 20, kCount = 210;
-  static uint32_t next = static_cast<uint32_t>(getpid());
-  for (uint32_t tries = 0; tries < kCount; ++tries) {
-    const uint32_t domain = kFirst + (next++ % kCount);
-    const std::string path = "/tmp/vorex-dds-domain-" + std::to_string(domain) + ".lock";
-    const int fd = open(path.c_str(), O_RDWR | O_CREAT, 0666);
-    if (fd < 0) continue;
-    if (flock(fd, LOCK_EX | LOCK_NB) == 0) return domain;  // fd stays open: the lease
-    close(fd);
-  }
-  throw std::runtime_error("no free DDS domain id for the test");
-}
+// A DDS domain of this test process's own (tests/dds_domain.h, shared with the vorexd tests).
+uint32_t TestDomain() { return testing::LeaseDdsDomain(); }
 
 std::string RobotName(int i) {
   return "r" + std::to_string(getpid()) + "_" + std::to_string(i);

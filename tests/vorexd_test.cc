@@ -208,15 +208,18 @@ TEST(VorexdDdsTest, OfficeSyncEpisodeIsIdenticalOverDds) {
   EXPECT_EQ(details->episodes[0].steps, fleet["steps"].get<int>());
 }
 
-TEST(VorexdDdsTest, ADdsRobotWithoutATokenIsRefusedWhenDdsIsNotLoopback) {
+TEST(VorexdDdsTest, ADdsFleetNeedsTheTokenOfAServerThatHasOne) {
   TempDir dir("dds-token");
   const std::string domain = std::to_string(TestDomain());
-  Daemon d(dir.path(), {"--dds-domain", domain, "--dds-config", LoopbackConfig()});
-  const auto [out, code] = RunCommand(std::string(VOREX_CLI) + " fleet --server dds://" + domain +
-                                      " --dds-config " + LoopbackConfig() +
-                                      " --world corridor 2>&1");
-  EXPECT_EQ(code, 1) << out;
-  EXPECT_NE(out.find("BAD_TOKEN"), std::string::npos) << out;
+  Daemon d(dir.path(), {"--dds-domain", domain, "--dds-config", LoopbackConfig(), "--token", "s3"});
+  const std::string fleet = std::string(VOREX_CLI) + " fleet --server dds://" + domain +
+                            " --dds-config " + LoopbackConfig() + " --world corridor";
+  const auto [refused, code] = RunCommand(fleet + " 2>&1");
+  EXPECT_EQ(code, 1) << refused;
+  EXPECT_NE(refused.find("BAD_TOKEN"), std::string::npos) << refused;
+  const auto [admitted, ok] = RunCommand(fleet + " --token s3 2>&1");
+  EXPECT_EQ(ok, 0) << admitted;
+  EXPECT_NE(admitted.find("SUCCESS"), std::string::npos) << admitted;
   EXPECT_EQ(d.Stop(), 0);
 }
 
