@@ -74,7 +74,7 @@ void ExpectScanEq(const vorex::LaserScan& a, const vorex::LaserScan& b) {
 
 TEST(ConvertTest, HelloRoundTrips) {
   const HelloInfo in{kProtocolVersion,  "token", "robot_7", SampleSpec(), {1.0, -2.0, 0.75}, 3,
-                     GridGeometry(0.05, {-10.0, -7.5}, {400, 300})};
+                     GridGeometry(0.05, {-10.0, -7.5}, {400, 300}), 9};
   const Decoded<HelloInfo> out = FromWire(ThroughAFrame(ToWire(in)));
   ASSERT_TRUE(out.ok()) << out.error().ToString();
   EXPECT_EQ(out.value().protocol_version, in.protocol_version);
@@ -83,12 +83,13 @@ TEST(ConvertTest, HelloRoundTrips) {
   ExpectSpecEq(out.value().spec, in.spec);
   EXPECT_EQ(out.value().start_pose, in.start_pose);
   EXPECT_EQ(out.value().fleet_size, 3u);
+  EXPECT_EQ(out.value().episode_seed, 9u);
   ASSERT_TRUE(out.value().map_hint.has_value());
   EXPECT_EQ(out.value().map_hint->size().width, 400);
 }
 
 TEST(ConvertTest, HelloWithABadMapHintNamesIt) {
-  Hello hello = ToWire(HelloInfo{kProtocolVersion, "", "robot0", SampleSpec(), {}, 0, {}});
+  Hello hello = ToWire(HelloInfo{kProtocolVersion, "", "robot0", SampleSpec(), {}, 0, {}, 0});
   hello.mutable_map_hint()->set_resolution(-1.0);
   const Decoded<HelloInfo> out = FromWire(hello);
   ASSERT_FALSE(out.ok());
@@ -103,13 +104,14 @@ TEST(ConvertTest, DefaultSpecRoundTrips) {
 }
 
 TEST(ConvertTest, WelcomeRoundTrips) {
-  const WelcomeInfo in{
-      4, 42, 7, kProtocolVersion, GridGeometry(0.05, {-10.0, -7.5}, {400, 300}), 65536, 10.0};
+  const WelcomeInfo in{4,         42,         7, kProtocolVersion, GridGeometry(0.05, {-10.0, -7.5}, {400, 300}),
+                       65536,     10.0,       "cost"};
   const Decoded<WelcomeInfo> out = FromWire(ThroughAFrame(ToWire(in)));
   ASSERT_TRUE(out.ok()) << out.error().ToString();
   EXPECT_EQ(out.value().robot, 4);
   EXPECT_EQ(out.value().run_id, 42u);
   EXPECT_EQ(out.value().episode_id, 7u);
+  EXPECT_EQ(out.value().strategy, "cost");
   EXPECT_EQ(out.value().protocol_version, kProtocolVersion);
   EXPECT_EQ(out.value().map.resolution(), 0.05);
   EXPECT_EQ(out.value().map.origin(), (vorex::Point2{-10.0, -7.5}));
