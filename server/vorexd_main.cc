@@ -7,6 +7,7 @@
 // Exit codes: 0 after SIGTERM/SIGINT and a clean shutdown, 2 for a bad flag or configuration,
 // 1 when the server cannot start (port taken, database unusable).
 
+#include <dlfcn.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -214,6 +215,13 @@ int main(int argc, char** argv) {
 
 #if VOREX_HAVE_LEARNED
   RegisterLearnedStrategies();
+  // OpenBLAS (under libtorch) starts one busy-waiting thread per core; with one decision
+  // thread they only take the core from it. Looked up at run time: OpenBLAS is torch's
+  // dependency, not ours, and may be absent.
+  using SetThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
+    set(1);
+  }
 #endif
   try {
     MakeStrategy(config.hub.strategy, StrategyOptions{config.hub.policy});
