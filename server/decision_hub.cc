@@ -282,7 +282,13 @@ void DecisionHub::OnObservation(Session& session, const wire::Observation& obser
   }
   const double stamp = obs.stamp_s;
   const RobotId id = obs.robot;
-  episode.pending.push_back(PendingEvent{stamp, 0, id, episode.next_seq++, std::move(obs)});
+  PendingEvent event;
+  event.stamp_s = stamp;
+  event.kind = 0;
+  event.robot = id;
+  event.seq = episode.next_seq++;
+  event.observation = std::move(obs);
+  episode.pending.push_back(std::move(event));
 }
 
 void DecisionHub::OnOutcome(Session& session, const wire::GoalOutcome& outcome) {
@@ -300,7 +306,13 @@ void DecisionHub::OnOutcome(Session& session, const wire::GoalOutcome& outcome) 
     episode.coordinator->ReportOutcome(o.robot, o.status, o.stamp_s);
     return;
   }
-  episode.pending.push_back(PendingEvent{o.stamp_s, 1, o.robot, episode.next_seq++, o.status});
+  PendingEvent event;
+  event.stamp_s = o.stamp_s;
+  event.kind = 1;
+  event.robot = o.robot;
+  event.seq = episode.next_seq++;
+  event.outcome = o.status;
+  episode.pending.push_back(std::move(event));
 }
 
 void DecisionHub::OnReport(Session& session, const wire::EpisodeReport& report) {
@@ -375,10 +387,11 @@ void DecisionHub::ApplyPending() {
   for (size_t i : order) {
     const PendingEvent& e = episode.pending[i];
     if (!episode.robots.at(e.robot).active) continue;
-    if (const auto* obs = std::get_if<wire::ObservationInfo>(&e.what)) {
-      episode.coordinator->Observe(obs->robot, obs->stamp_s, obs->pose, obs->scan);
+    if (e.kind == 0) {
+      const wire::ObservationInfo& obs = e.observation;
+      episode.coordinator->Observe(obs.robot, obs.stamp_s, obs.pose, obs.scan);
     } else {
-      episode.coordinator->ReportOutcome(e.robot, std::get<GoalStatus>(e.what), e.stamp_s);
+      episode.coordinator->ReportOutcome(e.robot, e.outcome, e.stamp_s);
     }
     episode.last_stamp_s = std::max(episode.last_stamp_s, e.stamp_s);
   }

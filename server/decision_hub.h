@@ -29,7 +29,6 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
-#include <variant>
 #include <vector>
 
 #include "core/grid_geometry.h"
@@ -113,7 +112,8 @@ class DecisionHub final : public FleetHub {
     int kind = 0;  // 0 observation, 1 outcome: the in-process runner's order within a tick
     RobotId robot = 0;
     uint64_t seq = 0;
-    std::variant<wire::ObservationInfo, GoalStatus> what;
+    wire::ObservationInfo observation;          // kind 0
+    GoalStatus outcome = GoalStatus::kReached;  // kind 1
   };
   struct EpisodeRobot {
     SessionId session = 0;
