@@ -7,6 +7,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace vorex {
 
@@ -84,6 +85,8 @@ struct EpisodeConfig;
 class World;
 EpisodeConfig MakeEpisodeConfig(const EpisodeFlags& flags, uint64_t seed);
 World LoadWorldOrUsageError(const std::string& spec);
+// "a,b,,c" -> {"a", "b", "c"}: the items of a comma-separated flag value, empty ones dropped.
+std::vector<std::string> SplitCommaList(const std::string& list);
 void CheckStrategy(const std::string& name, const char* flag, const std::string& policy = "");
 
 }  // namespace vorex

@@ -1,8 +1,19 @@
+#include <sstream>
 #include <string>
 
 #include "cli/commands.h"
 
 namespace vorex {
+
+std::vector<std::string> SplitCommaList(const std::string& list) {
+  std::vector<std::string> items;
+  std::stringstream in(list);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) items.push_back(item);
+  }
+  return items;
+}
 
 void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags) {
   app.add_option("--robots", flags.robots, "Number of robots")

@@ -14,16 +14,6 @@
 namespace vorex {
 namespace {
 
-std::vector<std::string> SplitList(const std::string& list) {
-  std::vector<std::string> items;
-  std::stringstream in(list);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) items.push_back(item);
-  }
-  return items;
-}
-
 struct Stats {
   double mean = 0.0;
   double stddev = 0.0;
@@ -72,12 +62,12 @@ void AddEvalOptions(CLI::App& app, EvalOptions& o) {
 }
 
 int RunEval(const EvalOptions& o) {
-  const std::vector<std::string> world_specs = SplitList(o.worlds);
-  const std::vector<std::string> strategies = SplitList(o.strategies);
+  const std::vector<std::string> world_specs = SplitCommaList(o.worlds);
+  const std::vector<std::string> strategies = SplitCommaList(o.strategies);
   if (world_specs.empty()) throw UsageError("--worlds: no world given");
   if (strategies.empty()) throw UsageError("--strategies: no strategy given");
   std::map<std::string, std::string> policy_of;
-  for (const auto& item : SplitList(o.policies)) {
+  for (const auto& item : SplitCommaList(o.policies)) {
     const size_t eq = item.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) {
       throw UsageError("--policy: expected ALGO=FILE, got \"" + item + "\"");

@@ -16,16 +16,6 @@
 namespace vorex {
 namespace {
 
-std::vector<std::string> SplitCommas(const std::string& list) {
-  std::vector<std::string> items;
-  std::stringstream in(list);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) items.push_back(item);
-  }
-  return items;
-}
-
 std::string WithExtension(const std::string& path, const std::string& extension) {
   return std::filesystem::path(path).replace_extension(extension).string();
 }
@@ -118,7 +108,7 @@ int RunTrain(const TrainOptions& o) {
   }
   std::unique_ptr<TrainingWorlds> worlds;
   try {
-    worlds = std::make_unique<TrainingWorlds>(SplitCommas(o.world), trainer->config().seed);
+    worlds = std::make_unique<TrainingWorlds>(SplitCommaList(o.world), trainer->config().seed);
   } catch (const std::exception& e) {
     throw UsageError(std::string("--world: ") + e.what());
   }
