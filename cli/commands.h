@@ -26,6 +26,8 @@ struct EpisodeFlags {
   double noise_m = 0.0;
 };
 void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags);
+// --world, --seed and --episodes, as `vorex sim` and `vorex fleet` take them.
+void AddWorldFlags(CLI::App& app, std::string& world, uint64_t& seed, int& episodes);
 
 struct SimOptions {
   std::string world = "hall";

@@ -15,6 +15,16 @@ std::vector<std::string> SplitCommaList(const std::string& list) {
   return items;
 }
 
+void AddWorldFlags(CLI::App& app, std::string& world, uint64_t& seed, int& episodes) {
+  app.add_option("--world", world, "corridor, hall, office, random:SEED, or a ROS map YAML file")
+      ->capture_default_str();
+  app.add_option("--seed", seed, "Seed of the first episode; episode k uses seed + k")
+      ->capture_default_str();
+  app.add_option("--episodes", episodes, "Episodes to run, one after the other")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+}
+
 void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags) {
   app.add_option("--robots", flags.robots, "Number of robots")
       ->check(CLI::Range(1, 64))

@@ -39,13 +39,7 @@ void AddFleetOptions(CLI::App& app, FleetOptions& o) {
   app.add_option("--token", o.token, "The fleet token the server was started with");
   app.add_option("--dds-config", o.dds_config,
                  "Cyclone DDS configuration file for dds:// (default: CYCLONEDDS_URI, if set)");
-  app.add_option("--world", o.world, "corridor, hall, office, random:SEED, or a ROS map YAML file")
-      ->capture_default_str();
-  app.add_option("--seed", o.seed, "Seed of the first episode; episode k uses seed + k")
-      ->capture_default_str();
-  app.add_option("--episodes", o.episodes, "Episodes to run, one after the other")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  AddWorldFlags(app, o.world, o.seed, o.episodes);
   app.add_option("--timeout", o.timeout_s, "Seconds to wait for any answer from the server")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

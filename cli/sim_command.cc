@@ -44,14 +44,8 @@ void CheckStrategy(const std::string& name, const char* flag, const std::string&
 }
 
 void AddSimOptions(CLI::App& app, SimOptions& o) {
-  app.add_option("--world", o.world, "corridor, hall, office, random:SEED, or a ROS map YAML file")
-      ->capture_default_str();
+  AddWorldFlags(app, o.world, o.seed, o.episodes);
   app.add_option("--strategy", o.strategy, "Exploration strategy (see `vorex eval --help`)")
-      ->capture_default_str();
-  app.add_option("--seed", o.seed, "Seed of the first episode; episode k uses seed + k")
-      ->capture_default_str();
-  app.add_option("--episodes", o.episodes, "Episodes to run")
-      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_flag("--json", o.json, "Print one JSON object per episode, one per line");
   app.add_flag("-v,--verbose", o.verbose, "Print every robot's goals and their outcomes to stderr");

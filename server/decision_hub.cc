@@ -142,7 +142,7 @@ void DecisionHub::Receive(SessionId id, const wire::ClientMessage& message) {
         OnObservation(session, message.observation());
         break;
       case wire::ClientMessage::kGoalRequest:
-        OnGoalRequest(id, session, message.goal_request());
+        OnGoalRequest(session, message.goal_request());
         break;
       case wire::ClientMessage::kGoalOutcome:
         OnOutcome(session, message.goal_outcome());
@@ -256,8 +256,8 @@ void DecisionHub::StartEpisode(const wire::HelloInfo& hello) {
                cc.map_geometry.size().height, cc.map_geometry.resolution());
 }
 
-DecisionHub::EpisodeRobot* DecisionHub::RobotOf(SessionId /*id*/, Session& session,
-                                                uint32_t quoted_id, const char* field) {
+DecisionHub::EpisodeRobot* DecisionHub::RobotOf(Session& session, uint32_t quoted_id,
+                                                const char* field) {
   if (!session.robot || !episode_) {
     throw HubError(Error::NOT_REGISTERED, "say hello first");
   }
@@ -270,7 +270,7 @@ DecisionHub::EpisodeRobot* DecisionHub::RobotOf(SessionId /*id*/, Session& sessi
 }
 
 void DecisionHub::OnObservation(Session& session, const wire::Observation& observation) {
-  EpisodeRobot* robot = RobotOf(0, session, observation.robot_id(), "observation.robot_id");
+  EpisodeRobot* robot = RobotOf(session, observation.robot_id(), "observation.robot_id");
   wire::Decoded<wire::ObservationInfo> info = wire::FromWire(observation, robot->beams);
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
   Episode& episode = *episode_;
@@ -292,7 +292,7 @@ void DecisionHub::OnObservation(Session& session, const wire::Observation& obser
 }
 
 void DecisionHub::OnOutcome(Session& session, const wire::GoalOutcome& outcome) {
-  EpisodeRobot* robot = RobotOf(0, session, outcome.robot_id(), "goal_outcome.robot_id");
+  EpisodeRobot* robot = RobotOf(session, outcome.robot_id(), "goal_outcome.robot_id");
   const wire::Decoded<wire::OutcomeInfo> info = wire::FromWire(outcome);
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
   const wire::OutcomeInfo& o = info.value();
@@ -316,7 +316,7 @@ void DecisionHub::OnOutcome(Session& session, const wire::GoalOutcome& outcome) 
 }
 
 void DecisionHub::OnReport(Session& session, const wire::EpisodeReport& report) {
-  RobotOf(0, session, report.robot_id(), "report.robot_id");
+  RobotOf(session, report.robot_id(), "report.robot_id");
   if (report.end() == wire::EpisodeReport::END_UNSPECIFIED ||
       !wire::EpisodeReport::End_IsValid(report.end())) {
     throw HubError(Error::BAD_VALUE, "report.end: must be set");
@@ -336,8 +336,8 @@ void DecisionHub::OnReport(Session& session, const wire::EpisodeReport& report) 
   episode_->report = report;
 }
 
-void DecisionHub::OnGoalRequest(SessionId id, Session& session, const wire::GoalRequest& request) {
-  EpisodeRobot* robot = RobotOf(id, session, request.robot_id(), "goal_request.robot_id");
+void DecisionHub::OnGoalRequest(Session& session, const wire::GoalRequest& request) {
+  EpisodeRobot* robot = RobotOf(session, request.robot_id(), "goal_request.robot_id");
   const wire::Decoded<wire::GoalRequestInfo> info = wire::FromWire(request);
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
   // Token bucket: refills at the limit's rate, holds at most the burst.

@@ -138,13 +138,13 @@ class DecisionHub final : public FleetHub {
 
   void OnHello(SessionId id, Session& session, const wire::Hello& hello);
   void OnObservation(Session& session, const wire::Observation& observation);
-  void OnGoalRequest(SessionId id, Session& session, const wire::GoalRequest& request);
+  void OnGoalRequest(Session& session, const wire::GoalRequest& request);
   void OnOutcome(Session& session, const wire::GoalOutcome& outcome);
   void OnReport(Session& session, const wire::EpisodeReport& report);
   // Fails "session" with "code": Error sent, and closed unless the code keeps it open.
   void Fail(SessionId id, wire::Error::Code code, const std::string& message);
   // The robot of "session" (which must be registered), checking the id the peer quoted.
-  EpisodeRobot* RobotOf(SessionId id, Session& session, uint32_t quoted_id, const char* field);
+  EpisodeRobot* RobotOf(Session& session, uint32_t quoted_id, const char* field);
   void StartEpisode(const wire::HelloInfo& hello);
   void RobotLeaves(RobotId robot, const char* why);
   void EndEpisode(bool interrupted);
