@@ -20,8 +20,7 @@ std::string WithExtension(const std::string& path, const std::string& extension)
   return std::filesystem::path(path).replace_extension(extension).string();
 }
 
-void DrawBar(int done, int total, double reward_avg, double coverage_avg, double eps,
-             bool final) {
+void DrawBar(int done, int total, double reward_avg, double coverage_avg, double eps, bool final) {
   constexpr int kWidth = 24;
   const int filled = total > 0 ? std::min(kWidth, done * kWidth / total) : kWidth;
   const double eta = eps > 0 ? (total - done) / eps : 0.0;
@@ -37,8 +36,8 @@ void DrawBar(int done, int total, double reward_avg, double coverage_avg, double
 }  // namespace
 
 void AddTrainOptions(CLI::App& app, TrainOptions& o) {
-  app.add_option("--algo", o.algo, "vrmatd3, rmatd3, matd3 or mappo")
-      ->check(CLI::IsMember({"vrmatd3", "rmatd3", "matd3", "mappo"}))
+  app.add_option("--algo", o.algo, "vrptr, vrmatd3, rmatd3, matd3 or mappo")
+      ->check(CLI::IsMember({"vrptr", "vrmatd3", "rmatd3", "matd3", "mappo"}))
       ->capture_default_str();
   app.add_option("--world", o.world,
                  "Comma-separated training worlds, used in turn: corridor, hall, office, "
@@ -64,8 +63,11 @@ void AddTrainOptions(CLI::App& app, TrainOptions& o) {
   app.add_option("--robots", o.robots, "Robots per episode")
       ->check(CLI::Range(1, 8))
       ->capture_default_str();
-  app.add_option("--max-steps", o.max_steps, "RL steps (decision rounds) per episode")
-      ->check(CLI::Range(1, 1000))
+  app.add_option("--max-steps", o.max_steps,
+                 "RL steps (decision rounds) per episode [default: 20, the paper's; vrptr 60]")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--jobs", o.jobs, "vrptr: episodes acted at once, one thread each")
+      ->check(CLI::Range(1, 16))
       ->capture_default_str();
   app.add_option("--updates-per-episode", o.updates_per_episode,
                  "MATD3 gradient updates after each episode")
@@ -77,7 +79,127 @@ void AddTrainOptions(CLI::App& app, TrainOptions& o) {
   app.add_flag("-q,--quiet", o.quiet, "No progress bar");
 }
 
+namespace {
+
+std::string_view ActingName(PointerActing acting) {
+  switch (acting) {
+    case PointerActing::kPolicy:
+      return "policy";
+    case PointerActing::kUtilityTeacher:
+      return "utility";
+    case PointerActing::kVoronoiTeacher:
+      return "voronoi";
+  }
+  return "policy";
+}
+
+// `vorex train --algo vrptr`: teachers first, then the policy itself, `--jobs` episodes at once.
+int RunPointerTrain(const TrainOptions& o) {
+  SetTorchThreads(o.threads);
+  const std::string out = o.out.empty() ? o.algo + ".ckpt" : o.out;
+  const std::string actor_out = o.actor_out.empty() ? WithExtension(out, ".pt") : o.actor_out;
+  const std::string csv_path = o.csv.empty() ? WithExtension(out, ".csv") : o.csv;
+  if (actor_out == out) throw UsageError("--actor-out: must differ from --out");
+  std::unique_ptr<PointerTrainer> trainer;
+  if (!o.resume.empty()) {
+    try {
+      trainer = PointerTrainer::Load(o.resume);
+    } catch (const std::runtime_error& e) {
+      throw UsageError(std::string("--resume: ") + e.what());
+    }
+  } else {
+    PointerConfig config;
+    config.seed = o.seed;
+    trainer = std::make_unique<PointerTrainer>(config);
+  }
+  std::unique_ptr<TrainingWorlds> worlds;
+  try {
+    worlds = std::make_unique<TrainingWorlds>(SplitCommaList(o.world), trainer->config().seed);
+  } catch (const std::exception& e) {
+    throw UsageError(std::string("--world: ") + e.what());
+  }
+  const int max_steps = o.max_steps > 0 ? o.max_steps : 60;
+  const bool append = !o.resume.empty() && std::filesystem::exists(csv_path);
+  std::ofstream csv(csv_path, append ? std::ios::app : std::ios::trunc);
+  if (!csv) throw UsageError("--csv: cannot write " + csv_path);
+  if (!append) {
+    csv << "episode,world,seed,acting,steps,time_s,coverage,success,end,reward,decisions,"
+           "critic_loss,actor_loss,updates,wall_s\n";
+  }
+  std::deque<double> rewards, coverages;
+  const auto start = std::chrono::steady_clock::now();
+  const int first = trainer->episodes();
+  int next_save = (first / o.save_every + 1) * o.save_every;
+  auto save = [&] {
+    trainer->Save(out);
+    trainer->SaveActor(actor_out);
+  };
+  while (trainer->episodes() < o.episodes) {
+    const int count = std::min(o.jobs, o.episodes - trainer->episodes());
+    for (const PointerTrainedEpisode& t :
+         TrainPointerEpisodes(*trainer, *worlds, o.robots, max_steps, count, o.jobs)) {
+      const EpisodeResult& r = t.outcome.result;
+      csv << t.stats.episode << ',' << t.world << ',' << r.seed << ',' << ActingName(t.acting)
+          << ',' << r.steps << ',' << r.time_s << ',' << r.coverage << ',' << (r.success ? 1 : 0)
+          << ',' << ToString(r.end) << ',' << t.stats.reward << ',' << t.stats.decisions << ','
+          << t.stats.critic_loss << ',' << t.stats.actor_loss << ',' << t.stats.updates << ','
+          << t.wall_s << '\n';
+      rewards.push_back(t.stats.reward);
+      coverages.push_back(r.coverage);
+      if (rewards.size() > 20) {
+        rewards.pop_front();
+        coverages.pop_front();
+      }
+    }
+    csv.flush();
+    double reward_avg = 0.0, coverage_avg = 0.0;
+    for (size_t k = 0; k < rewards.size(); ++k) {
+      reward_avg += rewards[k] / rewards.size();
+      coverage_avg += coverages[k] / coverages.size();
+    }
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const int done = trainer->episodes();
+    if (done >= next_save) {
+      save();
+      next_save += o.save_every;
+    }
+    if (!o.quiet) {
+      DrawBar(done, o.episodes, reward_avg, coverage_avg,
+              elapsed > 0 ? (done - first) / elapsed : 0.0, done >= o.episodes);
+    }
+  }
+  save();
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf(
+      "trained vrptr for %d episodes (%d this run) in %.1f s: %.2f episodes/s, %lld "
+      "gradient updates\ncheckpoint %s, actor %s, curve %s\n",
+      trainer->episodes(), trainer->episodes() - first, elapsed,
+      elapsed > 0 ? (trainer->episodes() - first) / elapsed : 0.0,
+      static_cast<long long>(trainer->gradient_updates()), out.c_str(), actor_out.c_str(),
+      csv_path.c_str());
+  if (!o.db.empty()) {
+    RunStore store(o.db);
+    std::ifstream in(out, std::ios::binary);
+    const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                     std::istreambuf_iterator<char>());
+    NewCheckpoint checkpoint;
+    checkpoint.name = o.algo + "-" + o.world;
+    checkpoint.algo = o.algo;
+    checkpoint.episode = trainer->episodes();
+    checkpoint.config_json = PointerConfigToJson(trainer->config());
+    const CheckpointId id = store.SaveCheckpoint(checkpoint, bytes);
+    std::printf("stored as checkpoint %lld in %s\n", static_cast<long long>(id.value),
+                o.db.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
 int RunTrain(const TrainOptions& o) {
+  if (o.algo == "vrptr") return RunPointerTrain(o);
   const std::optional<Algo> algo = ParseAlgo(o.algo);
   if (!algo) throw UsageError("--algo: unknown algorithm " + o.algo);
   SetTorchThreads(o.threads);
@@ -102,7 +224,7 @@ int RunTrain(const TrainOptions& o) {
     config.algo = *algo;
     config.seed = o.seed;
     config.robots = o.robots;
-    config.max_steps = o.max_steps;
+    config.max_steps = o.max_steps > 0 ? o.max_steps : 20;
     config.updates_per_episode = o.updates_per_episode;
     trainer = std::make_unique<Trainer>(config);
   }
@@ -137,8 +259,8 @@ int RunTrain(const TrainOptions& o) {
     csv << t.summary.episode << ',' << t.world << ',' << r.seed << ',' << t.summary.steps << ','
         << t.summary.reward << ',' << r.coverage << ',' << t.outcome.known_fraction << ','
         << (r.success ? 1 : 0) << ',' << ToString(r.end) << ',' << t.summary.update.critic_loss
-        << ',' << t.summary.update.actor_loss << ',' << t.summary.update.updates << ','
-        << r.time_s << ',' << wall << '\n';
+        << ',' << t.summary.update.actor_loss << ',' << t.summary.update.updates << ',' << r.time_s
+        << ',' << wall << '\n';
     csv.flush();
     rewards.push_back(t.summary.reward);
     coverages.push_back(r.coverage);
@@ -163,12 +285,13 @@ int RunTrain(const TrainOptions& o) {
   save();
   const double elapsed =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("trained %s for %d episodes (%d this run) in %.1f s: %.2f episodes/s, %lld "
-              "gradient updates\ncheckpoint %s, actor %s, curve %s\n",
-              o.algo.c_str(), trainer->episodes(), trainer->episodes() - first, elapsed,
-              elapsed > 0 ? (trainer->episodes() - first) / elapsed : 0.0,
-              static_cast<long long>(trainer->gradient_updates()), out.c_str(),
-              actor_out.c_str(), csv_path.c_str());
+  std::printf(
+      "trained %s for %d episodes (%d this run) in %.1f s: %.2f episodes/s, %lld "
+      "gradient updates\ncheckpoint %s, actor %s, curve %s\n",
+      o.algo.c_str(), trainer->episodes(), trainer->episodes() - first, elapsed,
+      elapsed > 0 ? (trainer->episodes() - first) / elapsed : 0.0,
+      static_cast<long long>(trainer->gradient_updates()), out.c_str(), actor_out.c_str(),
+      csv_path.c_str());
   if (!o.db.empty()) {
     RunStore store(o.db);
     const std::vector<uint8_t> bytes = trainer->SaveToBytes();

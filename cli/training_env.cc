@@ -1,16 +1,18 @@
 #include "cli/training_env.h"
 
 #include <algorithm>
+#include <chrono>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
+#include "core/raycast.h"
 #include "policy/learned/decision_step.h"
 #include "server/coordinator.h"
 
 namespace vorex {
 
-TrainingWorlds::TrainingWorlds(const std::vector<std::string>& specs, uint64_t seed)
-    : seed_(seed) {
+TrainingWorlds::TrainingWorlds(const std::vector<std::string>& specs, uint64_t seed) : seed_(seed) {
   for (const std::string& s : specs) {
     if (s == "mix") {
       for (const char* w : {"corridor", "hall", "office", "random"}) specs_.push_back(w);
@@ -92,6 +94,128 @@ double MeanCoverage(const std::function<std::unique_ptr<Strategy>()>& make, cons
     sum += RunWithStrategy(world, TrainingEpisodeConfig(config, s), make()).result.coverage;
   }
   return seeds.empty() ? 0.0 : sum / static_cast<double>(seeds.size());
+}
+
+namespace {
+
+std::vector<Point2> StartPoints(const World& world, const EpisodeConfig& config) {
+  std::vector<Point2> points;
+  for (const Pose2& p : world.SampleStarts(config.robots, config.spec.radius, config.seed)) {
+    points.push_back(p.position());
+  }
+  return points;
+}
+
+// Forwards to a strategy the caller keeps.
+class BorrowedStrategy final : public Strategy {
+ public:
+  explicit BorrowedStrategy(Strategy& strategy) : strategy_(strategy) {}
+  std::string_view Name() const override { return strategy_.Name(); }
+  void Reset(uint64_t seed) override { strategy_.Reset(seed); }
+  std::vector<GoalDecision> Decide(const DecisionContext& context) override {
+    return strategy_.Decide(context);
+  }
+  void OnOutcome(RobotId robot, Point2 target, GoalStatus status) override {
+    strategy_.OnOutcome(robot, target, status);
+  }
+
+ private:
+  Strategy& strategy_;
+};
+
+}  // namespace
+
+WorldPrivilegedView::WorldPrivilegedView(const World& world, const EpisodeConfig& config)
+    : world_(world), area_(world.truth(), StartPoints(world, config)) {}
+
+double WorldPrivilegedView::Coverage(const OccupancyGrid& map) const {
+  return area_.CoverageOf(map);
+}
+
+double WorldPrivilegedView::TrueGain(const OccupancyGrid& map, Point2 from, double range) const {
+  constexpr int kRays = 120;
+  const GridGeometry& geometry = world_.geometry();
+  std::vector<int64_t> seen;
+  for (int k = 0; k < kRays; ++k) {
+    const double angle = 2.0 * M_PI * k / kRays;
+    const Point2 to{from.x + range * std::cos(angle), from.y + range * std::sin(angle)};
+    TraverseSegment(geometry, from, to, [&](Cell c) {
+      if (world_.IsObstacle(c)) return false;
+      if (area_.Contains(c) && map.IsUnknown(c)) seen.push_back(geometry.IndexOf(c));
+      return true;
+    });
+  }
+  std::sort(seen.begin(), seen.end());
+  const auto cells = std::unique(seen.begin(), seen.end()) - seen.begin();
+  return static_cast<double>(cells) * geometry.resolution() * geometry.resolution();
+}
+
+EpisodeOutcome RunWithBorrowedStrategy(const World& world, const EpisodeConfig& config,
+                                       Strategy& strategy) {
+  return RunWithStrategy(world, config, std::make_unique<BorrowedStrategy>(strategy));
+}
+
+EpisodeConfig PointerEpisodeConfig(int robots, int max_steps, uint64_t seed) {
+  EpisodeConfig config;
+  config.robots = robots;
+  config.seed = seed;
+  config.max_steps = max_steps;
+  config.target_coverage = 0.9;
+  config.schedule = Schedule::kSync;
+  return config;
+}
+
+std::vector<PointerTrainedEpisode> TrainPointerEpisodes(PointerTrainer& trainer,
+                                                        TrainingWorlds& worlds, int robots,
+                                                        int max_steps, int count, int jobs) {
+  std::vector<PointerTrainedEpisode> done;
+  while (static_cast<int>(done.size()) < count) {
+    const int batch = std::min(std::max(1, jobs), count - static_cast<int>(done.size()));
+    struct Job {
+      const World* world;
+      EpisodeConfig config;
+      std::unique_ptr<WorldPrivilegedView> view;
+      std::unique_ptr<PointerEpisode> episode;
+      EpisodeOutcome outcome;
+      double wall_s = 0.0;
+    };
+    std::vector<Job> work(static_cast<size_t>(batch));
+    for (int j = 0; j < batch; ++j) {
+      const int index = trainer.episodes() + j;
+      Job& job = work[static_cast<size_t>(j)];
+      job.world = &worlds.For(index);
+      job.config = PointerEpisodeConfig(robots, max_steps,
+                                        TrainingEpisodeSeed(trainer.config().seed, index));
+      job.view = std::make_unique<WorldPrivilegedView>(*job.world, job.config);
+      // Who acts follows the episode's index, as NextActing would say when it begins.
+      PointerActing acting = PointerActing::kPolicy;
+      if (index < trainer.config().teacher_episodes) {
+        acting = index % 2 == 0 ? PointerActing::kUtilityTeacher : PointerActing::kVoronoiTeacher;
+      }
+      job.episode = trainer.BeginEpisode(job.config.seed, acting, job.view.get());
+    }
+    auto run = [](Job& job) {
+      const auto start = std::chrono::steady_clock::now();
+      job.outcome = RunWithBorrowedStrategy(*job.world, job.config, job.episode->strategy());
+      job.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    };
+    std::vector<std::thread> threads;
+    for (int j = 1; j < batch; ++j)
+      threads.emplace_back(run, std::ref(work[static_cast<size_t>(j)]));
+    run(work[0]);
+    for (std::thread& t : threads) t.join();
+    for (Job& job : work) {
+      PointerTrainedEpisode trained;
+      trained.world = job.world->name();
+      trained.acting = job.episode->acting();
+      trained.outcome = job.outcome;
+      trained.wall_s = job.wall_s;
+      const EpisodeResult& r = job.outcome.result;
+      trained.stats = trainer.EndEpisode(std::move(job.episode), r.coverage, r.time_s, r.success);
+      done.push_back(std::move(trained));
+    }
+  }
+  return done;
 }
 
 }  // namespace vorex

@@ -12,7 +12,10 @@
 #include <string>
 #include <vector>
 
+#include "core/coverage.h"
+#include "policy/learned/pointer_trainer.h"
 #include "policy/learned/trainer.h"
+#include "policy/privileged_view.h"
 #include "policy/strategy.h"
 #include "sim/episode_runner.h"
 #include "sim/world.h"
@@ -67,6 +70,41 @@ TrainedEpisode TrainOneEpisode(Trainer& trainer, TrainingWorlds& worlds);
 double MeanCoverage(const std::function<std::unique_ptr<Strategy>()>& make, const World& world,
                     const LearnerConfig& config, const std::vector<uint64_t>& seeds);
 
+// The ground truth of one episode for the reward and the critics of a learned strategy: the
+// explorable area of "world" from the episode's start poses (as RunEpisode samples them).
+class WorldPrivilegedView final : public PrivilegedView {
+ public:
+  WorldPrivilegedView(const World& world, const EpisodeConfig& config);
+  double Coverage(const OccupancyGrid& map) const override;
+  // Cells of the explorable area, unknown in "map", met by 120 rays cast on the truth.
+  double TrueGain(const OccupancyGrid& map, Point2 from, double range) const override;
+
+ private:
+  const World& world_;
+  ExplorableArea area_;
+};
+
+// One episode of "strategy" (not owned, alive for the call) on "world".
+EpisodeOutcome RunWithBorrowedStrategy(const World& world, const EpisodeConfig& config,
+                                       Strategy& strategy);
+
+// The episode config of vrptr's training: "robots", step cap "max_steps", 90 %, sync.
+EpisodeConfig PointerEpisodeConfig(int robots, int max_steps, uint64_t seed);
+
+struct PointerTrainedEpisode {
+  PointerStats stats;
+  EpisodeOutcome outcome;
+  std::string world;
+  PointerActing acting = PointerActing::kPolicy;
+  double wall_s = 0.0;
+};
+// Trains "trainer" for "count" more episodes on "worlds", up to "jobs" of them acted at once
+// on their own threads (each with a copy of the actor taken when it began), stored and trained
+// on in episode order. Deterministic for a given count and jobs.
+std::vector<PointerTrainedEpisode> TrainPointerEpisodes(PointerTrainer& trainer,
+                                                        TrainingWorlds& worlds, int robots,
+                                                        int max_steps, int count, int jobs);
+
 struct TrainOptions {
   std::string algo = "vrmatd3";
   std::string world = "hall";
@@ -79,7 +117,8 @@ struct TrainOptions {
   std::string db;   // also store the final checkpoint in this SQLite file
   int threads = 1;
   int robots = 2;
-  int max_steps = 20;
+  int max_steps = 0;  // 0: the algorithm's default (20 for the paper's, 60 for vrptr)
+  int jobs = 2;       // vrptr: episodes acted at once
   int updates_per_episode = 10;
   int save_every = 50;
   bool quiet = false;

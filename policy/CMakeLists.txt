@@ -8,6 +8,7 @@ add_library(vorex_policy
   observation.cc
   reward.cc
   rrt_strategy.cc
+  candidates.cc
   strategy_factory.cc
   utility_strategy.cc
   voronoi_strategy.cc
@@ -16,6 +17,7 @@ target_include_directories(vorex_policy PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_policy PUBLIC vorex_core)
 
 vorex_add_test(action_transform_test action_transform_test.cc vorex_policy)
+vorex_add_test(candidates_test candidates_test.cc vorex_policy)
 vorex_add_test(cost_strategy_test cost_strategy_test.cc vorex_policy)
 vorex_add_test(nearest_strategy_test nearest_strategy_test.cc vorex_policy)
 vorex_add_test(observation_test observation_test.cc vorex_policy)

@@ -12,6 +12,9 @@
 // two sensor discs would overlap. The max-utility untaken frontier wins (taken ones only when
 // no untaken one is left).
 
+#include <vector>
+
+#include "policy/exploration_snapshot.h"
 #include "policy/strategy.h"
 
 namespace vorex {
@@ -23,6 +26,25 @@ struct UtilityStrategyParams {
   double w_distance = 0.4;
   double w_overlap = 0.2;
 };
+
+// The three criteria and the utility of every candidate of a snapshot for one robot.
+struct CandidateRatings {
+  std::vector<double> gain;       // [m^2]; -1 where not computed (not eligible)
+  std::vector<double> distance;   // [m] path cost from the robot; +infinity when unreachable
+  std::vector<double> proximity;  // [0, 1], to the goals of the other robots
+  std::vector<double> utility;    // the weighted sum above; 0 where not eligible
+  std::vector<char> eligible;     // reachable by the robot
+  std::vector<char> taken;        // TakenGoals::IsTaken for the robot
+};
+
+// Rates every candidate of "snapshot" for the robot at index "r" of context.robots, as
+// UtilityStrategy does. "gain_cache" (one entry per candidate, -1 for not yet computed) holds
+// the robot-independent VisibleUnknownArea of each candidate and is filled as needed, so that
+// the robots of one round share it.
+CandidateRatings RateCandidates(const DecisionContext& context, const ExplorationSnapshot& snapshot,
+                                size_t r, const TakenGoals& taken,
+                                const UtilityStrategyParams& params,
+                                std::vector<double>& gain_cache);
 
 class UtilityStrategy final : public Strategy {
  public:

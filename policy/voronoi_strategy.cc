@@ -8,10 +8,7 @@
 #include "policy/information_gain.h"
 
 namespace vorex {
-namespace {
-
-// The index (into "robots") of the robot whose Voronoi cell holds "c"; see the header.
-size_t OwnerOf(const ExplorationSnapshot& snapshot, const FrontierCandidate& c) {
+size_t CellOwnerOf(const ExplorationSnapshot& snapshot, const FrontierCandidate& c) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   size_t owner = 0;
   double best = kInf;
@@ -33,8 +30,6 @@ size_t OwnerOf(const ExplorationSnapshot& snapshot, const FrontierCandidate& c) 
   return owner;
 }
 
-}  // namespace
-
 std::vector<GoalDecision> VoronoiStrategy::Decide(const DecisionContext& context) {
   SnapshotOptions options;
   options.fields_for_all_robots = true;
@@ -43,7 +38,7 @@ std::vector<GoalDecision> VoronoiStrategy::Decide(const DecisionContext& context
   const size_t n = snapshot.candidates.size();
   std::vector<size_t> owner(n);
   std::vector<double> gain(n, -1.0);
-  for (size_t i = 0; i < n; ++i) owner[i] = OwnerOf(snapshot, snapshot.candidates[i]);
+  for (size_t i = 0; i < n; ++i) owner[i] = CellOwnerOf(snapshot, snapshot.candidates[i]);
 
   TakenGoals taken(context);
   std::vector<GoalDecision> decisions;

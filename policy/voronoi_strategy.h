@@ -13,9 +13,15 @@
 // frontier, it takes the best untaken frontier it reaches anywhere, and failing that the best
 // taken one.
 
+#include "policy/exploration_snapshot.h"
 #include "policy/strategy.h"
 
 namespace vorex {
+
+// The index (into snapshot.robots) of the robot whose geodesic Voronoi cell holds candidate
+// "c": the least path cost among the robots that reach it, else the least Euclidean distance,
+// ties to the lower index. Needs the fields of every robot (fields_for_all_robots).
+size_t CellOwnerOf(const ExplorationSnapshot& snapshot, const FrontierCandidate& c);
 
 struct VoronoiStrategyParams {
   double sensor_range = 5.0;  // [m]

@@ -10,7 +10,9 @@
 #include "cli/training_env.h"
 #include "core/occupancy_grid.h"
 #include "policy/learned/learned_strategies.h"
+#include "policy/learned/pointer_trainer.h"
 #include "policy/learned/trainer.h"
+#include "policy/utility_strategy.h"
 
 namespace vorex {
 namespace {
@@ -59,8 +61,8 @@ TEST(LearningTest, TrainedVrmatd3CoversMoreThanTheSameActorUntrained) {
   std::vector<uint64_t> held_out;
   for (uint64_t s = 0; s < 24; ++s) held_out.push_back(900000 + s);
   // The same actor before training: the trainer's initial weights, greedy.
-  const double untrained = MeanCoverage(
-      [&] { return trainer.MakeGreedyStrategy(); }, world, config, held_out);
+  const double untrained =
+      MeanCoverage([&] { return trainer.MakeGreedyStrategy(); }, world, config, held_out);
 
   std::vector<World> worlds;
   worlds.push_back(world);
@@ -70,12 +72,76 @@ TEST(LearningTest, TrainedVrmatd3CoversMoreThanTheSameActorUntrained) {
   EXPECT_EQ(trainer.episodes(), kEpisodes);
   EXPECT_GT(trainer.gradient_updates(), 0);
 
-  const double trained = MeanCoverage(
-      [&] { return trainer.MakeGreedyStrategy(); }, world, config, held_out);
-  std::printf("mean coverage in %d steps over %zu held-out seeds: untrained %.1f%%, trained "
-              "%.1f%%\n",
-              config.max_steps, held_out.size(), 100.0 * untrained, 100.0 * trained);
+  const double trained =
+      MeanCoverage([&] { return trainer.MakeGreedyStrategy(); }, world, config, held_out);
+  std::printf(
+      "mean coverage in %d steps over %zu held-out seeds: untrained %.1f%%, trained "
+      "%.1f%%\n",
+      config.max_steps, held_out.size(), 100.0 * untrained, 100.0 * trained);
   EXPECT_GT(trained, untrained + 0.02);
+}
+
+// vrptr with its learned part at zero and a high prior drives whole episodes exactly as
+// `utility` does: the same rounds, the same simulated time, the same coverage.
+TEST(PointerLearningTest, AnUntrainedPointerWithAHighPriorRunsUtilitysEpisodes) {
+  SetTorchThreads(1);
+  const World world = FiveRooms();
+  for (uint64_t seed : {3u, 4u}) {
+    const EpisodeConfig config = PointerEpisodeConfig(2, 40, seed);
+    const EpisodeResult u =
+        RunWithStrategy(world, config, std::make_unique<UtilityStrategy>()).result;
+    const EpisodeResult p =
+        RunWithStrategy(world, config, MakeUntrainedPointerStrategy(100.0)).result;
+    EXPECT_EQ(p.steps, u.steps);
+    EXPECT_EQ(p.time_s, u.time_s);
+    EXPECT_EQ(p.coverage, u.coverage);
+  }
+}
+
+// Learning that a test can see for vrptr: a pointer policy that starts at random (no prior, a
+// random learned part) and is trained for a bounded number of episodes (teachers first, then
+// itself) explores the held-out seeds faster than the very same actor before training.
+TEST(PointerLearningTest, TrainedVrptrExploresFasterThanTheSameActorUntrained) {
+  SetTorchThreads(1);
+  PointerConfig config;
+  config.seed = 2;
+  config.hidden = 32;
+  config.prior_weight = 0.0;
+  config.learned_starts_at_zero = false;
+  config.teacher_episodes = 24;
+  config.warmup_episodes = 8;
+  config.updates_per_episode = 8;
+  config.bc_weight = 1.0;
+  PointerTrainer trainer(config);
+  const World world = FiveRooms();
+  constexpr int kMaxSteps = 40;
+  auto mean_time = [&](Strategy& strategy) {
+    double sum = 0.0;
+    for (uint64_t s = 0; s < 12; ++s) {
+      strategy.Reset(s);
+      sum +=
+          RunWithBorrowedStrategy(world, PointerEpisodeConfig(2, kMaxSteps, 800000 + s), strategy)
+              .result.time_s;
+    }
+    return sum / 12.0;
+  };
+  const double untrained = mean_time(*trainer.MakeGreedyStrategy());
+
+  std::vector<World> worlds;
+  worlds.push_back(world);
+  TrainingWorlds training(std::move(worlds));
+  constexpr int kEpisodes = 48;
+  const auto episodes = TrainPointerEpisodes(trainer, training, 2, kMaxSteps, kEpisodes, 2);
+  EXPECT_EQ(static_cast<int>(episodes.size()), kEpisodes);
+  EXPECT_EQ(trainer.episodes(), kEpisodes);
+  EXPECT_GT(trainer.gradient_updates(), 0);
+
+  const double trained = mean_time(*trainer.MakeGreedyStrategy());
+  std::printf(
+      "vrptr mean exploration time over 12 held-out seeds: untrained %.1f s, trained "
+      "%.1f s\n",
+      untrained, trained);
+  EXPECT_LT(trained, 0.9 * untrained);
 }
 
 }  // namespace

@@ -8,6 +8,8 @@ add_library(vorex_learned
   learned_config.cc
   learned_strategy.cc
   networks.cc
+  pointer_network.cc
+  pointer_trainer.cc
   trainer.cc
 )
 target_include_directories(vorex_learned PUBLIC ${PROJECT_SOURCE_DIR})
@@ -30,3 +32,7 @@ endfunction()
 vorex_add_torch_test(learned_test learned_test.cc vorex_learned)
 target_include_directories(learned_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(learned_test PRIVATE ${TORCH_LIBRARIES})
+
+vorex_add_torch_test(pointer_test pointer_test.cc vorex_learned)
+target_include_directories(pointer_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(pointer_test PRIVATE ${TORCH_LIBRARIES})

@@ -6,6 +6,7 @@
 #include "policy/learned/decision_step.h"
 #include "policy/learned/learned_strategies.h"
 #include "policy/learned/networks.h"
+#include "policy/learned/pointer_trainer.h"
 
 #ifndef VOREX_POLICY_DIR
 #define VOREX_POLICY_DIR "policies"
@@ -44,7 +45,7 @@ std::unique_ptr<Strategy> MakeGreedyStrategy(LoadedActor loaded) {
 }  // namespace learned
 
 std::vector<std::string> LearnedStrategyNames() {
-  return {"vrmatd3", "rmatd3", "matd3", "mappo"};
+  return {"vrptr", "vrmatd3", "rmatd3", "matd3", "mappo"};
 }
 
 std::string ShippedPolicyDir() {
@@ -76,7 +77,12 @@ void RegisterLearnedStrategies() {
     threads_set = true;
     learned::ApplyThreads(1);
   }
+  RegisterStrategy("vrptr", [](const StrategyOptions& options) {
+    return LoadPointerStrategy(options.policy.empty() ? ShippedPolicyPath("vrptr")
+                                                      : options.policy);
+  });
   for (const std::string& name : LearnedStrategyNames()) {
+    if (name == "vrptr") continue;
     RegisterStrategy(name, [name](const StrategyOptions& options) {
       const std::string path = options.policy.empty() ? ShippedPolicyPath(name) : options.policy;
       return LoadLearnedStrategy(path, name);

@@ -1,0 +1,88 @@
+#include "policy/candidates.h"
+
+#include <gtest/gtest.h>
+
+#include "policy/test_worlds.h"
+#include "policy/utility_strategy.h"
+
+namespace vorex {
+namespace {
+
+using testing::Robot;
+using testing::TwoDoorRoom;
+
+// A room with four doors to unknown space: more candidates than a small K.
+testing::TestWorld FourDoorRoom() {
+  auto map = testing::UnknownGrid(100, 60);
+  testing::AddRoom(map, 20, 10, 80, 50);
+  for (int y : {15, 30, 45}) testing::FillCells(map, 19, y - 2, 19, y + 2, kFree);
+  for (int x : {35, 65}) testing::FillCells(map, x - 2, 51, x + 2, 51, kFree);
+  testing::FillCells(map, 81, 28, 81, 32, kFree);
+  return testing::MakeWorld(std::move(map));
+}
+
+TEST(CandidateRoundTest, SlotZeroIsWhatUtilityPicks) {
+  const auto world = FourDoorRoom();
+  const std::vector<RobotView> robots = {Robot(0, 3.05, 2.05), Robot(1, 6.05, 4.05)};
+  const DecisionContext context = world.Context(robots);
+  UtilityStrategy utility;
+  const auto expected = utility.Decide(context);
+  CandidateRound round(context, CandidateOptions{});
+  for (size_t k = 0; k < round.asking().size(); ++k) {
+    const size_t r = round.asking()[k];
+    const CandidateObservation obs = round.Observe(r, 0.0);
+    ASSERT_GT(obs.count, 0);
+    EXPECT_EQ(obs.utility_choice, 0);
+    ASSERT_TRUE(expected[k].target.has_value());
+    EXPECT_EQ(obs.goals[0].x, expected[k].target->x);
+    EXPECT_EQ(obs.goals[0].y, expected[k].target->y);
+    round.Choose(r, obs.goals[static_cast<size_t>(obs.utility_choice)]);
+  }
+}
+
+TEST(CandidateRoundTest, PadsToKAndKeepsTheVoronoiChoice) {
+  const auto world = FourDoorRoom();
+  const std::vector<RobotView> robots = {Robot(0, 3.05, 2.05)};
+  CandidateOptions options;
+  options.max_candidates = 2;
+  CandidateRound round(world.Context(robots), options);
+  const CandidateObservation obs = round.Observe(0, 0.0);
+  EXPECT_EQ(obs.count, 2);
+  EXPECT_EQ(obs.features.size(), 2u * kCandidateFeatures);
+  EXPECT_EQ(obs.robot_features.size(), static_cast<size_t>(kRobotFeatures));
+  EXPECT_EQ(obs.prior.size(), 2u);
+  ASSERT_GE(obs.voronoi_choice, 0);
+  EXPECT_LT(obs.voronoi_choice, 2);
+}
+
+TEST(CandidateRoundTest, ALaterRobotSeesTheEarlierChoiceAsTaken) {
+  const auto world = TwoDoorRoom();
+  const std::vector<RobotView> robots = {Robot(0, 1.05, 2.05), Robot(1, 1.05, 1.05)};
+  CandidateRound round(world.Context(robots), CandidateOptions{});
+  const CandidateObservation first = round.Observe(0, 0.0);
+  ASSERT_GT(first.count, 0);
+  const Point2 chosen = first.goals[0];
+  round.Choose(0, chosen);
+  const CandidateObservation second = round.Observe(1, 0.0);
+  bool found = false;
+  for (int k = 0; k < second.count; ++k) {
+    if (Distance(second.goals[static_cast<size_t>(k)], chosen) < 1e-9) {
+      found = true;
+      EXPECT_EQ(second.features[static_cast<size_t>(k * kCandidateFeatures + 10)], 1.0f);
+      EXPECT_LT(second.prior[static_cast<size_t>(k)], -5.0f);
+    }
+  }
+  EXPECT_TRUE(found);
+}
+
+TEST(CandidateRoundTest, NoCandidatesWhenNoFrontierIsLeft) {
+  const auto world = TwoDoorRoom(0, 0);
+  const std::vector<RobotView> robots = {Robot(0, 1.05, 2.05)};
+  CandidateRound round(world.Context(robots), CandidateOptions{});
+  const CandidateObservation obs = round.Observe(0, 0.0);
+  EXPECT_EQ(obs.count, 0);
+  EXPECT_EQ(obs.utility_choice, -1);
+}
+
+}  // namespace
+}  // namespace vorex

@@ -1,0 +1,137 @@
+// vrptr's networks and checkpoints. Links torch: labelled "torch", not in the sanitizer build.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "policy/learned/learned_strategies.h"
+#include "policy/learned/pointer_network.h"
+#include "policy/learned/pointer_trainer.h"
+#include "policy/test_worlds.h"
+#include "policy/utility_strategy.h"
+
+namespace vorex {
+namespace {
+
+using testing::Robot;
+
+constexpr int64_t K = 8, F = kCandidateFeatures, G = kRobotFeatures, H = 32;
+
+testing::TestWorld ManyDoorRoom() {
+  auto map = testing::UnknownGrid(100, 60);
+  testing::AddRoom(map, 20, 10, 80, 50);
+  for (int y : {15, 30, 45}) testing::FillCells(map, 19, y - 2, 19, y + 2, kFree);
+  for (int x : {35, 65}) testing::FillCells(map, x - 2, 51, x + 2, 51, kFree);
+  testing::FillCells(map, 81, 28, 81, 32, kFree);
+  testing::FillCells(map, 50, 9, 52, 9, kFree);
+  return testing::MakeWorld(std::move(map));
+}
+
+std::filesystem::path TempFile(const std::string& name) {
+  return std::filesystem::temp_directory_path() /
+         (name + "-" + std::to_string(::getpid()) + "-" +
+          ::testing::UnitTest::GetInstance()->current_test_info()->name());
+}
+
+TEST(PointerPolicyTest, WithTheLearnedPartAtZeroAndAHighPriorItPicksWhatUtilityPicks) {
+  const auto world = ManyDoorRoom();
+  const std::vector<std::vector<RobotView>> fleets = {
+      {Robot(0, 3.05, 2.05)},
+      {Robot(0, 3.05, 2.05), Robot(1, 6.05, 4.05)},
+      {Robot(0, 2.55, 1.55), Robot(1, 7.55, 4.55), Robot(2, 5.05, 3.05)},
+      {Robot(0, 2.55, 1.55, false), Robot(1, 7.55, 4.55), Robot(2, 5.05, 3.05)},
+  };
+  for (const auto& robots : fleets) {
+    std::vector<RobotView> with_goal = robots;
+    if (!with_goal[0].needs_goal) with_goal[0].goal = Point2{2.05, 3.05};
+    const DecisionContext context = world.Context(with_goal);
+    UtilityStrategy utility;
+    auto pointer = MakeUntrainedPointerStrategy(100.0);
+    const auto expected = utility.Decide(context);
+    const auto got = pointer->Decide(context);
+    ASSERT_EQ(got.size(), expected.size());
+    for (size_t k = 0; k < got.size(); ++k) {
+      EXPECT_EQ(got[k].robot, expected[k].robot);
+      ASSERT_EQ(got[k].target.has_value(), expected[k].target.has_value());
+      if (got[k].target) {
+        EXPECT_EQ(got[k].target->x, expected[k].target->x);
+        EXPECT_EQ(got[k].target->y, expected[k].target->y);
+      }
+    }
+  }
+}
+
+TEST(PointerPolicyTest, TheActorAndTheCriticsArePermutationInvariantOverCandidates) {
+  torch::manual_seed(3);
+  learned::PointerActor actor(F, G, H, 1.0, /*zero_query=*/false);
+  learned::PointerCritic critic(F, G, H);
+  const torch::Tensor x = torch::randn({3, 2, K, F});
+  const torch::Tensor cx = torch::randn({3, 2, K, F + 1});
+  const torch::Tensor robot = torch::randn({3, 2, G});
+  torch::Tensor mask = torch::ones({3, 2, K});
+  mask.index_put_({torch::indexing::Slice(), 1, torch::indexing::Slice(5, K)}, 0.0);
+  const torch::Tensor prior = torch::randn({3, 2, K});
+  // A permutation of the real slots 0..4 (the padded ones stay in place).
+  const torch::Tensor perm = torch::tensor({3, 0, 4, 1, 2, 5, 6, 7}, torch::kLong);
+  auto [logits, h] = actor->forward(x, robot, mask, prior, torch::Tensor());
+  auto [logits_p, h_p] = actor->forward(x.index_select(2, perm), robot, mask.index_select(2, perm),
+                                        prior.index_select(2, perm), torch::Tensor());
+  EXPECT_TRUE(torch::allclose(logits.index_select(2, perm), logits_p, 1e-4, 1e-5));
+  EXPECT_TRUE(torch::allclose(h, h_p, 1e-4, 1e-5));
+  const torch::Tensor q = critic->forward(cx, robot, mask);
+  const torch::Tensor q_p =
+      critic->forward(cx.index_select(2, perm), robot, mask.index_select(2, perm));
+  EXPECT_TRUE(torch::allclose(q.index_select(2, perm), q_p, 1e-4, 1e-5));
+  // Padded slots never win.
+  EXPECT_LT(logits.index({0, 1, 6}).item<float>(), -1e8f);
+}
+
+TEST(PointerPolicyTest, CheckpointsRoundTrip) {
+  PointerConfig config;
+  config.learned_starts_at_zero = false;  // a non-trivial actor
+  config.hidden = 16;
+  config.seed = 5;
+  PointerTrainer trainer(config);
+  const auto full = TempFile("vrptr-full.ckpt");
+  const auto actor = TempFile("vrptr-actor.pt");
+  trainer.Save(full.string());
+  trainer.SaveActor(actor.string());
+
+  const auto loaded = PointerTrainer::Load(full.string());
+  EXPECT_EQ(loaded->ActorParameters(), trainer.ActorParameters());
+  EXPECT_EQ(loaded->config().hidden, 16);
+
+  const auto world = ManyDoorRoom();
+  const std::vector<RobotView> robots = {Robot(0, 3.05, 2.05), Robot(1, 6.05, 4.05)};
+  const DecisionContext context = world.Context(robots);
+  const auto from_file = LoadPointerStrategy(actor.string());
+  const auto in_memory = trainer.MakeGreedyStrategy();
+  const auto a = from_file->Decide(context);
+  const auto b = in_memory->Decide(context);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t k = 0; k < a.size(); ++k) {
+    ASSERT_TRUE(a[k].target && b[k].target);
+    EXPECT_EQ(a[k].target->x, b[k].target->x);
+    EXPECT_EQ(a[k].target->y, b[k].target->y);
+  }
+  EXPECT_THROW(PointerTrainer::Load(actor.string()), std::runtime_error);  // actor only
+  std::filesystem::remove(full);
+  std::filesystem::remove(actor);
+}
+
+TEST(PointerPolicyTest, ABadCheckpointIsRefusedNamingTheFile) {
+  const auto junk = TempFile("vrptr-junk.pt");
+  std::ofstream(junk) << "not a checkpoint";
+  try {
+    LoadPointerStrategy(junk.string());
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(junk.string()), std::string::npos);
+  }
+  EXPECT_THROW(LoadPointerStrategy(ShippedPolicyPath("vrmatd3")), std::runtime_error);
+  std::filesystem::remove(junk);
+}
+
+}  // namespace
+}  // namespace vorex
