@@ -18,6 +18,7 @@ add_executable(vorex
   main.cc
   runs_command.cc
   sim_command.cc
+  tune_command.cc
 )
 target_include_directories(vorex PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex PRIVATE

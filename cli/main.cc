@@ -9,6 +9,7 @@
 
 #include "cli/commands.h"
 #include "cli/training_env.h"
+#include "cli/tune_command.h"
 #include "policy/learned/learned_strategies.h"
 
 int main(int argc, char** argv) {
@@ -36,8 +37,13 @@ int main(int argc, char** argv) {
 
   vorex::TrainOptions train;
   CLI::App* train_cmd = app.add_subcommand(
-      "train", "Train a learned strategy (vrmatd3, rmatd3, matd3, mappo) in the simulator");
+      "train", "Train a learned strategy (vrptr, vrmatd3, rmatd3, matd3, mappo) in the simulator");
   vorex::AddTrainOptions(*train_cmd, train);
+
+  vorex::TuneOptions tune;
+  CLI::App* tune_cmd = app.add_subcommand(
+      "tune", "Grid-search utility's weights on training worlds (the tuned baseline for vrptr)");
+  vorex::AddTuneOptions(*tune_cmd, tune);
 
   vorex::RunsOptions runs;
   CLI::App* runs_cmd = app.add_subcommand("runs", "Query the runs stored in a vorex SQLite file");
@@ -60,6 +66,7 @@ int main(int argc, char** argv) {
     if (*sim_cmd) return vorex::RunSim(sim);
     if (*eval_cmd) return vorex::RunEval(eval);
     if (*train_cmd) return vorex::RunTrain(train);
+    if (*tune_cmd) return vorex::RunTune(tune);
     if (*fleet_cmd) return vorex::RunFleet(fleet);
     if (*runs_list) return vorex::RunRunsList(runs);
     if (*runs_show) return vorex::RunRunsShow(runs);

@@ -77,8 +77,10 @@ using StrategyMaker = std::function<std::unique_ptr<Strategy>(const StrategyOpti
 // The strategies MakeStrategy knows, in the order `vorex eval` lists them: the classical ones,
 // then every one added with RegisterStrategy, in the order added.
 std::vector<std::string> StrategyNames();
-// A new strategy by name. Throws std::invalid_argument naming the unknown strategy and listing
-// the known ones; a maker may throw std::runtime_error (e.g. a checkpoint that does not load).
+// A new strategy by name. "utility" and "voronoi" also take their weights after the name,
+// e.g. "utility:w_gain=0.6:w_distance=0.2:w_overlap=0.1" (the others keep their defaults). Throws
+// std::invalid_argument naming the unknown strategy and listing the known ones; a maker may throw
+// std::runtime_error (e.g. a checkpoint that does not load).
 std::unique_ptr<Strategy> MakeStrategy(std::string_view name, const StrategyOptions& options = {});
 // Adds (or replaces) a strategy for MakeStrategy. Layers below policy/ cannot be linked from
 // here, so the learned strategies are added at start-up by the programs that link them (see

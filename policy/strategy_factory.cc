@@ -1,3 +1,4 @@
+#include <cmath>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -36,7 +37,57 @@ std::vector<std::string> StrategyNames() {
   return names;
 }
 
+namespace {
+
+// "utility:w_gain=0.6:w_distance=0.2" and the like: the weights of utility or voronoi.
+std::unique_ptr<Strategy> MakeWeighted(std::string_view spec) {
+  const size_t colon = spec.find(':');
+  const std::string_view base = spec.substr(0, colon);
+  UtilityStrategyParams utility;
+  VoronoiStrategyParams voronoi;
+  std::string_view rest = spec.substr(colon + 1);
+  while (!rest.empty()) {
+    const size_t next = rest.find(':');
+    const std::string_view item = rest.substr(0, next);
+    rest = next == std::string_view::npos ? std::string_view() : rest.substr(next + 1);
+    const size_t eq = item.find('=');
+    const std::string key(item.substr(0, eq));
+    double value = 0.0;
+    try {
+      size_t used = 0;
+      const std::string text(eq == std::string_view::npos ? "" : item.substr(eq + 1));
+      value = std::stod(text, &used);
+      if (used != text.size() || !std::isfinite(value)) throw std::invalid_argument(text);
+    } catch (const std::exception&) {
+      throw std::invalid_argument("strategy \"" + std::string(spec) +
+                                  "\": expected KEY=NUMBER, got \"" + std::string(item) + "\"");
+    }
+    double* target = nullptr;
+    if (base == "utility") {
+      if (key == "w_gain") target = &utility.w_gain;
+      if (key == "w_distance") target = &utility.w_distance;
+      if (key == "w_overlap") target = &utility.w_overlap;
+    } else {
+      if (key == "w_gain") target = &voronoi.w_gain;
+      if (key == "w_distance") target = &voronoi.w_distance;
+    }
+    if (target == nullptr) {
+      throw std::invalid_argument("strategy \"" + std::string(spec) + "\": " + std::string(base) +
+                                  " has no weight \"" + key + "\"");
+    }
+    *target = value;
+  }
+  if (base == "utility") return std::make_unique<UtilityStrategy>(utility);
+  return std::make_unique<VoronoiStrategy>(voronoi);
+}
+
+}  // namespace
+
 std::unique_ptr<Strategy> MakeStrategy(std::string_view name, const StrategyOptions& options) {
+  const std::string_view base = name.substr(0, name.find(':'));
+  if (base.size() < name.size() && (base == "utility" || base == "voronoi")) {
+    return MakeWeighted(name);
+  }
   for (const Entry& e : Registry()) {
     if (e.name == name) return e.make(options);
   }

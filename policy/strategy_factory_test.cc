@@ -23,6 +23,15 @@ TEST(StrategyFactoryTest, MakesEveryListedStrategyUnderItsName) {
   }
 }
 
+TEST(StrategyFactoryTest, TakesUtilityAndVoronoiWeightsAfterTheName) {
+  EXPECT_EQ(MakeStrategy("utility:w_gain=0.6:w_distance=0.2:w_overlap=0")->Name(), "utility");
+  EXPECT_EQ(MakeStrategy("voronoi:w_distance=2")->Name(), "voronoi");
+  EXPECT_THROW(MakeStrategy("utility:w_speed=1"), std::invalid_argument);
+  EXPECT_THROW(MakeStrategy("utility:w_gain=abc"), std::invalid_argument);
+  EXPECT_THROW(MakeStrategy("voronoi:w_overlap=1"), std::invalid_argument);
+  EXPECT_THROW(MakeStrategy("nearest:w_gain=1"), std::invalid_argument);
+}
+
 TEST(StrategyFactoryTest, ThrowsNamingTheUnknownStrategyAndTheKnownOnes) {
   try {
     MakeStrategy("teleport");
