@@ -3,6 +3,7 @@ add_library(vorex_sim
   episode_runner.cc
   kinematics.cc
   lidar.cc
+  oracle_strategy.cc
   world.cc
 )
 target_include_directories(vorex_sim PUBLIC ${PROJECT_SOURCE_DIR})
@@ -13,3 +14,4 @@ target_link_libraries(vorex_sim
 vorex_add_test(world_test world_test.cc vorex_sim)
 vorex_add_test(lidar_test lidar_test.cc vorex_sim)
 vorex_add_test(kinematics_test kinematics_test.cc vorex_sim)
+vorex_add_test(oracle_strategy_test oracle_strategy_test.cc vorex_sim)

@@ -4,6 +4,7 @@
 
 #include "server/coordinator.h"
 #include "sim/episode_runner.h"
+#include "sim/oracle_strategy.h"
 #include "sim/world.h"
 
 namespace vorex {
@@ -41,6 +42,32 @@ TEST(EpisodeTest, NearestExploresTheOfficeToNinetyPercent) {
   EXPECT_EQ(r.end, EpisodeEnd::kCoverage);
   EXPECT_GT(r.steps, 0);
   ExpectPhysicallyPossible(r, config);
+}
+
+TEST(EpisodeTest, TheOracleExploresTheOfficeToNinetyPercentDeterministically) {
+  const World world = MakeWorld("office");
+  EpisodeConfig config;
+  config.seed = 3;
+  auto run = [&] {
+    CoordinatorConfig cc;
+    cc.map_geometry = world.geometry();
+    cc.seed = config.seed;
+    Coordinator coordinator(cc, std::make_unique<OracleStrategy>(world));
+    return RunEpisode(world, config, coordinator);
+  };
+  const EpisodeResult r = run();
+  EXPECT_TRUE(r.success) << "coverage " << r.coverage << " end " << ToString(r.end);
+  EXPECT_EQ(r.end, EpisodeEnd::kCoverage);
+  ExpectPhysicallyPossible(r, config);
+  for (const RobotTrack& t : r.tracks) {
+    for (size_t g = 0; g < t.goals.size(); ++g) {
+      EXPECT_TRUE(world.IsFreeDisc(t.goals[g], config.spec.radius)) << t.name << " goal " << g;
+    }
+  }
+  const EpisodeResult again = run();
+  EXPECT_EQ(r.steps, again.steps);
+  EXPECT_EQ(r.time_s, again.time_s);
+  EXPECT_EQ(r.coverage, again.coverage);
 }
 
 TEST(EpisodeTest, SameSeedGivesTheSameEpisode) {

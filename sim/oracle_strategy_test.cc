@@ -1,0 +1,143 @@
+#include "sim/oracle_strategy.h"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "core/costmap.h"
+#include "core/occupancy_grid.h"
+
+namespace vorex {
+namespace {
+
+// Sets the cells [x0, x1] x [y0, y1] (inclusive) to "value".
+void Fill(OccupancyGrid& map, int x0, int y0, int x1, int y1, int8_t value) {
+  for (int y = y0; y <= y1; ++y) {
+    for (int x = x0; x <= x1; ++x) map.Set({x, y}, value);
+  }
+}
+
+// 10 m x 4 m at 0.1 m: a middle room (x 31..68) with a doorway (y 16..24) in each side wall.
+// Behind the right door lies a room (x 70..98); behind the left one a room too when
+// "left_room", else a dead-end niche three cells deep.
+World ThreeRooms(bool left_room) {
+  OccupancyGrid truth(GridGeometry(0.1, {0.0, 0.0}, {100, 40}), kOccupied);
+  Fill(truth, 31, 1, 68, 38, kFree);
+  Fill(truth, 70, 1, 98, 38, kFree);
+  Fill(truth, 69, 16, 69, 24, kFree);
+  Fill(truth, 30, 16, 30, 24, kFree);
+  if (left_room) {
+    Fill(truth, 1, 1, 29, 38, kFree);
+  } else {
+    Fill(truth, 27, 16, 29, 24, kFree);
+  }
+  return World("three-rooms", truth);
+}
+
+// What the robots know: the middle room and its walls and doorways; the rest unknown.
+struct Known {
+  OccupancyGrid map;
+  Costmap costmap;
+};
+Known MiddleRoomKnown(const World& world) {
+  Known k{OccupancyGrid(world.geometry(), kUnknown), {}};
+  for (int y = 0; y < 40; ++y) {
+    for (int x = 30; x <= 69; ++x) k.map.Set({x, y}, world.truth().At({x, y}));
+  }
+  InflationParams inflation;
+  inflation.robot_radius = 0.105 + 0.08;
+  k.costmap = InflateObstacles(k.map, inflation);
+  return k;
+}
+
+RobotView Asking(RobotId id, Point2 p) {
+  RobotView view;
+  view.id = id;
+  view.pose = Pose2{p.x, p.y, 0.0};
+  view.needs_goal = true;
+  return view;
+}
+
+void ExpectTrulyTraversable(const World& world, Point2 target) {
+  const auto cell = world.geometry().CellOf(target);
+  ASSERT_TRUE(cell);
+  EXPECT_FALSE(world.IsObstacle(*cell));
+  EXPECT_TRUE(world.IsFreeDisc(target, 0.105));
+}
+
+TEST(OracleStrategyTest, GoesWhereTheTruthHasSomethingToSee) {
+  // Both doorways look alike in the merged map; only the right one leads somewhere.
+  const World world = ThreeRooms(/*left_room=*/false);
+  const Known known = MiddleRoomKnown(world);
+  const std::vector<RobotView> robots = {Asking(0, {4.6, 2.0})};  // a little nearer the left
+  OracleStrategy oracle(world);
+  const auto decisions = oracle.Decide({known.map, known.costmap, robots, 1, 0.0});
+  ASSERT_EQ(decisions.size(), 1u);
+  EXPECT_EQ(decisions[0].robot, 0);
+  ASSERT_TRUE(decisions[0].target);
+  EXPECT_GT(decisions[0].target->x, 5.5);
+  ExpectTrulyTraversable(world, *decisions[0].target);
+  // Reachable by the robot's planner: known free, or unknown next to known free space.
+  const Cell c = *world.geometry().CellOf(*decisions[0].target);
+  EXPECT_TRUE(known.map.IsFree(c) || known.map.IsFree({c.x - 1, c.y}));
+}
+
+TEST(OracleStrategyTest, ALaterRobotGoesForWhatTheEarlierOneLeaves) {
+  const World world = ThreeRooms(/*left_room=*/true);
+  const Known known = MiddleRoomKnown(world);
+  // Both nearer the left room; robot 0 takes it, so robot 1 goes right.
+  const std::vector<RobotView> robots = {Asking(0, {4.0, 2.0}), Asking(1, {4.5, 2.0})};
+  OracleStrategy oracle(world);
+  const auto decisions = oracle.Decide({known.map, known.costmap, robots, 1, 0.0});
+  ASSERT_EQ(decisions.size(), 2u);
+  ASSERT_TRUE(decisions[0].target);
+  ASSERT_TRUE(decisions[1].target);
+  EXPECT_LT(decisions[0].target->x, 5.0);
+  EXPECT_GT(decisions[1].target->x, 5.0);
+  ExpectTrulyTraversable(world, *decisions[0].target);
+  ExpectTrulyTraversable(world, *decisions[1].target);
+}
+
+TEST(OracleStrategyTest, ARobotDrivingThereCountsAsHavingThatAreaCovered) {
+  const World world = ThreeRooms(/*left_room=*/true);
+  const Known known = MiddleRoomKnown(world);
+  std::vector<RobotView> robots = {Asking(0, {4.0, 2.0}), Asking(1, {4.5, 2.0})};
+  robots[0].needs_goal = false;
+  robots[0].goal = Point2{3.0, 2.0};  // in the left doorway
+  OracleStrategy oracle(world);
+  const auto decisions = oracle.Decide({known.map, known.costmap, robots, 1, 0.0});
+  ASSERT_EQ(decisions.size(), 1u);
+  EXPECT_EQ(decisions[0].robot, 1);
+  ASSERT_TRUE(decisions[0].target);
+  EXPECT_GT(decisions[0].target->x, 5.0);
+}
+
+TEST(OracleStrategyTest, IsDeterministic) {
+  const World world = ThreeRooms(/*left_room=*/true);
+  const Known known = MiddleRoomKnown(world);
+  const std::vector<RobotView> robots = {Asking(0, {5.0, 2.0}), Asking(1, {5.0, 1.0})};
+  const DecisionContext context{known.map, known.costmap, robots, 1, 0.0};
+  OracleStrategy a(world), b(world);
+  b.Reset(99);
+  const auto first = a.Decide(context), again = a.Decide(context), other = b.Decide(context);
+  ASSERT_EQ(first.size(), 2u);
+  for (size_t i = 0; i < first.size(); ++i) {
+    ASSERT_TRUE(first[i].target);
+    EXPECT_EQ(first[i].target, again[i].target);
+    EXPECT_EQ(first[i].target, other[i].target);
+  }
+}
+
+TEST(OracleStrategyTest, GivesNoTargetWhenEverythingIsKnown) {
+  const World world = ThreeRooms(/*left_room=*/true);
+  Known known{world.truth(), {}};
+  known.costmap = InflateObstacles(known.map, InflationParams{});
+  const std::vector<RobotView> robots = {Asking(0, {5.0, 2.0})};
+  OracleStrategy oracle(world);
+  const auto decisions = oracle.Decide({known.map, known.costmap, robots, 1, 0.0});
+  ASSERT_EQ(decisions.size(), 1u);
+  EXPECT_FALSE(decisions[0].target);
+}
+
+}  // namespace
+}  // namespace vorex
