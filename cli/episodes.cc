@@ -1,6 +1,7 @@
 #include "cli/episodes.h"
 
 #include "server/coordinator.h"
+#include "sim/oracle_strategy.h"
 #include "storage/run_store.h"
 
 namespace vorex {
@@ -14,7 +15,11 @@ EpisodeResult RunInProcess(const World& world, const std::string& strategy,
   coordinator_config.policy = policy;
   coordinator_config.seed = config.seed;
   coordinator_config.inflation.robot_radius = config.spec.radius;
-  Coordinator coordinator(coordinator_config);
+  // The oracle sees the ground truth, so it is made here with the world, not by name.
+  Coordinator coordinator =
+      strategy == kOracleStrategyName
+          ? Coordinator(coordinator_config, std::make_unique<OracleStrategy>(world))
+          : Coordinator(coordinator_config);
   EpisodeResult result = RunEpisode(world, config, coordinator);
   if (done) done(coordinator, result);
   return result;

@@ -6,6 +6,7 @@
 #include "cli/commands.h"
 #include "cli/episodes.h"
 #include "policy/strategy.h"
+#include "sim/oracle_strategy.h"
 #include "storage/run_store.h"
 #include "web_export/map_image.h"
 
@@ -34,6 +35,7 @@ World LoadWorldOrUsageError(const std::string& spec) {
 }
 
 void CheckStrategy(const std::string& name, const char* flag, const std::string& policy) {
+  if (name == kOracleStrategyName) return;  // made with the world by RunInProcess
   try {
     MakeStrategy(name, StrategyOptions{policy});
   } catch (const std::invalid_argument& e) {
@@ -45,7 +47,8 @@ void CheckStrategy(const std::string& name, const char* flag, const std::string&
 
 void AddSimOptions(CLI::App& app, SimOptions& o) {
   AddWorldFlags(app, o.world, o.seed, o.episodes);
-  app.add_option("--strategy", o.strategy, "Exploration strategy (see `vorex eval --help`)")
+  app.add_option("--strategy", o.strategy,
+                 "Exploration strategy (see `vorex eval --help`; `oracle` sees the ground truth)")
       ->capture_default_str();
   app.add_flag("--json", o.json, "Print one JSON object per episode, one per line");
   app.add_flag("-v,--verbose", o.verbose, "Print every robot's goals and their outcomes to stderr");
