@@ -24,6 +24,7 @@
 #include "server/daemon_config.h"
 #include "server/decision_hub.h"
 #include "server/tcp_server.h"
+#include "sim/oracle_strategy.h"
 #include "storage/run_store.h"
 #if VOREX_HAVE_DDS
 #include "server/dds_transport.h"
@@ -39,8 +40,7 @@ namespace {
 
 struct Flags {
   std::string config;
-  std::optional<std::string> listen, db, strategy, policy, token, schedule, log_level,
-      dds_config;
+  std::optional<std::string> listen, db, strategy, policy, token, schedule, log_level, dds_config;
   std::optional<uint32_t> dds_domain;
   bool no_dds = false;
   bool dds_loopback = false;
@@ -52,9 +52,10 @@ int Serve(const DaemonConfig& config) {
   RunStore store(config.db);
   const InterruptedCounts interrupted = store.MarkInterrupted();
   if (interrupted.runs > 0 || interrupted.episodes > 0) {
-    spdlog::warn("{}: marked {} run(s) and {} episode(s) left running by an earlier process "
-                 "as interrupted",
-                 config.db, interrupted.runs, interrupted.episodes);
+    spdlog::warn(
+        "{}: marked {} run(s) and {} episode(s) left running by an earlier process "
+        "as interrupted",
+        config.db, interrupted.runs, interrupted.episodes);
   }
   const nlohmann::json run_config = {
       {"schedule", config.hub.schedule == HubSchedule::kSync ? "sync" : "async"},
@@ -77,8 +78,7 @@ int Serve(const DaemonConfig& config) {
   std::printf("listening tcp://%s:%u\n", host.c_str(), static_cast<unsigned>(endpoint.port()));
   std::fflush(stdout);
   spdlog::info("run {} in {}: strategy {}, {} schedule, {}", run.value, config.db,
-               config.hub.strategy,
-               config.hub.schedule == HubSchedule::kSync ? "sync" : "async",
+               config.hub.strategy, config.hub.schedule == HubSchedule::kSync ? "sync" : "async",
                config.hub.fleet_token.empty() ? "no fleet token (loopback clients only)"
                                               : "fleet token required");
 
@@ -158,15 +158,18 @@ int main(int argc, char** argv) {
       "SIGTERM or SIGINT: tells the robots, closes the episode, checkpoints the database.");
   Flags f;
   app.add_option("--config", f.config, "YAML configuration file")->check(CLI::ExistingFile);
-  app.add_option("--listen", f.listen, "TCP address HOST:PORT (default 127.0.0.1:7411; port 0: any)");
+  app.add_option("--listen", f.listen,
+                 "TCP address HOST:PORT (default 127.0.0.1:7411; port 0: any)");
   app.add_option("--db", f.db, "SQLite database file (default ./vorex.db)");
   app.add_option("--strategy", f.strategy, "Exploration strategy (default cost)");
-  app.add_option("--policy", f.policy, "Checkpoint of a learned strategy (default: the shipped one)");
+  app.add_option("--policy", f.policy,
+                 "Checkpoint of a learned strategy (default: the shipped one)");
   app.add_option("--token", f.token,
                  "Fleet token robots must present; without one only loopback clients are admitted");
   app.add_option("--schedule", f.schedule, "sync (decision rounds, default) or async")
       ->check(CLI::IsMember({"sync", "async"}));
-  app.add_option("--dds-domain", f.dds_domain, "DDS domain id (default 0)")->check(CLI::Range(0, 232));
+  app.add_option("--dds-domain", f.dds_domain, "DDS domain id (default 0)")
+      ->check(CLI::Range(0, 232));
   app.add_option("--dds-config", f.dds_config, "Cyclone DDS XML configuration file");
   app.add_flag("--no-dds", f.no_dds, "Serve TCP only");
   app.add_flag("--dds-loopback", f.dds_loopback,
@@ -208,6 +211,12 @@ int main(int argc, char** argv) {
     if (f.log_level) config.log_level = *f.log_level;
   } catch (const ConfigError& e) {
     std::cerr << "vorexd: " << e.what() << "\n";
+    return 2;
+  }
+  // Never served: a decision server has no ground truth to give it.
+  if (config.hub.strategy == kOracleStrategyName) {
+    std::cerr << "vorexd: strategy oracle: the oracle sees the ground truth and is for `vorex "
+                 "sim`/`vorex eval` only\n";
     return 2;
   }
   spdlog::set_level(spdlog::level::from_str(config.log_level));

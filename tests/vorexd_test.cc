@@ -10,6 +10,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -192,7 +193,8 @@ std::string LoopbackConfig() {
 TEST(VorexdDdsTest, OfficeSyncEpisodeIsIdenticalOverDds) {
   TempDir dir("fleet-dds");
   const std::string domain = std::to_string(TestDomain());
-  Daemon d(dir.path(), {"--dds-domain", domain, "--dds-config", LoopbackConfig(), "--dds-loopback"});
+  Daemon d(dir.path(),
+           {"--dds-domain", domain, "--dds-config", LoopbackConfig(), "--dds-loopback"});
   const std::string episode = "--world office --robots 2 --seed 3 --schedule sync";
   const nlohmann::json fleet = RunJson("fleet --server dds://" + domain + " --dds-config " +
                                        LoopbackConfig() + " " + episode);
@@ -201,7 +203,8 @@ TEST(VorexdDdsTest, OfficeSyncEpisodeIsIdenticalOverDds) {
   EXPECT_TRUE(fleet["success"].get<bool>());
   EXPECT_EQ(d.Stop(), 0) << d.process().Log();
   RunStore store(d.db(), RunStoreOptions{.read_only = true});
-  const std::optional<RunDetails> details = store.GetRun(RunId{fleet["server"]["run"].get<int64_t>()});
+  const std::optional<RunDetails> details =
+      store.GetRun(RunId{fleet["server"]["run"].get<int64_t>()});
   ASSERT_TRUE(details.has_value());
   ASSERT_EQ(details->episodes.size(), 1u);
   EXPECT_EQ(details->episodes[0].status, EpisodeStatus::kSuccess);
@@ -365,7 +368,8 @@ class BadInputTest : public ::testing::Test {
   static constexpr const char* kToken = "fleet-secret";
 
   void SetUp() override {
-    daemon_.emplace(dir_.path(), std::vector<std::string>{"--token", kToken, "--hello-timeout", "1"});
+    daemon_.emplace(dir_.path(),
+                    std::vector<std::string>{"--token", kToken, "--hello-timeout", "1"});
     good_ = Connect(*daemon_);
     good_->Hello(HelloFor("good", kToken));
     good_->Observe(0.0, {0.0, 0.0, 0.0}, OpenScan(spec_));
@@ -518,6 +522,22 @@ TEST(VorexdCommandTest, HelpAndBadFlags) {
   const auto [strategy, scode] = RunCommand(std::string(VOREXD) + " --strategy teleport 2>&1");
   EXPECT_EQ(scode, 2);
   EXPECT_NE(strategy.find("teleport"), std::string::npos) << strategy;
+}
+
+TEST(VorexdCommandTest, TheOracleIsRefusedFromTheFlagAndFromTheConfigFile) {
+  TempDir dir("oracle");
+  const std::filesystem::path file = dir.path() / "oracle.yaml";
+  std::ofstream(file) << "listen: 127.0.0.1:0\nstrategy: oracle\n";
+  for (const std::string& args :
+       {std::string(" --listen 127.0.0.1:0 --strategy oracle"), " --config " + file.string()}) {
+    const auto [out, code] = RunCommand(std::string(VOREXD) + args + " --db " +
+                                        (dir.path() / "runs.db").string() + " 2>&1");
+    EXPECT_EQ(code, 2) << args;
+    EXPECT_NE(out.find("ground truth"), std::string::npos) << out;
+    EXPECT_NE(out.find("vorex eval"), std::string::npos) << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "runs.db"));
 }
 
 TEST(VorexdCommandTest, ABadConfigFileNamesTheKey) {
