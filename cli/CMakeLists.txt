@@ -10,6 +10,11 @@ target_include_directories(vorex_training PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_training PUBLIC vorex_learned vorex_sim vorex_server vorex_storage
   CLI11::CLI11)
 
+# The paired bootstrap of `vorex eval --compare`, a library so that its unit test links it.
+add_library(vorex_paired_stats paired_stats.cc)
+target_include_directories(vorex_paired_stats PUBLIC ${PROJECT_SOURCE_DIR})
+vorex_add_test(paired_stats_test paired_stats_test.cc vorex_paired_stats)
+
 add_executable(vorex
   episode_flags.cc
   episodes.cc
@@ -21,4 +26,4 @@ add_executable(vorex
 )
 target_include_directories(vorex PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex PRIVATE
-  vorex_training vorex_sim vorex_server vorex_connect vorex_storage vorex_web_export CLI11::CLI11 nlohmann_json::nlohmann_json)
+  vorex_paired_stats vorex_training vorex_sim vorex_server vorex_connect vorex_storage vorex_web_export CLI11::CLI11 nlohmann_json::nlohmann_json)

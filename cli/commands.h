@@ -37,7 +37,7 @@ struct SimOptions {
   bool json = false;
   bool verbose = false;
   std::string png;
-  std::string db;  // record the run in this SQLite file when set
+  std::string db;      // record the run in this SQLite file when set
   std::string policy;  // a learned strategy's checkpoint; empty: the shipped one
   EpisodeFlags episode;
 };
@@ -61,6 +61,8 @@ struct EvalOptions {
   int jobs = 2;
   bool json = false;
   std::string policies;  // ALGO=FILE,...: checkpoints for learned strategies
+  // Paired comparisons, each "A,B" (or several pairs in one: "A,B,C,D"): A - B per seed.
+  std::vector<std::string> compare;
   EpisodeFlags episode;
 };
 void AddEvalOptions(CLI::App& app, EvalOptions& options);

@@ -1,15 +1,19 @@
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
 #include "cli/commands.h"
 #include "cli/episodes.h"
+#include "cli/paired_stats.h"
 #include "policy/strategy.h"
+#include "sim/oracle_strategy.h"
 
 namespace vorex {
 namespace {
@@ -45,7 +49,9 @@ void AddEvalOptions(CLI::App& app, EvalOptions& o) {
       ->capture_default_str();
   std::string names;
   for (const auto& n : StrategyNames()) names += (names.empty() ? "" : ",") + n;
-  app.add_option("--strategies", o.strategies, "Comma-separated strategies; known: " + names)
+  app.add_option("--strategies", o.strategies,
+                 "Comma-separated strategies; known: " + names +
+                     ", and oracle (sees the ground truth: the limit, for evaluation only)")
       ->capture_default_str();
   app.add_option("--seeds", o.seeds, "Episodes per world and strategy (seeds first-seed...)")
       ->check(CLI::PositiveNumber)
@@ -57,7 +63,12 @@ void AddEvalOptions(CLI::App& app, EvalOptions& o) {
   app.add_option("--policy", o.policies,
                  "Checkpoints for learned strategies, ALGO=FILE[,ALGO=FILE...] [default: the "
                  "ones shipped in policies/]");
-  app.add_flag("--json", o.json, "Print one JSON row per world and strategy instead of the table");
+  app.add_option("--compare", o.compare,
+                 "A,B: the mean paired difference A - B in steps and time over the same seeds, "
+                 "with a 95% bootstrap confidence interval (repeatable; A,B,C,D for two pairs)");
+  app.add_flag("--json", o.json,
+               "Print one JSON row per world and strategy (and per world and --compare pair) "
+               "instead of the tables");
   AddEpisodeFlags(app, o.episode);
 }
 
@@ -79,6 +90,30 @@ int RunEval(const EvalOptions& o) {
     return it == policy_of.end() ? std::string() : it->second;
   };
   for (const auto& s : strategies) CheckStrategy(s, "--strategies", policy(s));
+  auto index_of = [&](const std::string& name) {
+    const auto it = std::find(strategies.begin(), strategies.end(), name);
+    return it == strategies.end() ? std::optional<size_t>()
+                                  : std::optional<size_t>(it - strategies.begin());
+  };
+  std::vector<std::pair<size_t, size_t>> compare;
+  std::vector<std::string> compare_names;
+  for (const auto& c : o.compare) {
+    for (auto& name : SplitCommaList(c)) compare_names.push_back(std::move(name));
+  }
+  if (compare_names.size() % 2 != 0) {
+    throw UsageError("--compare: expected pairs A,B of strategies, got an odd number of names");
+  }
+  for (size_t i = 0; i < compare_names.size(); i += 2) {
+    const auto a = index_of(compare_names[i]), b = index_of(compare_names[i + 1]);
+    for (size_t j : {i, i + 1}) {
+      if (!index_of(compare_names[j])) {
+        throw UsageError("--compare: \"" + compare_names[j] + "\" is not among --strategies");
+      }
+    }
+    if (*a == *b) throw UsageError("--compare: \"" + compare_names[i] + "\" against itself");
+    compare.emplace_back(*a, *b);
+  }
+  const std::optional<size_t> oracle = index_of(std::string(kOracleStrategyName));
   std::vector<World> worlds;
   for (const auto& w : world_specs) worlds.push_back(LoadWorldOrUsageError(w));
 
@@ -120,14 +155,27 @@ int RunEval(const EvalOptions& o) {
   }
   for (auto& t : threads) t.join();
 
+  // The episode of world "w", strategy "s" and the k-th seed (jobs are in that nested order).
+  auto result_of = [&](size_t w, size_t s, int k) -> const EpisodeResult& {
+    return results[(w * strategies.size() + s) * static_cast<size_t>(o.seeds) + k];
+  };
+  // The mean over seeds of the exploration time relative to the oracle's on the same seed.
+  auto time_over_oracle = [&](size_t w, size_t s) {
+    double sum = 0.0;
+    for (int k = 0; k < o.seeds; ++k)
+      sum += result_of(w, s, k).time_s / result_of(w, *oracle, k).time_s;
+    return sum / o.seeds;
+  };
+
   // Aggregate per (world, strategy) in input order.
   if (!o.json) {
     std::printf("%d robots, %d seeds from %llu, schedule %s, target coverage %.0f%%, step cap %s\n",
                 o.episode.robots, o.seeds, static_cast<unsigned long long>(o.first_seed),
                 o.episode.schedule.c_str(), 100.0 * o.episode.target_coverage,
                 o.episode.max_steps ? std::to_string(*o.episode.max_steps).c_str() : "none");
-    std::printf("%-12s %-9s %15s %17s %15s %8s %9s %9s\n", "world", "strategy", "steps", "time [s]",
-                "overlap [%]", "success", "coverage", "MAE90");
+    std::printf("%-12s %-9s %15s %17s %15s %8s %9s %9s%s\n", "world", "strategy", "steps",
+                "time [s]", "overlap [%]", "success", "coverage", "MAE90",
+                oracle ? "  time/oracle" : "");
   }
   for (size_t w = 0; w < worlds.size(); ++w) {
     for (size_t s = 0; s < strategies.size(); ++s) {
@@ -147,28 +195,75 @@ int RunEval(const EvalOptions& o) {
       const double error = co.mean - o.episode.target_coverage;
       const double success_rate = static_cast<double>(successes) / steps.size();
       if (o.json) {
+        nlohmann::json row{{"world", worlds[w].name()},
+                           {"strategy", strategies[s]},
+                           {"robots", o.episode.robots},
+                           {"episodes", static_cast<int>(steps.size())},
+                           {"schedule", o.episode.schedule},
+                           {"max_steps", o.episode.max_steps ? *o.episode.max_steps : 0},
+                           {"steps_mean", st.mean},
+                           {"steps_std", st.stddev},
+                           {"time_s_mean", ti.mean},
+                           {"time_s_std", ti.stddev},
+                           {"overlap_mean", ov.mean / 100.0},
+                           {"overlap_std", ov.stddev / 100.0},
+                           {"success_rate", success_rate},
+                           {"coverage_mean", co.mean},
+                           {"coverage_error", error}};
+        if (oracle) row["time_oracle_ratio"] = time_over_oracle(w, s);
+        std::cout << row.dump() << std::endl;
+      } else {
+        std::printf("%-12s %-9s %7.2f ± %5.2f %8.1f ± %6.1f %7.1f ± %5.1f %7.0f%% %8.1f%% %+8.1f%%",
+                    worlds[w].name().c_str(), strategies[s].c_str(), st.mean, st.stddev, ti.mean,
+                    ti.stddev, ov.mean, ov.stddev, 100.0 * success_rate, 100.0 * co.mean,
+                    100.0 * error);
+        if (oracle) std::printf(" %12.2f", time_over_oracle(w, s));
+        std::printf("\n");
+      }
+    }
+  }
+
+  // Paired differences A - B per world, on the same seeds.
+  if (compare.empty()) return 0;
+  const BootstrapOptions bootstrap;
+  if (!o.json) {
+    std::printf(
+        "\npaired differences A - B on the same seeds: mean [%.0f%% bootstrap CI, %d "
+        "resamples]; * the CI excludes 0\n",
+        100.0 * bootstrap.confidence, bootstrap.resamples);
+    std::printf("%-12s %-21s %4s %29s %33s\n", "world", "A - B", "n", "steps", "time [s]");
+  }
+  for (size_t w = 0; w < worlds.size(); ++w) {
+    for (const auto& [a, b] : compare) {
+      std::vector<double> steps, time;
+      for (int k = 0; k < o.seeds; ++k) {
+        steps.push_back(result_of(w, a, k).steps - result_of(w, b, k).steps);
+        time.push_back(result_of(w, a, k).time_s - result_of(w, b, k).time_s);
+      }
+      const MeanInterval st = BootstrapMeanInterval(steps, bootstrap);
+      const MeanInterval ti = BootstrapMeanInterval(time, bootstrap);
+      if (o.json) {
         std::cout << nlohmann::json{{"world", worlds[w].name()},
-                                    {"strategy", strategies[s]},
-                                    {"robots", o.episode.robots},
-                                    {"episodes", static_cast<int>(steps.size())},
-                                    {"schedule", o.episode.schedule},
-                                    {"max_steps", o.episode.max_steps ? *o.episode.max_steps : 0},
-                                    {"steps_mean", st.mean},
-                                    {"steps_std", st.stddev},
-                                    {"time_s_mean", ti.mean},
-                                    {"time_s_std", ti.stddev},
-                                    {"overlap_mean", ov.mean / 100.0},
-                                    {"overlap_std", ov.stddev / 100.0},
-                                    {"success_rate", success_rate},
-                                    {"coverage_mean", co.mean},
-                                    {"coverage_error", error}}
+                                    {"compare", {strategies[a], strategies[b]}},
+                                    {"n", st.n},
+                                    {"mean_diff_steps", st.mean},
+                                    {"ci_steps_lo", st.lo},
+                                    {"ci_steps_hi", st.hi},
+                                    {"steps_ci_excludes_zero", st.ExcludesZero()},
+                                    {"mean_diff_time_s", ti.mean},
+                                    {"ci_time_lo", ti.lo},
+                                    {"ci_time_hi", ti.hi},
+                                    {"time_ci_excludes_zero", ti.ExcludesZero()},
+                                    {"confidence", bootstrap.confidence},
+                                    {"resamples", bootstrap.resamples}}
                          .dump()
                   << std::endl;
       } else {
-        std::printf(
-            "%-12s %-9s %7.2f ± %5.2f %8.1f ± %6.1f %7.1f ± %5.1f %7.0f%% %8.1f%% %+8.1f%%\n",
-            worlds[w].name().c_str(), strategies[s].c_str(), st.mean, st.stddev, ti.mean, ti.stddev,
-            ov.mean, ov.stddev, 100.0 * success_rate, 100.0 * co.mean, 100.0 * error);
+        const std::string pair = strategies[a] + " - " + strategies[b];
+        std::printf("%-12s %-21s %4d %+9.2f [%+8.2f, %+8.2f] %s %+9.1f [%+9.1f, %+9.1f] %s\n",
+                    worlds[w].name().c_str(), pair.c_str(), st.n, st.mean, st.lo, st.hi,
+                    st.ExcludesZero() ? "*" : " ", ti.mean, ti.lo, ti.hi,
+                    ti.ExcludesZero() ? "*" : " ");
       }
     }
   }

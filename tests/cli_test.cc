@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -47,6 +48,52 @@ TEST(CliTest, BadFlagValuesExitTwo) {
         "sim --schedule sometimes", "sim --world /nonexistent/map.yaml",
         "eval --strategies nearest,bogus", "frobnicate"}) {
     EXPECT_EQ(RunVorex(args).exit_code, 2) << args;
+  }
+}
+
+TEST(CliTest, EvalCompareGivesPairedDifferencesAndTimesOverTheOracle) {
+  const std::string args =
+      "eval --worlds office --strategies nearest,oracle --seeds 2 --jobs 1 --compare "
+      "nearest,oracle";
+  const Output o = RunVorex(args + " --json");
+  ASSERT_EQ(o.exit_code, 0);
+  std::istringstream lines(o.out);
+  std::string line;
+  std::vector<nlohmann::json> rows, compares;
+  while (std::getline(lines, line)) {
+    const auto j = nlohmann::json::parse(line);
+    (j.contains("compare") ? compares : rows).push_back(j);
+  }
+  ASSERT_EQ(rows.size(), 2u);
+  ASSERT_EQ(compares.size(), 1u);
+  EXPECT_EQ(rows[1]["strategy"], "oracle");
+  EXPECT_DOUBLE_EQ(rows[1]["time_oracle_ratio"].get<double>(), 1.0);
+  EXPECT_GT(rows[0]["time_oracle_ratio"].get<double>(), 0.0);
+  const nlohmann::json& c = compares[0];
+  EXPECT_EQ(c["world"], "office");
+  EXPECT_EQ(c["compare"], nlohmann::json({"nearest", "oracle"}));
+  EXPECT_EQ(c["n"], 2);
+  for (const char* key : {"steps", "time"}) {
+    const std::string lo = std::string("ci_") + key + "_lo", hi = std::string("ci_") + key + "_hi";
+    const double mean =
+        c[std::string(key) == "steps" ? "mean_diff_steps" : "mean_diff_time_s"].get<double>();
+    EXPECT_LE(c[lo].get<double>(), mean) << key;
+    EXPECT_GE(c[hi].get<double>(), mean) << key;
+  }
+  // The time difference agrees with the two rows' means.
+  EXPECT_NEAR(c["mean_diff_time_s"].get<double>(),
+              rows[0]["time_s_mean"].get<double>() - rows[1]["time_s_mean"].get<double>(), 1e-9);
+
+  const Output table = RunVorex(args);
+  ASSERT_EQ(table.exit_code, 0);
+  EXPECT_NE(table.out.find("time/oracle"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("paired differences"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("nearest - oracle"), std::string::npos) << table.out;
+
+  for (const char* bad :
+       {"eval --worlds office --strategies nearest --seeds 1 --compare nearest,cost",
+        "eval --worlds office --strategies nearest,cost --seeds 1 --compare nearest"}) {
+    EXPECT_EQ(RunVorex(bad).exit_code, 2) << bad;
   }
 }
 
