@@ -187,12 +187,7 @@ std::vector<PointerTrainedEpisode> TrainPointerEpisodes(PointerTrainer& trainer,
       job.config = PointerEpisodeConfig(robots, max_steps,
                                         TrainingEpisodeSeed(trainer.config().seed, index));
       job.view = std::make_unique<WorldPrivilegedView>(*job.world, job.config);
-      // Who acts follows the episode's index, as NextActing would say when it begins.
-      PointerActing acting = PointerActing::kPolicy;
-      if (index < trainer.config().teacher_episodes) {
-        acting = index % 2 == 0 ? PointerActing::kUtilityTeacher : PointerActing::kVoronoiTeacher;
-      }
-      job.episode = trainer.BeginEpisode(job.config.seed, acting, job.view.get());
+      job.episode = trainer.BeginEpisode(job.config.seed, trainer.ActingFor(index), job.view.get());
     }
     auto run = [](Job& job) {
       const auto start = std::chrono::steady_clock::now();

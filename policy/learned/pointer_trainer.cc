@@ -534,9 +534,9 @@ const PointerConfig& PointerTrainer::config() const { return impl_->config; }
 int PointerTrainer::episodes() const { return impl_->episodes; }
 int64_t PointerTrainer::gradient_updates() const { return impl_->updates; }
 
-PointerActing PointerTrainer::NextActing() const {
-  if (impl_->episodes >= impl_->config.teacher_episodes) return PointerActing::kPolicy;
-  return impl_->episodes % 2 == 0 ? PointerActing::kUtilityTeacher : PointerActing::kVoronoiTeacher;
+PointerActing PointerTrainer::ActingFor(int episode) const {
+  if (episode >= impl_->config.teacher_episodes) return PointerActing::kPolicy;
+  return (episode / 4) % 2 == 0 ? PointerActing::kUtilityTeacher : PointerActing::kVoronoiTeacher;
 }
 
 std::unique_ptr<PointerEpisode> PointerTrainer::BeginEpisode(uint64_t seed, PointerActing acting,

@@ -97,8 +97,10 @@ class PointerTrainer {
   const PointerConfig& config() const;
   int episodes() const;
   int64_t gradient_updates() const;
-  // Who acts in the next episode begun: the teachers in turn for the first teacher_episodes.
-  PointerActing NextActing() const;
+  // Who acts in episode "episode" (0-based): for the first teacher_episodes the teachers, in
+  // blocks of four (so that a mix of worlds taken in turn sees both on every world), then the
+  // policy.
+  PointerActing ActingFor(int episode) const;
 
   // An episode acted by "acting", seeded by "seed", its reward from "privileged" (which must
   // outlive it and may not be null).
