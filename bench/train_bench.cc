@@ -1,6 +1,7 @@
 // Training speed of the learned strategies: gradient updates per second on synthetic replay
 // (the networks alone) and training episodes per second on hall (simulator + coordinator +
-// updates, what `vorex train --world hall` does). One torch thread unless VOREX_TORCH_THREADS.
+// updates, what `vorex train --world hall` does); vrptr's training episodes and its decision
+// time for 2, 16 and 64 robots. One torch thread unless VOREX_TORCH_THREADS.
 
 #include <benchmark/benchmark.h>
 
@@ -8,8 +9,11 @@
 #include <random>
 
 #include "cli/training_env.h"
+#include "core/costmap.h"
 #include "policy/learned/learned_strategies.h"
+#include "policy/learned/pointer_trainer.h"
 #include "policy/learned/trainer.h"
+#include "sim/world.h"
 
 namespace vorex {
 namespace {
@@ -76,6 +80,74 @@ void BM_TrainingEpisodeHall(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(episodes), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_TrainingEpisodeHall)->Unit(benchmark::kMillisecond)->Iterations(20);
+
+// One whole vrptr training episode on hall acted by its policy (2 robots, at most 60 rounds),
+// with its privileged view and its 4 gradient updates, after a warm-up of 4 episodes.
+void BM_PointerTrainingEpisodeHall(benchmark::State& state) {
+  SetThreads();
+  PointerConfig c;
+  c.teacher_episodes = 0;
+  c.warmup_episodes = 1;
+  PointerTrainer trainer(c);
+  TrainingWorlds worlds({"hall"}, 1);
+  TrainPointerEpisodes(trainer, worlds, 2, 60, 4, 1);
+  int64_t episodes = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(TrainPointerEpisodes(trainer, worlds, 2, 60, 1, 1));
+    ++episodes;
+  }
+  state.counters["episodes/s"] =
+      benchmark::Counter(static_cast<double>(episodes), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_PointerTrainingEpisodeHall)->Unit(benchmark::kMillisecond)->Iterations(10);
+
+// One vrptr decision round (every robot asks) for N robots in the hall: the truth known within
+// 6 m of each robot, unknown beyond, robots at random free places 0.6 m apart (seeded).
+void BM_PointerDecision(benchmark::State& state) {
+  SetThreads();
+  const int robots = static_cast<int>(state.range(0));
+  const World world = MakeWorld("hall");
+  const GridGeometry& g = world.geometry();
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> ux(g.origin().x,
+                                            g.origin().x + g.size().width * g.resolution());
+  std::uniform_real_distribution<double> uy(g.origin().y,
+                                            g.origin().y + g.size().height * g.resolution());
+  std::vector<RobotView> views;
+  for (int attempt = 0; attempt < 1000000 && static_cast<int>(views.size()) < robots; ++attempt) {
+    const Point2 p{ux(rng), uy(rng)};
+    if (!world.IsFreeDisc(p, 0.3)) continue;
+    bool apart = true;
+    for (const RobotView& v : views) apart = apart && Distance(v.pose.position(), p) >= 0.6;
+    if (!apart) continue;
+    RobotView v;
+    v.id = static_cast<RobotId>(views.size());
+    v.pose = {p.x, p.y, 0.0};
+    v.needs_goal = true;
+    views.push_back(v);
+  }
+  OccupancyGrid map(g, kUnknown);
+  for (int y = 0; y < g.height(); ++y) {
+    for (int x = 0; x < g.width(); ++x) {
+      const Point2 c = g.CenterOf({x, y});
+      for (const RobotView& v : views) {
+        if (Distance(c, v.pose.position()) < 6.0) {
+          map.Set({x, y}, world.truth().At({x, y}));
+          break;
+        }
+      }
+    }
+  }
+  const Costmap costmap = InflateObstacles(map, InflationParams{});
+  const DecisionContext context{map, costmap, views, 1, 0.0};
+  const auto strategy = LoadPointerStrategy(ShippedPolicyPath("vrptr"));
+  for (auto _ : state) {
+    strategy->Reset(1);
+    benchmark::DoNotOptimize(strategy->Decide(context));
+  }
+  state.counters["robots"] = robots;
+}
+BENCHMARK(BM_PointerDecision)->Arg(2)->Arg(16)->Arg(64)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace vorex

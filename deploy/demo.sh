@@ -9,12 +9,9 @@ VOREXD=$BIN/server/vorexd
 VOREX=$BIN/cli/vorex
 STRATEGY=${STRATEGY:-}
 if [[ -z "$STRATEGY" ]]; then
-  # The shipped learned policy when this build has it, else the best classical strategy.
-  if "$VOREX" sim --strategy vrmatd3 --world corridor --max-steps 1 >/dev/null 2>&1; then
-    STRATEGY=vrmatd3
-  else
-    STRATEGY=cost
-  fi
+  # The strategy that does best in the README's tables, so that a newcomer watches the demo
+  # reach the target coverage: `utility` until vrptr beats it on the bar of issue 8.
+  STRATEGY=utility
 fi
 DIR=build/demo
 rm -rf "$DIR" && mkdir -p "$DIR"

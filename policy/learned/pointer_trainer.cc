@@ -24,6 +24,7 @@ constexpr int64_t G = kRobotFeatures;
 // One recorded decision of one robot.
 struct StepRecord {
   std::vector<float> features, robot, prior, privileged;
+  std::vector<float> hidden;  // the actor's GRU state before this decision (empty: zeros)
   int count = 0;
   int action = 0;
   int teacher_action = -1;  // the teacher's slot on teacher episodes, else -1
@@ -131,6 +132,11 @@ class PointerStrategy final : public Strategy {
         continue;
       }
       Tensor& h = hidden_[id];
+      std::vector<float> h_before;
+      if (record_ && h.defined()) {
+        const Tensor c = h.contiguous().reshape({-1});
+        h_before.assign(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+      }
       const std::vector<float> logits = StepLogits(actor_, obs, K, h);
       int slot = 0;
       switch (choice_) {
@@ -156,6 +162,7 @@ class PointerStrategy final : public Strategy {
         step.robot = obs.robot_features;
         step.prior = obs.prior;
         step.privileged = obs.privileged;
+        step.hidden = std::move(h_before);
         step.count = obs.count;
         step.action = slot;
         step.teacher_action =
@@ -201,38 +208,61 @@ learned::PointerActor CopyOf(const learned::PointerActor& actor, const PointerCo
   return copy;
 }
 
-// A padded batch of robot sequences, time-major.
+// A padded batch of windows of robot sequences, time-major. Each window starts at a random
+// decision of its sequence with the GRU state the actor had there, and holds up to
+// "window" decisions that train plus the next one, which only gives the bootstrap value. Slots
+// are padded to the largest candidate count in the batch, not to K (the networks take any).
 struct PointerBatch {
-  Tensor x, robot, mask, prior, critic_x, action, teacher, has_teacher, reward, valid, done;
+  Tensor x, robot, mask, prior, critic_x, h0, action, teacher, has_teacher, reward, valid, done;
 };
 
-PointerBatch MakePointerBatch(const std::vector<const Sequence*>& seqs, int64_t K) {
+PointerBatch MakePointerBatch(const std::vector<const Sequence*>& seqs, int64_t K_max,
+                              int64_t hidden, int64_t window, std::mt19937_64& rng) {
   const int64_t B = static_cast<int64_t>(seqs.size());
-  int64_t T = 0;
-  for (const Sequence* s : seqs) T = std::max<int64_t>(T, static_cast<int64_t>(s->steps.size()));
+  std::vector<int64_t> first(B), length(B);
+  int64_t T = 0, K = 1;
+  for (int64_t b = 0; b < B; ++b) {
+    const int64_t n = static_cast<int64_t>(seqs[b]->steps.size());
+    std::uniform_int_distribution<int64_t> start(0, std::max<int64_t>(0, n - window));
+    first[b] = start(rng);
+    length[b] = std::min(n - first[b], window + 1);
+    T = std::max(T, length[b]);
+    for (int64_t t = 0; t < length[b]; ++t) {
+      K = std::max<int64_t>(K, seqs[b]->steps[first[b] + t].count);
+    }
+  }
+  K = std::min(K, K_max);
   std::vector<float> x(T * B * K * F, 0.0f), robot(T * B * G, 0.0f), mask(T * B * K, 0.0f),
-      prior(T * B * K, 0.0f), priv(T * B * K, 0.0f), reward(T * B, 0.0f), valid(T * B, 0.0f),
-      done(T * B, 0.0f), has_teacher(T * B, 0.0f);
+      prior(T * B * K, 0.0f), priv(T * B * K, 0.0f), h0(B * hidden, 0.0f), reward(T * B, 0.0f),
+      valid(T * B, 0.0f), done(T * B, 0.0f), has_teacher(T * B, 0.0f);
   std::vector<int64_t> action(T * B, 0), teacher(T * B, 0);
   for (int64_t b = 0; b < B; ++b) {
     const Sequence& s = *seqs[b];
     const int64_t n = static_cast<int64_t>(s.steps.size());
-    for (int64_t t = 0; t < n; ++t) {
-      const StepRecord& st = s.steps[t];
+    const std::vector<float>& h = s.steps[first[b]].hidden;
+    if (static_cast<int64_t>(h.size()) == hidden)
+      std::copy(h.begin(), h.end(), h0.begin() + b * hidden);
+    for (int64_t t = 0; t < length[b]; ++t) {
+      const int64_t i = first[b] + t;
+      const StepRecord& st = s.steps[i];
       const int64_t tb = t * B + b;
-      std::copy(st.features.begin(), st.features.end(), x.begin() + tb * K * F);
+      for (int64_t k = 0; k < std::min<int64_t>(st.count, K); ++k) {
+        std::copy(st.features.begin() + k * F, st.features.begin() + (k + 1) * F,
+                  x.begin() + (tb * K + k) * F);
+        prior[tb * K + k] = st.prior[k];
+        priv[tb * K + k] = st.privileged[k];
+        mask[tb * K + k] = 1.0f;
+      }
       std::copy(st.robot.begin(), st.robot.end(), robot.begin() + tb * G);
-      std::copy(st.prior.begin(), st.prior.end(), prior.begin() + tb * K);
-      std::copy(st.privileged.begin(), st.privileged.end(), priv.begin() + tb * K);
-      for (int k = 0; k < st.count; ++k) mask[tb * K + k] = 1.0f;
       action[tb] = st.action;
       if (st.teacher_action >= 0) {
         teacher[tb] = st.teacher_action;
         has_teacher[tb] = 1.0f;
       }
-      reward[tb] = s.rewards[t];
-      valid[tb] = 1.0f;
-      if (t == n - 1) done[tb] = 1.0f;
+      reward[tb] = s.rewards[i];
+      // The extra decision past the window only bootstraps (unless the window holds it all).
+      valid[tb] = t < window ? 1.0f : 0.0f;
+      if (i == n - 1) done[tb] = 1.0f;
     }
   }
   auto f = [](std::vector<float>& v, at::IntArrayRef shape) {
@@ -247,6 +277,7 @@ PointerBatch MakePointerBatch(const std::vector<const Sequence*>& seqs, int64_t 
   batch.mask = f(mask, {T, B, K});
   batch.prior = f(prior, {T, B, K});
   batch.critic_x = torch::cat({batch.x, f(priv, {T, B, K}).unsqueeze(3)}, 3);
+  batch.h0 = f(h0, {1, B, hidden});
   batch.action = l(action, {T, B});
   batch.teacher = l(teacher, {T, B});
   batch.has_teacher = f(has_teacher, {T, B});
@@ -281,6 +312,7 @@ std::string PointerConfigToJson(const PointerConfig& c) {
       {"teacher_episodes", c.teacher_episodes},
       {"warmup_episodes", c.warmup_episodes},
       {"updates_per_episode", c.updates_per_episode},
+      {"window", c.window},
       {"w_coverage", c.w_coverage},
       {"round_cost", c.round_cost},
       {"second_cost", c.second_cost},
@@ -315,6 +347,7 @@ PointerConfig PointerConfigFromJson(const std::string& text) {
     VOREX_READ(teacher_episodes);
     VOREX_READ(warmup_episodes);
     VOREX_READ(updates_per_episode);
+    VOREX_READ(window);
     VOREX_READ(w_coverage);
     VOREX_READ(round_cost);
     VOREX_READ(second_cost);
@@ -380,10 +413,10 @@ struct PointerTrainer::Impl {
     std::vector<const Sequence*> seqs;
     std::uniform_int_distribution<size_t> pick(0, replay.size() - 1);
     for (int b = 0; b < config.batch_sequences; ++b) seqs.push_back(&replay[pick(rng)]);
-    const PointerBatch batch = MakePointerBatch(seqs, K);
+    const PointerBatch batch = MakePointerBatch(seqs, K, config.hidden, config.window, rng);
     const int64_t T = batch.x.size(0), B = batch.x.size(1);
     actor->train();
-    auto [logits, hT] = actor->forward(batch.x, batch.robot, batch.mask, batch.prior, Tensor());
+    auto [logits, hT] = actor->forward(batch.x, batch.robot, batch.mask, batch.prior, batch.h0);
     const Tensor log_p = torch::log_softmax(logits, 2);
     const Tensor p = log_p.exp();
     const double alpha = config.entropy;

@@ -51,6 +51,9 @@ struct PointerConfig {
   int teacher_episodes = 64;  // the first episodes are acted by the teachers, in turn
   int warmup_episodes = 16;   // episodes stored before the first update
   int updates_per_episode = 4;
+  // Decisions per sampled window of a robot's sequence; the window starts from the GRU state
+  // the actor had there when it acted (stored with each decision).
+  int window = 12;
   double w_coverage = 10.0;
   double round_cost = 0.05;
   double second_cost = 0.01;  // [1/s]
