@@ -7,6 +7,8 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -35,7 +37,7 @@ Output RunVorex(const std::string& args) {
 }
 
 TEST(CliTest, HelpExitsZeroOnEveryCommand) {
-  for (const char* cmd : {"--help", "sim --help", "eval --help"}) {
+  for (const char* cmd : {"--help", "sim --help", "eval --help", "train --help", "tune --help"}) {
     const Output o = RunVorex(cmd);
     EXPECT_EQ(o.exit_code, 0) << cmd;
     EXPECT_NE(o.out.find("--"), std::string::npos) << cmd;
@@ -46,9 +48,45 @@ TEST(CliTest, BadFlagValuesExitTwo) {
   for (const char* args :
        {"sim --robots 0", "sim --robots abc", "sim --world nowhere", "sim --strategy magic",
         "sim --schedule sometimes", "sim --world /nonexistent/map.yaml",
-        "eval --strategies nearest,bogus", "frobnicate"}) {
+        "eval --strategies nearest,bogus", "frobnicate", "train --algo vrptrx",
+        "tune --w-gain 0.2,abc", "tune --worlds nowhere", "sim --strategy utility:w_speed=1"}) {
     EXPECT_EQ(RunVorex(args).exit_code, 2) << args;
   }
+}
+
+// A short vrptr training run writes its checkpoint, its actor and its curve, and the actor is
+// a strategy `vorex sim` can use.
+TEST(CliTest, TrainVrptrWritesACheckpointTheSimulatorCanUse) {
+  const std::string dir =
+      std::string(::testing::TempDir()) + "vorex_cli_vrptr_" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  const Output train = RunVorex(
+      "train --algo vrptr --world office --episodes 4 --jobs 2 -q --out " + dir + "/v.ckpt");
+  ASSERT_EQ(train.exit_code, 0);
+  EXPECT_NE(train.out.find("trained vrptr for 4 episodes"), std::string::npos) << train.out;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/v.ckpt"));
+  std::ifstream csv(dir + "/v.csv");
+  int lines = 0;
+  for (std::string line; std::getline(csv, line);) ++lines;
+  EXPECT_EQ(lines, 5);  // header + 4 episodes
+  const Output sim =
+      RunVorex("sim --world office --seed 3 --json --strategy vrptr --policy " + dir + "/v.pt");
+  ASSERT_EQ(sim.exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(sim.out).at("strategy"), "vrptr");
+  EXPECT_EQ(RunVorex("sim --world office --strategy vrptr --policy " + dir + "/v.csv").exit_code,
+            2);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliTest, TuneRanksUtilityWeightsAndNamesTheBest) {
+  const Output o = RunVorex(
+      "tune --worlds office --seeds 1 --w-gain 0.4 --w-distance 0.2,0.6 --w-overlap 0 --jobs 1");
+  ASSERT_EQ(o.exit_code, 0);
+  EXPECT_NE(o.out.find("best: utility:w_gain=0.4:w_distance="), std::string::npos) << o.out;
+  const Output json =
+      RunVorex("tune --worlds office --seeds 1 --w-gain 0.4 --w-distance 0.6 --w-overlap 0 --json");
+  ASSERT_EQ(json.exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(json.out).at("episodes"), 1);
 }
 
 TEST(CliTest, EvalCompareGivesPairedDifferencesAndTimesOverTheOracle) {

@@ -1,5 +1,5 @@
 #pragma once
-// The learned strategies (vrmatd3, rmatd3, matd3, mappo) for MakeStrategy. Torch stays inside
+// The learned strategies (vrptr, vrmatd3, rmatd3, matd3, mappo) for MakeStrategy. Torch stays inside
 // the vorex_learned library: nothing here (or in any public header of policy/learned/) includes
 // it.
 
