@@ -35,6 +35,12 @@ struct RewardConfig {
   double p1 = -1.0;
   double d2 = 2.0;  // [m]
   double p2 = -2.0;
+  // The most n1 and n2 may each count in one step. The paper counts every earlier target
+  // within d1, without a bound; over a 20-step episode a robot's own targets pile up near its
+  // start, so the count grew with the episode (returns of -190 to -240) and drowned R_m. With a
+  // cap of 1 each term says only "this target revisits" and "this target crowds a partner", and
+  // R_p stays within [p1 + p2, 0] per step.
+  int max_proximity_count = 1;
 
   // R_c = rc_base * C / C_target once C >= C_target, else 0. The base of 50 is about ten
   // typical steps' exploration reward: reaching the target clearly pays, without swamping
@@ -61,8 +67,8 @@ struct RewardInputs {
 struct RewardTerms {
   double k = 0.0;           // the R_m weight in use
   double mapping = 0.0;     // R_m
-  int n1 = 0;               // own earlier targets within d1
-  int n2 = 0;               // other robots' next targets within d2
+  int n1 = 0;               // own earlier targets within d1, at most max_proximity_count
+  int n2 = 0;               // other robots' next targets within d2, at most max_proximity_count
   double proximity = 0.0;   // R_p
   double completion = 0.0;  // R_c
   double time_step = 0.0;   // R_ts = -R_0

@@ -51,6 +51,7 @@ TEST(RewardTest, MappingBiasIsSubtractedEveryStep) {
 TEST(RewardTest, ProximityCountsOwnPastTargetsStrictlyWithinD1) {
   RewardConfig config = Only();
   config.p1 = -1.0;
+  config.max_proximity_count = 10;
   const std::vector<Point2> past = {{0.999, 0.0}, {1.0, 0.0}, {0.0, -0.5}, {3.0, 3.0}};
   RewardInputs in = Coverage(0.3, 0.3);
   in.next_target = {0.0, 0.0};
@@ -65,6 +66,7 @@ TEST(RewardTest, ProximityCountsOwnPastTargetsStrictlyWithinD1) {
 TEST(RewardTest, ProximityCountsOtherRobotsTargetsStrictlyWithinD2) {
   RewardConfig config = Only();
   config.p2 = -2.0;
+  config.max_proximity_count = 10;
   const std::vector<Point2> others = {{1.0, 1.0}, {0.0, 2.0}, {-1.999, 0.0}};
   RewardInputs in = Coverage(0.3, 0.3);
   in.next_target = {0.0, 0.0};
@@ -85,6 +87,21 @@ TEST(RewardTest, ProximitySumsBothCounts) {
   EXPECT_EQ(t.n1, 1);
   EXPECT_EQ(t.n2, 1);
   EXPECT_DOUBLE_EQ(t.proximity, -3.0);
+}
+
+TEST(RewardTest, ProximityCountsAtMostOneRevisitAndOneCrowdingPerStepByDefault) {
+  // Twenty earlier targets at the start and three partners' targets nearby: the unbounded
+  // counts would give 20 * p1 + 3 * p2 = -26; the default cap gives p1 + p2.
+  const std::vector<Point2> past(20, Point2{0.2, 0.0});
+  const std::vector<Point2> others = {{0.5, 0.0}, {0.0, 1.0}, {-1.0, 0.0}};
+  RewardInputs in = Coverage(0.3, 0.3);
+  in.own_past_targets = past;
+  in.others_next_targets = others;
+  const RewardConfig config;
+  const RewardTerms t = ComputeReward(in, config);
+  EXPECT_EQ(t.n1, 1);
+  EXPECT_EQ(t.n2, 1);
+  EXPECT_DOUBLE_EQ(t.proximity, config.p1 + config.p2);
 }
 
 TEST(RewardTest, CompletionPaysOnlyFromTargetCoverage) {

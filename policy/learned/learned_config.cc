@@ -29,11 +29,13 @@ std::optional<Algo> ParseAlgo(std::string_view name) {
 bool UsesVoronoi(Algo algo) { return algo == Algo::kVrMatd3; }
 bool UsesGru(Algo algo) { return algo != Algo::kMatd3; }
 
+// clang-format off
 #define VOREX_CONFIG_FIELDS(X)                                                                \
   X(robots) X(hidden) X(max_steps) X(gamma) X(actor_lr) X(critic_lr) X(batch) X(noise_std)   \
   X(target_noise_std) X(target_noise_clip) X(policy_delay) X(tau) X(replay_episodes)          \
   X(warmup_episodes) X(updates_per_episode) X(ppo_rollout_episodes) X(ppo_epochs) X(ppo_clip) \
   X(gae_lambda) X(entropy_coef) X(initial_log_std) X(seed)
+// clang-format on
 
 std::string ConfigToJson(const LearnerConfig& c) {
   nlohmann::json j;
@@ -51,11 +53,12 @@ std::string ConfigToJson(const LearnerConfig& c) {
                  {"cell_inset", c.action.cell_inset},
                  {"reach_search_radius", c.action.reach_search_radius}};
   const RewardConfig& r = c.reward;
-  j["reward"] = {{"k0", r.k0},           {"dk0", r.dk0}, {"c0", r.c0},
-                 {"k_switch_coverage", r.k_switch_coverage},
-                 {"d1", r.d1},           {"p1", r.p1},   {"d2", r.d2},
-                 {"p2", r.p2},           {"rc_base", r.rc_base},
-                 {"c_target", r.c_target}, {"r0", r.r0}};
+  j["reward"] = {{"k0", r.k0},           {"dk0", r.dk0},
+                 {"c0", r.c0},           {"k_switch_coverage", r.k_switch_coverage},
+                 {"d1", r.d1},           {"p1", r.p1},
+                 {"d2", r.d2},           {"p2", r.p2},
+                 {"rc_base", r.rc_base}, {"c_target", r.c_target},
+                 {"r0", r.r0},           {"max_proximity_count", r.max_proximity_count}};
   return j.dump();
 }
 
@@ -106,6 +109,7 @@ LearnerConfig ConfigFromJson(const std::string& text) {
       Get(r, "rc_base", c.reward.rc_base);
       Get(r, "c_target", c.reward.c_target);
       Get(r, "r0", c.reward.r0);
+      Get(r, "max_proximity_count", c.reward.max_proximity_count);
     }
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(std::string("bad learner config: ") + e.what());
