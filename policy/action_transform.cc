@@ -16,6 +16,28 @@ namespace {
 
 double CleanAction(double a) { return std::isnan(a) ? 0.0 : std::clamp(a, -1.0, 1.0); }
 
+// The middle of the chord of the segment "from" -> "to" [m] through grid cell "hit" (slab
+// method), which the segment is known to cross; the cell's centre when rounding at a border
+// would put it in a neighbour.
+Point2 ChordMiddle(const GridGeometry& g, Point2 from, Point2 to, Cell hit) {
+  const double res = g.resolution();
+  const Point2 lo{g.origin().x + hit.x * res, g.origin().y + hit.y * res};
+  const Point2 ray = to - from;
+  double t0 = 0.0, t1 = 1.0;
+  const double origin[2] = {from.x, from.y}, dir[2] = {ray.x, ray.y}, low[2] = {lo.x, lo.y};
+  for (int axis = 0; axis < 2; ++axis) {
+    if (dir[axis] == 0.0) continue;
+    double ta = (low[axis] - origin[axis]) / dir[axis];
+    double tb = (low[axis] + res - origin[axis]) / dir[axis];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  const Point2 mid = from + (0.5 * (t0 + t1)) * ray;
+  const std::optional<Cell> mid_cell = g.CellOf(mid);
+  return mid_cell && *mid_cell == hit ? mid : g.CenterOf(hit);
+}
+
 }  // namespace
 
 DecodedAction DecodeAction(std::array<double, 2> action, const ActionConfig& config) {
@@ -62,28 +84,24 @@ std::optional<int> NearestFeasibleBeam(const LaserScan& scan, const std::vector<
   return best;
 }
 
-Point2 ClampToCell(const Polygon& cell, Point2 from, Point2 to, double inset) {
-  if (cell.empty() || cell.Contains(to)) return to;
-  const Point2 ray = to - from;
-  // Largest s with from + s * ray inside every edge's half-plane (convex, counter-clockwise:
-  // the inside is to the left of each edge).
-  double s_max = 1.0;
-  const size_t n = cell.vertices.size();
-  for (size_t k = 0; k < n; ++k) {
-    const Point2 a = cell.vertices[k], b = cell.vertices[(k + 1) % n];
-    const Point2 outward{b.y - a.y, a.x - b.x};
-    const double offset = Dot(outward, from - a);  // > 0 when "from" is outside this edge
-    const double rate = Dot(outward, ray);
-    if (rate > 0.0) {
-      s_max = std::min(s_max, -offset / rate);
-    } else if (offset > 0.0) {
-      s_max = 0.0;  // "from" is outside and the ray never comes back in
-    }
+Point2 ClampToGeodesicCell(const GeodesicCell& cell, Point2 from, Point2 to) {
+  if (cell.partition == nullptr) return to;
+  const GeodesicPartition& partition = *cell.partition;
+  const GridGeometry& g = partition.geometry;
+  const std::optional<Cell> start = g.CellOf(from);
+  if (!start) return from;
+  if (const std::optional<Cell> goal = g.CellOf(to);
+      goal && partition.OwnerOf(*goal) == cell.robot) {
+    return to;
   }
-  const double length = Norm(ray);
-  if (!(s_max > 0.0) || length == 0.0) return from;
-  const double along = std::max(0.0, s_max * length - inset);
-  return from + (along / length) * ray;
+  std::optional<Cell> hit;
+  TraverseSegment(g, to, from, [&](Cell c) {
+    if (c != *start && partition.OwnerOf(c) != cell.robot) return true;
+    hit = c;
+    return false;
+  });
+  if (!hit || *hit == *start) return from;
+  return ChordMiddle(g, from, to, *hit);
 }
 
 ReachableTarget ReachableAlongRay(const Costmap& costmap, Point2 from, Point2 to,
@@ -129,29 +147,11 @@ ReachableTarget ReachableAlongRay(const Costmap& costmap, Point2 from, Point2 to
     return false;
   });
   if (!hit) return {from, !(from == to), false};
-  // The middle of the chord of the segment "from" -> "to" through the cell (slab method).
-  const double res = g.resolution();
-  const Point2 lo{g.origin().x + hit->x * res, g.origin().y + hit->y * res};
-  const Point2 ray = to - from;
-  double t0 = 0.0, t1 = 1.0;
-  const double origin[2] = {from.x, from.y}, dir[2] = {ray.x, ray.y}, low[2] = {lo.x, lo.y};
-  for (int axis = 0; axis < 2; ++axis) {
-    if (dir[axis] == 0.0) continue;
-    double ta = (low[axis] - origin[axis]) / dir[axis];
-    double tb = (low[axis] + res - origin[axis]) / dir[axis];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  const Point2 mid = from + (0.5 * (t0 + t1)) * ray;
-  // Rounding at a cell border could put the chord's middle in the neighbour; then the centre.
-  const std::optional<Cell> mid_cell = g.CellOf(mid);
-  const Point2 target = mid_cell && *mid_cell == *hit ? mid : g.CenterOf(*hit);
-  return {target, true, true};
+  return {ChordMiddle(g, from, to, *hit), true, true};
 }
 
 ActionResult TransformAction(std::array<double, 2> action, const Pose2& pose, const LaserScan* scan,
-                             const Polygon* cell, const Costmap& costmap,
+                             const GeodesicCell* cell, const Costmap& costmap,
                              const ActionConfig& config) {
   const DecodedAction decoded = DecodeAction(action, config);
   ActionResult result;
@@ -170,7 +170,7 @@ ActionResult TransformAction(std::array<double, 2> action, const Pose2& pose, co
   Point2 target =
       position + decoded.distance * Point2{std::cos(result.direction), std::sin(result.direction)};
   if (cell != nullptr) {
-    const Point2 clamped = ClampToCell(*cell, position, target, config.cell_inset);
+    const Point2 clamped = ClampToGeodesicCell(*cell, position, target);
     result.clamped_to_cell = !(clamped == target);
     target = clamped;
   }

@@ -1,8 +1,9 @@
 #pragma once
 // The action transformation of the learned policies (paper, section 3.3): the actor's two
 // outputs in (-1, 1) become a target point [m] in the map frame: a direction snapped to a
-// feasible LiDAR beam, a distance, the Voronoi variants' clamp to the robot's own cell, and a
-// reachability repair on the robot's costmap. Pure functions.
+// feasible LiDAR beam, a distance, the Voronoi variants' clamp to the robot's own geodesic cell
+// (path cost over the costmap, so walls bound it), and a reachability repair on the robot's
+// costmap. Pure functions.
 
 #include <array>
 #include <optional>
@@ -25,9 +26,6 @@ struct ActionConfig {
   // (an opening, a corner to look round): a feasible direction. Five cells of the 0.1 m maps,
   // well above the LiDAR's noise.
   double discontinuity = 0.5;
-  // [m] A target clamped to the cell boundary is moved this far back along the ray, so that it
-  // lies strictly inside the cell.
-  double cell_inset = 0.05;
   // [m] The reachability search explores the traversable cells within this distance of the
   // robot (a square box). At least d_max plus a margin for paths that bend round obstacles.
   double reach_search_radius = 6.0;
@@ -55,11 +53,20 @@ std::vector<bool> FeasibleBeams(const LaserScan& scan, const ActionConfig& confi
 std::optional<int> NearestFeasibleBeam(const LaserScan& scan, const std::vector<bool>& feasible,
                                        double yaw, double direction);
 
-// "to" [m] when "cell" contains it; otherwise the point where the ray "from" -> "to" leaves the
-// convex, counter-clockwise "cell", moved back towards "from" by "inset" [m] (but never past
-// "from"). "from" is expected inside "cell"; when it is outside, the result is "from". An empty
-// "cell" constrains nothing (returns "to").
-Point2 ClampToCell(const Polygon& cell, Point2 from, Point2 to, double inset);
+// The Voronoi variants' constraint: the cell of robot "robot" (an index into the robots the
+// partition was grown from) in a geodesic partition (GeodesicVoronoi over the costmap).
+struct GeodesicCell {
+  const GeodesicPartition* partition = nullptr;  // not owned; null constrains nothing
+  int robot = -1;
+};
+
+// "to" [m] when "cell"'s robot owns the grid cell of "to"; otherwise the walk along the ray from
+// "to" back to "from" (TraverseSegment) stops at the first grid cell the robot owns, or the one
+// holding "from" (its own cell even when the partition seeded it elsewhere), and the result is
+// the middle of the ray's chord through that grid cell: the farthest point of the ray in the
+// robot's own geodesic cell. Returns "from" when the walk ends at "from"'s cell or "from" is
+// outside the grid; "to" when "cell" has no partition.
+Point2 ClampToGeodesicCell(const GeodesicCell& cell, Point2 from, Point2 to);
 
 // The target repaired for reachability. A cell is usable when it is traversable through known
 // space (Costmap::IsTraversable(c, false): known, neither lethal nor inscribed) and connected to
@@ -83,7 +90,7 @@ struct ActionResult {
   double distance = 0.0;                // [m], the decoded distance before clamping and repair
   int beam = -1;                        // the snapped beam index, -1 when not snapped
   bool snapped = false;                 // the direction is that of "beam"
-  bool clamped_to_cell = false;         // the target was moved back to the Voronoi cell
+  bool clamped_to_cell = false;         // the target was moved back to the geodesic cell
   bool moved_for_reachability = false;  // the target was moved back to a reachable cell
   bool reachable = true;                // false when nothing on the ray was: target = position
 };
@@ -91,9 +98,9 @@ struct ActionResult {
 // The whole transformation for a robot at "pose": decode "action"; direction = yaw +
 // relative_direction, snapped to NearestFeasibleBeam of "scan" (kept raw when "scan" is null or
 // has no feasible beam); target = position + distance * (cos, sin); with a non-null "cell" (the
-// Voronoi variants) ClampToCell; then ReachableAlongRay on "costmap".
+// Voronoi variants) ClampToGeodesicCell; then ReachableAlongRay on "costmap".
 ActionResult TransformAction(std::array<double, 2> action, const Pose2& pose, const LaserScan* scan,
-                             const Polygon* cell, const Costmap& costmap,
+                             const GeodesicCell* cell, const Costmap& costmap,
                              const ActionConfig& config);
 
 }  // namespace vorex

@@ -128,25 +128,80 @@ TEST(ActionTransformTest, KeepsTheRawDirectionWhenNoBeamIsFeasible) {
   EXPECT_NEAR(r.target.y, 5.0 + 0.5 * std::sin(kPi / 4), 1e-9);
 }
 
-TEST(ActionTransformTest, CellClampPutsTheTargetInsideThePolygonOnTheRay) {
-  const Polygon cell{{{4.0, 4.0}, {6.0, 4.0}, {6.0, 6.0}, {4.0, 6.0}}};
-  const Costmap costmap = UniformCostmap();
-  // 4 m straight ahead leaves the cell at x = 6.
+// A wall (lethal, inscribed either side) along column "x" from row "y0" to row "y1" inclusive.
+void SetWall(Costmap& costmap, int x, int y0, int y1) {
+  std::vector<uint8_t> data = costmap.data();
+  const GridGeometry g = costmap.geometry();
+  for (int y = y0; y <= y1; ++y) {
+    data[g.IndexOf({x - 1, y})] = Costmap::kInscribed;
+    data[g.IndexOf({x, y})] = Costmap::kLethal;
+    data[g.IndexOf({x + 1, y})] = Costmap::kInscribed;
+  }
+  costmap = Costmap(g, std::move(data));
+}
+
+PlanOptions KnownOnly() {
+  PlanOptions options;
+  options.allow_unknown = false;
+  return options;
+}
+
+TEST(ActionTransformTest, GeodesicClampPullsATargetBehindAWallInThePartnersCellBack) {
+  // Robot 0 at (2, 5), robot 1 at (6, 5): the straight bisector is x = 4. A wall at x = 3 m
+  // from y = 0 to 9 m leaves a door at the top, so robot 0 reaches (3.8, 5) only round it
+  // (about 10 m) while robot 1 is 2.2 m away: that point is robot 1's.
+  Costmap costmap = UniformCostmap();
+  SetWall(costmap, 30, 0, 89);
+  const std::vector<Point2> robots = {{2.05, 5.05}, {6.05, 5.05}};
+  const GeodesicPartition partition = GeodesicVoronoi(costmap, robots, KnownOnly());
+  const GeodesicCell cell{&partition, 0};
+  // 1.725 m straight ahead: (3.775, 5.05), beyond the wall, reachable through the door.
   const ActionResult r =
-      TransformAction({0.0, 1.0}, {5.0, 5.0, 0.0}, nullptr, &cell, costmap, ActionConfig{});
+      TransformAction({0.0, -0.3}, {2.05, 5.05, 0.0}, nullptr, &cell, costmap, ActionConfig{});
   EXPECT_TRUE(r.clamped_to_cell);
+  EXPECT_LT(r.target.x, 2.9);  // before the wall's inscribed cells
+  EXPECT_GT(r.target.x, 2.05);
+  EXPECT_NEAR(r.target.y, 5.05, 1e-9);
+  EXPECT_EQ(partition.OwnerOf(*costmap.geometry().CellOf(r.target)), 0);
+  // The same action without the clamp keeps the point beyond the wall: the door makes it
+  // reachable, so only the geodesic cell rules it out.
+  const ActionResult free =
+      TransformAction({0.0, -0.3}, {2.05, 5.05, 0.0}, nullptr, nullptr, costmap, ActionConfig{});
+  EXPECT_FALSE(free.moved_for_reachability);
+  EXPECT_NEAR(free.target.x, 3.775, 1e-9);
+}
+
+TEST(ActionTransformTest, GeodesicClampKeepsATargetInTheRobotsCellBeyondTheStraightBisector) {
+  // Robot 0 at (2, 5), robot 1 at (6, 5) behind a wall at x = 5 m without a door: (4.5, 5)
+  // lies past the straight bisector x = 4 but only robot 0 reaches it.
+  Costmap costmap = UniformCostmap();
+  SetWall(costmap, 50, 0, 99);
+  const std::vector<Point2> robots = {{2.05, 5.05}, {6.05, 5.05}};
+  const GeodesicPartition partition = GeodesicVoronoi(costmap, robots, KnownOnly());
+  const GeodesicCell cell{&partition, 0};
+  const double a1 = 2.0 * (2.45 - 0.5) / 3.5 - 1.0;  // 2.45 m: to (4.5, 5.05)
+  const ActionResult r =
+      TransformAction({0.0, a1}, {2.05, 5.05, 0.0}, nullptr, &cell, costmap, ActionConfig{});
+  EXPECT_FALSE(r.clamped_to_cell);
   EXPECT_FALSE(r.moved_for_reachability);
-  EXPECT_NEAR(r.target.x, 5.95, 1e-9);
-  EXPECT_NEAR(r.target.y, 5.0, 1e-9);
-  EXPECT_TRUE(cell.Contains(r.target));
-  // A diagonal ray leaves through x = 6 at y = 5.5; the target stays on it, inside.
-  const Point2 p = ClampToCell(cell, {5.0, 5.0}, {9.0, 7.0}, 0.05);
-  EXPECT_TRUE(cell.Contains(p));
-  EXPECT_LT(p.x, 6.0);
-  EXPECT_NEAR(p.y - 5.0, 0.5 * (p.x - 5.0), 1e-9);
-  EXPECT_NEAR(Distance(p, {6.0, 5.5}), 0.05, 1e-9);
-  // A target inside is untouched.
-  EXPECT_EQ(ClampToCell(cell, {5.0, 5.0}, {5.5, 4.5}, 0.05), (Point2{5.5, 4.5}));
+  EXPECT_NEAR(r.target.x, 4.5, 1e-9);
+  EXPECT_EQ(ClampToGeodesicCell(cell, {2.05, 5.05}, {4.6, 5.05}), (Point2{4.6, 5.05}));
+}
+
+TEST(ActionTransformTest, GeodesicClampStopsInTheLastOwnedCellOrAtTheRobot) {
+  Costmap costmap = UniformCostmap();
+  // Robots 0.3 m apart: of the cells between them robot 0 owns only x = 2.1..2.2 m.
+  const std::vector<Point2> robots = {{2.05, 5.05}, {2.35, 5.05}};
+  const GeodesicPartition partition = GeodesicVoronoi(costmap, robots, KnownOnly());
+  const GeodesicCell cell{&partition, 0};
+  EXPECT_NEAR(ClampToGeodesicCell(cell, {2.05, 5.05}, {5.0, 5.05}).x, 2.15, 1e-9);
+  // Robots in neighbouring cells: robot 0 owns nothing on the ray but its own cell.
+  const std::vector<Point2> touching = {{2.05, 5.05}, {2.15, 5.05}};
+  const GeodesicPartition tight = GeodesicVoronoi(costmap, touching, KnownOnly());
+  EXPECT_EQ(ClampToGeodesicCell(GeodesicCell{&tight, 0}, {2.05, 5.05}, {5.0, 5.05}),
+            (Point2{2.05, 5.05}));
+  EXPECT_EQ(ClampToGeodesicCell(GeodesicCell{}, {2.05, 5.05}, {5.0, 5.05}), (Point2{5.0, 5.05}));
+  EXPECT_EQ(ClampToGeodesicCell(cell, {-1.0, 5.0}, {5.0, 5.05}), (Point2{-1.0, 5.0}));
 }
 
 TEST(ActionTransformTest, UnreachableTargetMovesBackAlongTheRayToAReachableCell) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "core/voronoi.h"
+#include "policy/exploration_snapshot.h"
 
 namespace vorex {
 
@@ -20,22 +21,20 @@ std::vector<GoalDecision> TargetsOf(const DecisionContext& context,
                                     const std::vector<RobotId>& robots,
                                     const std::vector<std::array<float, 2>>& actions, bool voronoi,
                                     const ActionConfig& config) {
-  std::vector<VoronoiCell> cells;
+  GeodesicPartition partition;
   if (voronoi) {
     std::vector<Point2> positions;
     for (const RobotView& view : context.robots) positions.push_back(view.pose.position());
-    cells = EuclideanVoronoi(positions, BoundsOf(context.map.geometry()));
+    partition = GeodesicVoronoi(context.costmap, positions, ExplorationPlanOptions());
   }
   std::vector<GoalDecision> decisions;
   for (size_t k = 0; k < robots.size(); ++k) {
     const auto it = std::find_if(context.robots.begin(), context.robots.end(),
                                  [&](const RobotView& v) { return v.id == robots[k]; });
     if (it == context.robots.end()) continue;
-    const size_t index = static_cast<size_t>(it - context.robots.begin());
-    const Polygon* cell = voronoi && index < cells.size() ? &cells[index].polygon : nullptr;
-    const ActionResult result =
-        TransformAction({actions[k][0], actions[k][1]}, it->pose, it->scan, cell,
-                        context.costmap, config);
+    const GeodesicCell cell{&partition, static_cast<int>(it - context.robots.begin())};
+    const ActionResult result = TransformAction({actions[k][0], actions[k][1]}, it->pose, it->scan,
+                                                voronoi ? &cell : nullptr, context.costmap, config);
     decisions.push_back({it->id, result.target});
   }
   return decisions;

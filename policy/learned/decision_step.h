@@ -13,15 +13,17 @@
 namespace vorex {
 
 struct RoundObservation {
-  std::vector<RobotId> robots;            // the asking robots, ascending id
-  std::vector<std::vector<float>> obs;    // their observations, ObservationSize floats each
+  std::vector<RobotId> robots;          // the asking robots, ascending id
+  std::vector<std::vector<float>> obs;  // their observations, ObservationSize floats each
 };
 RoundObservation ObserveRound(const DecisionContext& context, const ObservationConfig& config);
 
 // The targets of "actions" (one per entry of "robots", each in (-1, 1)) by TransformAction;
-// with "voronoi" each target is kept in its robot's Euclidean Voronoi cell among all active
-// robots, over the map's bounds. A robot with no reachable point on its ray gets its own position
-// as target (the round still counts, and the step penalty teaches the policy to avoid it).
+// with "voronoi" each target is kept in its robot's geodesic Voronoi cell among all active
+// robots (GeodesicVoronoi over "context.costmap" through known space, grown once per call), so
+// a target behind a wall that a partner reaches sooner is pulled back along the ray. A robot
+// with no reachable point on its ray gets its own position as target (the round still counts,
+// and the step penalty teaches the policy to avoid it).
 std::vector<GoalDecision> TargetsOf(const DecisionContext& context,
                                     const std::vector<RobotId>& robots,
                                     const std::vector<std::array<float, 2>>& actions, bool voronoi,

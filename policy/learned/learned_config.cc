@@ -50,7 +50,6 @@ std::string ConfigToJson(const LearnerConfig& c) {
   j["action"] = {{"d_min", c.action.d_min},
                  {"d_max", c.action.d_max},
                  {"discontinuity", c.action.discontinuity},
-                 {"cell_inset", c.action.cell_inset},
                  {"reach_search_radius", c.action.reach_search_radius}};
   const RewardConfig& r = c.reward;
   j["reward"] = {{"k0", r.k0},           {"dk0", r.dk0},
@@ -93,7 +92,6 @@ LearnerConfig ConfigFromJson(const std::string& text) {
       Get(a, "d_min", c.action.d_min);
       Get(a, "d_max", c.action.d_max);
       Get(a, "discontinuity", c.action.discontinuity);
-      Get(a, "cell_inset", c.action.cell_inset);
       Get(a, "reach_search_radius", c.action.reach_search_radius);
     }
     if (j.contains("reward")) {

@@ -7,6 +7,9 @@
 #include <fstream>
 #include <random>
 
+#include "core/costmap.h"
+#include "core/occupancy_grid.h"
+#include "policy/learned/decision_step.h"
 #include "policy/learned/learned_strategies.h"
 #include "policy/learned/networks.h"
 #include "policy/learned/trainer.h"
@@ -230,6 +233,54 @@ TEST(ConfigTest, DefaultsAreThePapersTableOne) {
   EXPECT_EQ(c.hidden, 256);
   EXPECT_EQ(c.max_steps, 20);
   EXPECT_EQ(c.noise_std, 0.3);
+}
+
+// 10 m x 10 m at 0.1 m, all known free, with a wall (lethal, inscribed either side) at
+// x = 3 m from y = 0 to 9 m: a door at the top. "map" is all free (the wall is the costmap's).
+struct WalledRoom {
+  OccupancyGrid map{GridGeometry(0.1, {0.0, 0.0}, {100, 100}), kFree};
+  Costmap costmap;
+  WalledRoom() {
+    const GridGeometry& g = map.geometry();
+    std::vector<uint8_t> data(static_cast<size_t>(g.cell_count()), Costmap::kFree);
+    for (int y = 0; y < 90; ++y) {
+      data[g.IndexOf({29, y})] = Costmap::kInscribed;
+      data[g.IndexOf({30, y})] = Costmap::kLethal;
+      data[g.IndexOf({31, y})] = Costmap::kInscribed;
+    }
+    costmap = Costmap(g, std::move(data));
+  }
+};
+
+std::vector<RobotView> TwoRobotsAcrossTheWall() {
+  std::vector<RobotView> robots(2);
+  robots[0].id = 0;
+  robots[0].pose = {2.05, 5.05, 0.0};
+  robots[0].needs_goal = true;
+  robots[1].id = 1;
+  robots[1].pose = {6.05, 5.05, 3.14159};
+  robots[1].needs_goal = true;
+  return robots;
+}
+
+TEST(DecisionStepTest, VoronoiTargetsStayInTheRobotsGeodesicCell) {
+  // Robot 0's 1.725 m straight ahead lands at (3.775, 5.05): on its side of the straight
+  // bisector (x = 4) but behind the wall, where robot 1 arrives first.
+  const WalledRoom room;
+  const std::vector<RobotView> robots = TwoRobotsAcrossTheWall();
+  const DecisionContext context{room.map, room.costmap, robots};
+  const std::vector<std::array<float, 2>> actions = {{0.0f, -0.3f}, {0.0f, -1.0f}};
+  const std::vector<GoalDecision> free = TargetsOf(context, {0, 1}, actions, false, {});
+  ASSERT_TRUE(free[0].target);
+  EXPECT_NEAR(free[0].target->x, 3.775, 1e-6);
+  const std::vector<GoalDecision> clamped = TargetsOf(context, {0, 1}, actions, true, {});
+  ASSERT_EQ(clamped.size(), 2u);
+  ASSERT_TRUE(clamped[0].target);
+  EXPECT_LT(clamped[0].target->x, 2.9);
+  EXPECT_NEAR(clamped[0].target->y, 5.05, 1e-6);
+  // Robot 1's 0.5 m towards the wall is its own.
+  ASSERT_TRUE(clamped[1].target);
+  EXPECT_NEAR(clamped[1].target->x, 5.55, 1e-3);
 }
 
 }  // namespace
