@@ -78,12 +78,15 @@ TrainedEpisode TrainOneEpisode(Trainer& trainer, TrainingWorlds& worlds) {
   const int episode = trainer.episodes();
   const uint64_t seed = TrainingEpisodeSeed(trainer.config().seed, episode);
   const World& world = worlds.For(episode);
+  const EpisodeConfig config = TrainingEpisodeConfig(trainer.config(), seed);
+  // The reward's coverage: the explorable area from this episode's start poses. It outlives
+  // the episode run, which holds the recording strategy that refers to it.
+  const WorldPrivilegedView view(world, config);
   TrainedEpisode trained;
   trained.world = world.name();
-  trained.outcome = RunWithStrategy(world, TrainingEpisodeConfig(trainer.config(), seed),
-                                    trainer.BeginEpisode(seed));
+  trained.outcome = RunWithStrategy(world, config, trainer.BeginEpisode(seed, &view));
   trained.summary =
-      trainer.EndEpisode(trained.outcome.known_fraction, trained.outcome.result.success);
+      trainer.EndEpisode(trained.outcome.result.coverage, trained.outcome.result.success);
   return trained;
 }
 

@@ -62,7 +62,8 @@ struct TrainedEpisode {
   EpisodeOutcome outcome;
   std::string world;
 };
-// Trains "trainer" for one more episode on "worlds".
+// Trains "trainer" for one more episode on "worlds", its reward measured on the episode's
+// ground truth (a WorldPrivilegedView of the world and the episode's start poses).
 TrainedEpisode TrainOneEpisode(Trainer& trainer, TrainingWorlds& worlds);
 
 // The mean final true coverage, in [0, 1], of the strategies "make" builds, over "seeds" on

@@ -29,8 +29,9 @@ std::vector<GoalDecision> TargetsOf(const DecisionContext& context,
                                     const std::vector<std::array<float, 2>>& actions, bool voronoi,
                                     const ActionConfig& config);
 
-// The known share of "map"'s cells, in [0, 1]: the coverage the strategy itself can measure
-// (it never sees the ground truth, so the explorable area is unknown to it).
+// The known share of "map"'s cells, in [0, 1], walls and the outside included: what a map
+// alone can say. Not the reward's coverage (that is PrivilegedView::Coverage, the explorable
+// area the evaluation measures); kept for logs.
 double KnownFraction(const OccupancyGrid& map);
 
 }  // namespace vorex

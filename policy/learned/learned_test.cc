@@ -13,6 +13,7 @@
 #include "policy/learned/learned_strategies.h"
 #include "policy/learned/networks.h"
 #include "policy/learned/trainer.h"
+#include "policy/privileged_view.h"
 
 namespace vorex {
 namespace {
@@ -281,6 +282,42 @@ TEST(DecisionStepTest, VoronoiTargetsStayInTheRobotsGeodesicCell) {
   // Robot 1's 0.5 m towards the wall is its own.
   ASSERT_TRUE(clamped[1].target);
   EXPECT_NEAR(clamped[1].target->x, 5.55, 1e-3);
+}
+
+// A ground truth whose coverage the test sets between rounds.
+class SetCoverage final : public PrivilegedView {
+ public:
+  double value = 0.0;
+  double Coverage(const OccupancyGrid& /*map*/) const override { return value; }
+  double TrueGain(const OccupancyGrid& /*map*/, Point2 /*from*/, double /*range*/) const override {
+    return 0.0;
+  }
+};
+
+TEST(TrainerTest, TheRewardsCoverageIsThePrivilegedViewsAndEndEpisodesFinalCoverage) {
+  LearnerConfig c = SmallConfig(Algo::kMatd3);
+  c.reward.c0 = 0.0;
+  c.reward.p1 = 0.0;
+  c.reward.p2 = 0.0;
+  c.reward.r0 = 0.0;
+  c.warmup_episodes = 100;  // no update
+  Trainer trainer(c);
+  EXPECT_THROW(trainer.BeginEpisode(1, nullptr), std::invalid_argument);
+  // The map stays all free: its known share is 1 throughout, so only the view's coverage can
+  // make the mapping reward.
+  const WalledRoom room;
+  const std::vector<RobotView> robots = TwoRobotsAcrossTheWall();
+  const DecisionContext context{room.map, room.costmap, robots};
+  SetCoverage view;
+  std::unique_ptr<Strategy> strategy = trainer.BeginEpisode(1, &view);
+  view.value = 0.2;
+  strategy->Decide(context);
+  view.value = 0.45;
+  strategy->Decide(context);
+  // Step 1: 80 * (0.45 - 0.2) = 20; step 2, to the final 0.95: 120 * 0.5 + R_c 50 * 0.95 / 0.9.
+  const EpisodeSummary summary = trainer.EndEpisode(0.95, true);
+  EXPECT_EQ(summary.steps, 2);
+  EXPECT_NEAR(summary.reward, 20.0 + 60.0 + 50.0 * 0.95 / 0.9, 1e-3);
 }
 
 }  // namespace

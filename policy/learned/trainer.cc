@@ -192,6 +192,7 @@ struct Trainer::Impl {
 
   // The episode in progress.
   bool recording = false;
+  const PrivilegedView* view = nullptr;  // the episode's ground truth, for the reward only
   std::mt19937_64 noise_rng;
   learned::ActorRunner runner;
   EpisodeData current;
@@ -203,12 +204,12 @@ struct Trainer::Impl {
     robots = c.robots;
     const bool gru = UsesGru(c.algo);
     actor = learned::MakeActor(c);
-    actor_opt = std::make_unique<torch::optim::Adam>(
-        actor->parameters(), torch::optim::AdamOptions(c.actor_lr));
+    actor_opt = std::make_unique<torch::optim::Adam>(actor->parameters(),
+                                                     torch::optim::AdamOptions(c.actor_lr));
     if (c.algo == Algo::kMappo) {
       value = learned::MakeCritic(robots * obs_size, c.hidden, gru);
-      critic_opt = std::make_unique<torch::optim::Adam>(
-          value->parameters(), torch::optim::AdamOptions(c.critic_lr));
+      critic_opt = std::make_unique<torch::optim::Adam>(value->parameters(),
+                                                        torch::optim::AdamOptions(c.critic_lr));
     } else {
       const int64_t joint = robots * (obs_size + 2);
       actor_target = learned::MakeActor(c);
@@ -221,8 +222,8 @@ struct Trainer::Impl {
       learned::HardCopy(*critic2, *critic2_target);
       std::vector<Tensor> params = critic1->parameters();
       for (const Tensor& p : critic2->parameters()) params.push_back(p);
-      critic_opt = std::make_unique<torch::optim::Adam>(params,
-                                                        torch::optim::AdamOptions(c.critic_lr));
+      critic_opt =
+          std::make_unique<torch::optim::Adam>(params, torch::optim::AdamOptions(c.critic_lr));
     }
   }
 
@@ -247,7 +248,7 @@ struct Trainer::Impl {
     const RoundObservation round = ObserveRound(context, config.observation);
     const bool full = recording && static_cast<int64_t>(round.robots.size()) == robots &&
                       static_cast<int64_t>(context.robots.size()) == robots;
-    const double coverage = KnownFraction(context.map);
+    const double coverage = recording ? view->Coverage(context.map) : 0.0;
     if (full) FinishPendingStep(coverage, false);
     const std::vector<std::array<float, 2>> means = runner.Step(actor, round);
     std::vector<std::array<float, 2>> stored = means, acted = means;
@@ -541,8 +542,8 @@ std::unique_ptr<Trainer> Trainer::Load(const std::string& path) {
   } catch (const std::runtime_error&) {
     throw;
   } catch (const std::exception& e) {
-    throw std::runtime_error("policy checkpoint " + path + " does not load: " +
-                             std::string(e.what()).substr(0, 200));
+    throw std::runtime_error("policy checkpoint " + path +
+                             " does not load: " + std::string(e.what()).substr(0, 200));
   }
   return std::unique_ptr<Trainer>(new Trainer(std::move(impl)));
 }
@@ -573,9 +574,11 @@ class TrainingStrategy final : public Strategy {
 
 }  // namespace
 
-std::unique_ptr<Strategy> Trainer::BeginEpisode(uint64_t seed) {
+std::unique_ptr<Strategy> Trainer::BeginEpisode(uint64_t seed, const PrivilegedView* view) {
+  if (view == nullptr) throw std::invalid_argument("BeginEpisode: no privileged view");
   Impl& m = *impl_;
   m.recording = true;
+  m.view = view;
   m.noise_rng.seed(seed ^ (m.config.seed * 0x9e3779b97f4a7c15ULL));
   m.runner.Reset();
   m.current = EpisodeData{};
@@ -588,10 +591,11 @@ std::unique_ptr<Strategy> Trainer::BeginEpisode(uint64_t seed) {
       std::string(AlgoName(m.config.algo)));
 }
 
-EpisodeSummary Trainer::EndEpisode(double final_known_fraction, bool success) {
+EpisodeSummary Trainer::EndEpisode(double final_coverage, bool success) {
   Impl& m = *impl_;
-  m.FinishPendingStep(final_known_fraction, success);
+  m.FinishPendingStep(final_coverage, success);
   m.recording = false;
+  m.view = nullptr;
   EpisodeSummary summary;
   summary.steps = m.current.steps;
   if (m.current.steps > 0) {

@@ -2,7 +2,8 @@
 // The trainer of the learned strategies: MATD3 (vrmatd3, rmatd3, matd3) with a replay buffer of
 // whole-episode sequences, or MAPPO, behind one interface that takes its experience from outside:
 // BeginEpisode hands out a Strategy that acts with exploration and records each decision round
-// (observations, actions, the PGAHR reward of the merged map it sees); the caller runs it in an
+// (observations, actions, the PGAHR reward, whose coverage term is the explorable coverage of
+// the merged map as the episode's PrivilegedView measures it); the caller runs it in an
 // episode (sim/ and server/ live below policy/, so the loop is in cli/) and then calls
 // EndEpisode, which stores the sequence and runs the gradient updates. Plain C++ (no torch).
 //
@@ -24,6 +25,7 @@
 #include <vector>
 
 #include "policy/learned/learned_config.h"
+#include "policy/privileged_view.h"
 #include "policy/strategy.h"
 
 namespace vorex {
@@ -48,9 +50,9 @@ struct UpdateStats {
 };
 
 struct EpisodeSummary {
-  int episode = 0;        // episodes done, this one included
-  int steps = 0;          // RL steps recorded
-  double reward = 0.0;    // the episode's return, mean over robots
+  int episode = 0;      // episodes done, this one included
+  int steps = 0;        // RL steps recorded
+  double reward = 0.0;  // the episode's return, mean over robots
   UpdateStats update;
 };
 
@@ -70,14 +72,18 @@ class Trainer {
   int64_t gradient_updates() const;
   int replay_size() const;
 
-  // The exploring, recording strategy for the next episode (noise seeded by "seed"). It refers
-  // to this trainer: keep the trainer alive while it is used; one at a time.
-  std::unique_ptr<Strategy> BeginEpisode(uint64_t seed);
-  // Ends the episode begun last: the last step's reward uses "final_known_fraction" (the merged
-  // map's KnownFraction at the end); "success" adds the completion reward R_c (the episode ended
-  // at the target coverage). Stores the sequence and trains (MATD3: updates_per_episode updates
-  // once warmup_episodes are stored; MAPPO: a PPO iteration every ppo_rollout_episodes).
-  EpisodeSummary EndEpisode(double final_known_fraction, bool success);
+  // The exploring, recording strategy for the next episode (noise seeded by "seed"). Its reward
+  // measures coverage C(t) with "view" (the episode's ground truth: the explorable share the
+  // evaluation reports); only the reward sees it, never the actor. It refers to this trainer
+  // and to "view": keep both alive while it is used; one at a time. Throws
+  // std::invalid_argument when "view" is null.
+  std::unique_ptr<Strategy> BeginEpisode(uint64_t seed, const PrivilegedView* view);
+  // Ends the episode begun last: the last step's reward uses "final_coverage" (the explorable
+  // coverage at the end, EpisodeResult::coverage); "success" (the episode ended at the target
+  // coverage) makes sure that step has the completion reward R_c. Stores the sequence and
+  // trains (MATD3: updates_per_episode updates once warmup_episodes are stored; MAPPO: a PPO
+  // iteration every ppo_rollout_episodes).
+  EpisodeSummary EndEpisode(double final_coverage, bool success);
 
   // The current actor as a greedy strategy (what a checkpoint of it would do).
   std::unique_ptr<Strategy> MakeGreedyStrategy() const;
