@@ -9,9 +9,9 @@ VOREXD=$BIN/server/vorexd
 VOREX=$BIN/cli/vorex
 STRATEGY=${STRATEGY:-}
 if [[ -z "$STRATEGY" ]]; then
-  # The strategy that does best in the README's tables, so that a newcomer watches the demo
-  # reach the target coverage: `utility` until vrptr beats it on the bar of issue 8.
-  STRATEGY=utility
+  # The strategy that does best in the README's tables ("The learned policies"), so that a
+  # newcomer watches the demo reach the target coverage: vrptr, the shipped learned policy.
+  STRATEGY=vrptr
 fi
 DIR=build/demo
 rm -rf "$DIR" && mkdir -p "$DIR"
