@@ -33,6 +33,42 @@ void DrawBar(int done, int total, double reward_avg, double coverage_avg, double
   std::fflush(stderr);
 }
 
+// The means of the last 20 episodes' return and coverage, for the progress bar.
+class RecentMeans {
+ public:
+  void Add(double reward, double coverage) {
+    rewards_.push_back(reward);
+    coverages_.push_back(coverage);
+    if (rewards_.size() > 20) {
+      rewards_.pop_front();
+      coverages_.pop_front();
+    }
+  }
+  double reward() const { return Mean(rewards_); }
+  double coverage() const { return Mean(coverages_); }
+
+ private:
+  static double Mean(const std::deque<double>& v) {
+    double sum = 0.0;
+    for (double x : v) sum += x;
+    return v.empty() ? 0.0 : sum / static_cast<double>(v.size());
+  }
+  std::deque<double> rewards_, coverages_;
+};
+
+// Where a training run writes: the full checkpoint, the actor and the curve.
+struct TrainPaths {
+  std::string out, actor_out, csv;
+};
+TrainPaths PathsOf(const TrainOptions& o) {
+  TrainPaths p;
+  p.out = o.out.empty() ? o.algo + ".ckpt" : o.out;
+  p.actor_out = o.actor_out.empty() ? WithExtension(p.out, ".pt") : o.actor_out;
+  p.csv = o.csv.empty() ? WithExtension(p.out, ".csv") : o.csv;
+  if (p.actor_out == p.out) throw UsageError("--actor-out: must differ from --out");
+  return p;
+}
+
 }  // namespace
 
 void AddTrainOptions(CLI::App& app, TrainOptions& o) {
@@ -96,10 +132,8 @@ std::string_view ActingName(PointerActing acting) {
 // `vorex train --algo vrptr`: teachers first, then the policy itself, `--jobs` episodes at once.
 int RunPointerTrain(const TrainOptions& o) {
   SetTorchThreads(o.threads);
-  const std::string out = o.out.empty() ? o.algo + ".ckpt" : o.out;
-  const std::string actor_out = o.actor_out.empty() ? WithExtension(out, ".pt") : o.actor_out;
-  const std::string csv_path = o.csv.empty() ? WithExtension(out, ".csv") : o.csv;
-  if (actor_out == out) throw UsageError("--actor-out: must differ from --out");
+  const TrainPaths paths = PathsOf(o);
+  const std::string &out = paths.out, &actor_out = paths.actor_out, &csv_path = paths.csv;
   std::unique_ptr<PointerTrainer> trainer;
   if (!o.resume.empty()) {
     try {
@@ -126,7 +160,7 @@ int RunPointerTrain(const TrainOptions& o) {
     csv << "episode,world,seed,acting,steps,time_s,coverage,success,end,reward,decisions,"
            "critic_loss,actor_loss,updates,wall_s\n";
   }
-  std::deque<double> rewards, coverages;
+  RecentMeans recent;
   const auto start = std::chrono::steady_clock::now();
   const int first = trainer->episodes();
   int next_save = (first / o.save_every + 1) * o.save_every;
@@ -144,19 +178,9 @@ int RunPointerTrain(const TrainOptions& o) {
           << ',' << ToString(r.end) << ',' << t.stats.reward << ',' << t.stats.decisions << ','
           << t.stats.critic_loss << ',' << t.stats.actor_loss << ',' << t.stats.updates << ','
           << t.wall_s << '\n';
-      rewards.push_back(t.stats.reward);
-      coverages.push_back(r.coverage);
-      if (rewards.size() > 20) {
-        rewards.pop_front();
-        coverages.pop_front();
-      }
+      recent.Add(t.stats.reward, r.coverage);
     }
     csv.flush();
-    double reward_avg = 0.0, coverage_avg = 0.0;
-    for (size_t k = 0; k < rewards.size(); ++k) {
-      reward_avg += rewards[k] / rewards.size();
-      coverage_avg += coverages[k] / coverages.size();
-    }
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const int done = trainer->episodes();
@@ -165,7 +189,7 @@ int RunPointerTrain(const TrainOptions& o) {
       next_save += o.save_every;
     }
     if (!o.quiet) {
-      DrawBar(done, o.episodes, reward_avg, coverage_avg,
+      DrawBar(done, o.episodes, recent.reward(), recent.coverage(),
               elapsed > 0 ? (done - first) / elapsed : 0.0, done >= o.episodes);
     }
   }
@@ -203,10 +227,8 @@ int RunTrain(const TrainOptions& o) {
   const std::optional<Algo> algo = ParseAlgo(o.algo);
   if (!algo) throw UsageError("--algo: unknown algorithm " + o.algo);
   SetTorchThreads(o.threads);
-  const std::string out = o.out.empty() ? o.algo + ".ckpt" : o.out;
-  const std::string actor_out = o.actor_out.empty() ? WithExtension(out, ".pt") : o.actor_out;
-  const std::string csv_path = o.csv.empty() ? WithExtension(out, ".csv") : o.csv;
-  if (actor_out == out) throw UsageError("--actor-out: must differ from --out");
+  const TrainPaths paths = PathsOf(o);
+  const std::string &out = paths.out, &actor_out = paths.actor_out, &csv_path = paths.csv;
 
   std::unique_ptr<Trainer> trainer;
   if (!o.resume.empty()) {
@@ -243,7 +265,7 @@ int RunTrain(const TrainOptions& o) {
            "actor_loss,updates,sim_time_s,wall_s\n";
   }
 
-  std::deque<double> rewards, coverages;
+  RecentMeans recent;
   const auto start = std::chrono::steady_clock::now();
   const int first = trainer->episodes();
   auto save = [&] {
@@ -262,23 +284,13 @@ int RunTrain(const TrainOptions& o) {
         << ',' << t.summary.update.actor_loss << ',' << t.summary.update.updates << ',' << r.time_s
         << ',' << wall << '\n';
     csv.flush();
-    rewards.push_back(t.summary.reward);
-    coverages.push_back(r.coverage);
-    if (rewards.size() > 20) {
-      rewards.pop_front();
-      coverages.pop_front();
-    }
-    double reward_avg = 0.0, coverage_avg = 0.0;
-    for (size_t k = 0; k < rewards.size(); ++k) {
-      reward_avg += rewards[k] / rewards.size();
-      coverage_avg += coverages[k] / coverages.size();
-    }
+    recent.Add(t.summary.reward, r.coverage);
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const int done = trainer->episodes();
     if (done % o.save_every == 0) save();
     if (!o.quiet) {
-      DrawBar(done, o.episodes, reward_avg, coverage_avg,
+      DrawBar(done, o.episodes, recent.reward(), recent.coverage(),
               elapsed > 0 ? (done - first) / elapsed : 0.0, done >= o.episodes);
     }
   }

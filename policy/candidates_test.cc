@@ -12,17 +12,9 @@ using testing::Robot;
 using testing::TwoDoorRoom;
 
 // A room with four doors to unknown space: more candidates than a small K.
-testing::TestWorld FourDoorRoom() {
-  auto map = testing::UnknownGrid(100, 60);
-  testing::AddRoom(map, 20, 10, 80, 50);
-  for (int y : {15, 30, 45}) testing::FillCells(map, 19, y - 2, 19, y + 2, kFree);
-  for (int x : {35, 65}) testing::FillCells(map, x - 2, 51, x + 2, 51, kFree);
-  testing::FillCells(map, 81, 28, 81, 32, kFree);
-  return testing::MakeWorld(std::move(map));
-}
 
 TEST(CandidateRoundTest, SlotZeroIsWhatUtilityPicks) {
-  const auto world = FourDoorRoom();
+  const auto world = testing::ManyDoorRoom();
   const std::vector<RobotView> robots = {Robot(0, 3.05, 2.05), Robot(1, 6.05, 4.05)};
   const DecisionContext context = world.Context(robots);
   UtilityStrategy utility;
@@ -41,7 +33,7 @@ TEST(CandidateRoundTest, SlotZeroIsWhatUtilityPicks) {
 }
 
 TEST(CandidateRoundTest, PadsToKAndKeepsTheVoronoiChoice) {
-  const auto world = FourDoorRoom();
+  const auto world = testing::ManyDoorRoom();
   const std::vector<RobotView> robots = {Robot(0, 3.05, 2.05)};
   CandidateOptions options;
   options.max_candidates = 2;

@@ -59,6 +59,18 @@ inline TestWorld TwoDoorRoom(int left_door = 5, int right_door = 5) {
   return MakeWorld(std::move(map));
 }
 
+// A room of 6 m x 4 m (interior cells 20..80 x 10..50) with seven doors to unknown space: more
+// frontiers than a small candidate set holds.
+inline TestWorld ManyDoorRoom() {
+  auto map = UnknownGrid(100, 60);
+  AddRoom(map, 20, 10, 80, 50);
+  for (int y : {15, 30, 45}) FillCells(map, 19, y - 2, 19, y + 2, kFree);
+  for (int x : {35, 65}) FillCells(map, x - 2, 51, x + 2, 51, kFree);
+  FillCells(map, 81, 28, 81, 32, kFree);
+  FillCells(map, 50, 9, 52, 9, kFree);
+  return MakeWorld(std::move(map));
+}
+
 inline RobotView Robot(RobotId id, double x, double y, bool needs_goal = true) {
   RobotView view;
   view.id = id;

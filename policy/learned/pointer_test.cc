@@ -18,16 +18,6 @@ using testing::Robot;
 
 constexpr int64_t K = 8, F = kCandidateFeatures, G = kRobotFeatures, H = 32;
 
-testing::TestWorld ManyDoorRoom() {
-  auto map = testing::UnknownGrid(100, 60);
-  testing::AddRoom(map, 20, 10, 80, 50);
-  for (int y : {15, 30, 45}) testing::FillCells(map, 19, y - 2, 19, y + 2, kFree);
-  for (int x : {35, 65}) testing::FillCells(map, x - 2, 51, x + 2, 51, kFree);
-  testing::FillCells(map, 81, 28, 81, 32, kFree);
-  testing::FillCells(map, 50, 9, 52, 9, kFree);
-  return testing::MakeWorld(std::move(map));
-}
-
 std::filesystem::path TempFile(const std::string& name) {
   return std::filesystem::temp_directory_path() /
          (name + "-" + std::to_string(::getpid()) + "-" +
@@ -35,7 +25,7 @@ std::filesystem::path TempFile(const std::string& name) {
 }
 
 TEST(PointerPolicyTest, WithTheLearnedPartAtZeroAndAHighPriorItPicksWhatUtilityPicks) {
-  const auto world = ManyDoorRoom();
+  const auto world = testing::ManyDoorRoom();
   const std::vector<std::vector<RobotView>> fleets = {
       {Robot(0, 3.05, 2.05)},
       {Robot(0, 3.05, 2.05), Robot(1, 6.05, 4.05)},
@@ -102,7 +92,7 @@ TEST(PointerPolicyTest, CheckpointsRoundTrip) {
   EXPECT_EQ(loaded->ActorParameters(), trainer.ActorParameters());
   EXPECT_EQ(loaded->config().hidden, 16);
 
-  const auto world = ManyDoorRoom();
+  const auto world = testing::ManyDoorRoom();
   const std::vector<RobotView> robots = {Robot(0, 3.05, 2.05), Robot(1, 6.05, 4.05)};
   const DecisionContext context = world.Context(robots);
   const auto from_file = LoadPointerStrategy(actor.string());
