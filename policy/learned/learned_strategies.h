@@ -1,7 +1,7 @@
 #pragma once
-// The learned strategies (vrptr, vrmatd3, rmatd3, matd3, mappo) for MakeStrategy. Torch stays inside
-// the vorex_learned library: nothing here (or in any public header of policy/learned/) includes
-// it.
+// The learned strategies (vrptr, vrmatd3, rmatd3, matd3, mappo) for MakeStrategy. Torch stays
+// inside the vorex_learned library: nothing here (or in any public header of policy/learned/)
+// includes it.
 
 #include <memory>
 #include <string>
