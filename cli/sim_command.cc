@@ -55,9 +55,10 @@ void AddSimOptions(CLI::App& app, SimOptions& o) {
   app.add_option("--db", o.db,
                  "Record the run (episodes, robots, decisions, final map) in this SQLite file; "
                  "see `vorex runs`");
-  app.add_option("--policy", o.policy,
-                 "Checkpoint of a learned strategy (vrmatd3, rmatd3, matd3, mappo) [default: the "
-                 "one shipped in policies/]");
+  app.add_option(
+      "--policy", o.policy,
+      "Checkpoint of a learned strategy (vrptr, vrmatd3, rmatd3, matd3, mappo) [default: the "
+      "one shipped in policies/]");
   app.add_option("--png", o.png,
                  "Draw the last episode's explored map, trajectories and goals to this PNG");
   AddEpisodeFlags(app, o.episode);

@@ -11,7 +11,6 @@
 #include "cli/commands.h"
 #include "cli/training_env.h"
 #include "policy/strategy.h"
-#include "sim/world.h"
 
 namespace vorex {
 namespace {
@@ -66,11 +65,7 @@ int RunTune(const TuneOptions& o) {
   const std::vector<double> overlaps = ParseWeights("--w-overlap", o.w_overlap);
   std::vector<World> worlds;
   for (const std::string& spec : SplitCommaList(o.worlds)) {
-    try {
-      worlds.push_back(MakeWorld(spec));
-    } catch (const std::exception& e) {
-      throw UsageError("--worlds: " + std::string(e.what()));
-    }
+    worlds.push_back(LoadWorldOrUsageError(spec));
   }
   if (worlds.empty()) throw UsageError("--worlds: no world given");
   struct Candidate {
