@@ -48,10 +48,19 @@ struct RunsOptions {
   std::string db = "vorex.db";
   bool json = false;
   int64_t run = 0;  // for `runs show`
+  // For `runs prune`: the retention limits (at least one) and how to apply them.
+  std::optional<int> keep;                // keep the newest N ended runs
+  std::optional<double> older_than_days;  // [days] delete only runs that ended before
+  bool dry_run = false;
+  bool vacuum = false;
 };
+// Declares `runs list`, `runs show` and `runs prune`. `runs prune` runs from its own parse
+// callback and ends the process with its exit code (0, 1 on a storage error, 2 on bad input);
+// list and show are returned for the caller to run.
 void AddRunsCommands(CLI::App& runs, RunsOptions& options, CLI::App** list, CLI::App** show);
 int RunRunsList(const RunsOptions& options);
 int RunRunsShow(const RunsOptions& options);
+int RunRunsPrune(const RunsOptions& options);
 
 struct EvalOptions {
   std::string worlds = "corridor,hall,office";

@@ -1,10 +1,13 @@
-// `vorex runs list` and `vorex runs show ID`: what is stored in a vorex SQLite file.
+// `vorex runs list`, `vorex runs show ID` and `vorex runs prune`: what is stored in a vorex
+// SQLite file, and its retention. The JSON output is documented in storage/SCHEMA.md.
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "cli/commands.h"
 #include "storage/run_store.h"
@@ -24,6 +27,46 @@ nlohmann::json OrNull(const std::optional<T>& v) {
   return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
 }
 
+// printf into a std::string.
+template <typename... Args>
+std::string Format(const char* format, Args... args) {
+  char text[256];
+  std::snprintf(text, sizeof text, format, args...);
+  return text;
+}
+
+// ", 20 steps, 31.5 s, ..." for the totals an episode has: an interrupted one has only some of
+// them (or none), a real robot's none of the simulator's true coverage.
+std::string TotalsText(const nlohmann::json& e) {
+  std::string text;
+  const auto add = [&](const char* key, const char* format, double scale) {
+    if (e[key].is_null()) return;
+    text += ", " + Format(format, scale * e[key].get<double>());
+  };
+  if (!e["steps"].is_null()) text += Format(", %d steps", e["steps"].get<int>());
+  add("time_s", "%.1f s", 1.0);
+  add("coverage", "coverage %.1f%%", 100.0);
+  add("true_coverage", "true coverage %.1f%%", 100.0);
+  add("overlap", "overlap %.1f%%", 100.0);
+  add("path_m", "path %.1f m", 1.0);
+  return text;
+}
+
+std::string Megabytes(int64_t bytes) { return Format("%.1f MB", static_cast<double>(bytes) / 1e6); }
+
+// What main() does with a command's result: its exit code, errors printed.
+int ReportingErrors(int (*command)(const RunsOptions&), const RunsOptions& o) {
+  try {
+    return command(o);
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "vorex: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vorex: error: %s\n", e.what());
+    return 1;
+  }
+}
+
 }  // namespace
 
 void AddRunsCommands(CLI::App& runs, RunsOptions& o, CLI::App** list, CLI::App** show) {
@@ -33,10 +76,30 @@ void AddRunsCommands(CLI::App& runs, RunsOptions& o, CLI::App** list, CLI::App**
   *list = runs.add_subcommand("list", "One line per stored run");
   *show = runs.add_subcommand("show", "A run's episodes, metrics and decisions per robot");
   (*show)->add_option("ID", o.run, "The run's id (see `vorex runs list`)")->required();
-  for (CLI::App* sub : {*list, *show}) {
+  CLI::App* prune = runs.add_subcommand(
+      "prune",
+      "Delete old runs with everything they hold (episodes, robots, decisions, metrics, map "
+      "snapshots; checkpoints stay). A run is kept when --keep or --older-than keeps it; a "
+      "running run is never deleted. A file a vorexd owns is refused (the daemon's retention "
+      "setting prunes it); --dry-run works on it.");
+  prune->add_option("--keep", o.keep, "Keep the newest N ended runs")
+      ->check(CLI::Range(0, 1000000000));
+  prune
+      ->add_option("--older-than", o.older_than_days,
+                   "Delete only runs that ended more than DAYS days ago (fractions allowed)")
+      ->check(CLI::NonNegativeNumber);
+  prune->add_flag("--dry-run", o.dry_run, "Say what would be deleted, delete nothing");
+  prune->add_flag("--vacuum", o.vacuum,
+                  "Then VACUUM, so the file shrinks (rewrites it: needs its size in free disk)");
+  for (CLI::App* sub : {*list, *show, prune}) {
     sub->add_option("--db", o.db, "The SQLite file")->capture_default_str();
     sub->add_flag("--json", o.json, "Print JSON for scripts");
   }
+  // main() dispatches list and show; prune finishes here, with its own exit code.
+  prune->callback([&o] {
+    std::fflush(stdout);
+    std::exit(ReportingErrors(&RunRunsPrune, o));
+  });
 }
 
 int RunRunsList(const RunsOptions& o) {
@@ -110,20 +173,61 @@ int RunRunsShow(const RunsOptions& o) {
               run.strategy.c_str(), run.world.c_str(), std::string(ToString(run.status)).c_str(),
               run.started_at.c_str());
   for (const auto& e : out["episodes"]) {
-    std::printf("  episode %d (seed %llu): %s", e["index"].get<int>(),
+    std::printf("  episode %d (seed %llu): %s%s\n", e["index"].get<int>(),
                 static_cast<unsigned long long>(e["seed"].get<uint64_t>()),
-                e["status"].get<std::string>().c_str());
-    if (!e["steps"].is_null()) {
-      std::printf(", %d steps, %.1f s, true coverage %.1f%%, overlap %.1f%%, path %.1f m",
-                  e["steps"].get<int>(), e["time_s"].get<double>(),
-                  100.0 * e["true_coverage"].get<double>(), 100.0 * e["overlap"].get<double>(),
-                  e["path_m"].get<double>());
-    }
-    std::printf("\n");
+                e["status"].get<std::string>().c_str(), TotalsText(e).c_str());
     for (const auto& [robot, counts] : e["decisions"].items()) {
       std::printf("    %s:", robot.c_str());
       for (const auto& [k, v] : counts.items()) std::printf(" %s %d", k.c_str(), v.get<int>());
       std::printf("\n");
+    }
+  }
+  return 0;
+}
+
+int RunRunsPrune(const RunsOptions& o) {
+  if (!o.keep && !o.older_than_days) {
+    throw UsageError("runs prune: give --keep N and/or --older-than DAYS (see --help)");
+  }
+  if (!std::filesystem::exists(o.db)) throw UsageError("--db: no such file: " + o.db);
+  RunStoreOptions options;
+  // A dry run only reads: it works while a daemon owns the file.
+  options.read_only = o.dry_run;
+  RunStore store(o.db, options);
+  RetentionPolicy policy;
+  policy.keep_runs = o.keep;
+  policy.max_age_days = o.older_than_days;
+  policy.dry_run = o.dry_run;
+  policy.vacuum = o.vacuum && !o.dry_run;
+  const PruneResult result = store.Prune(policy);
+  if (o.json) {
+    nlohmann::json runs = nlohmann::json::array();
+    for (const RunId run : result.runs) runs.push_back(run.value);
+    std::cout << nlohmann::json{{"dry_run", o.dry_run},
+                                {"runs", runs},
+                                {"episodes", result.episodes},
+                                {"decisions", result.decisions},
+                                {"map_snapshots", result.map_snapshots},
+                                {"file_bytes_before", result.file_bytes_before},
+                                {"file_bytes_after", result.file_bytes_after}}
+                     .dump()
+              << "\n";
+    return 0;
+  }
+  std::string ids;
+  for (const RunId run : result.runs) ids += (ids.empty() ? "" : ", ") + std::to_string(run.value);
+  std::printf("%s %zu run(s)%s: %lld episode(s), %lld decision(s), %lld map snapshot(s)\n",
+              o.dry_run ? "would delete" : "deleted", result.runs.size(),
+              ids.empty() ? "" : (" (" + ids + ")").c_str(),
+              static_cast<long long>(result.episodes), static_cast<long long>(result.decisions),
+              static_cast<long long>(result.map_snapshots));
+  if (!o.dry_run && !result.runs.empty()) {
+    if (o.vacuum) {
+      std::printf("%s: %s -> %s\n", o.db.c_str(), Megabytes(result.file_bytes_before).c_str(),
+                  Megabytes(result.file_bytes_after).c_str());
+    } else {
+      std::printf("%s stays %s: the freed pages are reused by later runs (--vacuum shrinks it)\n",
+                  o.db.c_str(), Megabytes(result.file_bytes_after).c_str());
     }
   }
   return 0;

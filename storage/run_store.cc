@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <ctime>
 #include <nlohmann/json.hpp>
 
+#include "storage/map_codec.h"
 #include "storage/schema.h"
 #include "storage/sha256.h"
 
@@ -24,13 +26,14 @@ constexpr std::array<std::pair<RunStatus, std::string_view>, 3> kRunStatusNames 
     {RunStatus::kInterrupted, "interrupted"},
 }};
 
-constexpr std::array<std::pair<EpisodeStatus, std::string_view>, 6> kEpisodeStatusNames = {{
+constexpr std::array<std::pair<EpisodeStatus, std::string_view>, 7> kEpisodeStatusNames = {{
     {EpisodeStatus::kRunning, "running"},
     {EpisodeStatus::kSuccess, "success"},
     {EpisodeStatus::kStepCap, "step_cap"},
     {EpisodeStatus::kTimeCap, "time_cap"},
     {EpisodeStatus::kNoFrontier, "no_frontier"},
     {EpisodeStatus::kInterrupted, "interrupted"},
+    {EpisodeStatus::kStalled, "stalled"},
 }};
 
 template <typename Enum, size_t N>
@@ -48,6 +51,32 @@ std::string_view NameOf(const std::array<std::pair<Enum, std::string_view>, N>& 
     if (v == value) return text;
   }
   return "unknown";
+}
+
+bool IsInMemory(const std::filesystem::path& path) { return path.empty() || path == ":memory:"; }
+
+// Refuses a file whose b-trees are damaged before anything writes to it (writing to a corrupt
+// file spreads the damage). Reads only.
+void QuickCheck(Database& db) {
+  const std::string refusing =
+      "; refusing to open it for writing (nothing was written). Restore a backup, or salvage "
+      "what is readable with `sqlite3 '" +
+      db.path().string() + "' .recover`";
+  std::vector<std::string> problems;
+  try {
+    Statement check = db.Prepare("PRAGMA quick_check(5)");
+    while (check.Step()) problems.push_back(check.ColumnText(0));
+  } catch (const StorageError& e) {
+    throw StorageError("database '" + db.path().string() +
+                           "' failed its integrity check (PRAGMA quick_check): " + e.what() +
+                           refusing,
+                       e.sqlite_code());
+  }
+  if (problems.size() == 1 && problems[0] == "ok") return;
+  std::string found;
+  for (const std::string& problem : problems) found += (found.empty() ? "" : "; ") + problem;
+  throw StorageError("database '" + db.path().string() +
+                     "' is corrupt (PRAGMA quick_check: " + found + ")" + refusing);
 }
 
 std::string HostName() {
@@ -255,6 +284,11 @@ RunStore::RunStore(const std::filesystem::path& path, RunStoreOptions options)
                                 .busy_timeout_ms = options.busy_timeout_ms}),
       clock_(options.clock ? std::move(options.clock)
                            : [] { return std::chrono::system_clock::now(); }) {
+  // The connection is open but has read no row yet (a file that is a directory or not SQLite
+  // was refused before any lock file is made). The lock comes before the first row is read:
+  // a second process never sees, let alone changes, what the owner is writing.
+  if (!options.read_only && !IsInMemory(path)) lock_ = OwnerLock::Acquire(path);
+  if (!options.read_only && options.quick_check) QuickCheck(db_);
   EnsureSchema(db_);
 }
 
@@ -364,6 +398,76 @@ std::optional<RunDetails> RunStore::GetRun(RunId run) {
   e.BindInt(1, run.value);
   while (e.Step()) details.episodes.push_back(ReadEpisode(e));
   return details;
+}
+
+PruneResult RunStore::Prune(const RetentionPolicy& policy) {
+  if (policy.keep_runs && *policy.keep_runs < 0) {
+    throw StorageError("retention: the number of runs to keep must be >= 0, not " +
+                       std::to_string(*policy.keep_runs));
+  }
+  if (policy.max_age_days && !(std::isfinite(*policy.max_age_days) && *policy.max_age_days >= 0)) {
+    throw StorageError("retention: the age limit must be a finite number of days >= 0, not " +
+                       std::to_string(*policy.max_age_days));
+  }
+  if (db_.read_only() && !policy.dry_run) {
+    throw StorageError("cannot prune '" + path().string() + "': it is open read-only");
+  }
+  const auto file_bytes = [this] {
+    return db_.QueryInt("PRAGMA page_count") * db_.QueryInt("PRAGMA page_size");
+  };
+  PruneResult result;
+  result.file_bytes_before = file_bytes();
+  result.file_bytes_after = result.file_bytes_before;
+  if (!policy.keep_runs && !policy.max_age_days) return result;
+
+  // Chosen and deleted under one write lock; a read-only dry run reads in one statement.
+  std::optional<Transaction> transaction;
+  if (!db_.read_only()) transaction.emplace(db_);
+  {
+    Statement doomed = db_.Prepare(R"sql(
+WITH ended AS (
+  SELECT id, coalesce(ended_at, started_at) AS ended,
+         row_number() OVER (ORDER BY id DESC) AS newness
+  FROM runs WHERE status <> 'running'
+), doomed AS (
+  SELECT id FROM ended
+  WHERE (?1 IS NULL OR newness > ?1)
+    AND (?2 IS NULL OR julianday(ended) < julianday(?3) - ?2)
+)
+SELECT d.id,
+       (SELECT count(*) FROM episodes e WHERE e.run_id = d.id),
+       (SELECT count(*) FROM decisions x JOIN episodes e ON e.id = x.episode_id
+        WHERE e.run_id = d.id),
+       (SELECT count(*) FROM map_snapshots m JOIN episodes e ON e.id = m.episode_id
+        WHERE e.run_id = d.id)
+FROM doomed d ORDER BY d.id
+)sql");
+    doomed.BindOptionalInt(1, policy.keep_runs);
+    doomed.BindOptionalDouble(2, policy.max_age_days);
+    doomed.BindText(3, Now());
+    while (doomed.Step()) {
+      result.runs.push_back(RunId{doomed.ColumnInt(0)});
+      result.episodes += doomed.ColumnInt(1);
+      result.decisions += doomed.ColumnInt(2);
+      result.map_snapshots += doomed.ColumnInt(3);
+    }
+    if (policy.dry_run) return result;
+
+    // Foreign keys cascade to episodes, robots, decisions, metrics and snapshots.
+    Statement remove = db_.Prepare("DELETE FROM runs WHERE id = ?1");
+    for (const RunId run : result.runs) {
+      remove.Reset();
+      remove.BindInt(1, run.value);
+      remove.Run();
+    }
+  }  // VACUUM needs every statement of the connection finished
+  transaction->Commit();
+  if (policy.vacuum && !result.runs.empty()) {
+    db_.Execute("VACUUM");
+    CheckpointWal();  // the vacuum went through the WAL, which now holds the whole file
+  }
+  result.file_bytes_after = file_bytes();
+  return result;
 }
 
 EpisodeId RunStore::BeginEpisode(RunId run, int index, uint64_t seed) {
@@ -578,18 +682,45 @@ std::vector<StepMetrics> RunStore::ListStepMetrics(EpisodeId episode) {
   return metrics;
 }
 
-void RunStore::SaveMapSnapshot(EpisodeId episode, int step, const OccupancyGrid& grid) {
+bool RunStore::SaveMapSnapshot(EpisodeId episode, int step, const OccupancyGrid& grid) {
   const GridGeometry& g = grid.geometry();
-  const std::vector<int8_t>& cells = grid.data();
+  const std::span<const uint8_t> cells(reinterpret_cast<const uint8_t*>(grid.data().data()),
+                                       grid.data().size());
+  const uint32_t crc = CellsCrc32(cells);
   Transaction transaction(db_);
+  // The map the episode had at "step" so far: unchanged, nothing is written. Equal geometry and
+  // CRC make equal cells all but certain; the cells themselves decide.
+  Statement previous = db_.Prepare(R"sql(
+SELECT encoding, data FROM map_snapshots
+WHERE episode_id = ?1 AND step <= ?2
+  AND resolution = ?3 AND origin_x = ?4 AND origin_y = ?5 AND width = ?6 AND height = ?7
+  AND (cells_crc32 IS NULL OR cells_crc32 = ?8)
+  AND step = (SELECT max(step) FROM map_snapshots WHERE episode_id = ?1 AND step <= ?2)
+)sql");
+  previous.BindInt(1, episode.value)
+      .BindInt(2, step)
+      .BindDouble(3, g.resolution())
+      .BindDouble(4, g.origin().x)
+      .BindDouble(5, g.origin().y)
+      .BindInt(6, g.width())
+      .BindInt(7, g.height())
+      .BindInt(8, crc);
+  if (previous.Step()) {
+    const std::vector<uint8_t> stored = previous.ColumnBlob(1);
+    const bool same = previous.ColumnText(0) == "raw"
+                          ? std::equal(stored.begin(), stored.end(), cells.begin(), cells.end())
+                          : DecompressCells(stored, cells.size()) ==
+                                std::vector<uint8_t>(cells.begin(), cells.end());
+    if (same) return false;  // the transaction wrote nothing
+  }
   db_.Prepare(R"sql(
 INSERT INTO map_snapshots (episode_id, step, resolution, origin_x, origin_y, width, height,
-                           created_at, data)
-VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)
+                           created_at, encoding, cells_crc32, data)
+VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, 'zlib', ?9, ?10)
 ON CONFLICT (episode_id, step) DO UPDATE SET
   resolution = excluded.resolution, origin_x = excluded.origin_x, origin_y = excluded.origin_y,
   width = excluded.width, height = excluded.height, created_at = excluded.created_at,
-  data = excluded.data
+  encoding = excluded.encoding, cells_crc32 = excluded.cells_crc32, data = excluded.data
 )sql")
       .BindInt(1, episode.value)
       .BindInt(2, step)
@@ -599,31 +730,52 @@ ON CONFLICT (episode_id, step) DO UPDATE SET
       .BindInt(6, g.width())
       .BindInt(7, g.height())
       .BindText(8, Now())
-      .BindBlob(9, std::span(reinterpret_cast<const uint8_t*>(cells.data()), cells.size()))
+      .BindInt(9, crc)
+      .BindBlob(10, CompressCells(cells))
       .Run();
   transaction.Commit();
+  return true;
 }
 
 std::optional<MapSnapshot> RunStore::LoadMapSnapshot(EpisodeId episode, std::optional<int> step) {
   Statement q = db_.Prepare(R"sql(
-SELECT step, resolution, origin_x, origin_y, width, height, data FROM map_snapshots
-WHERE episode_id = ?1 AND (?2 IS NULL OR step = ?2)
+SELECT step, resolution, origin_x, origin_y, width, height, encoding, cells_crc32, data
+FROM map_snapshots
+WHERE episode_id = ?1 AND (?2 IS NULL OR step <= ?2)
 ORDER BY step DESC LIMIT 1
 )sql");
   q.BindInt(1, episode.value);
   q.BindOptionalInt(2, step ? std::optional<int64_t>(*step) : std::nullopt);
   if (!q.Step()) return std::nullopt;
+  const int stored_step = static_cast<int>(q.ColumnInt(0));
   const GridGeometry geometry(
       q.ColumnDouble(1), Point2{q.ColumnDouble(2), q.ColumnDouble(3)},
       GridSize{static_cast<int>(q.ColumnInt(4)), static_cast<int>(q.ColumnInt(5))});
-  const std::vector<uint8_t> bytes = q.ColumnBlob(6);
-  if (static_cast<int64_t>(bytes.size()) != geometry.cell_count()) {
-    throw StorageError("map snapshot of episode " + std::to_string(episode.value) + " in '" +
-                       path().string() + "' has the wrong number of cells");
+  const std::string encoding = q.ColumnText(6);
+  const std::optional<int64_t> crc = q.ColumnOptionalInt(7);
+  const std::string which = "map snapshot of episode " + std::to_string(episode.value) +
+                            " at step " + std::to_string(stored_step) + " in '" + path().string() +
+                            "'";
+  const size_t cell_count = static_cast<size_t>(geometry.cell_count());
+  std::vector<uint8_t> bytes;
+  if (encoding == "raw") {
+    bytes = q.ColumnBlob(8);
+  } else if (encoding == "zlib") {
+    try {
+      bytes = DecompressCells(q.ColumnBlob(8), cell_count);
+    } catch (const StorageError& e) {
+      throw StorageError(which + " is corrupt: " + e.what());
+    }
+  } else {
+    throw StorageError(which + " has an unknown encoding '" + encoding + "'");
+  }
+  if (bytes.size() != cell_count) throw StorageError(which + " has the wrong number of cells");
+  if (crc && *crc != static_cast<int64_t>(CellsCrc32(bytes))) {
+    throw StorageError(which + " does not match its CRC-32: it is corrupt");
   }
   std::vector<int8_t> cells(bytes.size());
   if (!bytes.empty()) std::memcpy(cells.data(), bytes.data(), bytes.size());
-  return MapSnapshot{static_cast<int>(q.ColumnInt(0)), OccupancyGrid(geometry, std::move(cells))};
+  return MapSnapshot{stored_step, OccupancyGrid(geometry, std::move(cells))};
 }
 
 CheckpointId RunStore::SaveCheckpoint(const NewCheckpoint& c, std::span<const uint8_t> bytes) {

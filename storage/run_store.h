@@ -10,13 +10,20 @@
 //
 // Failures (SQLite errors, constraint violations such as an unknown episode, malformed stored
 // values) throw StorageError. Not thread-safe: use one RunStore from one thread (or strand) at a
-// time; several processes may share the file (busy_timeout).
+// time.
+//
+// One writing process per file: a RunStore opened for writing holds the database's owner lock
+// (storage/owner_lock.h) for its lifetime, so a second process (a second vorexd, a `vorex sim
+// --db` on the daemon's file) is refused at open, naming the owner's PID, before it reads or
+// writes a row. Several RunStores of one process share the lock. Read-only RunStores take no
+// lock and work while another process owns the file (busy_timeout covers its write locks).
 
 #include <chrono>
 #include <compare>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -27,6 +34,7 @@
 #include "core/occupancy_grid.h"
 #include "core/pose.h"
 #include "core/robot_spec.h"
+#include "storage/owner_lock.h"
 #include "storage/sqlite.h"
 
 namespace vorex {
@@ -51,8 +59,9 @@ enum class EpisodeStatus {
   kTimeCap,      // the time cap was reached first
   kNoFrontier,   // nothing left to explore before the target coverage
   kInterrupted,  // the process ended (or was killed) while the episode ran
+  kStalled,      // the fleet made no progress for too long (a fleet's EpisodeReport STALLED)
 };
-// The names stored in the database: "running", "finished", "step_cap", ...
+// The names stored in the database: "running", "finished", "step_cap", "stalled", ...
 std::string_view ToString(RunStatus status);
 std::string_view ToString(EpisodeStatus status);
 std::optional<RunStatus> ParseRunStatus(std::string_view name);
@@ -156,8 +165,35 @@ struct StepMetrics {
 };
 
 struct MapSnapshot {
-  int step = 0;
+  int step = 0;  // the step it was stored at
   OccupancyGrid grid{};
+};
+
+// Which runs RunStore::Prune deletes. A run still running is never deleted, nor counted among
+// the kept ones. Every limit that is set keeps runs; a run is deleted when no limit keeps it.
+// With no limit set nothing is deleted (retention off).
+struct RetentionPolicy {
+  // Keep the newest "keep_runs" ended runs (by id); none: no count limit.
+  std::optional<int> keep_runs{};
+  // Keep the runs that ended less than "max_age_days" days ago [days] (by ended_at, the store's
+  // clock); none: no age limit.
+  std::optional<double> max_age_days{};
+  // Count what would be deleted, delete nothing.
+  bool dry_run = false;
+  // After deleting, VACUUM the file to give the freed pages back to the file system (it rewrites
+  // the whole file: needs up to its size in free disk and blocks readers meanwhile). Without it,
+  // freed pages are reused by later writes and the file does not shrink.
+  bool vacuum = false;
+};
+
+// What RunStore::Prune deleted (or, for a dry run, would delete).
+struct PruneResult {
+  std::vector<RunId> runs{};  // by id
+  int64_t episodes = 0;
+  int64_t decisions = 0;
+  int64_t map_snapshots = 0;
+  int64_t file_bytes_before = 0;  // [bytes] page_count * page_size
+  int64_t file_bytes_after = 0;   // [bytes]; smaller only after a vacuum
 };
 
 struct NewCheckpoint {
@@ -191,8 +227,12 @@ struct InterruptedCounts {
 };
 
 struct RunStoreOptions {
-  // Query only: no schema change, no writes, the file must exist at the latest version.
+  // Query only: no schema change, no writes, no owner lock; the file must exist at the latest
+  // version.
   bool read_only = false;
+  // Writable opens first run `PRAGMA quick_check` (a scan of the whole file, about a second per
+  // few hundred MB) and refuse a corrupt file before anything is written to it.
+  bool quick_check = true;
   int busy_timeout_ms = 5000;  // [ms]
   // The wall clock for the *_at columns; the system clock when empty.
   std::function<std::chrono::system_clock::time_point()> clock{};
@@ -200,15 +240,17 @@ struct RunStoreOptions {
 
 class RunStore {
  public:
-  // Opens "path" (creating it unless read-only), brings the schema up to date and switches it
-  // to WAL mode; see EnsureSchema for what is refused. Throws StorageError naming the file.
+  // Opens "path" (creating it unless read-only). A writable open then, in this order: takes the
+  // owner lock (refused, naming the owner's PID, when another process holds it), checks the
+  // file with `PRAGMA quick_check` (refused when corrupt), brings the schema up to date and
+  // switches it to WAL mode (see EnsureSchema for what else is refused). Every refusal is a
+  // StorageError naming the file, and leaves the file as it was.
   explicit RunStore(const std::filesystem::path& path, RunStoreOptions options = {});
 
   // Marks every run and episode still "running" as "interrupted": what a server calls once,
   // on start, to close what a previous (killed) process left open. An interrupted episode's
   // ended_at is the time of its last stored decision or metrics (its last sign of life).
-  // Only the one server that owns the database may call it: it would also close the runs of
-  // another live process.
+  // The owner lock guarantees that no other live process has runs open in the file.
   InterruptedCounts MarkInterrupted();
 
   RunId CreateRun(const NewRun& run);
@@ -217,6 +259,11 @@ class RunStore {
   void FinishRun(RunId run, RunStatus status = RunStatus::kFinished);
   std::vector<StoredRun> ListRuns();  // by id
   std::optional<RunDetails> GetRun(RunId run);
+  // Deletes the ended runs "policy" does not keep, with everything they hold (episodes,
+  // robots, decisions, metrics, map snapshots; their checkpoints stay, run set to none), in one
+  // transaction. Throws StorageError for a negative limit, or on a read-only store unless a dry
+  // run.
+  PruneResult Prune(const RetentionPolicy& policy);
 
   // Starts episode "index" (unique within the run) of a run.
   EpisodeId BeginEpisode(RunId run, int index, uint64_t seed);
@@ -247,11 +294,16 @@ class RunStore {
   void RecordStepMetrics(EpisodeId episode, const StepMetrics& metrics);
   std::vector<StepMetrics> ListStepMetrics(EpisodeId episode);  // by step
 
-  // Stores "grid" (cells bit for bit) as the merged map at "step"; replaces an earlier
-  // snapshot of the same step.
-  void SaveMapSnapshot(EpisodeId episode, int step, const OccupancyGrid& grid);
-  // The snapshot at "step", or the one with the highest step when "step" is none; none when
-  // there is no such snapshot.
+  // Stores "grid" (cells bit for bit, zlib-compressed, with the CRC-32 of its cells) as the
+  // merged map at "step", replacing an earlier snapshot of the same step; unless it equals
+  // (geometry and every cell) the episode's newest snapshot at a step <= "step", in which case
+  // nothing is written. True when a snapshot was written.
+  bool SaveMapSnapshot(EpisodeId episode, int step, const OccupancyGrid& grid);
+  // The map as it was at "step": the newest snapshot at a step <= "step" (its own step in
+  // MapSnapshot::step), or the newest of all when "step" is none; none when there is no such
+  // snapshot. Reads compressed and (schema 1) uncompressed snapshots alike. Throws
+  // StorageError when the stored cells do not decompress to width * height cells or do not
+  // match their CRC-32.
   std::optional<MapSnapshot> LoadMapSnapshot(EpisodeId episode, std::optional<int> step = {});
 
   // Stores "bytes" as a checkpoint, with their size and SHA-256.
@@ -278,6 +330,8 @@ class RunStore {
   int InterruptEpisodes(std::optional<RunId> run, const std::optional<std::string>& ended_at,
                         std::optional<EpisodeId> episode = std::nullopt);
 
+  // Declared before db_: released after the connection is closed.
+  std::unique_ptr<OwnerLock> lock_;
   Database db_;
   std::function<std::chrono::system_clock::time_point()> clock_;
 };

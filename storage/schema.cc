@@ -114,8 +114,86 @@ CREATE INDEX checkpoints_by_name ON checkpoints(name, id);
 CREATE INDEX checkpoints_by_run ON checkpoints(run_id);
 )sql";
 
+// Version 2: episodes may end "stalled"; map snapshots are stored compressed ('zlib') with the
+// CRC-32 of their cells, so that an unchanged map is cheaply recognised and not stored again.
+// Snapshots of version 1 stay as they are ('raw', no CRC). A CHECK constraint cannot be altered in
+// SQLite, so both tables are rebuilt (https://sqlite.org/lang_altertable.html, "other kinds of
+// table schema changes"); EnsureSchema runs migrations with foreign keys off and checks them before
+// commit.
+constexpr std::string_view kSchemaV2 = R"sql(
+CREATE TABLE episodes_v2 (
+  id             INTEGER PRIMARY KEY,
+  run_id         INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  episode_index  INTEGER NOT NULL CHECK (episode_index >= 0),
+  seed           INTEGER NOT NULL,
+  started_at     TEXT NOT NULL,
+  ended_at       TEXT,
+  status         TEXT NOT NULL DEFAULT 'running'
+                 CHECK (status IN ('running', 'success', 'step_cap', 'time_cap', 'no_frontier',
+                                   'interrupted', 'stalled')),
+  steps          INTEGER,
+  time_s         REAL,
+  coverage       REAL,
+  overlap        REAL,
+  path_m         REAL,
+  true_coverage  REAL,
+  UNIQUE (run_id, episode_index)
+);
+INSERT INTO episodes_v2 (id, run_id, episode_index, seed, started_at, ended_at, status, steps,
+                         time_s, coverage, overlap, path_m, true_coverage)
+SELECT id, run_id, episode_index, seed, started_at, ended_at, status, steps, time_s, coverage,
+       overlap, path_m, true_coverage
+FROM episodes;
+DROP TABLE episodes;
+ALTER TABLE episodes_v2 RENAME TO episodes;
+
+CREATE TABLE map_snapshots_v2 (
+  id            INTEGER PRIMARY KEY,
+  episode_id    INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE,
+  step          INTEGER NOT NULL,
+  resolution    REAL NOT NULL CHECK (resolution > 0),
+  origin_x      REAL NOT NULL,
+  origin_y      REAL NOT NULL,
+  width         INTEGER NOT NULL CHECK (width >= 0),
+  height        INTEGER NOT NULL CHECK (height >= 0),
+  created_at    TEXT NOT NULL,
+  encoding      TEXT NOT NULL DEFAULT 'raw' CHECK (encoding IN ('raw', 'zlib')),
+  cells_crc32   INTEGER CHECK (cells_crc32 IS NULL OR cells_crc32 BETWEEN 0 AND 4294967295),
+  data          BLOB NOT NULL CHECK (typeof(data) = 'blob' AND
+                                     (encoding <> 'raw' OR length(data) = width * height)),
+  UNIQUE (episode_id, step)
+);
+INSERT INTO map_snapshots_v2 (id, episode_id, step, resolution, origin_x, origin_y, width,
+                              height, created_at, encoding, cells_crc32, data)
+SELECT id, episode_id, step, resolution, origin_x, origin_y, width, height, created_at, 'raw',
+       NULL, data
+FROM map_snapshots;
+DROP TABLE map_snapshots;
+ALTER TABLE map_snapshots_v2 RENAME TO map_snapshots;
+)sql";
+
 constexpr std::array kMigrations = {
     Migration{1, kSchemaV1},
+    Migration{2, kSchemaV2},
+};
+
+// Foreign key enforcement off for the lifetime of this object (it cannot change inside a
+// transaction, so it is switched around the migrations' transactions).
+class ForeignKeysOff {
+ public:
+  explicit ForeignKeysOff(Database& db) : db_(db) { db_.Execute("PRAGMA foreign_keys = OFF"); }
+  ~ForeignKeysOff() {
+    try {
+      db_.Execute("PRAGMA foreign_keys = ON");
+    } catch (const StorageError&) {
+      // Only fails on a broken connection, which the next statement reports.
+    }
+  }
+  ForeignKeysOff(const ForeignKeysOff&) = delete;
+  ForeignKeysOff& operator=(const ForeignKeysOff&) = delete;
+
+ private:
+  Database& db_;
 };
 
 std::string Quoted(const Database& db) { return "'" + db.path().string() + "'"; }
@@ -169,6 +247,11 @@ void EnsureSchema(Database& db, std::span<const Migration> migrations) {
                        mode.value_or("?") + ")");
   }
 
+  if (version >= latest) return;
+  // Migrations may rebuild a table that others reference (DROP TABLE with foreign keys on would
+  // cascade); each one's foreign keys are checked before its commit instead.
+  assert(!db.InTransaction());
+  const ForeignKeysOff foreign_keys_off(db);
   for (const Migration& migration : migrations) {
     if (migration.version <= version) continue;
     Transaction transaction(db);
@@ -181,6 +264,11 @@ void EnsureSchema(Database& db, std::span<const Migration> migrations) {
       throw StorageError("migration of " + Quoted(db) + " to schema version " +
                              std::to_string(migration.version) + " failed: " + e.what(),
                          e.sqlite_code());
+    }
+    if (db.Prepare("PRAGMA foreign_key_check").Step()) {
+      throw StorageError("migration of " + Quoted(db) + " to schema version " +
+                         std::to_string(migration.version) +
+                         " failed: it leaves rows whose foreign keys point nowhere");
     }
     // Both header fields are written inside the transaction.
     db.Execute("PRAGMA user_version = " + std::to_string(migration.version));

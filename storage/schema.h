@@ -32,6 +32,8 @@ int LatestSchemaVersion();
 //  - switches the file to WAL journal mode;
 //  - applies the missing migrations, each in its own transaction together with its
 //    user_version bump, so a failing migration leaves the file at the previous version.
+//    Migrations run with foreign key enforcement off (so that one may rebuild a referenced
+//    table), and one that leaves a dangling foreign key (PRAGMA foreign_key_check) fails.
 // Safe against several processes opening a new file at once. A read-only "db" is only checked,
 // and must already be at the latest version.
 void EnsureSchema(Database& db, std::span<const Migration> migrations = VorexMigrations());

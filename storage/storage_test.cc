@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <limits>
 #include <map>
@@ -17,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "storage/map_codec.h"
 #include "storage/run_store.h"
 #include "storage/schema.h"
 #include "storage/sha256.h"
@@ -358,6 +360,303 @@ TEST_F(StorageTest, ReadOnlyNeverCreatesOrWrites) {
   EXPECT_THROW(reader.CreateRun({.strategy = "cost", .world = "hall"}), StorageError);
 }
 
+// --- One writing process: the owner lock -------------------------------------------------
+
+// Runs "body" in a forked child process and returns its exit code (what "body" returns; 100 if
+// it threw something unexpected).
+int InChild(const std::function<int()>& body) {
+  const pid_t child = fork();
+  if (child == 0) {
+    int code = 100;
+    try {
+      code = body();
+    } catch (...) {
+    }
+    _exit(code);
+  }
+  int status = 0;
+  waitpid(child, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+TEST_F(StorageTest, ASecondProcessIsRefusedBeforeItTouchesARowAndReadersStillWork) {
+  const fs::path path = Path("v.db");
+  RunStore owner(path);
+  const Fixture f = MakeRunningEpisode(owner);
+  owner.RecordDecision(DecisionAt(f.episode, 0, 1));
+  const pid_t owner_pid = getpid();
+
+  // What a second vorexd does on start: open for writing, then close what "a previous process
+  // left running".
+  EXPECT_EQ(InChild([&] {
+              try {
+                RunStore second(path);
+                second.MarkInterrupted();
+                return 1;
+              } catch (const StorageError& e) {
+                const std::string what = e.what();
+                if (what.find(path.string()) == std::string::npos) return 2;
+                if (what.find("process " + std::to_string(owner_pid)) == std::string::npos) {
+                  return 3;
+                }
+              }
+              if (OwnerLock::OwnerOf(path) != owner_pid) return 4;
+              // `vorex runs list` meanwhile.
+              RunStore reader(path, {.read_only = true});
+              if (reader.ListRuns().size() != 1) return 5;
+              if (reader.ListDecisions(f.episode).size() != 1) return 6;
+              return 0;
+            }),
+            0);
+  EXPECT_EQ(owner.GetRun(f.run)->run.status, RunStatus::kRunning);
+  EXPECT_EQ(owner.GetEpisode(f.episode)->status, EpisodeStatus::kRunning);
+  owner.RecordDecision(DecisionAt(f.episode, 1, 2));  // the owner goes on recording
+  EXPECT_EQ(owner.ListDecisions(f.episode).size(), 2u);
+  EXPECT_EQ(ReadBytes(OwnerLock::LockFileOf(path)), std::to_string(owner_pid) + "\n");
+}
+
+TEST_F(StorageTest, TheOwnerLockGoesWithItsLastRunStoreOfTheProcess) {
+  const fs::path path = Path("v.db");
+  const auto child_can_write = [&] {
+    return InChild([&] {
+      RunStore store(path);
+      store.CreateRun({.strategy = "cost", .world = "hall"});
+      return 0;
+    });
+  };
+  {
+    RunStore first(path);
+    {
+      // Several RunStores of one process share the lock (and may all write).
+      RunStore second(path);
+      second.CreateRun({.strategy = "cost", .world = "hall"});
+      first.CreateRun({.strategy = "cost", .world = "hall"});
+    }
+    // Closing "second" did not release the lock "first" still needs.
+    EXPECT_NE(child_can_write(), 0);
+    EXPECT_EQ(OwnerLock::OwnerOf(path), getpid());
+  }
+  EXPECT_EQ(OwnerLock::OwnerOf(path), std::nullopt);
+  EXPECT_EQ(child_can_write(), 0);
+  // A read-only store takes no lock: a writer may come while it is open.
+  RunStore reader(path, {.read_only = true});
+  EXPECT_EQ(child_can_write(), 0);
+  EXPECT_EQ(reader.ListRuns().size(), 4u);
+}
+
+TEST_F(StorageTest, ASymbolicLinkToAnOwnedDatabaseIsRefusedToo) {
+  const fs::path path = Path("v.db");
+  RunStore owner(path);
+  fs::create_symlink(path, Path("link.db"));
+  EXPECT_EQ(OwnerLock::LockFileOf(Path("link.db")), OwnerLock::LockFileOf(path));
+  EXPECT_EQ(InChild([&] {
+              try {
+                RunStore second(Path("link.db"));
+                return 1;
+              } catch (const StorageError& e) {
+                return std::string(e.what()).find("in use by process") != std::string::npos ? 0 : 2;
+              }
+            }),
+            0);
+}
+
+TEST_F(StorageTest, AKilledOwnerLeavesNoStaleLock) {
+  const fs::path path = Path("v.db");
+  int ready[2];
+  ASSERT_EQ(pipe(ready), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    close(ready[0]);
+    try {
+      RunStore store(path);
+      store.CreateRun({.strategy = "cost", .world = "hall"});
+      const char byte = 1;
+      if (write(ready[1], &byte, 1) != 1) _exit(3);
+      pause();
+    } catch (...) {
+    }
+    _exit(2);
+  }
+  close(ready[1]);
+  char byte = 0;
+  ASSERT_EQ(read(ready[0], &byte, 1), 1) << "the child could not open the database";
+  close(ready[0]);
+  try {
+    RunStore store(path);
+    FAIL() << "opened a database another process owns";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("in use by process " + std::to_string(child)));
+    EXPECT_THAT(e.what(), HasSubstr(path.string()));
+  }
+  EXPECT_EQ(OwnerLock::OwnerOf(path), child);
+  ASSERT_EQ(kill(child, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  RunStore store(path);
+  EXPECT_EQ(store.MarkInterrupted().runs, 1);
+}
+
+// --- A corrupt file is refused before anything is written -----------------------------------
+
+TEST_F(StorageTest, RefusesACorruptFileBeforeWritingToIt) {
+  const fs::path path = Path("v.db");
+  {
+    RunStore store(path);
+    const Fixture f = MakeRunningEpisode(store);
+    for (int step = 0; step < 2000; ++step)
+      store.RecordDecision(DecisionAt(f.episode, step % 2, step));
+    store.CheckpointWal();
+  }
+  // Overwrite the last three pages (decision rows and index entries) with noise.
+  std::string bytes = ReadBytes(path);
+  const size_t page = 4096;
+  ASSERT_GT(bytes.size(), 20 * page);
+  std::mt19937 random(8);
+  for (size_t i = bytes.size() - 3 * page; i < bytes.size(); ++i) {
+    bytes[i] = static_cast<char>(random());
+  }
+  WriteBytes(path, bytes);
+
+  try {
+    RunStore store(path);
+    FAIL() << "opened a corrupt database for writing";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path.string()));
+    EXPECT_THAT(e.what(), HasSubstr("corrupt"));
+    EXPECT_THAT(e.what(), HasSubstr("nothing was written"));
+  }
+  EXPECT_EQ(ReadBytes(path), bytes);
+  EXPECT_TRUE(!fs::exists(path.string() + "-wal") || fs::file_size(path.string() + "-wal") == 0);
+  // The check is what refuses it: its header and schema still read fine.
+  EXPECT_NO_THROW(RunStore(path, {.quick_check = false}));
+}
+
+// --- Migrations from older schema versions ---------------------------------------------------
+
+TEST_F(StorageTest, MigratesASchema1DatabaseWithItsData) {
+  const fs::path path = Path("v1.db");
+  std::vector<uint8_t> raw_cells(6 * 4);
+  for (size_t i = 0; i < raw_cells.size(); ++i)
+    raw_cells[i] = i % 3 == 0 ? 0xff : i % 3 == 1 ? 0 : 100;
+  {
+    Database db(path);
+    EnsureSchema(db, VorexMigrations().first(1));
+    ASSERT_EQ(db.QueryInt("PRAGMA user_version"), 1);
+    db.Execute(R"sql(
+INSERT INTO runs VALUES (1, '2025-01-01T00:00:00.000Z', '2025-01-01T01:00:00.000Z', 'cost',
+                         'office', '{"robots":2}', 'lab', 'finished');
+INSERT INTO runs VALUES (2, '2025-01-02T00:00:00.000Z', NULL, 'rrt', 'live', '{}', 'lab',
+                         'running');
+INSERT INTO episodes VALUES (1, 1, 0, -3, '2025-01-01T00:00:01.000Z',
+                             '2025-01-01T00:10:00.000Z', 'success', 40, 321.5, 0.91, 0.12,
+                             77.25, 0.9);
+INSERT INTO episodes VALUES (2, 1, 1, 8, '2025-01-01T00:11:00.000Z',
+                             '2025-01-01T00:12:00.000Z', 'no_frontier', 3, 10, 0.2, 0, 1, NULL);
+INSERT INTO episodes (id, run_id, episode_index, seed, started_at)
+  VALUES (3, 2, 0, 5, '2025-01-02T00:00:01.000Z');
+INSERT INTO robots VALUES (1, 1, 0, 'robot0', '{"radius":0.2}');
+INSERT INTO robots VALUES (2, 1, 1, 'robot1', '{}');
+INSERT INTO robots VALUES (3, 3, 0, 'robot0', '{}');
+INSERT INTO decisions VALUES (1, 1, 1, 1, 0.5, 1, 2, 0.25, 3, 4, '[[0,0],[1,0],[1,1]]',
+                              'reached', 2.5, '2025-01-01T00:00:02.000Z');
+INSERT INTO decisions VALUES (2, 1, 2, 1, 0.5, 5, 6, -1, NULL, NULL, NULL, NULL, NULL,
+                              '2025-01-01T00:00:02.500Z');
+INSERT INTO decisions VALUES (3, 3, 3, 1, 0.5, 0, 0, 0, 1, 1, NULL, NULL, NULL,
+                              '2025-01-02T00:00:02.000Z');
+INSERT INTO step_metrics VALUES (1, 1, 0.5, 0.1, 12.5, 0.09, '2025-01-01T00:00:02.000Z');
+INSERT INTO checkpoints VALUES (1, 'office', 'vrmatd3', 100, 1, '2025-01-01T01:00:00.000Z',
+  '{}', 3, 'ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad', x'616263');
+)sql");
+    Statement snapshot = db.Prepare(
+        "INSERT INTO map_snapshots VALUES (1, 1, 40, 0.05, -1.5, 2.25, 6, 4, "
+        "'2025-01-01T00:10:00.000Z', ?1)");
+    snapshot.BindBlob(1, raw_cells);
+    snapshot.Run();
+  }
+
+  RunStore store(path);
+  Database& db = store.database();
+  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), LatestSchemaVersion());
+  EXPECT_EQ(db.QueryText("PRAGMA integrity_check"), "ok");
+  EXPECT_FALSE(db.Prepare("PRAGMA foreign_key_check").Step());
+  EXPECT_EQ(db.QueryInt("PRAGMA foreign_keys"), 1) << "switched back on after the migration";
+  // The tables that point at the rebuilt episodes still do.
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM sqlite_schema WHERE sql LIKE '%episodes_v2%' "
+                        "OR sql LIKE '%map_snapshots_v2%'"),
+            0);
+
+  const std::vector<StoredRun> runs = store.ListRuns();
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0].status, RunStatus::kFinished);
+  EXPECT_EQ(runs[0].episode_count, 2);
+  EXPECT_EQ(runs[0].config_json, R"({"robots":2})");
+  const auto details = store.GetRun(RunId{1});
+  ASSERT_EQ(details->episodes.size(), 2u);
+  const StoredEpisode& e = details->episodes[0];
+  EXPECT_EQ(e.status, EpisodeStatus::kSuccess);
+  EXPECT_EQ(e.seed, std::numeric_limits<uint64_t>::max() - 2);
+  EXPECT_EQ(e.steps, 40);
+  EXPECT_EQ(e.time_s, 321.5);
+  EXPECT_EQ(e.path_m, 77.25);
+  EXPECT_EQ(details->episodes[1].status, EpisodeStatus::kNoFrontier);
+  EXPECT_EQ(details->episodes[1].true_coverage, std::nullopt);
+  const std::vector<StoredDecision> decisions = store.ListDecisions(EpisodeId{1});
+  ASSERT_EQ(decisions.size(), 2u);
+  EXPECT_EQ(decisions[0].outcome, GoalStatus::kReached);
+  EXPECT_EQ(decisions[0].cell.size(), 3u);
+  EXPECT_EQ(decisions[1].robot_name, "robot1");
+  EXPECT_EQ(decisions[1].target, std::nullopt);
+  EXPECT_EQ(store.ListRobots(EpisodeId{1})[0].spec.radius, 0.2);
+  EXPECT_EQ(store.ListStepMetrics(EpisodeId{1}).at(0).explored_m2, 12.5);
+  EXPECT_EQ(store.LoadCheckpoint(CheckpointId{1})->bytes, Bytes("abc"));
+
+  // The uncompressed snapshot of schema 1 reads as it was written.
+  const auto old = store.LoadMapSnapshot(EpisodeId{1});
+  ASSERT_TRUE(old);
+  EXPECT_EQ(old->step, 40);
+  EXPECT_EQ(old->grid.geometry(), GridGeometry(0.05, {-1.5, 2.25}, {6, 4}));
+  EXPECT_EQ(std::vector<uint8_t>(old->grid.data().begin(), old->grid.data().end()), raw_cells);
+  EXPECT_EQ(db.QueryText("SELECT encoding FROM map_snapshots"), "raw");
+  // ... and counts as "unchanged" against the same map; a changed one is stored compressed.
+  EXPECT_FALSE(store.SaveMapSnapshot(EpisodeId{1}, 41, old->grid));
+  std::vector<int8_t> changed = old->grid.data();
+  changed[0] = 0;
+  EXPECT_TRUE(
+      store.SaveMapSnapshot(EpisodeId{1}, 42, OccupancyGrid(old->grid.geometry(), changed)));
+  EXPECT_EQ(db.QueryText("SELECT encoding FROM map_snapshots WHERE step = 42"), "zlib");
+
+  // The running episode of the old file ends "stalled", a status schema 1 did not allow.
+  store.EndEpisode(EpisodeId{3}, {.status = EpisodeStatus::kStalled, .steps = 1});
+  EXPECT_EQ(store.GetEpisode(EpisodeId{3})->status, EpisodeStatus::kStalled);
+  // Foreign keys into the rebuilt tables hold and cascade.
+  EXPECT_THROW(store.RecordDecision(DecisionAt(EpisodeId{99}, 0, 1)), StorageError);
+  db.Execute("DELETE FROM runs WHERE id = 1");
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM episodes"), 1);
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM robots"), 1);
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM decisions"), 1);
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM step_metrics"), 0);
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM map_snapshots"), 0);
+  EXPECT_EQ(store.LoadCheckpoint(CheckpointId{1})->info.run, std::nullopt);
+}
+
+TEST_F(StorageTest, AReaderNeedsTheMigrationDoneFirst) {
+  const fs::path path = Path("v1.db");
+  {
+    Database db(path);
+    EnsureSchema(db, VorexMigrations().first(1));
+  }
+  try {
+    RunStore reader(path, {.read_only = true});
+    FAIL() << "read a schema 1 file as if it were the latest";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("open it read-write once"));
+  }
+  { RunStore store(path); }
+  RunStore reader(path, {.read_only = true});
+  EXPECT_TRUE(reader.ListRuns().empty());
+}
+
 // --- The typed API -------------------------------------------------------------------------
 
 TEST_F(StorageTest, RunRoundTrip) {
@@ -434,6 +733,18 @@ TEST_F(StorageTest, EpisodeRoundTrip) {
   EXPECT_EQ(e1.status, EpisodeStatus::kRunning);
   EXPECT_EQ(e1.steps, std::nullopt);
   EXPECT_EQ(e1.ended_at, std::nullopt);
+}
+
+TEST_F(StorageTest, AnEpisodeCanEndStalled) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  store.EndEpisode(f.episode, {.status = EpisodeStatus::kStalled, .steps = 12, .coverage = 0.4});
+  EXPECT_EQ(store.GetEpisode(f.episode)->status, EpisodeStatus::kStalled);
+  EXPECT_EQ(store.database().QueryText("SELECT status FROM episodes"), "stalled");
+  EXPECT_EQ(ToString(EpisodeStatus::kStalled), "stalled");
+  EXPECT_EQ(ParseEpisodeStatus("stalled"), EpisodeStatus::kStalled);
+  EXPECT_EQ(ParseEpisodeStatus("no_frontier"), EpisodeStatus::kNoFrontier);
+  EXPECT_EQ(ParseEpisodeStatus("stuck"), std::nullopt);
 }
 
 TEST_F(StorageTest, ForeignKeysAreEnforced) {
@@ -606,12 +917,106 @@ TEST_F(StorageTest, MapSnapshotsRoundTripBitForBit) {
   EXPECT_EQ(latest->step, 10);
   EXPECT_EQ(latest->grid.geometry(), late.geometry());
   EXPECT_EQ(latest->grid.data(), late.data());
-  EXPECT_EQ(store.LoadMapSnapshot(f.episode, 4), std::nullopt);
+  // Between two snapshots: the map as it was, i.e. the earlier one.
+  const auto at4 = store.LoadMapSnapshot(f.episode, 4);
+  ASSERT_TRUE(at4);
+  EXPECT_EQ(at4->step, 3);
+  EXPECT_EQ(at4->grid.data(), early.data());
+  EXPECT_EQ(store.LoadMapSnapshot(f.episode, 2), std::nullopt);
 
   const OccupancyGrid empty(GridGeometry(0.05, {0, 0}, {0, 0}));
   store.SaveMapSnapshot(f.episode, 11, empty);
   EXPECT_EQ(store.LoadMapSnapshot(f.episode)->grid.geometry(), empty.geometry());
   EXPECT_TRUE(store.LoadMapSnapshot(f.episode)->grid.data().empty());
+}
+
+// A map as a merged map looks: long runs of unknown, free and occupied cells.
+OccupancyGrid BuildingGrid(int explored_rows, GridGeometry geometry) {
+  std::vector<int8_t> cells(static_cast<size_t>(geometry.cell_count()), -1);
+  const int width = geometry.width();
+  for (int y = 0; y < std::min(explored_rows, geometry.height()); ++y) {
+    for (int x = 0; x < width; ++x) {
+      cells[static_cast<size_t>(y * width + x)] = (x % 40 < 2 || y % 30 < 2) ? 100 : 0;
+    }
+  }
+  return OccupancyGrid(geometry, std::move(cells));
+}
+
+TEST_F(StorageTest, MapSnapshotsAreStoredCompressedAndOnlyWhenTheMapChanged) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  const GridGeometry geometry(0.05, {-10, -10}, {400, 300});
+  const OccupancyGrid a = BuildingGrid(100, geometry);
+  const OccupancyGrid b = BuildingGrid(180, geometry);
+  // Same cells, other origin: a changed map.
+  const OccupancyGrid a_moved(GridGeometry(0.05, {-10, -9.95}, {400, 300}), a.data());
+  EXPECT_TRUE(store.SaveMapSnapshot(f.episode, 1, a));
+  EXPECT_FALSE(store.SaveMapSnapshot(f.episode, 2, a)) << "unchanged since step 1";
+  EXPECT_TRUE(store.SaveMapSnapshot(f.episode, 5, b));
+  EXPECT_FALSE(store.SaveMapSnapshot(f.episode, 5, b));
+  EXPECT_FALSE(store.SaveMapSnapshot(f.episode, 6, b));
+  EXPECT_TRUE(store.SaveMapSnapshot(f.episode, 7, a));
+  EXPECT_TRUE(store.SaveMapSnapshot(f.episode, 8, a_moved));
+  // Another episode's snapshots are not compared with this one's.
+  const EpisodeId other = store.BeginEpisode(f.run, 1, 9);
+  EXPECT_TRUE(store.SaveMapSnapshot(other, 1, a));
+
+  Database& db = store.database();
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM map_snapshots"), 5);
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM map_snapshots WHERE encoding <> 'zlib'"), 0);
+  const int64_t largest = db.QueryInt("SELECT max(length(data)) FROM map_snapshots");
+  EXPECT_LT(largest * 20, geometry.cell_count()) << "compressed " << largest << " bytes";
+
+  const auto at2 = store.LoadMapSnapshot(f.episode, 2);
+  ASSERT_TRUE(at2);
+  EXPECT_EQ(at2->step, 1);
+  EXPECT_EQ(at2->grid.data(), a.data());
+  EXPECT_EQ(store.LoadMapSnapshot(f.episode, 6)->grid.data(), b.data());
+  EXPECT_EQ(store.LoadMapSnapshot(f.episode, 7)->grid.data(), a.data());
+  const auto last = store.LoadMapSnapshot(f.episode);
+  EXPECT_EQ(last->step, 8);
+  EXPECT_EQ(last->grid.geometry(), a_moved.geometry());
+  EXPECT_EQ(last->grid.data(), a.data());
+}
+
+TEST_F(StorageTest, AnEqualCrcDoesNotHideAChangedMap) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  const GridGeometry geometry(0.1, {0, 0}, {64, 64});
+  const OccupancyGrid a = BuildingGrid(20, geometry);
+  const OccupancyGrid b = BuildingGrid(40, geometry);
+  ASSERT_TRUE(store.SaveMapSnapshot(f.episode, 1, a));
+  // Make the stored CRC the one of "b": the cells themselves must still decide.
+  Statement forge = store.database().Prepare("UPDATE map_snapshots SET cells_crc32 = ?1");
+  forge.BindInt(
+      1, CellsCrc32(std::span(reinterpret_cast<const uint8_t*>(b.data().data()), b.data().size())));
+  forge.Run();
+  EXPECT_TRUE(store.SaveMapSnapshot(f.episode, 2, b));
+  EXPECT_EQ(store.LoadMapSnapshot(f.episode, 2)->grid.data(), b.data());
+}
+
+TEST_F(StorageTest, ACorruptMapSnapshotIsDetectedOnLoad) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  ASSERT_TRUE(store.SaveMapSnapshot(f.episode, 1, BuildingGrid(30, {0.1, {0, 0}, {90, 70}})));
+  Database& db = store.database();
+  db.Execute("UPDATE map_snapshots SET data = substr(data, 1, length(data) - 5)");
+  try {
+    store.LoadMapSnapshot(f.episode);
+    FAIL() << "a truncated snapshot loaded";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("corrupt"));
+    EXPECT_THAT(e.what(), HasSubstr("step 1"));
+  }
+  ASSERT_TRUE(store.SaveMapSnapshot(f.episode, 2, BuildingGrid(35, {0.1, {0, 0}, {90, 70}})));
+  db.Execute(
+      "UPDATE map_snapshots SET cells_crc32 = (cells_crc32 + 1) % 4294967296 WHERE step = 2");
+  try {
+    store.LoadMapSnapshot(f.episode);
+    FAIL() << "a snapshot that does not match its CRC loaded";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("CRC-32"));
+  }
 }
 
 TEST_F(StorageTest, CheckpointsRoundTripBitForBit) {
@@ -721,6 +1126,136 @@ TEST_F(StorageTest, FinishRunInterruptsItsOpenEpisodes) {
   EXPECT_EQ(store.GetEpisode(ended)->status, EpisodeStatus::kNoFrontier);
   EXPECT_EQ(store.GetRun(f.run)->run.status, RunStatus::kInterrupted);
   EXPECT_THROW(store.FinishRun(f.run, RunStatus::kRunning), StorageError);
+}
+
+// --- Retention -------------------------------------------------------------------------------
+
+// A wall clock the test sets: "*now" is what the store reads.
+RunStoreOptions SettableClock(std::shared_ptr<std::chrono::system_clock::time_point> now) {
+  RunStoreOptions options;
+  options.clock = [now] { return *now; };
+  return options;
+}
+
+constexpr std::chrono::sys_days kDay0 = std::chrono::year{2025} / 3 / 1;
+
+// Runs that ended on the given days after kDay0 (each with one episode, a decision and a map
+// snapshot), then one still running; the clock is left at "today".
+std::vector<RunId> RunsEndedOn(RunStore& store, std::chrono::system_clock::time_point& clock,
+                               const std::vector<int>& days, int today) {
+  std::vector<RunId> runs;
+  for (int day : days) {
+    clock = kDay0 + std::chrono::days(day);
+    const Fixture f = MakeRunningEpisode(store);
+    store.RecordDecision(DecisionAt(f.episode, 0, 1));
+    store.SaveMapSnapshot(f.episode, 1, BuildingGrid(5, {0.1, {0, 0}, {20, 10}}));
+    store.EndEpisode(f.episode, {.status = EpisodeStatus::kSuccess, .steps = 1});
+    clock += std::chrono::hours(2);
+    store.FinishRun(f.run);
+    runs.push_back(f.run);
+  }
+  clock = kDay0 + std::chrono::days(today);
+  runs.push_back(MakeRunningEpisode(store).run);
+  return runs;
+}
+
+std::vector<RunId> IdsOf(const std::vector<StoredRun>& runs) {
+  std::vector<RunId> ids;
+  for (const StoredRun& r : runs) ids.push_back(r.id);
+  return ids;
+}
+
+TEST_F(StorageTest, PruneKeepsTheNewestRunsAndNeverARunningOne) {
+  auto now = std::make_shared<std::chrono::system_clock::time_point>();
+  RunStore store(Path("v.db"), SettableClock(now));
+  const std::vector<RunId> r = RunsEndedOn(store, *now, {0, 1, 2, 3, 4}, 5);
+  const CheckpointId checkpoint =
+      store.SaveCheckpoint({.name = "c", .algo = "a", .run = r[0]}, Bytes("weights"));
+
+  const PruneResult dry = store.Prune({.keep_runs = 2, .dry_run = true});
+  EXPECT_EQ(dry.runs, (std::vector<RunId>{r[0], r[1], r[2]}));
+  EXPECT_EQ(dry.episodes, 3);
+  EXPECT_EQ(dry.decisions, 3);
+  EXPECT_EQ(dry.map_snapshots, 3);
+  EXPECT_EQ(store.ListRuns().size(), 6u) << "a dry run deletes nothing";
+
+  const PruneResult done = store.Prune({.keep_runs = 2});
+  EXPECT_EQ(done.runs, dry.runs);
+  EXPECT_EQ(done.decisions, 3);
+  // The two newest ended runs and the running one (not counted among the two).
+  EXPECT_EQ(IdsOf(store.ListRuns()), (std::vector<RunId>{r[3], r[4], r[5]}));
+  Database& db = store.database();
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM episodes"), 3);
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM decisions"), 2);
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM map_snapshots"), 2);
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM robots"), 6);
+  EXPECT_FALSE(db.Prepare("PRAGMA foreign_key_check").Step());
+  // A checkpoint outlives the run that trained it.
+  EXPECT_EQ(store.LoadCheckpoint(checkpoint)->info.run, std::nullopt);
+
+  EXPECT_TRUE(store.Prune({.keep_runs = 0}).runs.size() == 2u);
+  EXPECT_EQ(IdsOf(store.ListRuns()), (std::vector<RunId>{r[5]})) << "the running run stays";
+  EXPECT_EQ(store.GetRun(r[5])->run.status, RunStatus::kRunning);
+}
+
+TEST_F(StorageTest, PruneByAgeKeepsWhatAnyLimitKeeps) {
+  auto now = std::make_shared<std::chrono::system_clock::time_point>();
+  RunStore store(Path("v.db"), SettableClock(now));
+  // Runs ended on days 0, 10, 20, 30 (at 2 am); today is day 31.
+  const std::vector<RunId> r = RunsEndedOn(store, *now, {0, 10, 20, 30}, 31);
+
+  EXPECT_TRUE(store.Prune({}).runs.empty()) << "no limit: retention is off";
+  EXPECT_EQ(store.Prune({.max_age_days = 15, .dry_run = true}).runs,
+            (std::vector<RunId>{r[0], r[1]}));
+  // Kept by the count (the newest three) or by the age (younger than 15 days): only day 0 goes.
+  EXPECT_EQ(store.Prune({.keep_runs = 3, .max_age_days = 15}).runs, (std::vector<RunId>{r[0]}));
+  // Exactly at the limit is not older than it: day 10's run ended 21 days minus 2 hours ago.
+  EXPECT_TRUE(store.Prune({.max_age_days = 21}).runs.empty());
+  EXPECT_EQ(store.Prune({.max_age_days = 20.5}).runs, (std::vector<RunId>{r[1]}));
+  EXPECT_EQ(IdsOf(store.ListRuns()), (std::vector<RunId>{r[2], r[3], r[4]}));
+
+  EXPECT_THROW(store.Prune({.keep_runs = -1}), StorageError);
+  EXPECT_THROW(store.Prune({.max_age_days = -2}), StorageError);
+  EXPECT_THROW(store.Prune({.max_age_days = std::nan("")}), StorageError);
+}
+
+TEST_F(StorageTest, PruneWithVacuumShrinksTheFile) {
+  const fs::path path = Path("v.db");
+  RunStore store(path);
+  const GridGeometry geometry(0.05, {0, 0}, {300, 200});
+  for (int run = 0; run < 4; ++run) {
+    const Fixture f = MakeRunningEpisode(store);
+    // Maps that do not compress: the file grows by about 60 KB a snapshot.
+    for (int step = 0; step < 4; ++step) {
+      store.SaveMapSnapshot(f.episode, step, RandomGrid(run * 10 + step, geometry));
+    }
+    store.FinishRun(f.run);
+  }
+  const PruneResult kept = store.Prune({.keep_runs = 1});
+  ASSERT_EQ(kept.runs.size(), 3u);
+  EXPECT_EQ(kept.file_bytes_after, kept.file_bytes_before) << "freed pages stay in the file";
+  const Fixture f = MakeRunningEpisode(store);
+  store.SaveMapSnapshot(f.episode, 0, RandomGrid(99, geometry));
+  store.FinishRun(f.run);
+  const PruneResult vacuumed = store.Prune({.keep_runs = 1, .vacuum = true});
+  ASSERT_EQ(vacuumed.runs.size(), 1u);
+  EXPECT_LT(vacuumed.file_bytes_after * 4, vacuumed.file_bytes_before);
+  store.CheckpointWal();
+  EXPECT_EQ(static_cast<int64_t>(fs::file_size(path)), vacuumed.file_bytes_after);
+  EXPECT_EQ(store.database().QueryText("PRAGMA integrity_check"), "ok");
+  EXPECT_EQ(store.LoadMapSnapshot(f.episode)->grid.data(), RandomGrid(99, geometry).data());
+}
+
+TEST_F(StorageTest, AReadOnlyStoreCanOnlyDryRunAPrune) {
+  const fs::path path = Path("v.db");
+  {
+    RunStore store(path);
+    store.FinishRun(store.CreateRun({.strategy = "cost", .world = "hall"}));
+  }
+  RunStore reader(path, {.read_only = true});
+  EXPECT_EQ(reader.Prune({.keep_runs = 0, .dry_run = true}).runs.size(), 1u);
+  EXPECT_THROW(reader.Prune({.keep_runs = 0}), StorageError);
+  EXPECT_EQ(reader.ListRuns().size(), 1u);
 }
 
 TEST_F(StorageTest, ACallersTransactionMakesSeveralCallsOneUnit) {
