@@ -15,6 +15,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libspdlog-dev
   # storage/
   libsqlite3-dev sqlite3
+  zlib1g-dev
   # proto/ and server/: protobuf (TCP wire), Cyclone DDS with idlc (ROS 2 wire), Boost.Asio
   protobuf-compiler libprotobuf-dev cyclonedds-dev cyclonedds-tools libboost-dev
   # tests and benchmarks
