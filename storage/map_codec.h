@@ -10,7 +10,8 @@
 
 namespace vorex {
 
-// "cells" compressed (fast level: occupancy grids are long runs of -1, 0 and 100).
+// "cells" compressed (zlib's fast run-length strategy: occupancy grids are long runs of -1, 0
+// and 100). Throws StorageError only if zlib fails (out of memory).
 std::vector<uint8_t> CompressCells(std::span<const uint8_t> cells);
 // The cells of "compressed". Throws StorageError when it is not a complete zlib stream of
 // exactly "cell_count" bytes (a truncated, corrupt or oversized blob).
