@@ -2,6 +2,7 @@
 
 #include <zlib.h>
 
+#include <array>
 #include <limits>
 #include <string>
 
@@ -28,14 +29,19 @@ std::vector<uint8_t> CompressCells(std::span<const uint8_t> cells) {
   z_stream stream{};
   const int init = deflateInit2(&stream, kLevel, Z_DEFLATED, kZlibWindowBits, kMemLevel, Z_RLE);
   if (init != Z_OK) throw fail(init);
-  std::vector<uint8_t> out(deflateBound(&stream, static_cast<uLong>(cells.size())));
   stream.next_in = const_cast<Bytef*>(cells.data());  // zlib's API is not const-correct
   stream.avail_in = static_cast<uInt>(cells.size());
-  stream.next_out = out.data();
-  stream.avail_out = static_cast<uInt>(out.size());
-  // The output buffer holds deflateBound bytes, so one call finishes the stream.
-  const int rc = deflate(&stream, Z_FINISH);
-  out.resize(stream.total_out);
+  // Through a small buffer: a map compresses 100-1000x, and a buffer of deflateBound bytes
+  // (more than the cells) would cost more to allocate and touch than the compression.
+  std::vector<uint8_t> out;
+  std::array<uint8_t, 64 * 1024> chunk;
+  int rc = Z_OK;
+  while (rc == Z_OK) {
+    stream.next_out = chunk.data();
+    stream.avail_out = static_cast<uInt>(chunk.size());
+    rc = deflate(&stream, Z_FINISH);
+    out.insert(out.end(), chunk.data(), stream.next_out);
+  }
   deflateEnd(&stream);
   if (rc != Z_STREAM_END) throw fail(rc);
   return out;

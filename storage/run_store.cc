@@ -687,9 +687,10 @@ bool RunStore::SaveMapSnapshot(EpisodeId episode, int step, const OccupancyGrid&
   const std::span<const uint8_t> cells(reinterpret_cast<const uint8_t*>(grid.data().data()),
                                        grid.data().size());
   const uint32_t crc = CellsCrc32(cells);
+  const std::vector<uint8_t> compressed = CompressCells(cells);
   Transaction transaction(db_);
   // The map the episode had at "step" so far: unchanged, nothing is written. Equal geometry and
-  // CRC make equal cells all but certain; the cells themselves decide.
+  // CRC make equal cells all but certain; the bytes decide.
   Statement previous = db_.Prepare(R"sql(
 SELECT encoding, data FROM map_snapshots
 WHERE episode_id = ?1 AND step <= ?2
@@ -706,12 +707,14 @@ WHERE episode_id = ?1 AND step <= ?2
       .BindInt(7, g.height())
       .BindInt(8, crc);
   if (previous.Step()) {
+    // Equal compressed bytes are equal cells (decompressing is a function), and cheaper to
+    // compare than to inflate. The same cells compressed by another zlib build may differ:
+    // they are then stored again, which is harmless.
     const std::vector<uint8_t> stored = previous.ColumnBlob(1);
-    const bool same = previous.ColumnText(0) == "raw"
-                          ? std::equal(stored.begin(), stored.end(), cells.begin(), cells.end())
-                          : DecompressCells(stored, cells.size()) ==
-                                std::vector<uint8_t>(cells.begin(), cells.end());
-    if (same) return false;  // the transaction wrote nothing
+    const std::span<const uint8_t> mine = previous.ColumnText(0) == "raw" ? cells : compressed;
+    if (std::equal(stored.begin(), stored.end(), mine.begin(), mine.end())) {
+      return false;  // the transaction wrote nothing
+    }
   }
   db_.Prepare(R"sql(
 INSERT INTO map_snapshots (episode_id, step, resolution, origin_x, origin_y, width, height,
@@ -731,7 +734,7 @@ ON CONFLICT (episode_id, step) DO UPDATE SET
       .BindInt(7, g.height())
       .BindText(8, Now())
       .BindInt(9, crc)
-      .BindBlob(10, CompressCells(cells))
+      .BindBlob(10, compressed)
       .Run();
   transaction.Commit();
   return true;
