@@ -218,7 +218,9 @@ Decoded<vorex::LaserScan> FromWire(const LaserScan& scan, int expected_beams,
   out.ranges.reserve(static_cast<size_t>(scan.ranges_size()));
   for (int i = 0; i < scan.ranges_size(); ++i) {
     const float range = scan.ranges(i);
-    if (!std::isfinite(range) || range < 0.0f) {
+    // REP-117's readings pass as they are: +Inf (no return within range_max), -Inf (an object
+    // closer than range_min) and NaN (no valid reading). Only a finite negative range is wrong.
+    if (std::isfinite(range) && range < 0.0f) {
       const std::string beam_field = Indexed(ranges_field, static_cast<size_t>(i));
       if (auto error = CheckNonNegative(range, beam_field)) return *error;
     }

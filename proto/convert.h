@@ -158,7 +158,10 @@ RobotSpec ToWire(const vorex::RobotSpec& spec);
 Decoded<vorex::RobotSpec> FromWire(const RobotSpec& spec, std::string_view field);
 
 LaserScan ToWire(const vorex::LaserScan& scan);
-// Every range must be finite and >= 0 (no REP-117 infinities: a miss reads range_max).
+// Every range must be >= 0 or one of REP-117's special values, which are kept as they are:
+// +Inf (no return within range_max: the beam saw free space up to range_max), -Inf (an object
+// closer than range_min: nothing is known) and NaN (an invalid reading: the beam is ignored).
+// A finite negative range is refused.
 Decoded<vorex::LaserScan> FromWire(const LaserScan& scan, int expected_beams,
                                    std::string_view field);
 

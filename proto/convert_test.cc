@@ -271,24 +271,38 @@ TEST(ConvertValidationTest, ObservationNamesTheBadField) {
        "observation.scan.ranges"},
       {"one range long", [](Observation& o) { o.mutable_scan()->add_ranges(1.0f); },
        "observation.scan.ranges"},
-      {"NaN range",
-       [](Observation& o) {
-         o.mutable_scan()->set_ranges(5, std::numeric_limits<float>::quiet_NaN());
-       },
-       "observation.scan.ranges[5]"},
-      {"infinite range",
-       [](Observation& o) {
-         o.mutable_scan()->set_ranges(0, std::numeric_limits<float>::infinity());
-       },
-       "observation.scan.ranges[0]"},
       {"negative range", [](Observation& o) { o.mutable_scan()->set_ranges(7, -0.5f); },
        "observation.scan.ranges[7]"},
+      {"smallest negative range",
+       [](Observation& o) {
+         o.mutable_scan()->set_ranges(3, -std::numeric_limits<float>::denorm_min());
+       },
+       "observation.scan.ranges[3]"},
   };
   for (const ObservationCase& c : cases) {
     Observation observation = testing::SampleObservation().observation();
     c.spoil(observation);
     EXPECT_EQ(FieldOf(FromWire(observation, 8)), c.field) << c.name;
   }
+}
+
+TEST(ConvertValidationTest, Rep117RangesAreAcceptedAndKeptAsTheyAre) {
+  // What ROS 2 LiDAR drivers publish (REP-117): +Inf for no return within range, -Inf for an
+  // object too close, NaN for an invalid reading.
+  constexpr float kPlusInf = std::numeric_limits<float>::infinity();
+  constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+  Observation observation = testing::SampleObservation().observation();
+  observation.mutable_scan()->set_ranges(0, kPlusInf);
+  observation.mutable_scan()->set_ranges(1, -kPlusInf);
+  observation.mutable_scan()->set_ranges(2, kNaNf);
+  const Decoded<ObservationInfo> out = FromWire(observation, 8);
+  ASSERT_TRUE(out.ok()) << out.error().ToString();
+  const std::vector<float>& ranges = out.value().scan.ranges;
+  ASSERT_EQ(ranges.size(), 8u);
+  EXPECT_EQ(ranges[0], kPlusInf);
+  EXPECT_EQ(ranges[1], -kPlusInf);
+  EXPECT_TRUE(std::isnan(ranges[2]));
+  for (int i = 3; i < 8; ++i) EXPECT_EQ(ranges[i], observation.scan().ranges(i)) << i;
 }
 
 TEST(ConvertValidationTest, WrongScanLengthSaysBothCounts) {

@@ -13,6 +13,9 @@ target_compile_definitions(vorexd_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
 vorex_add_integration_test(dds_transport_test dds_transport_test.cc vorex_dds_transport vorex_dds_link)
 target_compile_definitions(dds_transport_test PRIVATE
   VOREX_CYCLONE_LOOPBACK="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
+vorex_add_integration_test(rep117_map_test rep117_map_test.cc vorex_dds_transport vorex_daemon)
+target_compile_definitions(rep117_map_test PRIVATE
+  VOREX_CYCLONE_LOOPBACK="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
 
 # Trains vrmatd3 from scratch on a small world (about a minute in Release). Links torch, so it is
 # labelled "torch" and stays out of the sanitizer build.

@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
+#include "proto/convert.h"
 #include "proto/framing.h"
 #include "proto/wire_samples.h"
 
@@ -180,6 +182,29 @@ TEST(DdsConvertTest, NanPoseAndWrongLengthScanPassThroughUnchecked) {
   EXPECT_TRUE(std::isnan(back.pose().x()));
   EXPECT_TRUE(std::isnan(back.pose().yaw()));
   EXPECT_EQ(back.scan().ranges_size(), 9);
+}
+
+TEST(DdsConvertTest, Rep117RangesOfARos2DriverReachTheServerAndAreAccepted) {
+  // A ROS 2 LiDAR driver's scan (REP-117): +Inf no return, -Inf too close, NaN invalid.
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  wire::ClientMessage observation = samples::SampleObservation();
+  wire::LaserScan* scan = observation.mutable_observation()->mutable_scan();
+  scan->set_ranges(0, kInf);
+  scan->set_ranges(4, -kInf);
+  scan->set_ranges(7, std::numeric_limits<float>::quiet_NaN());
+  const ObservationSamples s = ToDds(observation.observation(), "robot0");
+  EXPECT_EQ(s.scan.msg.ranges._buffer[0], kInf);
+  EXPECT_EQ(s.scan.msg.ranges._buffer[4], -kInf);
+  EXPECT_TRUE(std::isnan(s.scan.msg.ranges._buffer[7]));
+  const wire::Observation back =
+      FromDds(s.scan.msg, s.pose.msg, 0, Declared(samples::SampleHello()));
+  const wire::Decoded<wire::ObservationInfo> checked = wire::FromWire(back, 8);
+  ASSERT_TRUE(checked.ok()) << checked.error().ToString();
+  const std::vector<float>& ranges = checked.value().scan.ranges;
+  EXPECT_EQ(ranges[0], kInf);
+  EXPECT_EQ(ranges[4], -kInf);
+  EXPECT_TRUE(std::isnan(ranges[7]));
+  EXPECT_EQ(ranges[1], scan->ranges(1));
 }
 
 TEST(DdsConvertTest, StampsRoundToTheNanosecondAndNonFiniteStampsReadAsNan) {
