@@ -228,6 +228,7 @@ struct DdsTransport::Impl {
       TakeSessionMessages();
       TakeObservations();
       TakeParticipants();
+      CheckIncompatibleQos();
       DrainMailbox();
       CheckGates();
       ReleaseOverdue();
@@ -247,6 +248,46 @@ struct DdsTransport::Impl {
             known_participants.erase(it);
           }
         });
+  }
+
+  // A writer whose QoS a reader cannot match is never matched, and its samples never arrive:
+  // say so, naming the topic and the policy. A robot whose scans (or poses) therefore cannot
+  // reach the server at all is refused (BAD_VALUE): every goal it got would be without a
+  // target.
+  void CheckIncompatibleQos() {
+    for (auto& [robot, topics] : robot_topics) {
+      const std::string scan_qos =
+          options.reliable_scans ? "reliable, keep all" : "best effort, keep last 10";
+      const std::string scan_hint =
+          options.reliable_scans ? "; a best-effort (SensorDataQoS) scan publisher needs vorexd "
+                                   "--dds-best-effort-scans (dds.reliable_scans: false)"
+                                 : "";
+      for (auto [reader, topic, qos, hint] :
+           {std::tuple{topics.scan_reader, dds::ScanTopic(robot), scan_qos, scan_hint},
+            std::tuple{topics.pose_reader, dds::PoseTopic(robot), std::string("reliable, keep all"),
+                       std::string("; publish it reliable")}}) {
+        const std::optional<dds::IncompatibleQos> bad = dds::TakeIncompatibleQos(reader);
+        if (!bad) continue;
+        const std::string text = topic +
+                                 ": a writer's QoS is incompatible with the server's reader (" +
+                                 bad->policy + "; the server reads it " + qos + hint + ")";
+        Log("robot \"" + robot + "\": " + text);
+        auto owner = sessions.find(topics.owner);
+        if (owner != sessions.end() && dds::MatchedCount(reader, false) == 0) {
+          PostReject(*owner->second, wire::Error::BAD_VALUE, text);
+        }
+      }
+    }
+    for (auto [reader, topic] : {std::pair{hello_reader, dds::kHelloTopic},
+                                 {request_reader, dds::kGoalRequestTopic},
+                                 {outcome_reader, dds::kGoalOutcomeTopic},
+                                 {report_reader, dds::kEpisodeReportTopic},
+                                 {bye_reader, dds::kByeTopic}}) {
+      if (const std::optional<dds::IncompatibleQos> bad = dds::TakeIncompatibleQos(reader)) {
+        Log(std::string(topic) + ": a writer's QoS is incompatible with the server's reader (" +
+            bad->policy + "; the server reads it reliable, volatile, keep all)");
+      }
+    }
   }
 
   void Log(const std::string& line) const {
@@ -334,6 +375,13 @@ struct DdsTransport::Impl {
           session->writers_only = true;
           session->hello_time = Clock::now();
         }
+        if (m.seq == 0) {
+          // Unnumbered (a plain ROS 2 robot): the observations the robot sent before this
+          // message are in the scan and pose readers by now (one participant's samples arrive
+          // in the order sent); hand them on first, as on TCP.
+          auto topics = robot_topics.find(key.first);
+          if (topics != robot_topics.end()) TakeObservations(topics->second);
+        }
         Deliver(*session, dds::FromDds(m), {m.seq, m.observations_before});
       });
     };
@@ -344,25 +392,26 @@ struct DdsTransport::Impl {
   }
 
   void TakeObservations() {
-    for (auto& [robot, topics] : robot_topics) {
-      dds::TakeAll<dds::LaserScanMsg>(
-          topics.scan_reader, [&](const dds::LaserScanMsg& m, const dds_sample_info_t& info) {
-            if (!info.valid_data) return;
-            if (topics.scans.size() == kMaxUnpaired) topics.scans.pop_front();
-            dds::PoseStampedMsg no_pose{};
-            topics.scans.emplace_back(m.header.stamp,
-                                      dds::FromDds(m, no_pose, 0, std::nullopt).scan());
-          });
-      dds::TakeAll<dds::PoseStampedMsg>(
-          topics.pose_reader, [&](const dds::PoseStampedMsg& m, const dds_sample_info_t& info) {
-            if (!info.valid_data) return;
-            if (topics.poses.size() == kMaxUnpaired) topics.poses.pop_front();
-            dds::LaserScanMsg no_scan{};
-            topics.poses.emplace_back(m.header.stamp,
-                                      dds::FromDds(no_scan, m, 0, std::nullopt).pose());
-          });
-      Pair(topics);
-    }
+    for (auto& [robot, topics] : robot_topics) TakeObservations(topics);
+  }
+
+  // Takes the scans and poses "topics" holds and hands on those that pair up.
+  void TakeObservations(RobotTopics& topics) {
+    dds::TakeAll<dds::LaserScanMsg>(topics.scan_reader, [&](const dds::LaserScanMsg& m,
+                                                            const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (topics.scans.size() == kMaxUnpaired) topics.scans.pop_front();
+      dds::PoseStampedMsg no_pose{};
+      topics.scans.emplace_back(m.header.stamp, dds::FromDds(m, no_pose, 0, std::nullopt).scan());
+    });
+    dds::TakeAll<dds::PoseStampedMsg>(topics.pose_reader, [&](const dds::PoseStampedMsg& m,
+                                                              const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      if (topics.poses.size() == kMaxUnpaired) topics.poses.pop_front();
+      dds::LaserScanMsg no_scan{};
+      topics.poses.emplace_back(m.header.stamp, dds::FromDds(no_scan, m, 0, std::nullopt).pose());
+    });
+    Pair(topics);
   }
 
   void Pair(RobotTopics& topics) {
@@ -531,6 +580,12 @@ struct DdsTransport::Impl {
     });
   }
 
+  void PostReject(Session& session, wire::Error::Code code, std::string message) {
+    post([&hub = hub, hub_side = session.hub_side, code, message = std::move(message)] {
+      if (hub_side->id) hub.Reject(*hub_side->id, code, message);
+    });
+  }
+
   void PostClosed(Session& session) {
     post([&hub = hub, hub_side = session.hub_side] {
       if (hub_side->id) hub.Closed(*hub_side->id);
@@ -607,7 +662,9 @@ struct DdsTransport::Impl {
       if (!matched(w, true)) return false;
     }
     if (session.writers_only) return true;
-    for (dds_entity_t r : {request_reader, outcome_reader, report_reader, bye_reader}) {
+    // Not report_reader: rt/vorex/episode_report is for simulators, and a real robot has no
+    // writer on it (a simulator sends its one report long after discovery is over).
+    for (dds_entity_t r : {request_reader, outcome_reader, bye_reader}) {
       if (!matched(r, false)) return false;
     }
     if (session.owns_robot_topics) {

@@ -686,6 +686,130 @@ TEST_F(DdsTransportTest, AScanPublishedWithSensorDataQosIsReadWithBestEffortScan
   ServeAPlainRos2Robot(true);
 }
 
+// A ROS 2 node written from the vorex_msgs package alone: its readers and writers of the
+// vorex topics a robot uses (none on rt/vorex/episode_report, which is for simulators), its
+// scan (reliable, or best effort as rclcpp::SensorDataQoS) and pose writers.
+struct Ros2Robot {
+  Ros2Robot(uint32_t domain, std::string robot, bool best_effort_scan)
+      : participant(domain, Config()), name(std::move(robot)) {
+    const dds_entity_t p = participant.handle();
+    const dds::QosPtr qos = dds::SessionQos();
+    dds::QosPtr sensor_qos(dds_create_qos());
+    dds_qset_reliability(sensor_qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+    dds_qset_history(sensor_qos.get(), DDS_HISTORY_KEEP_LAST, 5);
+    auto writer = [&](const dds_topic_descriptor_t& d, const std::string& topic,
+                      const dds_qos_t* q) {
+      return dds_create_writer(p, dds::MakeTopic(p, d, topic), q, nullptr);
+    };
+    auto reader = [&](const dds_topic_descriptor_t& d, const std::string& topic) {
+      return dds_create_reader(p, dds::MakeTopic(p, d, topic), qos.get(), nullptr);
+    };
+    hello_w = writer(vorex_msgs_msg_dds__Hello__desc, dds::kHelloTopic, qos.get());
+    request_w = writer(vorex_msgs_msg_dds__GoalRequest__desc, dds::kGoalRequestTopic, qos.get());
+    outcome_w = writer(vorex_msgs_msg_dds__GoalOutcome__desc, dds::kGoalOutcomeTopic, qos.get());
+    bye_w = writer(vorex_msgs_msg_dds__Bye__desc, dds::kByeTopic, qos.get());
+    scan_w = writer(sensor_msgs_msg_dds__LaserScan__desc, dds::ScanTopic(name),
+                    best_effort_scan ? sensor_qos.get() : qos.get());
+    pose_w = writer(geometry_msgs_msg_dds__PoseStamped__desc, dds::PoseTopic(name), qos.get());
+    welcome_r = reader(vorex_msgs_msg_dds__Welcome__desc, dds::kWelcomeTopic);
+    goal_r = reader(vorex_msgs_msg_dds__Goal__desc, dds::kGoalTopic);
+    error_r = reader(vorex_msgs_msg_dds__Error__desc, dds::kErrorTopic);
+    server_bye_r = reader(vorex_msgs_msg_dds__ServerBye__desc, dds::kServerByeTopic);
+  }
+
+  // Whether the robot's vorex endpoints have all matched the server's (from the robot's side).
+  bool WaitForTheServer() const {
+    for (dds_entity_t w : {hello_w, request_w, outcome_w, bye_w}) {
+      if (!WaitMatched(w, true)) return false;
+    }
+    for (dds_entity_t r : {welcome_r, goal_r, error_r, server_bye_r}) {
+      if (!WaitMatched(r, false)) return false;
+    }
+    return true;
+  }
+
+  void SendHello(bool await_discovery) const {
+    const dds::Sample<dds::HelloMsg> hello = dds::ToDds(Hello(name).hello(), 0, await_discovery);
+    ASSERT_EQ(dds_write(hello_w, &hello.msg), DDS_RETCODE_OK);
+  }
+
+  // An observation and the goal request after it, unnumbered, written back to back.
+  void SendObservationAndRequest(const wire::ClientMessage& observation,
+                                 const wire::ClientMessage& request) const {
+    const dds::ObservationSamples samples = dds::ToDds(observation.observation(), name);
+    ASSERT_EQ(dds_write(scan_w, &samples.scan.msg), DDS_RETCODE_OK);
+    ASSERT_EQ(dds_write(pose_w, &samples.pose.msg), DDS_RETCODE_OK);
+    const dds::Sample<dds::GoalRequestMsg> r = dds::ToDds(request.goal_request(), name, {});
+    ASSERT_EQ(dds_write(request_w, &r.msg), DDS_RETCODE_OK);
+  }
+
+  dds::Participant participant;
+  std::string name;
+  dds_entity_t hello_w = 0, request_w = 0, outcome_w = 0, bye_w = 0, scan_w = 0, pose_w = 0;
+  dds_entity_t welcome_r = 0, goal_r = 0, error_r = 0, server_bye_r = 0;
+};
+
+TEST_F(DdsTransportTest, ARos2RobotWithoutAnEpisodeReportWriterIsWelcomedWithoutWaiting) {
+  // A discovery timeout far beyond the test's wait: the Welcome must not wait for it.
+  transport_.reset();
+  DdsTransportOptions options;
+  options.cyclone_config = Config();
+  options.peers_are_loopback = true;
+  options.discovery_timeout = std::chrono::minutes(10);
+  transport_ = std::make_unique<DdsTransport>(
+      hub_, domain_, options, [this](std::function<void()> f) { hub_thread_.Post(std::move(f)); });
+  Ros2Robot robot(domain_, RobotName(0), false);
+  ASSERT_TRUE(robot.WaitForTheServer());
+  robot.SendHello(/*await_discovery=*/true);
+  const std::optional<wire::ServerMessage> welcome =
+      TakeAddressed<dds::WelcomeMsg>(robot.welcome_r, robot.name, robot.participant.guid());
+  ASSERT_TRUE(welcome && welcome->has_welcome());
+}
+
+TEST_F(DdsTransportTest, AnUnnumberedRequestNeverOvertakesTheObservationBeforeIt) {
+  // A one-robot fleet without message numbers, round after round: observation, then at once
+  // the request. The hub must see each observation before the request that follows it.
+  constexpr int kRounds = 25;
+  Ros2Robot robot(domain_, RobotName(0), false);
+  ASSERT_TRUE(robot.WaitForTheServer());
+  robot.SendHello(false);
+  const std::optional<wire::ServerMessage> welcome =
+      TakeAddressed<dds::WelcomeMsg>(robot.welcome_r, robot.name, robot.participant.guid());
+  ASSERT_TRUE(welcome && welcome->has_welcome());
+  const uint32_t id = welcome->welcome().robot_id();
+  const SessionId session = WaitSession(robot.name);
+  ASSERT_TRUE(WaitMatched(robot.scan_w, true) && WaitMatched(robot.pose_w, true));
+  for (int round = 0; round < kRounds; ++round) {
+    robot.SendObservationAndRequest(Observation(id, round + 0.5, round),
+                                    GoalRequest(id, round + 0.75));
+    const std::optional<wire::ServerMessage> goal =
+        TakeAddressed<dds::GoalMsg>(robot.goal_r, robot.name, robot.participant.guid());
+    ASSERT_TRUE(goal && goal->has_goal()) << "round " << round;
+  }
+  const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), session);
+  ASSERT_EQ(got.size(), 1u + 2 * kRounds);
+  for (int round = 0; round < kRounds; ++round) {
+    EXPECT_TRUE(got[1 + 2 * round].has_observation()) << "round " << round;
+    EXPECT_TRUE(got[2 + 2 * round].has_goal_request()) << "round " << round;
+  }
+}
+
+TEST_F(DdsTransportTest, ABestEffortScanAgainstReliableScanReadersIsLoggedAndRefused) {
+  Ros2Robot robot(domain_, RobotName(0), /*best_effort_scan=*/true);
+  ASSERT_TRUE(robot.WaitForTheServer());
+  robot.SendHello(false);
+  const std::optional<wire::ServerMessage> error =
+      TakeAddressed<dds::ErrorMsg>(robot.error_r, robot.name, robot.participant.guid());
+  ASSERT_TRUE(error && error->has_error()) << (error ? error->DebugString() : "none");
+  EXPECT_EQ(error->error().code(), wire::Error::BAD_VALUE);
+  const std::string& text = error->error().message();
+  EXPECT_NE(text.find(dds::ScanTopic(robot.name)), std::string::npos) << text;
+  EXPECT_NE(text.find("RELIABILITY"), std::string::npos) << text;
+  EXPECT_NE(text.find("--dds-best-effort-scans"), std::string::npos) << text;
+  EXPECT_TRUE(Logged("robot \"" + robot.name + "\": " + dds::ScanTopic(robot.name) +
+                     ": a writer's QoS is incompatible with the server's reader (RELIABILITY"));
+}
+
 TEST_F(DdsTransportTest, SixteenLinksInOneProcessAllGetTheirWelcome) {
   std::vector<std::unique_ptr<RobotLink>> links;
   for (int i = 0; i < 16; ++i) {

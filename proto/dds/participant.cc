@@ -147,6 +147,32 @@ bool MatchedWith(dds_entity_t endpoint, bool is_writer, const Guid& participant)
   return false;
 }
 
+std::optional<IncompatibleQos> TakeIncompatibleQos(dds_entity_t reader) {
+  dds_requested_incompatible_qos_status_t status;
+  if (dds_get_requested_incompatible_qos_status(reader, &status) != DDS_RETCODE_OK ||
+      status.total_count_change <= 0) {
+    return std::nullopt;
+  }
+  static const std::map<uint32_t, const char*> kNames = {
+      {DDS_USERDATA_QOS_POLICY_ID, "USER_DATA"},
+      {DDS_DURABILITY_QOS_POLICY_ID, "DURABILITY"},
+      {DDS_PRESENTATION_QOS_POLICY_ID, "PRESENTATION"},
+      {DDS_DEADLINE_QOS_POLICY_ID, "DEADLINE"},
+      {DDS_LATENCYBUDGET_QOS_POLICY_ID, "LATENCY_BUDGET"},
+      {DDS_OWNERSHIP_QOS_POLICY_ID, "OWNERSHIP"},
+      {DDS_LIVELINESS_QOS_POLICY_ID, "LIVELINESS"},
+      {DDS_PARTITION_QOS_POLICY_ID, "PARTITION"},
+      {DDS_RELIABILITY_QOS_POLICY_ID, "RELIABILITY"},
+      {DDS_DESTINATIONORDER_QOS_POLICY_ID, "DESTINATION_ORDER"},
+      {DDS_TYPE_CONSISTENCY_ENFORCEMENT_QOS_POLICY_ID, "TYPE_CONSISTENCY_ENFORCEMENT"},
+      {DDS_DATA_REPRESENTATION_QOS_POLICY_ID, "DATA_REPRESENTATION"},
+  };
+  auto name = kNames.find(status.last_policy_id);
+  return IncompatibleQos{
+      static_cast<uint32_t>(status.total_count_change),
+      name != kNames.end() ? name->second : "policy " + std::to_string(status.last_policy_id)};
+}
+
 std::optional<Guid> WriterParticipant(dds_entity_t reader,
                                       dds_instance_handle_t publication_handle) {
   dds_builtintopic_endpoint_t* data = dds_get_matched_publication_data(reader, publication_handle);

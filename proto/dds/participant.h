@@ -87,6 +87,15 @@ bool MatchedWith(dds_entity_t endpoint, bool is_writer, const Guid& participant)
 // How many endpoints "endpoint" is matched with (publication / subscription matched status).
 uint32_t MatchedCount(dds_entity_t endpoint, bool is_writer);
 
+// How many remote writers "reader" has found with a QoS it cannot match since the last call
+// (Cyclone's requested_incompatible_qos status, which the call resets), and the policy that
+// failed last; nullopt when there were none.
+struct IncompatibleQos {
+  uint32_t new_writers = 0;
+  std::string policy;  // "RELIABILITY", "DURABILITY", ... (the DDS QosPolicy name)
+};
+std::optional<IncompatibleQos> TakeIncompatibleQos(dds_entity_t reader);
+
 // The participant GUID of the writer of a sample that "reader" received with
 // "publication_handle" (dds_sample_info_t); nullopt when the writer is no longer known.
 std::optional<Guid> WriterParticipant(dds_entity_t reader,
