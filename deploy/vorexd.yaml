@@ -48,7 +48,9 @@ dds:
   # loopback clients, admitted without a token.
   loopback: false
   # Scan readers: reliable (matches the vorex link and ROS 2's default QoS) or, false, best
-  # effort (also matches ROS 2 SensorDataQoS LiDAR drivers, at the price of lost scans).
+  # effort (also matches ROS 2 SensorDataQoS LiDAR drivers, at the price of lost scans; the
+  # flag --dds-best-effort-scans). A best-effort scan publisher against reliable readers is
+  # logged and its robot refused with BAD_VALUE naming the topic and the QoS.
   reliable_scans: true
 
 limits:

@@ -44,6 +44,7 @@ struct Flags {
   std::optional<uint32_t> dds_domain;
   bool no_dds = false;
   bool dds_loopback = false;
+  bool dds_best_effort_scans = false;
   std::optional<int> max_robots;
   std::optional<double> silence_timeout_s, hello_timeout_s;
 };
@@ -89,11 +90,13 @@ int Serve(const DaemonConfig& config) {
     options.cyclone_config = config.dds_config;
     options.peers_are_loopback = config.dds_loopback;
     options.reliable_scans = config.dds_reliable_scans;
+    options.log = [](const std::string& line) { spdlog::warn("{}", line); };
     dds = std::make_unique<DdsTransport>(
         hub, config.dds_domain, options,
         [&io](std::function<void()> f) { asio::post(io, std::move(f)); });
-    spdlog::info("dds: domain {}{}", config.dds_domain,
-                 config.dds_loopback ? ", peers on loopback" : "");
+    spdlog::info("dds: domain {}{}{}", config.dds_domain,
+                 config.dds_loopback ? ", peers on loopback" : "",
+                 config.dds_reliable_scans ? "" : ", best-effort scans");
   }
 #else
   if (config.dds_enabled) spdlog::warn("this build has no DDS; serving TCP only");
@@ -175,6 +178,9 @@ int main(int argc, char** argv) {
   app.add_flag("--dds-loopback", f.dds_loopback,
                "The DDS configuration restricts DDS to this machine: DDS robots count as "
                "loopback clients (admitted without a token)");
+  app.add_flag("--dds-best-effort-scans", f.dds_best_effort_scans,
+               "Read rt/<robot>/scan best effort, so that ROS 2 LiDAR drivers publishing "
+               "SensorDataQoS match (dds.reliable_scans: false)");
   app.add_option("--max-robots", f.max_robots, "Robots per episode (default 64)")
       ->check(CLI::Range(1, 1024));
   app.add_option("--silence-timeout", f.silence_timeout_s,
@@ -205,6 +211,7 @@ int main(int argc, char** argv) {
     if (f.dds_config) config.dds_config = *f.dds_config;
     if (f.no_dds) config.dds_enabled = false;
     if (f.dds_loopback) config.dds_loopback = true;
+    if (f.dds_best_effort_scans) config.dds_reliable_scans = false;
     if (f.max_robots) config.hub.max_robots = *f.max_robots;
     if (f.silence_timeout_s) config.hub.silence_timeout_s = *f.silence_timeout_s;
     if (f.hello_timeout_s) config.hub.hello_timeout_s = *f.hello_timeout_s;
