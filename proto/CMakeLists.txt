@@ -78,6 +78,7 @@ target_include_directories(vorex_dds_types SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_
 target_link_libraries(vorex_dds_types PUBLIC CycloneDDS::ddsc)
 
 add_library(vorex_dds
+  dds/announced_locators.c
   dds/convert.cc
   dds/participant.cc
 )
@@ -85,4 +86,5 @@ target_include_directories(vorex_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_dds PUBLIC vorex_wire vorex_dds_types CycloneDDS::ddsc)
 
 vorex_add_test(dds_convert_test dds/convert_test.cc vorex_dds)
+vorex_add_test(dds_participant_test dds/participant_test.cc vorex_dds)
 vorex_add_test(dds_ros2_msgs_test dds/ros2_msgs_test.cc)

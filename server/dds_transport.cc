@@ -472,14 +472,19 @@ struct DdsTransport::Impl {
     return it == by_key.end() ? nullptr : sessions.at(it->second).get();
   }
 
+  static bool OnThisHost(dds::PeerHost host) {
+    return host == dds::PeerHost::kLoopback || host == dds::PeerHost::kThisProcess;
+  }
+
   Session& OpenSession(const SessionKey& key, uint32_t first_seq) {
     auto session = std::make_unique<Session>();
     session->serial = ++last_serial;
     session->key = key;
     session->next_seq = first_seq;
-    session->sink = std::make_shared<Sink>(
-        mailbox, session->serial, key.first,
-        options.peers_are_loopback || participant.builtin_loopback());
+    session->sink =
+        std::make_shared<Sink>(mailbox, session->serial, key.first,
+                               options.peers_are_loopback || participant.builtin_loopback() ||
+                                   OnThisHost(participant.PeerHostOf(key.second)));
     post([&hub = hub, hub_side = session->hub_side, sink = session->sink] {
       hub_side->id = hub.Open(sink);
     });

@@ -57,9 +57,11 @@ struct DdsTransportOptions {
   // possibly lost scans (a goal request waiting for a lost scan is then held until
   // "hold_timeout").
   bool reliable_scans = true;
-  // What SessionSink::IsLoopback says of every DDS robot, besides when the domain runs the
-  // built-in loopback configuration (then always true). Set it when "cyclone_config" restricts
-  // the domain to the loopback interface, as deploy/cyclonedds-loopback.xml does.
+  // SessionSink::IsLoopback of a DDS robot is true when its participant is in this process,
+  // or announced only loopback locators (127.0.0.0/8, ::1: a robot whose Cyclone configuration
+  // is restricted to lo, as deploy/cyclonedds-loopback.xml is; dds::Participant::PeerHostOf),
+  // or the domain runs the built-in loopback configuration, or this is set: then every DDS robot
+  // counts as loopback, whatever it announced.
   bool peers_are_loopback = false;
   // How long the answer to a Hello that asked for it (Hello_.await_discovery) waits for the
   // server to discover all of the robot's endpoints before it is sent anyway [ms].

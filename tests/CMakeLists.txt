@@ -13,6 +13,10 @@ target_compile_definitions(vorexd_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
 vorex_add_integration_test(dds_transport_test dds_transport_test.cc vorex_dds_transport vorex_dds_link)
 target_compile_definitions(dds_transport_test PRIVATE
   VOREX_CYCLONE_LOOPBACK="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
+vorex_add_integration_test(dds_loopback_test dds_loopback_test.cc vorex_dds_transport vorex_daemon
+  vorex_dds_link)
+target_compile_definitions(dds_loopback_test PRIVATE
+  VOREX_CYCLONE_LOOPBACK="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
 vorex_add_integration_test(rep117_map_test rep117_map_test.cc vorex_dds_transport vorex_daemon)
 target_compile_definitions(rep117_map_test PRIVATE
   VOREX_CYCLONE_LOOPBACK="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")

@@ -1,12 +1,14 @@
 #include "proto/dds/participant.h"
 
-#include "proto/dds/loopback_config.h"
-
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <map>
 #include <mutex>
 #include <vector>
+
+#include "proto/dds/announced_locators.h"
+#include "proto/dds/loopback_config.h"
 
 namespace vorex::dds {
 namespace {
@@ -80,6 +82,58 @@ Participant::Participant(uint32_t domain, const std::string& config) : domain_(d
   }
   dds_guid_t guid;
   if (dds_get_guid(participant_, &guid) == DDS_RETCODE_OK) guid_ = ToGuid(guid);
+  domain_state_ = vorex_dds_domain_of(participant_);
+}
+
+bool IsLoopback(const Locator& l) {
+  constexpr int32_t kUdpV4 = 1, kUdpV6 = 2, kTcpV4 = 4, kTcpV6 = 8, kSharedMemory = 16;
+  const auto& a = l.address;
+  auto zero = [&](size_t from, size_t to) {
+    return std::all_of(a.begin() + from, a.begin() + to, [](uint8_t b) { return b == 0; });
+  };
+  switch (l.kind) {
+    case kUdpV4:
+    case kTcpV4:
+      return a[12] == 127;
+    case kUdpV6:
+    case kTcpV6:
+      if (zero(0, 15) && a[15] == 1) return true;                            // ::1
+      return zero(0, 10) && a[10] == 0xff && a[11] == 0xff && a[12] == 127;  // ::ffff:127/104
+    case kSharedMemory:
+      return true;
+    default:
+      return false;
+  }
+}
+
+PeerHost HostOfLocators(const std::vector<Locator>& locators) {
+  if (locators.empty()) return PeerHost::kElsewhere;
+  return std::all_of(locators.begin(), locators.end(),
+                     [](const Locator& l) { return IsLoopback(l); })
+             ? PeerHost::kLoopback
+             : PeerHost::kElsewhere;
+}
+
+PeerHost Participant::PeerHostOf(const Guid& guid) const {
+  if (domain_state_ == nullptr) return PeerHost::kUnknown;
+  std::vector<vorex_dds_locator> found(16);
+  int n = vorex_dds_announced_locators(domain_state_, guid.data(), found.data(),
+                                       static_cast<int>(found.size()));
+  if (n > static_cast<int>(found.size())) {
+    found.resize(static_cast<size_t>(n));
+    n = vorex_dds_announced_locators(domain_state_, guid.data(), found.data(), n);
+  }
+  if (n == VOREX_DDS_PEER_LOCAL) return PeerHost::kThisProcess;
+  if (n < 0) return PeerHost::kUnknown;
+  std::vector<Locator> locators;
+  for (int i = 0; i < n && i < static_cast<int>(found.size()); ++i) {
+    Locator l;
+    l.kind = found[static_cast<size_t>(i)].kind;
+    l.port = found[static_cast<size_t>(i)].port;
+    std::memcpy(l.address.data(), found[static_cast<size_t>(i)].address, l.address.size());
+    locators.push_back(l);
+  }
+  return HostOfLocators(locators);
 }
 
 Participant::~Participant() {

@@ -13,6 +13,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace vorex::dds {
 
@@ -26,6 +27,27 @@ class DdsError : public std::runtime_error {
 dds_entity_t Check(dds_entity_t rc, const char* what);
 
 using Guid = std::array<uint8_t, 16>;
+
+// A DDSI locator: where a participant says it can be reached.
+struct Locator {
+  int32_t kind = 0;  // 1 UDPv4, 2 UDPv6, 4 TCPv4, 8 TCPv6, 16 shared memory (DDSI's values)
+  uint32_t port = 0;
+  std::array<uint8_t, 16> address{};  // IPv4 in the last 4 bytes
+};
+
+// Whether "locator" reaches only this host: IPv4 127.0.0.0/8, IPv6 ::1 or ::ffff:127.x.y.z
+// (UDP or TCP), or shared memory. Multicast and every other address are not.
+bool IsLoopback(const Locator& locator);
+
+// Where a participant runs, as far as DDS discovery tells.
+enum class PeerHost {
+  kUnknown,      // no participant of that GUID is known (not discovered, or gone)
+  kThisProcess,  // a participant of this process
+  kLoopback,     // it announced locators, and all of them are loopback (IsLoopback)
+  kElsewhere,    // it announced no locator, or at least one that is not loopback
+};
+// The PeerHost of a remote participant that announced "locators".
+PeerHost HostOfLocators(const std::vector<Locator>& locators);
 
 // A DomainParticipant on "domain", and the domain it lives in. Cyclone has at most one instance
 // of a domain per process: the first Participant of a domain in this process creates it with
@@ -51,12 +73,19 @@ class Participant {
   // Whether the domain runs the built-in loopback configuration (so that every peer is on this
   // host).
   bool builtin_loopback() const { return builtin_loopback_; }
+  // Where the participant "guid" of this domain runs: read from the locators it announced in
+  // its SPDP message (unicast and multicast, for user data and discovery), which Cyclone keeps
+  // for every discovered participant. A peer can announce what it likes, so this tells
+  // robots that are configured for loopback only (CYCLONEDDS_URI with lo) from robots on a
+  // network, not friend from foe; Cyclone itself trusts it the same way.
+  PeerHost PeerHostOf(const Guid& guid) const;
 
  private:
   uint32_t domain_;
   dds_entity_t participant_ = 0;
   Guid guid_{};
   bool builtin_loopback_ = false;
+  void* domain_state_ = nullptr;  // Cyclone's, for PeerHostOf (proto/dds/announced_locators.h)
 };
 
 Guid ToGuid(const dds_guid_t& guid);
