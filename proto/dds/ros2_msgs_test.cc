@@ -126,4 +126,26 @@ TEST(Ros2MsgsTest, EveryMsgFileDeclaresTheIdlStructsFieldsInOrder) {
   EXPECT_EQ(static_cast<size_t>(files), idl.size()) << "a struct of vorex_msgs.idl has no .msg";
 }
 
+TEST(Ros2MsgsTest, ThePackageExplainsItselfWithoutFilesOutsideIt) {
+  // A robot vendor gets the ROS 2 package alone: nothing in it may send the reader elsewhere.
+  const std::filesystem::path package = Dir() / "ros2" / "vorex_msgs";
+  ASSERT_TRUE(std::filesystem::exists(package / "README.md"));
+  int files = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(package)) {
+    if (!entry.is_regular_file()) continue;
+    ++files;
+    const std::string text = Read(entry.path());
+    for (const char* outside : {"proto/", ".idl", "vorex.proto"}) {
+      EXPECT_EQ(text.find(outside), std::string::npos)
+          << entry.path().filename() << " refers to " << outside;
+    }
+  }
+  EXPECT_GE(files, 16);  // 13 .msg, CMakeLists.txt, package.xml, README.md
+  const std::string readme = Read(package / "README.md");
+  for (const char* term : {"seq", "observations_before", "await_discovery", "participant_guid",
+                           "/vorex/hello", "REP-117"}) {
+    EXPECT_NE(readme.find(term), std::string::npos) << "README.md does not explain " << term;
+  }
+}
+
 }  // namespace

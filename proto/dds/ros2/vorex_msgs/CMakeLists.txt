@@ -1,6 +1,6 @@
 # A ROS 2 package (colcon build), not part of the vorex build: copy or symlink this folder into
-# a ROS 2 workspace's src/. It generates vorex_msgs::msg::dds_::Hello_ ... with the fields of
-# proto/dds/vorex_msgs.idl, so a ROS 2 node (rmw_cyclonedds_cpp) talks to vorexd directly.
+# a ROS 2 workspace's src/. It generates vorex_msgs::msg::dds_::Hello_ ..., the types vorexd
+# uses on DDS, so a ROS 2 node (rmw_cyclonedds_cpp) talks to vorexd directly (README.md).
 cmake_minimum_required(VERSION 3.8)
 project(vorex_msgs)
 find_package(ament_cmake REQUIRED)

@@ -4,7 +4,7 @@
   <version>0.1.0</version>
   <description>The vorex decision server's own messages (registration, goal requests, goals with
     step and Voronoi cell, outcomes, errors, bye) for ROS 2 robots that talk to vorexd over DDS
-    with no bridge. Field for field the IDL of proto/dds/vorex_msgs.idl.</description>
+    with no bridge. README.md has the topics, their QoS and the session.</description>
   <maintainer email="maintainers@users.noreply.vorex.example">vorex maintainers</maintainer>
   <license>Apache-2.0</license>
   <buildtool_depend>ament_cmake</buildtool_depend>

@@ -1,8 +1,8 @@
-# vorex.wire.EpisodeReport, on /vorex/episode_report. end: the values of
-# vorex.wire.EpisodeReport.End.
+# vorex.wire.EpisodeReport, on /vorex/episode_report, from simulators only (they know the
+# ground truth). end: 1 COVERAGE, 2 STEP_CAP, 3 TIME_CAP, 4 NO_FRONTIER, 5 STALLED.
 string robot_name
-uint32 seq
-uint32 observations_before
+uint32 seq                  # this message's number among the robot's; 0: not numbered
+uint32 observations_before  # observations published before it; 0: none awaited
 uint32 robot_id
 uint32 end
 uint32 steps
