@@ -11,7 +11,14 @@
 //   not (the hub's checks answer it); a scan and the pose with the same header stamp are one
 //   wire::Observation; a robot's vorex messages are handed on in the order the robot sent them
 //   and only after the observations it sent before them (vorex_msgs.idl, "seq" and
-//   "observations_before");
+//   "observations_before"); an unnumbered one (seq 0) after the robot's observations that are
+//   in its scan and pose readers when the message is taken;
+// - a writer whose QoS the reader of a robot's scan or pose cannot match is logged, naming the
+//   topic and the policy, and when that reader then has no writer at all the robot's session
+//   is FleetHub::Reject-ed (BAD_VALUE, the same text); incompatible writers of the vorex
+//   topics are logged;
+// - a Hello that asks for it (await_discovery) is answered once the server has matched the
+//   robot's endpoints, rt/vorex/episode_report (simulators only) not among them;
 // - what the hub sends on a session's SessionSink goes out as vorex samples addressed to that
 //   robot's participant (a Goal also as a PoseStamped on rt/<robot>/goal_pose);
 // - scans and poses are observations only once the hub has welcomed the robot (a ROS 2 driver
