@@ -45,7 +45,8 @@ dds:
   # CYCLONEDDS_URI. deploy/cyclonedds-loopback.xml keeps DDS on this machine.
   config: ""
   # true only when that configuration keeps DDS on this machine: DDS robots then count as
-  # loopback clients, admitted without a token.
+  # loopback clients, admitted without a token. Without it, a robot whose participant
+  # announces only loopback addresses (its own loopback-only CYCLONEDDS_URI) is one anyway.
   loopback: false
   # Scan readers: reliable (matches the vorex link and ROS 2's default QoS) or, false, best
   # effort (also matches ROS 2 SensorDataQoS LiDAR drivers, at the price of lost scans; the
