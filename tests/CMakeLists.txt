@@ -17,6 +17,9 @@ vorex_add_integration_test(dds_loopback_test dds_loopback_test.cc vorex_dds_tran
   vorex_dds_link)
 target_compile_definitions(dds_loopback_test PRIVATE
   VOREX_CYCLONE_LOOPBACK="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
+vorex_add_integration_test(vorexd_dds_ros2_test vorexd_dds_ros2_test.cc vorex_dds vorex_wire)
+add_dependencies(vorexd_dds_ros2_test vorexd)
+target_compile_definitions(vorexd_dds_ros2_test PRIVATE VOREXD="$<TARGET_FILE:vorexd>")
 vorex_add_integration_test(rep117_map_test rep117_map_test.cc vorex_dds_transport vorex_daemon)
 target_compile_definitions(rep117_map_test PRIVATE
   VOREX_CYCLONE_LOOPBACK="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
