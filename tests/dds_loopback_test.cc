@@ -17,13 +17,10 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <condition_variable>
 #include <cstdlib>
-#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -34,6 +31,7 @@
 #include "server/dds_transport.h"
 #include "server/decision_hub.h"
 #include "tests/dds_domain.h"
+#include "tests/dds_test_support.h"
 
 extern char** environ;
 
@@ -41,49 +39,10 @@ namespace vorex {
 namespace {
 
 using namespace std::chrono_literals;
+using testing::HubThread;
 
 // The address the robot of the namespace test announces (RFC 2544's benchmark range).
 constexpr const char* kNamespaceAddress = "198.18.0.7";
-
-// Runs posted functions in order on a thread of its own: the hub's thread.
-class HubThread {
- public:
-  HubThread() : thread_([this] { Run(); }) {}
-  ~HubThread() {
-    {
-      std::lock_guard lock(mutex_);
-      done_ = true;
-    }
-    cv_.notify_all();
-    thread_.join();
-  }
-  void Post(std::function<void()> f) {
-    {
-      std::lock_guard lock(mutex_);
-      queue_.push_back(std::move(f));
-    }
-    cv_.notify_all();
-  }
-
- private:
-  void Run() {
-    std::unique_lock lock(mutex_);
-    for (;;) {
-      cv_.wait(lock, [&] { return done_ || !queue_.empty(); });
-      if (queue_.empty()) return;
-      std::function<void()> f = std::move(queue_.front());
-      queue_.pop_front();
-      lock.unlock();
-      f();
-      lock.lock();
-    }
-  }
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::deque<std::function<void()>> queue_;
-  bool done_ = false;
-  std::thread thread_;
-};
 
 std::string SelfPath() { return std::filesystem::read_symlink("/proc/self/exe").string(); }
 

@@ -6,9 +6,11 @@
 // see each other. No timing asserts: waits have generous
 // deadlines and fail only when something never happens.
 
+#include "server/dds_transport.h"
+
+#include <fcntl.h>
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
-#include <fcntl.h>
 #include <spawn.h>
 #include <sys/file.h>
 #include <sys/wait.h>
@@ -35,8 +37,8 @@
 #include "proto/dds/convert.h"
 #include "proto/dds/participant.h"
 #include "proto/framing.h"
-#include "server/dds_transport.h"
 #include "tests/dds_domain.h"
+#include "tests/dds_test_support.h"
 
 extern char** environ;
 
@@ -44,6 +46,9 @@ namespace vorex {
 namespace {
 
 using google::protobuf::util::MessageDifferencer;
+using testing::HubThread;
+using testing::TakeAddressed;
+using testing::WaitMatched;
 using namespace std::chrono_literals;
 
 constexpr auto kWait = 20s;                          // for anything that must happen
@@ -57,47 +62,6 @@ uint32_t TestDomain() { return testing::LeaseDdsDomain(); }
 std::string RobotName(int i) {
   return "r" + std::to_string(getpid()) + "_" + std::to_string(i);
 }
-
-// The hub's thread: runs posted functions in order until destroyed.
-class HubThread {
- public:
-  HubThread() : thread_([this] { Run(); }) {}
-  ~HubThread() {
-    {
-      std::lock_guard lock(mutex_);
-      done_ = true;
-    }
-    cv_.notify_all();
-    thread_.join();
-  }
-  void Post(std::function<void()> f) {
-    {
-      std::lock_guard lock(mutex_);
-      queue_.push_back(std::move(f));
-    }
-    cv_.notify_all();
-  }
-
- private:
-  void Run() {
-    std::unique_lock lock(mutex_);
-    for (;;) {
-      cv_.wait(lock, [&] { return done_ || !queue_.empty(); });
-      if (queue_.empty()) return;  // done, and everything posted has run
-      std::function<void()> f = std::move(queue_.front());
-      queue_.pop_front();
-      lock.unlock();
-      f();
-      lock.lock();
-    }
-  }
-
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::deque<std::function<void()>> queue_;
-  bool done_ = false;
-  std::thread thread_;  // last: starts after the rest is built
-};
 
 // What the fake hub saw, in order.
 struct Event {
@@ -582,32 +546,6 @@ TEST_F(DdsTransportTest, TheLinkFailsWhenTheServerIsGone) {
   std::unique_ptr<RobotLink> link = Welcomed(RobotName(0));
   transport_.reset();
   EXPECT_THROW(link->Receive(kReceive), LinkError);
-}
-
-// Waits until "reader" has a sample addressed to (robot, participant); its wire form.
-template <class Msg>
-std::optional<wire::ServerMessage> TakeAddressed(dds_entity_t reader, const std::string& robot,
-                                                 const dds::Guid& participant) {
-  std::optional<wire::ServerMessage> got;
-  const auto deadline = std::chrono::steady_clock::now() + kWait;
-  while (!got && std::chrono::steady_clock::now() < deadline) {
-    dds::TakeAll<Msg>(reader, [&](const Msg& m, const dds_sample_info_t& info) {
-      if (info.valid_data && dds::AddressedTo(m.robot_name, m.participant_guid, robot, participant)) {
-        got = dds::FromDds(m);
-      }
-    });
-    std::this_thread::sleep_for(5ms);
-  }
-  return got;
-}
-
-bool WaitMatched(dds_entity_t endpoint, bool is_writer) {
-  const auto deadline = std::chrono::steady_clock::now() + kWait;
-  while (dds::MatchedCount(endpoint, is_writer) == 0) {
-    if (std::chrono::steady_clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
 }
 
 // What a ROS 2 node with the vorex_msgs package does: plain DDS samples on the documented

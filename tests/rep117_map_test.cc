@@ -8,11 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
-#include <condition_variable>
-#include <deque>
 #include <functional>
 #include <limits>
-#include <mutex>
 #include <numbers>
 #include <optional>
 #include <string>
@@ -25,11 +22,15 @@
 #include "server/dds_transport.h"
 #include "server/decision_hub.h"
 #include "tests/dds_domain.h"
+#include "tests/dds_test_support.h"
 
 namespace vorex {
 namespace {
 
 using namespace std::chrono_literals;
+using testing::HubThread;
+using testing::TakeAddressed;
+using testing::WaitMatched;
 
 constexpr auto kWait = 20s;
 constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -137,73 +138,6 @@ TEST(Rep117MapTest, TcpObservationsWithInfAndNanRangesUpdateTheMapAsRep117Says) 
   EXPECT_FALSE(sink->closed);
   ASSERT_TRUE(map.has_value());
   ExpectRep117Map(*map);
-}
-
-// Runs posted functions in order on a thread of its own: the hub's thread.
-class HubThread {
- public:
-  HubThread() : thread_([this] { Run(); }) {}
-  ~HubThread() {
-    {
-      std::lock_guard lock(mutex_);
-      done_ = true;
-    }
-    cv_.notify_all();
-    thread_.join();
-  }
-  void Post(std::function<void()> f) {
-    {
-      std::lock_guard lock(mutex_);
-      queue_.push_back(std::move(f));
-    }
-    cv_.notify_all();
-  }
-
- private:
-  void Run() {
-    std::unique_lock lock(mutex_);
-    for (;;) {
-      cv_.wait(lock, [&] { return done_ || !queue_.empty(); });
-      if (queue_.empty()) return;
-      std::function<void()> f = std::move(queue_.front());
-      queue_.pop_front();
-      lock.unlock();
-      f();
-      lock.lock();
-    }
-  }
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::deque<std::function<void()>> queue_;
-  bool done_ = false;
-  std::thread thread_;
-};
-
-bool WaitMatched(dds_entity_t endpoint, bool is_writer) {
-  const auto deadline = std::chrono::steady_clock::now() + kWait;
-  while (dds::MatchedCount(endpoint, is_writer) == 0) {
-    if (std::chrono::steady_clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
-}
-
-// Waits for a sample of "reader" addressed to (robot, participant) and returns it.
-template <class Msg>
-std::optional<wire::ServerMessage> TakeAddressed(dds_entity_t reader, const std::string& robot,
-                                                 const dds::Guid& participant) {
-  std::optional<wire::ServerMessage> got;
-  const auto deadline = std::chrono::steady_clock::now() + kWait;
-  while (!got && std::chrono::steady_clock::now() < deadline) {
-    dds::TakeAll<Msg>(reader, [&](const Msg& m, const dds_sample_info_t& info) {
-      if (info.valid_data &&
-          dds::AddressedTo(m.robot_name, m.participant_guid, robot, participant)) {
-        got = dds::FromDds(m);
-      }
-    });
-    std::this_thread::sleep_for(5ms);
-  }
-  return got;
 }
 
 TEST(Rep117MapTest, DdsLaserScansWithInfAndNanRangesUpdateTheMapAsRep117Says) {

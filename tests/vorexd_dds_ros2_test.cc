@@ -18,6 +18,7 @@
 #include "proto/dds/participant.h"
 #include "tests/daemon_process.h"
 #include "tests/dds_domain.h"
+#include "tests/dds_test_support.h"
 
 namespace vorex {
 namespace {
@@ -25,20 +26,10 @@ namespace {
 using namespace std::chrono_literals;
 using testing::Daemon;
 using testing::TempDir;
-
-constexpr auto kWait = 20s;
+using testing::WaitMatched;
 
 std::string LoopbackConfig() {
   return std::string(std::getenv("VOREX_SOURCE_DIR")) + "/deploy/cyclonedds-loopback.xml";
-}
-
-bool WaitMatched(dds_entity_t endpoint, bool is_writer) {
-  const auto deadline = std::chrono::steady_clock::now() + kWait;
-  while (dds::MatchedCount(endpoint, is_writer) == 0) {
-    if (std::chrono::steady_clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
 }
 
 // A ROS 2 robot: vorex_msgs on the vorex topics (reliable), its scan best effort.
@@ -121,19 +112,8 @@ class BestEffortRobot {
  private:
   template <class Msg>
   std::optional<wire::ServerMessage> Take(dds_entity_t reader,
-                                          std::chrono::milliseconds timeout = kWait) {
-    std::optional<wire::ServerMessage> got;
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (!got && std::chrono::steady_clock::now() < deadline) {
-      dds::TakeAll<Msg>(reader, [&](const Msg& m, const dds_sample_info_t& info) {
-        if (info.valid_data &&
-            dds::AddressedTo(m.robot_name, m.participant_guid, name_, participant_.guid())) {
-          got = dds::FromDds(m);
-        }
-      });
-      std::this_thread::sleep_for(5ms);
-    }
-    return got;
+                                          std::chrono::milliseconds timeout = testing::kDdsWait) {
+    return testing::TakeAddressed<Msg>(reader, name_, participant_.guid(), timeout);
   }
 
   dds::Participant participant_;
