@@ -11,7 +11,14 @@
 //   not (the hub's checks answer it); a scan and the pose with the same header stamp are one
 //   wire::Observation; a robot's vorex messages are handed on in the order the robot sent them
 //   and only after the observations it sent before them (vorex_msgs.idl, "seq" and
-//   "observations_before");
+//   "observations_before"); an unnumbered one (seq 0) after the robot's observations that are
+//   in its scan and pose readers when the message is taken;
+// - a writer whose QoS the reader of a robot's scan or pose cannot match is logged, naming the
+//   topic and the policy, and when that reader then has no writer at all the robot's session
+//   is FleetHub::Reject-ed (BAD_VALUE, the same text); incompatible writers of the vorex
+//   topics are logged;
+// - a Hello that asks for it (await_discovery) is answered once the server has matched the
+//   robot's endpoints, rt/vorex/episode_report (simulators only) not among them;
 // - what the hub sends on a session's SessionSink goes out as vorex samples addressed to that
 //   robot's participant (a Goal also as a PoseStamped on rt/<robot>/goal_pose);
 // - scans and poses are observations only once the hub has welcomed the robot (a ROS 2 driver
@@ -57,9 +64,11 @@ struct DdsTransportOptions {
   // possibly lost scans (a goal request waiting for a lost scan is then held until
   // "hold_timeout").
   bool reliable_scans = true;
-  // What SessionSink::IsLoopback says of every DDS robot, besides when the domain runs the
-  // built-in loopback configuration (then always true). Set it when "cyclone_config" restricts
-  // the domain to the loopback interface, as deploy/cyclonedds-loopback.xml does.
+  // SessionSink::IsLoopback of a DDS robot is true when its participant is in this process,
+  // or announced only loopback locators (127.0.0.0/8, ::1: a robot whose Cyclone configuration
+  // is restricted to lo, as deploy/cyclonedds-loopback.xml is; dds::Participant::PeerHostOf),
+  // or the domain runs the built-in loopback configuration, or this is set: then every DDS robot
+  // counts as loopback, whatever it announced.
   bool peers_are_loopback = false;
   // How long the answer to a Hello that asked for it (Hello_.await_discovery) waits for the
   // server to discover all of the robot's endpoints before it is sent anyway [ms].
