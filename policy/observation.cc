@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstddef>
+#include <numbers>
 #include <tuple>
 
 namespace vorex {
@@ -11,7 +12,41 @@ namespace {
 
 float Clamp01(double v) { return static_cast<float>(std::clamp(v, 0.0, 1.0)); }
 
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
 }  // namespace
+
+double ObservationSampleAngle(int j, int samples) {
+  assert(samples > 0);
+  return -std::numbers::pi + kTwoPi * static_cast<double>(j) / static_cast<double>(samples);
+}
+
+std::optional<size_t> BeamToward(const LaserScan& scan, double angle) {
+  const size_t n = scan.ranges.size();
+  const double increment = scan.angle_increment;
+  if (n == 0 || !std::isfinite(increment) || increment == 0.0 || !std::isfinite(angle) ||
+      !std::isfinite(scan.angle_min)) {
+    return std::nullopt;
+  }
+  // The offset from the first beam, wrapped into [0, 2 pi); the nearest beam is then found
+  // from it, from it minus a full turn and plus one (a direction just before angle_min on a
+  // full-circle scan belongs to beam 0 or to the last beam).
+  const double offset = std::fmod(std::fmod(angle - scan.angle_min, kTwoPi) + kTwoPi, kTwoPi);
+  const double half = std::abs(increment) / 2.0;
+  std::optional<size_t> best;
+  double best_gap = half * (1.0 + 1e-9);
+  for (const double turn : {0.0, -kTwoPi, kTwoPi}) {
+    const double k = std::round((offset + turn) / increment);
+    if (!(k >= 0.0) || k >= static_cast<double>(n)) continue;
+    const size_t beam = static_cast<size_t>(k);
+    const double gap = std::abs(NormalizeAngle(angle - scan.AngleOf(beam)));
+    if (gap < best_gap || (gap == best_gap && best && beam < *best)) {
+      best_gap = gap;
+      best = beam;
+    }
+  }
+  return best;
+}
 
 int ObservationSize(const ObservationConfig& config) {
   return config.lidar_samples + 3 * config.max_other_robots + 2;
@@ -24,15 +59,19 @@ std::vector<float> MakeObservation(const RobotView& self, std::span<const RobotV
   std::vector<float> obs;
   obs.reserve(static_cast<size_t>(ObservationSize(config)));
 
-  const size_t samples = static_cast<size_t>(config.lidar_samples);
-  const size_t beams = self.scan != nullptr ? self.scan->ranges.size() : 0;
-  for (size_t i = 0; i < samples; ++i) {
-    if (beams == 0) {
+  for (int j = 0; j < config.lidar_samples; ++j) {
+    const std::optional<size_t> beam =
+        self.scan != nullptr
+            ? BeamToward(*self.scan, ObservationSampleAngle(j, config.lidar_samples))
+            : std::nullopt;
+    const double r = beam ? static_cast<double>(self.scan->ranges[*beam]) : INFINITY;
+    if (std::isnan(r) || r == INFINITY) {
       obs.push_back(1.0f);
-      continue;
+    } else if (r == -INFINITY) {
+      obs.push_back(0.0f);
+    } else {
+      obs.push_back(Clamp01(r / config.range_max));
     }
-    const double r = self.scan->ranges[i * beams / samples];
-    obs.push_back(std::isfinite(r) ? Clamp01(r / config.range_max) : 1.0f);
   }
 
   const Point2 p = self.pose.position();
