@@ -73,10 +73,16 @@ std::optional<Cell> NearestTraversableCell(const OccupancyGrid& map, const Costm
   });
 }
 
-std::optional<Cell> NearestReachableCell(const RobotField& robot, Point2 p, double max_radius) {
+bool IsTargetCell(const OccupancyGrid& map, const Costmap& costmap, Cell c) {
+  return map.At(c) == kFree && costmap.IsTraversable(c, false);
+}
+
+std::optional<Cell> NearestReachableCell(const OccupancyGrid& map, const Costmap& costmap,
+                                         const RobotField& robot, Point2 p, double max_radius) {
   if (!robot.computed()) return std::nullopt;
-  return NearestCellInDisc(robot.field.geometry, p, max_radius,
-                           [&](Cell c) { return std::isfinite(robot.PathCost(c)); });
+  return NearestCellInDisc(robot.field.geometry, p, max_radius, [&](Cell c) {
+    return std::isfinite(robot.PathCost(c)) && IsTargetCell(map, costmap, c);
+  });
 }
 
 double MinDistanceToCells(const GridGeometry& geometry, Point2 p, std::span<const Cell> cells) {
@@ -113,12 +119,27 @@ ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
     snapshot.robots.push_back(std::move(robot));
   }
   snapshot.frontiers = FindFrontiers(context.map, context.costmap, starts, options.frontier);
+  const GridGeometry& geometry = context.map.geometry();
   for (int i = 0; i < static_cast<int>(snapshot.frontiers.size()); ++i) {
     const Frontier& f = snapshot.frontiers[i];
     if (!f.nearest_reachable) continue;
-    const Point2 goal = context.map.geometry().CenterOf(*f.nearest_reachable);
+    std::optional<Cell> goal_cell = f.nearest_reachable;
+    if (!IsTargetCell(context.map, context.costmap, *goal_cell)) {
+      goal_cell = NearestCellInDisc(geometry, geometry.CenterOf(*goal_cell),
+                                    options.goal_snap_radius, [&](Cell c) {
+                                      if (!IsTargetCell(context.map, context.costmap, c)) {
+                                        return false;
+                                      }
+                                      for (const RobotField& r : snapshot.robots) {
+                                        if (std::isfinite(r.PathCost(c))) return true;
+                                      }
+                                      return false;
+                                    });
+      if (!goal_cell) continue;
+    }
+    const Point2 goal = geometry.CenterOf(*goal_cell);
     if (NearFailedTarget(context, goal, options.failed_target_radius)) continue;
-    snapshot.candidates.push_back({i, *f.nearest_reachable, goal});
+    snapshot.candidates.push_back({i, *goal_cell, goal});
   }
   return snapshot;
 }

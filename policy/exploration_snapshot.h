@@ -16,8 +16,11 @@ namespace vorex {
 // A frontier a robot may be sent to.
 struct FrontierCandidate {
   int frontier_index = 0;  // into ExplorationSnapshot::frontiers
-  Cell goal_cell;          // the frontier's nearest_reachable cell (traversable, known free)
-  Point2 goal;             // [m], centre of "goal_cell": the target handed to a robot
+  // The frontier's nearest_reachable cell when IsTargetCell holds there, else the target cell
+  // nearest to it (within SnapshotOptions::goal_snap_radius) that a robot with a computed
+  // field reaches.
+  Cell goal_cell;
+  Point2 goal;  // [m], centre of "goal_cell": the target handed to a robot
 };
 
 // Where one robot can drive to.
@@ -42,11 +45,14 @@ struct SnapshotOptions {
   // A frontier whose goal lies this close to a target that failed earlier in the episode
   // (DecisionContext::failed_targets) is no candidate [m].
   double failed_target_radius = 0.5;
+  // [m] How far a frontier's goal may move from its nearest_reachable cell to a cell that
+  // IsTargetCell accepts; a frontier with none that close is no candidate.
+  double goal_snap_radius = 1.0;
 };
 
 struct ExplorationSnapshot {
   std::vector<Frontier> frontiers;
-  // Frontiers with a nearest_reachable not near a failed target, same order.
+  // Frontiers with a goal cell (see FrontierCandidate) not near a failed target, same order.
   std::vector<FrontierCandidate> candidates;
   std::vector<RobotField> robots;  // parallel to DecisionContext::robots
 };
@@ -54,6 +60,13 @@ struct ExplorationSnapshot {
 // The plan options of every distance field here: paths through known traversable cells only,
 // so "reachable" agrees with Frontier::nearest_reachable; cost weighting as PlanPath's default.
 PlanOptions ExplorationPlanOptions();
+
+// A cell a robot may be sent to: known free with confidence (value kFree, p(occupied) < 0.35:
+// what a saved map shows as free) and traversable on "costmap" through known space. Cells of
+// in-between value, which OccupancyGrid::IsFree counts as free and frontier detection treats as
+// free space, were seen both free and hit, e.g. the rows of a thick wall the scans only grazed:
+// no target lies there. "c" must be in the grid.
+bool IsTargetCell(const OccupancyGrid& map, const Costmap& costmap, Cell c);
 
 // True when "goal" [m] lies within "radius" [m] of a target that failed earlier in the episode
 // (DecisionContext::failed_targets).
@@ -68,9 +81,10 @@ ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
 std::optional<Cell> NearestTraversableCell(const OccupancyGrid& map, const Costmap& costmap,
                                            Point2 p, double max_radius);
 
-// The cell nearest to "p" [m] within "max_radius" [m] that "robot" can reach; nullopt when
-// none.
-std::optional<Cell> NearestReachableCell(const RobotField& robot, Point2 p, double max_radius);
+// The cell nearest to "p" [m] within "max_radius" [m] that "robot" can reach and IsTargetCell
+// accepts; nullopt when none.
+std::optional<Cell> NearestReachableCell(const OccupancyGrid& map, const Costmap& costmap,
+                                         const RobotField& robot, Point2 p, double max_radius);
 
 // The smallest distance [m] from "p" to the centre of any of "cells"; +infinity when empty.
 double MinDistanceToCells(const GridGeometry& geometry, Point2 p, std::span<const Cell> cells);

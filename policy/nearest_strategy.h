@@ -12,8 +12,8 @@ class NearestStrategy final : public Strategy {
   std::string_view Name() const override { return "nearest"; }
   // Nearest frontier is deterministic and has no state: the seed is unused.
   void Reset(uint64_t /*seed*/) override {}
-  // For each asking robot: the nearest_reachable cell (centre) of the reachable frontier with
-  // the least path cost [m], or nullopt when it reaches no frontier.
+  // For each asking robot: the goal cell (centre, FrontierCandidate::goal_cell) of the reachable
+  // frontier with the least path cost [m], or nullopt when it reaches no frontier.
   std::vector<GoalDecision> Decide(const DecisionContext& context) override;
 };
 

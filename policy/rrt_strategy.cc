@@ -170,7 +170,8 @@ std::optional<Point2> RrtStrategy::Assign(const DecisionContext& context, const 
   std::vector<Point2> goal(n);
   for (size_t i = 0; i < n; ++i) {
     const Point2 p = points_[i];
-    const auto cell = NearestReachableCell(robot, p, params_.snap_radius);
+    const auto cell =
+        NearestReachableCell(context.map, context.costmap, robot, p, params_.snap_radius);
     if (!cell) continue;
     goal[i] = geometry.CenterOf(*cell);
     // A target that failed before in this episode is not tried again.

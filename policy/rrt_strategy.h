@@ -17,13 +17,13 @@
 // clustered by mean shift (flat kernel, "mean_shift_bandwidth"), each cluster kept as its member
 // nearest the mode; the clusters persist to the next call.
 //
-// Assigner. For each asking robot and point: the goal is the cell the robot reaches nearest
-// to the point (within "snap_radius"); revenue = info_multiplier * gain - path cost [m],
-// "gain" the unknown area [m^2] within "info_radius" of the point, multiplied by
-// "hysteresis_gain" when the point lies within "hysteresis_radius" of the robot's previous
-// goal (its position when it has none). The max-revenue point not taken by another robot wins
-// (a taken one only when no other is left). When no detected point is reachable the robot
-// falls back to its nearest reachable frontier of the map, so that a robot is never idled
+// Assigner. For each asking robot and point: the goal is the target cell (IsTargetCell: known
+// free, traversable) the robot reaches nearest to the point (within "snap_radius"); revenue =
+// info_multiplier * gain - path cost [m], "gain" the unknown area [m^2] within "info_radius" of the
+// point, multiplied by "hysteresis_gain" when the point lies within "hysteresis_radius" of the
+// robot's previous goal (its position when it has none). The max-revenue point not taken by another
+// robot wins (a taken one only when no other is left). When no detected point is reachable the
+// robot falls back to its nearest reachable frontier of the map, so that a robot is never idled
 // while frontiers remain only because the trees have not found them yet.
 //
 // Work per Decide is bounded by the iteration counts and the node and point caps; with the

@@ -76,6 +76,50 @@ TEST_P(DecideOnLargeMapTest, DecidesForThreeRobotsOnA400By400Map) {
   }
 }
 
+// A maze corridor under a three-cell-thick wall that the robot's scans saw only faintly: its
+// near and middle rows hold in-between values (cells hit as often as passed, p(occupied) 0.55:
+// OccupancyGrid::IsFree counts them free, a saved map shows them unknown), its far row and
+// everything behind it were never seen. The long frontier on the wall's far side is the
+// nearest and largest; a doorway at the corridor's right end leads to unknown space too.
+testing::TestWorld ThickWallMaze() {
+  auto map = testing::UnknownGrid(40, 30);
+  testing::FillCells(map, 1, 1, 38, 9, kOccupied);
+  testing::FillCells(map, 2, 2, 37, 9, kFree);   // the corridor, y 0.2 .. 1.0 m
+  testing::FillCells(map, 1, 10, 38, 11, 55);    // the wall's near and middle rows
+  testing::FillCells(map, 38, 4, 38, 7, kFree);  // the doorway to x = 39 (unknown)
+  return testing::MakeWorld(std::move(map));
+}
+
+class DecideInThickWallMazeTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DecideInThickWallMazeTest, SendsRobotsOnlyToKnownFreeReachableCells) {
+  const auto world = ThickWallMaze();
+  std::vector<RobotView> robots = {testing::Robot(0, 0.55, 0.55), testing::Robot(1, 1.55, 0.55)};
+  const auto strategy = MakeStrategy(GetParam());
+  strategy->Reset(3);
+  int targets = 0;
+  for (int step = 1; step <= 3; ++step) {
+    for (const GoalDecision& d : strategy->Decide(world.Context(robots, step))) {
+      if (!d.target) continue;
+      ++targets;
+      const auto cell = world.map.geometry().CellOf(*d.target);
+      ASSERT_TRUE(cell.has_value()) << "robot " << d.robot;
+      EXPECT_EQ(world.map.At(*cell), kFree)
+          << "robot " << d.robot << " sent to cell (" << cell->x << ", " << cell->y << ")";
+      EXPECT_TRUE(world.costmap.IsTraversable(*cell, false)) << "robot " << d.robot;
+      // Reachable: in the corridor or its doorway, the only known free space.
+      EXPECT_TRUE(cell->y >= 2 && cell->y <= 9 && cell->x >= 2 && cell->x <= 38)
+          << "robot " << d.robot << " sent to cell (" << cell->x << ", " << cell->y << ")";
+      robots[static_cast<size_t>(d.robot)].past_goals.push_back(*d.target);
+    }
+  }
+  EXPECT_GT(targets, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllStrategies, DecideInThickWallMazeTest,
+                         ::testing::ValuesIn(StrategyNames()),
+                         [](const auto& info) { return info.param; });
+
 INSTANTIATE_TEST_SUITE_P(AllStrategies, DecideOnLargeMapTest, ::testing::ValuesIn(StrategyNames()),
                          [](const auto& info) { return info.param; });
 
