@@ -5,17 +5,62 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/astar.h"
+#include "policy/exploration_snapshot.h"
+
 namespace vorex {
+namespace {
+
+// "config" with the guard a strategy made by name gets when none is set.
+CoordinatorConfig GuardedByDefault(CoordinatorConfig config) {
+  if (!config.target_guard) config.target_guard = TargetGuard{};
+  return config;
+}
+
+}  // namespace
+
+std::string_view ToString(TargetRejection rejection) {
+  switch (rejection) {
+    case TargetRejection::kNone:
+      return "none";
+    case TargetRejection::kTooClose:
+      return "too_close";
+    case TargetRejection::kNotKnownFree:
+      return "not_known_free";
+    case TargetRejection::kUnreachable:
+      return "unreachable";
+  }
+  return "none";
+}
 
 Coordinator::Coordinator(CoordinatorConfig config)
-    : Coordinator(config, MakeStrategy(config.strategy, StrategyOptions{config.policy})) {}
+    : Coordinator(GuardedByDefault(config),
+                  MakeStrategy(config.strategy, StrategyOptions{config.policy})) {}
 
 Coordinator::Coordinator(CoordinatorConfig config, std::unique_ptr<Strategy> strategy)
     : config_(std::move(config)),
       strategy_(std::move(strategy)),
+      guard_(config_.target_guard.value_or(TargetGuard::Off())),
       merged_(config_.map_geometry, config_.log_odds) {
   if (!strategy_) throw std::invalid_argument("Coordinator: no strategy");
+  if (!guard_.fallback.empty()) fallback_ = MakeStrategy(guard_.fallback);
   strategy_->Reset(config_.seed);
+  if (fallback_) fallback_->Reset(config_.seed);
+}
+
+TargetRejection Coordinator::Check(const Pose2& pose, Point2 target) const {
+  if (!std::isfinite(target.x) || !std::isfinite(target.y)) return TargetRejection::kNotKnownFree;
+  if (Distance(pose.position(), target) < guard_.min_distance) return TargetRejection::kTooClose;
+  if (!guard_.require_known_free) return TargetRejection::kNone;
+  const std::optional<Cell> cell = map_.geometry().CellOf(target);
+  if (!cell || !IsTargetCell(map_, costmap_, *cell)) return TargetRejection::kNotKnownFree;
+  const std::optional<Cell> start =
+      NearestTraversableCell(map_, costmap_, pose.position(), SnapshotOptions{}.start_snap_radius);
+  if (!start ||
+      PlanPath(costmap_, *start, *cell, ExplorationPlanOptions()).status != PlanStatus::kFound) {
+    return TargetRejection::kUnreachable;
+  }
+  return TargetRejection::kNone;
 }
 
 Coordinator::Robot& Coordinator::Get(RobotId id) {
@@ -112,15 +157,60 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
       map, costmap, views, round, stamp_s - first_stamp_s_, failed_targets_};
   const std::vector<GoalDecision> decisions = strategy_->Decide(context);
 
+  // The strategy's answers, then each through the guard in the order of "ids".
+  std::map<RobotId, std::optional<Point2>> answers;
+  for (RobotId id : ids) {
+    const auto it = std::find_if(decisions.begin(), decisions.end(),
+                                 [id](const GoalDecision& d) { return d.robot == id; });
+    answers[id] = it == decisions.end() ? std::nullopt : it->target;
+  }
+  struct Guarded {
+    std::optional<Point2> target;
+    TargetRejection rejected = TargetRejection::kNone;
+    std::optional<Point2> strategy_target;
+    bool from_fallback = false;
+  };
+  std::map<RobotId, Guarded> guarded;
+  for (RobotId id : ids) {
+    Guarded g;
+    g.target = answers[id];
+    if (g.target) g.rejected = Check(Get(id).pose, *g.target);
+    if (g.rejected != TargetRejection::kNone) {
+      g.strategy_target = g.target;
+      g.target.reset();
+      if (fallback_) {
+        // The fallback decides for this robot alone, the others keeping this round's answers.
+        std::vector<RobotView> alone = views;
+        for (RobotView& view : alone) {
+          const bool asking = answers.count(view.id) != 0;
+          view.needs_goal = view.id == id;
+          if (asking && view.id != id) view.goal = answers[view.id];
+        }
+        std::vector<Point2> failed = failed_targets_;
+        failed.push_back(*g.strategy_target);
+        const DecisionContext fallback_context{
+            map, costmap, alone, round, stamp_s - first_stamp_s_, failed};
+        for (const GoalDecision& d : fallback_->Decide(fallback_context)) {
+          if (d.robot != id || !d.target) continue;
+          if (Check(Get(id).pose, *d.target) == TargetRejection::kNone) {
+            g.target = d.target;
+            g.from_fallback = true;
+          }
+        }
+      }
+      answers[id] = g.target;
+    }
+    guarded[id] = g;
+  }
+
   std::vector<GoalReply> replies;
   replies.reserve(ids.size());
   for (RobotId id : ids) {
     Robot& robot = Get(id);
-    const auto it = std::find_if(decisions.begin(), decisions.end(),
-                                 [id](const GoalDecision& d) { return d.robot == id; });
+    const Guarded& g = guarded[id];
     GoalReply reply;
     reply.robot = id;
-    reply.target = it == decisions.end() ? std::nullopt : it->target;
+    reply.target = g.target;
     robot.goal = reply.target;
     robot.known_at_goal = merged_.CountKnown();
     if (reply.target) {
@@ -131,7 +221,8 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
     step_ = std::max(step_, robot.goals_issued);
     robot.open_decision = static_cast<int>(decisions_.size());
     decisions_.push_back({id, reply.step, stamp_s, robot.pose, reply.target,
-                          reply.target ? GoalStatus::kActive : GoalStatus::kUnreachable});
+                          reply.target ? GoalStatus::kActive : GoalStatus::kUnreachable, g.rejected,
+                          g.strategy_target, g.from_fallback});
     if (!reply.target) robot.open_decision = -1;
     replies.push_back(reply);
   }

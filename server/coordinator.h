@@ -5,7 +5,9 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "client/decision_service.h"
@@ -15,26 +17,67 @@
 
 namespace vorex {
 
+// What every target the coordinator answers must satisfy, and what it answers instead. A target
+// is sent only when it lies at least "min_distance" from the robot, and (with
+// "require_known_free") in a cell IsTargetCell accepts (policy/exploration_snapshot.h: known
+// free, p(occupied) < 0.35, and traversable on the decision costmap) that the robot reaches
+// through known traversable cells (PlanPath without unknown, from the known free cell nearest
+// the robot within 0.5 m). A target that fails is replaced by the "fallback" strategy's answer
+// for that robot alone (given this round's other accepted targets, and the failed target as a
+// failed one), which must pass the same checks; with no fallback, or when its answer fails too,
+// the robot gets no target. DecisionRecord says which check failed and what the strategy had
+// answered.
+struct TargetGuard {
+  // [m] The robots' goal tolerance (RobotStackParams::goal_tolerance, the REACHED radius): a
+  // target closer than this is reached before the robot moves, a round that explores nothing.
+  double min_distance = 0.3;
+  bool require_known_free = true;
+  std::string fallback = "nearest";  // a classical strategy's name; empty: no target instead
+
+  // No checks at all: every answer passes as the strategy gave it.
+  static TargetGuard Off() { return {0.0, false, ""}; }
+};
+
 struct CoordinatorConfig {
   GridGeometry map_geometry;  // the extent and resolution of the merged map
   std::string strategy = "cost";
   std::string policy;  // StrategyOptions::policy: a learned strategy's checkpoint file
-  uint64_t seed = 0;  // handed to the strategy's Reset
+  uint64_t seed = 0;   // handed to the strategy's Reset
   LogOddsParams log_odds;
   // Inflation for the decision costmap; robot_radius is raised to the largest robot's radius
   // plus "safety_margin", the margin the robots' own planners keep (RobotStackParams).
   InflationParams inflation;
   double safety_margin = 0.08;  // [m]
+  // Unset: TargetGuard{} for a strategy made by name (what vorexd serves, and `vorex sim` and
+  // `vorex eval` run), TargetGuard::Off() for one the caller made (the trainer's, which must
+  // see its own actions' consequences, and the oracle's, whose targets may lie in space only
+  // the ground truth knows).
+  std::optional<TargetGuard> target_guard;
 };
+
+// Why the coordinator did not pass a strategy's target on (TargetGuard).
+enum class TargetRejection {
+  kNone,          // sent as the strategy answered (a target, or none)
+  kTooClose,      // within TargetGuard::min_distance of the robot
+  kNotKnownFree,  // outside the map, or in a cell IsTargetCell refuses (unknown, in-between,
+                  // occupied, inscribed)
+  kUnreachable,   // no path from the robot through known traversable cells
+};
+std::string_view ToString(TargetRejection rejection);
 
 // One answered goal request: what a run's log and database keep.
 struct DecisionRecord {
   RobotId robot = 0;
   int step = 0;
-  double stamp_s = 0.0;  // [s]
-  Pose2 pose;            // the robot's pose when it was decided
-  std::optional<Point2> target;
+  double stamp_s = 0.0;                      // [s]
+  Pose2 pose;                                // the robot's pose when it was decided
+  std::optional<Point2> target;              // what the robot was sent
   GoalStatus outcome = GoalStatus::kActive;  // filled in by ReportOutcome
+  // kNone unless the strategy's own target failed the TargetGuard; then "strategy_target" is
+  // that target and "target" the fallback's answer (from_fallback) or none.
+  TargetRejection rejected = TargetRejection::kNone;
+  std::optional<Point2> strategy_target;
+  bool from_fallback = false;
 };
 
 class Coordinator final : public DecisionService {
@@ -47,6 +90,9 @@ class Coordinator final : public DecisionService {
 
   RobotId Register(const RobotHello& hello) override;
   void Observe(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) override;
+  // The strategy's decisions for "robots", each through the TargetGuard (see there): no
+  // answered target is ever within the guard's min_distance of its robot, or (by default) in a
+  // cell that is not known free and reachable.
   std::vector<GoalReply> RequestGoals(std::span<const RobotId> robots, double stamp_s) override;
   void ReportOutcome(RobotId robot, GoalStatus status, double stamp_s) override;
   void Leave(RobotId robot) override;
@@ -75,12 +121,16 @@ class Coordinator final : public DecisionService {
     bool active = true;
   };
   Robot& Get(RobotId id);
+  // The check "target" fails for a robot at "pose", or kNone.
+  TargetRejection Check(const Pose2& pose, Point2 target) const;
 
   // A goal during which the merged map gained fewer known cells than this made no progress.
   static constexpr int64_t kMinProgressCells = 5;
 
   CoordinatorConfig config_;
   std::unique_ptr<Strategy> strategy_;
+  TargetGuard guard_;
+  std::unique_ptr<Strategy> fallback_;  // null without one
   LogOddsMap merged_;
   // The decision map and costmap, kept up to date window by window: "dirty_" holds every cell
   // a scan may have touched since they were last brought up to date with "merged_", and

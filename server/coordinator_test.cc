@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <numbers>
 #include <stdexcept>
 
@@ -44,6 +45,131 @@ LaserScan RoomScan(const Pose2& pose) {
     scan.ranges.push_back(static_cast<float>(std::min(r, 5.0)));
   }
   return scan;
+}
+
+// A strategy that answers "answer(view)" for every asking robot: a stand-in for a learned
+// policy that has gone wrong.
+class FixedAnswerStrategy final : public Strategy {
+ public:
+  explicit FixedAnswerStrategy(std::function<std::optional<Point2>(const RobotView&)> answer)
+      : answer_(std::move(answer)) {}
+  std::string_view Name() const override { return "fixed"; }
+  void Reset(uint64_t) override {}
+  std::vector<GoalDecision> Decide(const DecisionContext& context) override {
+    std::vector<GoalDecision> decisions;
+    for (const RobotView& view : context.robots) {
+      if (view.needs_goal) decisions.push_back({view.id, answer_(view)});
+    }
+    return decisions;
+  }
+
+ private:
+  std::function<std::optional<Point2>(const RobotView&)> answer_;
+};
+
+std::optional<Point2> OwnPosition(const RobotView& view) { return view.pose.position(); }
+
+// A coordinator over "strategy" with the default guard, robot 0 at (2.5, 2.5) in the room.
+struct GuardedRoom {
+  explicit GuardedRoom(std::function<std::optional<Point2>(const RobotView&)> answer,
+                       TargetGuard guard = {})
+      : coordinator(
+            [&] {
+              CoordinatorConfig config = Config();
+              config.target_guard = guard;
+              return config;
+            }(),
+            std::make_unique<FixedAnswerStrategy>(std::move(answer))) {
+    id = coordinator.Register({"robot0", {}, pose});
+    coordinator.Observe(id, 0.0, pose, RoomScan(pose));
+  }
+  std::optional<Point2> Ask(double stamp_s = 0.5) {
+    const std::vector<RobotId> ids = {id};
+    return coordinator.RequestGoals(ids, stamp_s).at(0).target;
+  }
+
+  Pose2 pose{2.5, 2.5, 0.0};
+  Coordinator coordinator;
+  RobotId id = 0;
+};
+
+TEST(CoordinatorTest, ReplacesATargetAtTheRobotsOwnPositionByTheFallbacksAnswer) {
+  GuardedRoom room(OwnPosition);
+  const std::optional<Point2> target = room.Ask();
+  ASSERT_TRUE(target.has_value());
+  EXPECT_GE(Distance(*target, room.pose.position()), 0.3);
+  EXPECT_GT(target->x, 3.5);  // nearest's frontier, beyond the opening
+  const DecisionRecord& record = room.coordinator.decisions().back();
+  EXPECT_EQ(record.rejected, TargetRejection::kTooClose);
+  EXPECT_EQ(record.strategy_target, std::optional<Point2>(room.pose.position()));
+  EXPECT_TRUE(record.from_fallback);
+  EXPECT_EQ(record.target, target);
+}
+
+TEST(CoordinatorTest, WithoutAFallbackAnswersNoTargetForATooCloseOne) {
+  TargetGuard guard;
+  guard.fallback.clear();
+  GuardedRoom room([](const RobotView& v) { return v.pose.position() + Point2{0.2, 0.1}; }, guard);
+  EXPECT_EQ(room.Ask(), std::nullopt);
+  EXPECT_EQ(room.coordinator.decisions().back().rejected, TargetRejection::kTooClose);
+  EXPECT_FALSE(room.coordinator.decisions().back().from_fallback);
+}
+
+TEST(CoordinatorTest, NeverSendsATargetInUnknownSpaceOrInAWall) {
+  for (const Point2 bad : {Point2{1.5, 5.5},      // unknown: outside the room, never seen
+                           Point2{0.45, 2.5},     // the left wall (x = 0.5)
+                           Point2{-3.0, 2.0}}) {  // outside the map
+    GuardedRoom room([bad](const RobotView&) { return bad; });
+    const std::optional<Point2> target = room.Ask();
+    ASSERT_TRUE(target.has_value());
+    EXPECT_GT(target->x, 3.5);
+    EXPECT_EQ(room.coordinator.decisions().back().rejected, TargetRejection::kNotKnownFree)
+        << bad.x << ", " << bad.y;
+  }
+}
+
+TEST(CoordinatorTest, NeverSendsATargetTheRobotCannotReach) {
+  // A second robot in a closed ring of walls at (8.5, 3), 0.6 m round: known free space that
+  // the first robot's scans never connect to its room.
+  GuardedRoom room([](const RobotView& v) -> std::optional<Point2> {
+    if (v.id == 0) return Point2{8.5, 3.3};
+    return std::nullopt;
+  });
+  const Pose2 island{8.5, 3.0, 0.0};
+  const RobotId other = room.coordinator.Register({"robot1", {}, island});
+  LaserScan ring = RoomScan(island);
+  for (float& r : ring.ranges) r = 0.6f;
+  room.coordinator.Observe(other, 0.0, island, ring);
+  const std::optional<Point2> target = room.Ask();
+  EXPECT_EQ(room.coordinator.decisions().back().rejected, TargetRejection::kUnreachable);
+  ASSERT_TRUE(target.has_value());
+  EXPECT_GT(target->x, 3.5);
+  EXPECT_LT(target->x, 7.8);  // the fallback's frontier in the first robot's own space
+}
+
+TEST(CoordinatorTest, GuardsAStrategyMadeByNameByDefault) {
+  RegisterStrategy("test-stay", [](const StrategyOptions&) {
+    return std::make_unique<FixedAnswerStrategy>(OwnPosition);
+  });
+  Coordinator c(Config("test-stay"));
+  const Pose2 pose{2.5, 2.5, 0.0};
+  const RobotId id = c.Register({"robot0", {}, pose});
+  c.Observe(id, 0.0, pose, RoomScan(pose));
+  const std::vector<RobotId> ids = {id};
+  const auto replies = c.RequestGoals(ids, 0.5);
+  ASSERT_TRUE(replies[0].target.has_value());
+  EXPECT_GE(Distance(*replies[0].target, pose.position()), 0.3);
+}
+
+TEST(CoordinatorTest, LeavesAStrategyTheCallerMadeUnguardedUnlessTold) {
+  // The trainer's strategy must see its own actions' consequences.
+  Coordinator c(Config(), std::make_unique<FixedAnswerStrategy>(OwnPosition));
+  const Pose2 pose{2.5, 2.5, 0.0};
+  const RobotId id = c.Register({"robot0", {}, pose});
+  c.Observe(id, 0.0, pose, RoomScan(pose));
+  const std::vector<RobotId> ids = {id};
+  EXPECT_EQ(c.RequestGoals(ids, 0.5)[0].target, std::optional<Point2>(pose.position()));
+  EXPECT_EQ(c.decisions().back().rejected, TargetRejection::kNone);
 }
 
 TEST(CoordinatorTest, RejectsAnUnknownStrategyByName) {
