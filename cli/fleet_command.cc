@@ -78,6 +78,9 @@ int RunFleet(const FleetOptions& o) {
     report.set_true_coverage(r.coverage);
     report.set_overlap(r.overlap);
     report.set_path_m(r.path_m);
+    // The protocol has no answer to Bye: the server stores the episode's end when it handles
+    // the last robot's Bye, after this process may have printed. So the summary names the
+    // server's run and episode (from the Welcome) without claiming they are stored yet.
     fleet.Finish(report);
     if (o.json) {
       nlohmann::json j = EpisodeJson(r, fleet.strategy(), config);
@@ -87,7 +90,9 @@ int RunFleet(const FleetOptions& o) {
       std::printf(
           "%s | %s over %s | %d robots | seed %llu | %s\n"
           "  steps %d  time %.1f s (simulated)  coverage %.1f%%  overlap %.1f%%  path %.1f m\n"
-          "  ended: %s  wall %.3f s  (%.0fx real time)  stored as run %llu episode %llu\n",
+          "  ended: %s  wall %.3f s  (%.0fx real time)\n"
+          "  server: run %llu episode %llu (the server stores the episode's end once it has "
+          "handled the robots' Bye)\n",
           r.world.c_str(), fleet.strategy().c_str(), o.server.c_str(), r.robots,
           static_cast<unsigned long long>(r.seed), r.success ? "SUCCESS" : "not reached", r.steps,
           r.time_s, 100.0 * r.coverage, 100.0 * r.overlap, r.path_m,

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
+
 #include "policy/test_worlds.h"
 #include "policy/utility_strategy.h"
 
@@ -65,6 +67,36 @@ TEST(CandidateRoundTest, ALaterRobotSeesTheEarlierChoiceAsTaken) {
     }
   }
   EXPECT_TRUE(found);
+}
+
+TEST(CandidateRoundTest, DoesNotDependOnHowTheLidarNumbersItsBeams) {
+  // vrptr's features come from the merged map and the poses; one physical scan reported from
+  // angle_min -pi and from angle_min 0 (ranges rotated by half a turn) must not change them.
+  LaserScan from_minus_pi;
+  from_minus_pi.angle_min = -std::numbers::pi;
+  from_minus_pi.angle_increment = 2.0 * std::numbers::pi / 720.0;
+  from_minus_pi.range_max = 5.0;
+  for (int i = 0; i < 720; ++i) from_minus_pi.ranges.push_back(0.5f + (i * 37 % 101) / 25.0f);
+  LaserScan from_zero = from_minus_pi;
+  from_zero.angle_min = 0.0;
+  for (int i = 0; i < 720; ++i) from_zero.ranges[i] = from_minus_pi.ranges[(i + 360) % 720];
+  const auto world = testing::ManyDoorRoom();
+  auto observe = [&](const LaserScan& scan) {
+    std::vector<RobotView> robots = {Robot(0, 3.05, 2.05), Robot(1, 6.05, 4.05)};
+    for (RobotView& r : robots) r.scan = &scan;
+    CandidateRound round(world.Context(robots), CandidateOptions{});
+    std::vector<float> all;
+    for (const size_t r : round.asking()) {
+      const CandidateObservation obs = round.Observe(r, 0.0);
+      all.insert(all.end(), obs.features.begin(), obs.features.end());
+      all.insert(all.end(), obs.robot_features.begin(), obs.robot_features.end());
+      round.Choose(r, obs.goals.at(0));
+    }
+    return all;
+  };
+  const std::vector<float> a = observe(from_minus_pi);
+  EXPECT_FALSE(a.empty());
+  EXPECT_EQ(a, observe(from_zero));
 }
 
 TEST(CandidateRoundTest, NoCandidatesWhenNoFrontierIsLeft) {

@@ -1,8 +1,10 @@
 # Integration tests: they cross layers or start processes.
 vorex_add_integration_test(episode_test episode_test.cc vorex_sim vorex_server)
 vorex_add_integration_test(cli_test cli_test.cc nlohmann_json::nlohmann_json)
-add_dependencies(cli_test vorex)
-target_compile_definitions(cli_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>")
+add_dependencies(cli_test vorex vorexd)
+target_compile_definitions(cli_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
+  VOREXD="$<TARGET_FILE:vorexd>")
+target_include_directories(cli_test PRIVATE ${PROJECT_SOURCE_DIR})
 vorex_add_integration_test(episode_png_test episode_png_test.cc vorex_web_export vorex_server
   opencv::imgcodecs opencv::core)
 vorex_add_integration_test(vorexd_test vorexd_test.cc vorex_connect vorex_storage

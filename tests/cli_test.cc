@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/daemon_process.h"
+
 namespace {
 
 struct Output {
@@ -196,6 +198,36 @@ TEST(CliTest, SimRecordsItsRunAndRunsShowsIt) {
   EXPECT_EQ(RunVorex("runs show 999 --db " + db).exit_code, 2);
   EXPECT_EQ(RunVorex("runs list --db " + db + ".missing").exit_code, 2);
   std::remove(db.c_str());
+}
+
+TEST(CliTest, FleetNamesTheServersRunAndEpisodeWithoutClaimingTheyAreStored) {
+  // The server stores an episode's end when it handles the fleet's last Bye, which nothing
+  // answers: `vorex fleet` cannot know that it has happened when it prints.
+  vorex::testing::TempDir dir("cli-fleet");
+  vorex::testing::Daemon daemon(dir.path(), {"--strategy", "nearest"});
+  const Output o =
+      RunVorex("fleet --server " + daemon.url() + " --world office --seed 3 --max-steps 3");
+  ASSERT_EQ(o.exit_code, 0) << o.out;
+  EXPECT_EQ(o.out.find("stored as"), std::string::npos) << o.out;
+  const size_t at = o.out.find("server: run ");
+  ASSERT_NE(at, std::string::npos) << o.out;
+  int run = 0, episode = 0;
+  ASSERT_EQ(std::sscanf(o.out.c_str() + at, "server: run %d episode %d", &run, &episode), 2)
+      << o.out;
+  EXPECT_NE(o.out.find("once it has handled the robots' Bye"), std::string::npos) << o.out;
+  EXPECT_EQ(daemon.Stop(), 0);
+  // Once the server has stopped, the run it named holds the episode it named.
+  const Output show =
+      RunVorex("runs show " + std::to_string(run) + " --json --db " + daemon.db().string());
+  ASSERT_EQ(show.exit_code, 0) << show.out;
+  bool found = false;
+  const nlohmann::json stored = nlohmann::json::parse(show.out);
+  for (const nlohmann::json& e : stored["episodes"]) {
+    if (e["id"].get<int>() != episode) continue;
+    found = true;
+    EXPECT_NE(e["status"].get<std::string>(), "running") << show.out;
+  }
+  EXPECT_TRUE(found) << "episode " << episode << " in " << show.out;
 }
 
 }  // namespace
