@@ -23,7 +23,8 @@ RoundObservation ObserveRound(const DecisionContext& context, const ObservationC
 // robots (GeodesicVoronoi over "context.costmap" through known space, grown once per call), so
 // a target behind a wall that a partner reaches sooner is pulled back along the ray. A robot
 // with no reachable point on its ray gets its own position as target (the round still counts,
-// and the step penalty teaches the policy to avoid it).
+// and the step penalty teaches the policy to avoid it); where it is served, the coordinator's
+// TargetGuard replaces such a target (server/coordinator.h), the trainer sees it as it is.
 std::vector<GoalDecision> TargetsOf(const DecisionContext& context,
                                     const std::vector<RobotId>& robots,
                                     const std::vector<std::array<float, 2>>& actions, bool voronoi,
