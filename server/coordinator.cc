@@ -171,36 +171,37 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
     bool from_fallback = false;
   };
   std::map<RobotId, Guarded> guarded;
+  std::vector<Point2> failed = failed_targets_;  // and this round's rejected targets
   for (RobotId id : ids) {
-    Guarded g;
+    Guarded& g = guarded[id];
     g.target = answers[id];
     if (g.target) g.rejected = Check(Get(id).pose, *g.target);
-    if (g.rejected != TargetRejection::kNone) {
-      g.strategy_target = g.target;
-      g.target.reset();
-      if (fallback_) {
-        // The fallback decides for this robot alone, the others keeping this round's answers.
-        std::vector<RobotView> alone = views;
-        for (RobotView& view : alone) {
-          const bool asking = answers.count(view.id) != 0;
-          view.needs_goal = view.id == id;
-          if (asking && view.id != id) view.goal = answers[view.id];
-        }
-        std::vector<Point2> failed = failed_targets_;
-        failed.push_back(*g.strategy_target);
-        const DecisionContext fallback_context{
-            map, costmap, alone, round, stamp_s - first_stamp_s_, failed};
-        for (const GoalDecision& d : fallback_->Decide(fallback_context)) {
-          if (d.robot != id || !d.target) continue;
-          if (Check(Get(id).pose, *d.target) == TargetRejection::kNone) {
-            g.target = d.target;
-            g.from_fallback = true;
-          }
-        }
-      }
-      answers[id] = g.target;
+    if (g.rejected == TargetRejection::kNone) continue;
+    g.strategy_target = g.target;
+    g.target.reset();
+    failed.push_back(*g.strategy_target);
+  }
+  if (fallback_ && failed.size() > failed_targets_.size()) {
+    // One fallback decision for the rejected robots together; the other robots keep this
+    // round's accepted answers, and the rejected targets count as failed ones.
+    std::vector<RobotView> fallback_views = views;
+    for (RobotView& view : fallback_views) {
+      const auto g = guarded.find(view.id);
+      view.needs_goal = g != guarded.end() && g->second.rejected != TargetRejection::kNone;
+      if (g != guarded.end() && !view.needs_goal) view.goal = g->second.target;
     }
-    guarded[id] = g;
+    const DecisionContext fallback_context{
+        map, costmap, fallback_views, round, stamp_s - first_stamp_s_, failed};
+    for (const GoalDecision& d : fallback_->Decide(fallback_context)) {
+      const auto g = guarded.find(d.robot);
+      if (g == guarded.end() || g->second.rejected == TargetRejection::kNone || !d.target) {
+        continue;
+      }
+      if (Check(Get(d.robot).pose, *d.target) == TargetRejection::kNone) {
+        g->second.target = d.target;
+        g->second.from_fallback = true;
+      }
+    }
   }
 
   std::vector<GoalReply> replies;

@@ -23,10 +23,10 @@ namespace vorex {
 // free, p(occupied) < 0.35, and traversable on the decision costmap) that the robot reaches
 // through known traversable cells (PlanPath without unknown, from the known free cell nearest
 // the robot within 0.5 m). A target that fails is replaced by the "fallback" strategy's answer
-// for that robot alone (given this round's other accepted targets, and the failed target as a
-// failed one), which must pass the same checks; with no fallback, or when its answer fails too,
-// the robot gets no target. DecisionRecord says which check failed and what the strategy had
-// answered.
+// (one call for the round's rejected robots together, the other robots holding this round's
+// accepted targets, and the rejected targets counting as failed ones), which must pass the
+// same checks; with no fallback, or when its answer fails too, the robot gets no target.
+// DecisionRecord says which check failed and what the strategy had answered.
 struct TargetGuard {
   // [m] The robots' goal tolerance (RobotStackParams::goal_tolerance, the REACHED radius): a
   // target closer than this is reached before the robot moves, a round that explores nothing.

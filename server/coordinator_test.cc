@@ -106,6 +106,24 @@ TEST(CoordinatorTest, ReplacesATargetAtTheRobotsOwnPositionByTheFallbacksAnswer)
   EXPECT_EQ(record.target, target);
 }
 
+TEST(CoordinatorTest, ReplacesTheTooCloseTargetsOfSeveralRobotsInOneRound) {
+  GuardedRoom room(OwnPosition);
+  const Pose2 second{1.5, 1.5, 0.0};
+  const RobotId other = room.coordinator.Register({"robot1", {}, second});
+  room.coordinator.Observe(other, 0.0, second, RoomScan(second));
+  const std::vector<RobotId> ids = {room.id, other};
+  const auto replies = room.coordinator.RequestGoals(ids, 0.5);
+  ASSERT_EQ(replies.size(), 2u);
+  const Pose2 poses[2] = {room.pose, second};
+  for (size_t k = 0; k < 2; ++k) {
+    ASSERT_TRUE(replies[k].target.has_value()) << "robot " << k;
+    EXPECT_GE(Distance(*replies[k].target, poses[k].position()), 0.3) << "robot " << k;
+    const DecisionRecord& record = room.coordinator.decisions()[k];
+    EXPECT_EQ(record.rejected, TargetRejection::kTooClose);
+    EXPECT_TRUE(record.from_fallback);
+  }
+}
+
 TEST(CoordinatorTest, WithoutAFallbackAnswersNoTargetForATooCloseOne) {
   TargetGuard guard;
   guard.fallback.clear();
