@@ -157,13 +157,7 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
       map, costmap, views, round, stamp_s - first_stamp_s_, failed_targets_};
   const std::vector<GoalDecision> decisions = strategy_->Decide(context);
 
-  // The strategy's answers, then each through the guard in the order of "ids".
-  std::map<RobotId, std::optional<Point2>> answers;
-  for (RobotId id : ids) {
-    const auto it = std::find_if(decisions.begin(), decisions.end(),
-                                 [id](const GoalDecision& d) { return d.robot == id; });
-    answers[id] = it == decisions.end() ? std::nullopt : it->target;
-  }
+  // Each of the strategy's answers through the guard.
   struct Guarded {
     std::optional<Point2> target;
     TargetRejection rejected = TargetRejection::kNone;
@@ -174,7 +168,9 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
   std::vector<Point2> failed = failed_targets_;  // and this round's rejected targets
   for (RobotId id : ids) {
     Guarded& g = guarded[id];
-    g.target = answers[id];
+    const auto it = std::find_if(decisions.begin(), decisions.end(),
+                                 [id](const GoalDecision& d) { return d.robot == id; });
+    if (it != decisions.end()) g.target = it->target;
     if (g.target) g.rejected = Check(Get(id).pose, *g.target);
     if (g.rejected == TargetRejection::kNone) continue;
     g.strategy_target = g.target;
