@@ -52,14 +52,20 @@ std::vector<bool> FeasibleBeams(const LaserScan& scan, const ActionConfig& confi
   const bool full_circle = std::abs(static_cast<double>(n) * scan.angle_increment) >=
                            2.0 * std::numbers::pi - std::abs(scan.angle_increment) / 2.0;
   auto capped = [&](size_t i) { return std::min<double>(scan.ranges[i], scan.range_max); };
+  // REP-117: NaN is an invalid reading and -Inf "too close to measure"; neither says where the
+  // free space ends, so neither makes a beam (or its neighbour) feasible.
+  auto unusable = [&](size_t i) {
+    const double r = scan.ranges[i];
+    return std::isnan(r) || r == -std::numeric_limits<double>::infinity();
+  };
   for (size_t i = 0; i < n; ++i) {
-    if (std::isnan(scan.ranges[i])) continue;
+    if (unusable(i)) continue;
     if (scan.IsMaxRange(i)) feasible[i] = true;
   }
   const size_t pairs = full_circle ? n : n - 1;
   for (size_t i = 0; i < pairs && n > 1; ++i) {
     const size_t j = (i + 1) % n;
-    if (std::isnan(scan.ranges[i]) || std::isnan(scan.ranges[j])) continue;
+    if (unusable(i) || unusable(j)) continue;
     if (std::abs(capped(i) - capped(j)) > config.discontinuity) {
       feasible[i] = true;
       feasible[j] = true;

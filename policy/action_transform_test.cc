@@ -85,6 +85,15 @@ TEST(ActionTransformTest, DetectsRangeDiscontinuitiesOnBothSides) {
   EXPECT_EQ(Feasible(scan), (std::vector<int>{4, 5, 6}));
 }
 
+// REP-117: -Inf ("too close to measure") and NaN ("invalid") say nothing about where free space
+// ends, so they make neither their own beam nor a neighbour feasible.
+TEST(ActionTransformTest, TooCloseAndInvalidReadingsAreNoDiscontinuity) {
+  LaserScan scan = CircleScan(16, 2.0);
+  scan.ranges[5] = -INFINITY;
+  scan.ranges[11] = NAN;
+  EXPECT_EQ(Feasible(scan), (std::vector<int>{}));
+}
+
 TEST(ActionTransformTest, FullCircleScanWrapsLastBeamToFirst) {
   LaserScan scan = CircleScan(16, 2.0);
   scan.ranges[0] = 1.0f;
