@@ -678,4 +678,35 @@ void RunStore::CheckpointWal() {
   db_.Prepare("PRAGMA wal_checkpoint(TRUNCATE)").Run();
 }
 
+// ---- Fault injection for tests (issue 9): see RunStore::InjectFaultForTesting.
+void RunStore::InjectFaultForTesting(StorageFault fault) {
+  if (fault_lock_for_testing_) {
+    fault_lock_for_testing_->Execute("ROLLBACK");
+    fault_lock_for_testing_.reset();
+  }
+  if (fault_max_page_count_for_testing_) {
+    db_.QueryInt("PRAGMA max_page_count = " + std::to_string(*fault_max_page_count_for_testing_));
+    fault_max_page_count_for_testing_.reset();
+  }
+  db_.Execute("PRAGMA query_only = 0");
+  switch (fault) {
+    case StorageFault::kNone:
+      return;
+    case StorageFault::kDiskFull: {
+      fault_max_page_count_for_testing_ = db_.QueryInt("PRAGMA max_page_count");
+      const int64_t pages = db_.QueryInt("PRAGMA page_count");
+      db_.QueryInt("PRAGMA max_page_count = " + std::to_string(pages));
+      return;
+    }
+    case StorageFault::kReadOnly:
+      db_.Execute("PRAGMA query_only = 1");
+      return;
+    case StorageFault::kLocked:
+      fault_lock_for_testing_.emplace(db_.path(), DatabaseOptions{.busy_timeout_ms = 5000});
+      fault_lock_for_testing_->Execute("BEGIN EXCLUSIVE");
+      return;
+  }
+}
+// ---- End of fault injection.
+
 }  // namespace vorex

@@ -271,6 +271,20 @@ class RunStore {
   Database& database() { return db_; }
   const std::filesystem::path& path() const { return db_.path(); }
 
+  // ---- Fault injection for tests (issue 9; owned by server/, the hub's storage-failure
+  // tests). Real SQLite mechanisms on this store's own connection, nothing simulated:
+  // kDiskFull caps the file at its current size (PRAGMA max_page_count: a write that needs a
+  // new page fails with SQLITE_FULL); kReadOnly refuses every write (PRAGMA query_only:
+  // SQLITE_READONLY); kLocked has a second connection to the file hold the write lock (BEGIN
+  // EXCLUSIVE: writes fail with SQLITE_BUSY once busy_timeout_ms has passed); kNone undoes
+  // whichever is in force. Throws StorageError when the fault cannot be set up.
+  enum class StorageFault { kNone, kDiskFull, kReadOnly, kLocked };
+  void InjectFaultForTesting(StorageFault fault);
+  std::optional<Database> fault_lock_for_testing_{};           // kLocked's second connection
+  std::optional<int64_t> fault_max_page_count_for_testing_{};  // the cap before kDiskFull
+
+  // ---- End of fault injection.
+
  private:
   std::string Now() const;
   // Interrupts the running episodes (of "run", or all) and returns how many; "ended_at" none
