@@ -36,6 +36,16 @@ double Positive(const YAML::Node& node, const std::string& where) {
   return v;
 }
 
+// An integer in [lo, hi].
+int64_t WholeNumber(const YAML::Node& node, const std::string& where, int64_t lo, int64_t hi) {
+  const int64_t v = Get<int64_t>(node, where);
+  if (v < lo || v > hi) {
+    throw ConfigError(where + ": must be an integer from " + std::to_string(lo) + " to " +
+                      std::to_string(hi));
+  }
+  return v;
+}
+
 }  // namespace
 
 void ParseListen(const std::string& value, TcpServerConfig& config, const std::string& what) {
@@ -75,7 +85,7 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
   if (root.IsNull()) return c;
   CheckKeys(root,
             {"listen", "db", "strategy", "policy", "token", "seed", "schedule", "dds", "limits",
-             "map", "log_level", "snapshot_every_steps"},
+             "map", "log_level", "snapshot_every_steps", "storage"},
             file);
   const auto at = [&](const std::string& key) { return file + ": " + key; };
   if (root["listen"]) ParseListen(Get<std::string>(root["listen"], at("listen")), c.tcp, at("listen"));
@@ -107,7 +117,9 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
   if (const YAML::Node l = root["limits"]) {
     CheckKeys(l,
               {"max_robots", "max_connections", "max_frame_bytes", "max_goal_requests_per_s",
-               "goal_request_burst", "silence_timeout_s", "hello_timeout_s"},
+               "goal_request_burst", "silence_timeout_s", "hello_timeout_s",
+               "max_pending_connections", "max_queued_bytes_per_robot", "first_round_timeout_s",
+               "auth_failures_before_backoff", "auth_backoff_s", "auth_backoff_max_s"},
               at("limits"));
     if (l["max_robots"]) c.hub.max_robots = static_cast<int>(Positive(l["max_robots"], at("limits.max_robots")));
     if (l["max_connections"]) {
@@ -127,9 +139,48 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
     }
     if (l["silence_timeout_s"]) c.hub.silence_timeout_s = Positive(l["silence_timeout_s"], at("limits.silence_timeout_s"));
     if (l["hello_timeout_s"]) c.hub.hello_timeout_s = Positive(l["hello_timeout_s"], at("limits.hello_timeout_s"));
+    if (l["max_pending_connections"]) {
+      c.tcp.max_pending_connections = static_cast<int>(WholeNumber(
+          l["max_pending_connections"], at("limits.max_pending_connections"), 1, 100000));
+    }
+    if (l["max_queued_bytes_per_robot"]) {
+      c.hub.max_queued_bytes_per_robot = static_cast<size_t>(
+          WholeNumber(l["max_queued_bytes_per_robot"], at("limits.max_queued_bytes_per_robot"),
+                      65536, int64_t{1} << 40));
+    }
+    if (l["first_round_timeout_s"]) {
+      c.hub.first_round_timeout_s =
+          Positive(l["first_round_timeout_s"], at("limits.first_round_timeout_s"));
+    }
+    if (l["auth_failures_before_backoff"]) {
+      c.hub.auth_failures_before_backoff =
+          static_cast<int>(WholeNumber(l["auth_failures_before_backoff"],
+                                       at("limits.auth_failures_before_backoff"), 1, 1000000));
+    }
+    if (l["auth_backoff_s"]) {
+      c.hub.auth_backoff_s = Positive(l["auth_backoff_s"], at("limits.auth_backoff_s"));
+    }
+    if (l["auth_backoff_max_s"]) {
+      c.hub.auth_backoff_max_s = Positive(l["auth_backoff_max_s"], at("limits.auth_backoff_max_s"));
+    }
+  }
+  if (c.hub.auth_backoff_max_s < c.hub.auth_backoff_s) {
+    throw ConfigError(file + ": limits.auth_backoff_max_s must be >= limits.auth_backoff_s");
   }
   if (const YAML::Node m = root["map"]) {
-    CheckKeys(m, {"resolution", "origin", "width", "height", "max_cells"}, at("map"));
+    CheckKeys(m,
+              {"resolution", "origin", "width", "height", "max_cells", "min_resolution",
+               "max_resolution"},
+              at("map"));
+    if (m["min_resolution"]) {
+      c.hub.min_map_resolution = Positive(m["min_resolution"], at("map.min_resolution"));
+    }
+    if (m["max_resolution"]) {
+      c.hub.max_map_resolution = Positive(m["max_resolution"], at("map.max_resolution"));
+    }
+    if (c.hub.max_map_resolution < c.hub.min_map_resolution) {
+      throw ConfigError(at("map.max_resolution") + ": must be >= map.min_resolution");
+    }
     double res = c.hub.default_map.resolution();
     Point2 origin = c.hub.default_map.origin();
     GridSize size = c.hub.default_map.size();
@@ -142,7 +193,19 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
     if (m["width"]) size.width = static_cast<int>(Positive(m["width"], at("map.width")));
     if (m["height"]) size.height = static_cast<int>(Positive(m["height"], at("map.height")));
     if (m["max_cells"]) c.hub.max_map_cells = static_cast<int64_t>(Positive(m["max_cells"], at("map.max_cells")));
+    if (res < c.hub.min_map_resolution || res > c.hub.max_map_resolution) {
+      throw ConfigError(at("map.resolution") +
+                        ": must be within map.min_resolution and "
+                        "map.max_resolution");
+    }
     c.hub.default_map = GridGeometry(res, origin, size);
+  }
+  if (const YAML::Node st = root["storage"]) {
+    CheckKeys(st, {"busy_timeout_ms"}, at("storage"));
+    if (st["busy_timeout_ms"]) {
+      c.busy_timeout_ms = static_cast<int>(
+          WholeNumber(st["busy_timeout_ms"], at("storage.busy_timeout_ms"), 0, 600000));
+    }
   }
   return c;
 }

@@ -24,6 +24,10 @@ struct DaemonConfig {
   TcpServerConfig tcp;  // listen
   HubConfig hub;
   std::string db = "vorex.db";
+  // [ms] how long a database write waits for another connection's lock before it fails
+  // (storage.busy_timeout_ms): short, so that a locked database does not stall the hub's one
+  // thread; a write that fails is answered STORAGE_UNAVAILABLE (server/decision_hub.h).
+  int busy_timeout_ms = 250;
   bool dds_enabled = true;
   uint32_t dds_domain = 0;
   // A Cyclone DDS configuration (a file, or an XML document); empty: Cyclone's default, i.e.

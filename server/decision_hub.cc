@@ -1,5 +1,7 @@
 #include "server/decision_hub.h"
 
+#include <fmt/format.h>
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -34,6 +36,34 @@ EpisodeStatus StatusOfReport(wire::EpisodeReport::End end) {
 }
 
 bool Finite(double v) { return std::isfinite(v); }
+
+// A session stays open after these codes (RATE_LIMITED as wire::ClosesConnection says, and
+// STORAGE_UNAVAILABLE: the robot is to ask again).
+bool ClosesSession(Error::Code code) {
+  return code != Error::STORAGE_UNAVAILABLE && wire::ClosesConnection(code);
+}
+
+// [bytes] an observation holds in the sync queue: its ranges and the event around them.
+constexpr size_t kQueuedObservationOverhead = 256;
+
+// The size of the largest Observation envelope a robot with "beams" beams can send [bytes]:
+// every field set to a value that takes the most bytes on the wire.
+size_t LargestObservationBytes(uint32_t beams) {
+  wire::ClientMessage m;
+  wire::Observation* o = m.mutable_observation();
+  o->set_robot_id(UINT32_MAX);
+  o->set_stamp_s(1.0);
+  o->mutable_pose()->set_x(1.0);
+  o->mutable_pose()->set_y(1.0);
+  o->mutable_pose()->set_yaw(1.0);
+  wire::LaserScan* scan = o->mutable_scan();
+  scan->set_angle_min(1.0);
+  scan->set_angle_increment(1.0);
+  scan->set_range_min(1.0);
+  scan->set_range_max(1.0);
+  scan->mutable_ranges()->Resize(static_cast<int>(beams), 1.0f);
+  return m.ByteSizeLong();
+}
 
 // A stamp in whole nanoseconds; the extremes for stamps beyond +-9e9 s (no robot clock).
 int64_t StampKey(double stamp_s) {
@@ -93,7 +123,7 @@ void DecisionHub::Fail(SessionId id, Error::Code code, const std::string& messag
   spdlog::warn("session {} ({}): {}: {}", id, session.sink->Describe(), Error::Code_Name(code),
                message);
   session.sink->Send(wire::MakeError(code, message));
-  if (wire::ClosesConnection(code)) {
+  if (ClosesSession(code)) {
     session.closing = true;
     session.sink->Close();
   }
@@ -117,13 +147,100 @@ void DecisionHub::Closed(SessionId id) {
   if (robot && episode_) RobotLeaves(*robot, "disconnected");
 }
 
-void DecisionHub::StoreSafely(const char* what, const std::function<void()>& write) {
-  if (!store_) return;
+bool DecisionHub::StoreSafely(const std::string& what, const std::function<void()>& write) {
+  if (!store_) return true;
   try {
     write();
   } catch (const std::exception& e) {
-    // The database refusing a write must not take the fleet down; it is logged loudly.
+    // The database refusing a write must not take the fleet down; it is logged loudly, and
+    // the caller decides what is not done without it.
+    ++storage_failures_;
+    storage_failing_ = true;
     spdlog::error("storage: {}: {}", what, e.what());
+    return false;
+  }
+  if (storage_failing_) {
+    storage_failing_ = false;
+    spdlog::warn("storage: writes succeed again ({}), after {} failed write(s) so far", what,
+                 storage_failures_);
+  }
+  return true;
+}
+
+void DecisionHub::StoreOrOwe(const std::string& what, std::function<void()> write) {
+  if (!store_) return;
+  // Owed writes go first: their order is the order things happened in.
+  RetryOwedWrites();
+  if (owed_.empty() && StoreSafely(what, write)) return;
+  constexpr size_t kMaxOwed = 100000;
+  if (owed_.size() >= kMaxOwed) {
+    spdlog::error("storage: {} writes owed; \"{}\" is given up", owed_.size(), owed_.front().what);
+    owed_.erase(owed_.begin());
+  }
+  owed_.push_back({what, std::move(write)});
+}
+
+void DecisionHub::RetryOwedWrites() {
+  size_t done = 0;
+  while (done < owed_.size() && StoreSafely(owed_[done].what + " (retried)", owed_[done].write)) {
+    ++done;
+  }
+  owed_.erase(owed_.begin(), owed_.begin() + static_cast<long>(done));
+}
+
+std::vector<std::string> DecisionHub::unstored_writes() const {
+  std::vector<std::string> out;
+  for (const OwedWrite& w : owed_) out.push_back(w.what);
+  return out;
+}
+
+size_t DecisionHub::queued_bytes() const {
+  if (!episode_) return 0;
+  size_t total = 0;
+  for (const auto& [id, r] : episode_->robots) total += r.queued_bytes;
+  return total;
+}
+
+std::string DecisionHub::EpisodeLabel(const Episode& episode) const {
+  if (episode.stored) return std::to_string(episode.stored->value);
+  return "(not stored, index " + std::to_string(episode.index) + ")";
+}
+
+void DecisionHub::CheckAuthBackoff(const Session& session) {
+  const auto it = auth_failures_.find(session.sink->PeerAddress());
+  if (it == auth_failures_.end()) return;
+  const auto now = clock_();
+  if (now < it->second.refused_until) {
+    throw HubError(
+        Error::BAD_TOKEN,
+        std::to_string(it->second.count) + " failed authentications from " +
+            session.sink->PeerAddress() + ": refused unchecked for another " +
+            std::to_string(static_cast<int>(std::ceil(Seconds(it->second.refused_until - now)))) +
+            " s");
+  }
+}
+
+void DecisionHub::NoteAuthFailure(const Session& session) {
+  const auto now = clock_();
+  // The table stays small: peers whose last failure is older than the longest back-off are
+  // forgotten once it holds many.
+  if (auth_failures_.size() > 4096) {
+    std::erase_if(auth_failures_, [&](const auto& kv) {
+      return Seconds(now - kv.second.last_failure) > config_.auth_backoff_max_s &&
+             now >= kv.second.refused_until;
+    });
+  }
+  AuthFailures& f = auth_failures_[session.sink->PeerAddress()];
+  ++f.count;
+  f.last_failure = now;
+  if (f.count >= config_.auth_failures_before_backoff) {
+    f.next_backoff_s = f.next_backoff_s == 0.0
+                           ? config_.auth_backoff_s
+                           : std::min(config_.auth_backoff_max_s, f.next_backoff_s * 2.0);
+    f.refused_until = now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                std::chrono::duration<double>(f.next_backoff_s));
+    spdlog::warn("{}: {} failed authentications; its Hellos are refused for {} s",
+                 session.sink->PeerAddress(), f.count, f.next_backoff_s);
   }
 }
 
@@ -139,7 +256,7 @@ void DecisionHub::Receive(SessionId id, const wire::ClientMessage& message) {
         OnHello(id, session, message.hello());
         break;
       case wire::ClientMessage::kObservation:
-        OnObservation(session, message.observation());
+        OnObservation(id, session, message.observation());
         break;
       case wire::ClientMessage::kGoalRequest:
         OnGoalRequest(session, message.goal_request());
@@ -171,17 +288,54 @@ void DecisionHub::Receive(SessionId id, const wire::ClientMessage& message) {
 
 void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hello) {
   if (session.robot) throw HubError(Error::ALREADY_REGISTERED, "this session already said hello");
+  CheckAuthBackoff(session);
   const wire::Decoded<wire::HelloInfo> info = wire::FromWire(hello);
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
   const wire::HelloInfo& h = info.value();
   if (config_.fleet_token.empty()) {
     if (!session.sink->IsLoopback()) {
+      NoteAuthFailure(session);
       throw HubError(Error::BAD_TOKEN,
                      "this server has no fleet token and admits only loopback clients");
     }
   } else if (!ConstantTimeEquals(h.fleet_token, config_.fleet_token)) {
+    NoteAuthFailure(session);
     throw HubError(Error::BAD_TOKEN, h.fleet_token.empty() ? "hello.fleet_token: missing"
                                                            : "hello.fleet_token: wrong token");
+  }
+  auth_failures_.erase(session.sink->PeerAddress());
+  if (h.fleet_size > static_cast<uint32_t>(config_.max_robots)) {
+    throw HubError(Error::BAD_VALUE, "hello.fleet_size: " + std::to_string(h.fleet_size) +
+                                         " robots, over the server's limits.max_robots of " +
+                                         std::to_string(config_.max_robots));
+  }
+  if (h.map_hint) {
+    const double res = h.map_hint->resolution();
+    if (!(res >= config_.min_map_resolution && res <= config_.max_map_resolution)) {
+      throw HubError(Error::BAD_VALUE,
+                     fmt::format("hello.map_hint.resolution: {:g} m/cell, the server accepts "
+                                 "{:g} to {:g} m/cell (map.min_resolution, map.max_resolution)",
+                                 res, config_.min_map_resolution, config_.max_map_resolution));
+    }
+  }
+  const uint32_t beams = static_cast<uint32_t>(h.spec.lidar.beams);
+  if (LargestObservationBytes(beams) > config_.max_frame_bytes) {
+    uint32_t fit = 0;  // the most beams that fit, by bisection
+    for (uint32_t lo = 1, hi = beams; lo <= hi;) {
+      const uint32_t mid = lo + (hi - lo) / 2;
+      if (LargestObservationBytes(mid) <= config_.max_frame_bytes) {
+        fit = mid;
+        lo = mid + 1;
+      } else {
+        hi = mid - 1;
+      }
+    }
+    throw HubError(Error::BAD_VALUE,
+                   "hello.spec.lidar.beams: an Observation of " + std::to_string(beams) +
+                       " beams takes up to " + std::to_string(LargestObservationBytes(beams)) +
+                       " bytes, over the server's frame limit (max_frame_bytes) of " +
+                       std::to_string(config_.max_frame_bytes) + " bytes; at most " +
+                       std::to_string(fit) + " beams fit");
   }
   if (episode_) {
     for (const auto& [rid, r] : episode_->robots) {
@@ -203,11 +357,13 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   er.session = id;
   er.name = h.robot_name;
   er.beams = h.spec.lidar.beams;
+  er.spec = h.spec;
+  // Stored now if the database takes it, else before its first decision (Deliver).
+  er.stored =
+      StoreSafely("add robot " + std::to_string(robot) + " to episode " + EpisodeLabel(episode),
+                  [&] { store_->AddRobot(*episode.stored, robot, h.robot_name, h.spec); });
   episode.robots[robot] = er;
   session.robot = robot;
-  if (episode.stored) {
-    StoreSafely("add robot", [&] { store_->AddRobot(*episode.stored, robot, h.robot_name, h.spec); });
-  }
   wire::WelcomeInfo welcome;
   welcome.robot = robot;
   welcome.run_id = run_ ? static_cast<uint64_t>(run_->value) : 0;
@@ -219,7 +375,7 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   wire::ServerMessage reply;
   *reply.mutable_welcome() = wire::ToWire(welcome);
   session.sink->Send(reply);
-  spdlog::info("robot {} \"{}\" joined episode {} ({})", robot, h.robot_name, episodes_started_ - 1,
+  spdlog::info("robot {} \"{}\" joined episode {} ({})", robot, h.robot_name, EpisodeLabel(episode),
                session.sink->Describe());
   if (map_listener_) {
     map_listener_(episode.coordinator->merged_map().ToOccupancyGrid(), episode.last_stamp_s);
@@ -242,17 +398,33 @@ void DecisionHub::StartEpisode(const wire::HelloInfo& hello) {
   cc.policy = config_.policy;
   cc.seed = hello.episode_seed != 0 ? hello.episode_seed : config_.seed;
   Episode episode;
-  episode.coordinator = std::make_unique<Coordinator>(cc);
   episode.fleet_size = hello.fleet_size;
-  const int index = episodes_started_;
+  episode.started_at = clock_();
+  episode.index = episodes_started_;
   if (store_) {
-    StoreSafely("begin episode",
-                [&] { episode.stored = store_->BeginEpisode(*run_, index, cc.seed); });
+    // An episode the database cannot record is not started: its decisions could not be
+    // stored either. The robot may say Hello again.
+    RetryOwedWrites();
+    std::string why;
+    const bool stored = StoreSafely("begin episode", [&] {
+      try {
+        episode.stored = store_->BeginEpisode(*run_, episode.index, cc.seed);
+      } catch (const std::exception& e) {
+        why = e.what();
+        throw;
+      }
+    });
+    if (!stored) {
+      throw HubError(Error::STORAGE_UNAVAILABLE,
+                     "the server cannot store a new episode (" + why +
+                         "); nothing was started: say hello again later");
+    }
   }
+  episode.coordinator = std::make_unique<Coordinator>(cc);
   episode_ = std::move(episode);
   ++episodes_started_;
-  spdlog::info("episode {} started: strategy {}, seed {}, map {}x{} cells at {} m", index,
-               config_.strategy, cc.seed, cc.map_geometry.size().width,
+  spdlog::info("episode {} started: strategy {}, seed {}, map {}x{} cells at {} m",
+               EpisodeLabel(*episode_), config_.strategy, cc.seed, cc.map_geometry.size().width,
                cc.map_geometry.size().height, cc.map_geometry.resolution());
 }
 
@@ -269,7 +441,8 @@ DecisionHub::EpisodeRobot* DecisionHub::RobotOf(Session& session, uint32_t quote
   return &episode_->robots.at(*session.robot);
 }
 
-void DecisionHub::OnObservation(Session& session, const wire::Observation& observation) {
+void DecisionHub::OnObservation(SessionId id, Session& session,
+                                const wire::Observation& observation) {
   EpisodeRobot* robot = RobotOf(session, observation.robot_id(), "observation.robot_id");
   wire::Decoded<wire::ObservationInfo> info = wire::FromWire(observation, robot->beams);
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
@@ -280,12 +453,27 @@ void DecisionHub::OnObservation(Session& session, const wire::Observation& obser
     episode.last_stamp_s = std::max(episode.last_stamp_s, obs.stamp_s);
     return;
   }
-  const double stamp = obs.stamp_s;
-  const RobotId id = obs.robot;
+  const size_t bytes = obs.scan.ranges.size() * sizeof(float) + kQueuedObservationOverhead;
+  if (robot->queued_bytes + bytes > config_.max_queued_bytes_per_robot) {
+    // A robot that floods observations without asking for goals: dropped now, its queue
+    // released, not when the transport gets round to closing.
+    const RobotId who = *session.robot;
+    Fail(id, Error::QUEUE_FULL,
+         "observation: " + std::to_string(robot->queued_bytes + bytes) +
+             " bytes of observations queued for the next decision round, over the server's "
+             "limits.max_queued_bytes_per_robot of " +
+             std::to_string(config_.max_queued_bytes_per_robot) +
+             "; ask for goals (the round waits for every robot) or send fewer scans");
+    session.robot.reset();
+    RobotLeaves(who, "too many queued observations");
+    ::malloc_trim(0);
+    return;
+  }
+  robot->queued_bytes += bytes;
   PendingEvent event;
-  event.stamp_s = stamp;
+  event.stamp_s = obs.stamp_s;
   event.kind = 0;
-  event.robot = id;
+  event.robot = obs.robot;
   event.seq = episode.next_seq++;
   event.observation = std::move(obs);
   episode.pending.push_back(std::move(event));
@@ -298,7 +486,11 @@ void DecisionHub::OnOutcome(Session& session, const wire::GoalOutcome& outcome) 
   const wire::OutcomeInfo& o = info.value();
   if (robot->open_decision) {
     const DecisionId decision = *robot->open_decision;
-    StoreSafely("goal outcome", [&] { store_->SetDecisionOutcome(decision, o.status, o.stamp_s); });
+    const GoalStatus status = o.status;
+    const double stamp = o.stamp_s;
+    StoreOrOwe(
+        "the outcome of decision " + std::to_string(decision.value),
+        [this, decision, status, stamp] { store_->SetDecisionOutcome(decision, status, stamp); });
     robot->open_decision.reset();
   }
   Episode& episode = *episode_;
@@ -342,17 +534,23 @@ void DecisionHub::OnGoalRequest(Session& session, const wire::GoalRequest& reque
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
   // Token bucket: refills at the limit's rate, holds at most the burst.
   const auto now = clock_();
-  session.request_tokens =
-      std::min(config_.goal_request_burst,
-               session.request_tokens + Seconds(now - session.tokens_at) *
-                                            config_.max_goal_requests_per_s);
+  session.request_tokens = std::min(
+      config_.goal_request_burst,
+      session.request_tokens + Seconds(now - session.tokens_at) * config_.max_goal_requests_per_s);
   session.tokens_at = now;
   if (session.request_tokens < 1.0) {
-    throw HubError(Error::RATE_LIMITED,
-                   "more than " + std::to_string(config_.max_goal_requests_per_s) +
-                       " goal requests per second; this one was dropped");
+    throw HubError(Error::RATE_LIMITED, "more than " +
+                                            std::to_string(config_.max_goal_requests_per_s) +
+                                            " goal requests per second; this one was dropped");
   }
   session.request_tokens -= 1.0;
+  if (robot->unsent) {
+    // The robot asks again after STORAGE_UNAVAILABLE: the goal decided for it, once stored.
+    EpisodeRobot::Unsent goal = std::move(*robot->unsent);
+    robot->unsent.reset();
+    Deliver(*robot, std::move(goal));
+    return;
+  }
   if (robot->pending_request) {
     throw HubError(Error::BAD_VALUE, "goal_request: the robot's previous request is unanswered");
   }
@@ -396,6 +594,8 @@ void DecisionHub::ApplyPending() {
     episode.last_stamp_s = std::max(episode.last_stamp_s, e.stamp_s);
   }
   episode.pending.clear();
+  episode.pending.shrink_to_fit();
+  for (auto& [id, r] : episode.robots) r.queued_bytes = 0;
 }
 
 void DecisionHub::TryRound() {
@@ -412,7 +612,17 @@ void DecisionHub::TryRound() {
   if (asking.empty()) return;
   // The first round waits for the whole fleet to have joined; robots lost since (even before
   // that round) no longer hold it up.
-  if (episode.rounds == 0 && episode.robots.size() < episode.fleet_size) return;
+  // ... but for "first_round_timeout_s" at most: a fleet_size that does not arrive (a robot
+  // that lied, or one that never came) must not stall the episode.
+  if (episode.rounds == 0 && episode.robots.size() < episode.fleet_size) {
+    const double waited = Seconds(clock_() - episode.started_at);
+    if (waited < config_.first_round_timeout_s) return;
+    spdlog::warn(
+        "episode {}: the first round waited {:.1f} s for {} robots (hello.fleet_size); "
+        "starting it with the {} present",
+        EpisodeLabel(episode), waited, episode.fleet_size, asking.size());
+    episode.fleet_size = 0;
+  }
   ApplyPending();
   Decide(asking, stamp);
 }
@@ -444,7 +654,8 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
     robot.last_goal_empty = !reply.target.has_value();
     wire::GoalInfo goal;
     goal.robot = reply.robot;
-    goal.step = reply.step;
+    // The robot's n-th goal has step n, with or without a target.
+    goal.step = ++robot.goals_answered;
     if (reply.target) {
       const Point2 d = *reply.target - record.pose.position();
       const double yaw = (d.x == 0.0 && d.y == 0.0) ? record.pose.yaw : std::atan2(d.y, d.x);
@@ -452,20 +663,15 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
     }
     const auto pos = std::find(order.begin(), order.end(), reply.robot) - order.begin();
     if (pos < static_cast<long>(cells.size())) goal.cell = cells[pos].polygon.vertices;
-    // Stored before it is sent: an answered goal is never lost.
     robot.open_decision.reset();
-    if (episode.stored) {
-      StoreSafely("record decision", [&] {
-        const DecisionId id = store_->RecordDecision({*episode.stored, reply.robot, reply.step,
-                                                      stamp_s, record.pose, reply.target,
-                                                      goal.cell});
-        if (reply.target) robot.open_decision = id;
-      });
-    }
-    wire::ServerMessage message;
-    *message.mutable_goal() = wire::ToWire(goal);
-    const auto session = sessions_.find(robot.session);
-    if (session != sessions_.end()) session->second.sink->Send(message);
+    NewDecision decision{episode.stored.value_or(EpisodeId{}),
+                         reply.robot,
+                         goal.step,
+                         stamp_s,
+                         record.pose,
+                         reply.target,
+                         goal.cell};
+    Deliver(robot, {std::move(decision), std::move(goal)});
   }
 
   const bool snapshot =
@@ -491,11 +697,60 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
   }
 }
 
+void DecisionHub::Deliver(EpisodeRobot& robot, EpisodeRobot::Unsent goal) {
+  Episode& episode = *episode_;
+  const auto session = sessions_.find(robot.session);
+  // Stored before it is sent: an answered goal is never lost.
+  if (store_) {
+    std::string why;
+    const auto noting = [&why](const std::function<void()>& write) {
+      return [&why, write] {
+        try {
+          write();
+        } catch (const std::exception& e) {
+          why = e.what();
+          throw;
+        }
+      };
+    };
+    const NewDecision& d = goal.decision;
+    const std::string label =
+        "robot " + std::to_string(d.robot_index) + " of episode " + EpisodeLabel(episode);
+    if (!robot.stored) {
+      robot.stored = StoreSafely(
+          "add " + label,
+          noting([&] { store_->AddRobot(d.episode, d.robot_index, robot.name, robot.spec); }));
+    }
+    std::optional<DecisionId> id;
+    if (robot.stored) {
+      RetryOwedWrites();
+      StoreSafely("record decision step " + std::to_string(d.step) + " of " + label,
+                  noting([&] { id = store_->RecordDecision(d); }));
+    }
+    if (!id) {
+      if (session != sessions_.end()) {
+        Fail(robot.session, Error::STORAGE_UNAVAILABLE,
+             "goal step " + std::to_string(d.step) + " was decided but cannot be stored (" + why +
+                 "); it is kept for you: send the GoalRequest again");
+      }
+      robot.unsent = std::move(goal);
+      return;
+    }
+    if (d.target) robot.open_decision = *id;
+  }
+  wire::ServerMessage message;
+  *message.mutable_goal() = wire::ToWire(goal.goal);
+  if (session != sessions_.end()) session->second.sink->Send(message);
+}
+
 void DecisionHub::RobotLeaves(RobotId robot, const char* why) {
   Episode& episode = *episode_;
   const auto it = episode.robots.find(robot);
   if (it == episode.robots.end() || !it->second.active) return;
   it->second.active = false;
+  it->second.unsent.reset();
+  it->second.queued_bytes = 0;
+  std::erase_if(episode.pending, [robot](const PendingEvent& e) { return e.robot == robot; });
   episode.coordinator->Leave(robot);
   spdlog::info("robot {} \"{}\" left the fleet: {}", robot, it->second.name, why);
   if (robot_count() == 0) {
@@ -509,44 +764,59 @@ void DecisionHub::RobotLeaves(RobotId robot, const char* why) {
 void DecisionHub::EndEpisode(bool interrupted) {
   Episode& episode = *episode_;
   if (episode.stored) {
-    StoreSafely("end episode", [&] {
-      const Coordinator& coordinator = *episode.coordinator;
-      const OccupancyGrid map = coordinator.merged_map().ToOccupancyGrid();
-      store_->SaveMapSnapshot(*episode.stored, coordinator.step(), map);
-      if (interrupted) return;  // FinishRun marks it interrupted
-      EpisodeTotals totals;
-      totals.steps = coordinator.step();
-      totals.time_s = episode.last_stamp_s;
-      totals.coverage = static_cast<double>(map.CountKnown()) /
-                        static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count()));
-      if (episode.report) {
-        const wire::EpisodeReport& r = *episode.report;
-        totals.status = StatusOfReport(r.end());
-        totals.steps = static_cast<int>(r.steps());
-        totals.time_s = r.time_s();
-        totals.overlap = r.overlap();
-        totals.path_m = r.path_m();
-        totals.true_coverage = r.true_coverage();
-      } else {
-        const bool nothing_left =
-            std::all_of(episode.robots.begin(), episode.robots.end(),
-                        [](const auto& r) { return r.second.last_goal_empty; });
-        totals.status = nothing_left ? EpisodeStatus::kNoFrontier : EpisodeStatus::kInterrupted;
-      }
-      if (totals.status == EpisodeStatus::kInterrupted) {
-        // An episode its fleet abandoned: stored as interrupted, with its last metrics.
-        store_->InterruptEpisode(*episode.stored);
-      } else {
-        store_->EndEpisode(*episode.stored, totals);
-      }
-    });
+    const Coordinator& coordinator = *episode.coordinator;
+    OccupancyGrid map = coordinator.merged_map().ToOccupancyGrid();
+    const int step = coordinator.step();
+    EpisodeTotals totals;
+    totals.steps = step;
+    totals.time_s = episode.last_stamp_s;
+    totals.coverage = static_cast<double>(map.CountKnown()) /
+                      static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count()));
+    if (episode.report) {
+      const wire::EpisodeReport& r = *episode.report;
+      totals.status = StatusOfReport(r.end());
+      totals.steps = static_cast<int>(r.steps());
+      totals.time_s = r.time_s();
+      totals.overlap = r.overlap();
+      totals.path_m = r.path_m();
+      totals.true_coverage = r.true_coverage();
+    } else {
+      const bool nothing_left = std::all_of(episode.robots.begin(), episode.robots.end(),
+                                            [](const auto& r) { return r.second.last_goal_empty; });
+      totals.status = nothing_left ? EpisodeStatus::kNoFrontier : EpisodeStatus::kInterrupted;
+    }
+    // Kept to retry when the database refuses it now (see StoreOrOwe).
+    StoreOrOwe("the end of episode " + EpisodeLabel(episode),
+               [this, id = *episode.stored, step, map = std::move(map), totals, interrupted] {
+                 Transaction transaction(store_->database());
+                 store_->SaveMapSnapshot(id, step, map);
+                 if (!interrupted) {  // else FinishRun marks it interrupted
+                   if (totals.status == EpisodeStatus::kInterrupted) {
+                     // An episode its fleet abandoned: stored as interrupted, with its last
+                     // metrics.
+                     store_->InterruptEpisode(id);
+                   } else {
+                     store_->EndEpisode(id, totals);
+                   }
+                 }
+                 transaction.Commit();
+               });
   }
-  spdlog::info("episode {} ended after {} rounds", episodes_started_ - 1, episode.rounds);
+  spdlog::info("episode {} ended after {} rounds", EpisodeLabel(episode), episode.rounds);
   episode_.reset();
+  // The episode's map, strategy and queues are freed; give the pages back to the system.
+  ::malloc_trim(0);
 }
 
 void DecisionHub::CheckTimeouts() {
   const auto now = clock_();
+  if (!owed_.empty()) RetryOwedWrites();
+  // A first round waiting for a fleet_size that did not arrive starts when its wait is over.
+  if (episode_ && config_.schedule == HubSchedule::kSync && episode_->rounds == 0 &&
+      episode_->fleet_size > 0 &&
+      Seconds(now - episode_->started_at) >= config_.first_round_timeout_s) {
+    TryRound();
+  }
   std::vector<std::pair<SessionId, std::string>> expired;
   for (const auto& [id, s] : sessions_) {
     if (s.closing) continue;
@@ -556,8 +826,7 @@ void DecisionHub::CheckTimeouts() {
                !(episode_ && episode_->robots.count(*s.robot) &&
                  episode_->robots.at(*s.robot).pending_request)) {
       // (A robot waiting for its goal is waiting for us, not silent.)
-      expired.emplace_back(id, "silent for more than " +
-                                   std::to_string(config_.silence_timeout_s) +
+      expired.emplace_back(id, "silent for more than " + std::to_string(config_.silence_timeout_s) +
                                    " s; the robot is dropped from the fleet");
     }
   }
@@ -586,6 +855,7 @@ void DecisionHub::Shutdown(const std::string& reason) {
     s.robot.reset();
   }
   if (episode_) EndEpisode(/*interrupted=*/true);
+  RetryOwedWrites();
 }
 
 }  // namespace vorex

@@ -19,6 +19,20 @@
 //   in. A robot that leaves no longer holds the round up.
 // - async: each request is answered at once, each observation applied as it arrives.
 //
+// Storage: a Goal is sent only once its decision is stored. When the database refuses the
+// write (full, locked past the busy timeout, read-only), the robot is answered
+// Error.STORAGE_UNAVAILABLE instead, its session stays open and the decision is kept: the
+// robot's next GoalRequest retries the write and, once it succeeds, gets exactly that Goal
+// (same step, same target; nothing is decided twice). A Hello that would start an episode the
+// database cannot record is answered the same way (the session may say Hello again). Writes
+// that answer nobody (outcomes, episode ends) are retried on every CheckTimeouts and at
+// Shutdown; unstored_writes() says what is still owed.
+//
+// Limits from outside (HubConfig): per-robot bytes of queued observations (QUEUE_FULL, the
+// robot is dropped), Hello.fleet_size <= max_robots, the first round's wait for the fleet,
+// map_hint resolution, a beam count that fits an Observation in the frame limit, and a
+// back-off for peers whose authentication failed.
+//
 // Threading: one thread (see server/fleet_hub.h). Time: wall-clock, from "clock".
 
 #include <chrono>
@@ -64,6 +78,22 @@ struct HubConfig {
   uint32_t max_frame_bytes = 64 * 1024;  // [bytes], stated in Welcome (the transport enforces it)
   double silence_timeout_s = 30.0;       // [s] a robot silent this long is dropped
   double hello_timeout_s = 10.0;         // [s] a session that has not said Hello by then is closed
+  // [s] with the sync schedule, how long the first round of an episode waits for the first
+  // robot's Hello.fleet_size robots; then it starts with the robots present.
+  double first_round_timeout_s = 30.0;
+  // [bytes] of observations one robot may have queued for the next sync round (its scans'
+  // ranges plus a fixed per-observation overhead); one more is answered QUEUE_FULL and the
+  // robot is dropped.
+  size_t max_queued_bytes_per_robot = 8 * 1024 * 1024;
+  // [m/cell] the range a Hello.map_hint resolution must lie in (BAD_VALUE otherwise).
+  double min_map_resolution = 0.001;
+  double max_map_resolution = 10.0;
+  // Authentication back-off, per peer address: after this many failed Hellos in a row
+  // (BAD_TOKEN) the peer's Hellos are refused unchecked for "auth_backoff_s", doubling with
+  // every further failure up to "auth_backoff_max_s"; a successful Hello forgets the peer.
+  int auth_failures_before_backoff = 3;
+  double auth_backoff_s = 1.0;       // [s]
+  double auth_backoff_max_s = 60.0;  // [s]
   // Goal requests per robot and second (a token bucket holding "goal_request_burst").
   double max_goal_requests_per_s = 100.0;
   double goal_request_burst = 20.0;
@@ -97,6 +127,13 @@ class DecisionHub final : public FleetHub {
   int episode_count() const { return episodes_started_; }
   // Robots in the open episode (0 when none is open).
   int robot_count() const;
+  // [bytes] of observations queued for the next sync round, over all robots.
+  size_t queued_bytes() const;
+  // What the hub could not store and still owes the database (outcomes, episode ends), one
+  // description each; empty when everything is stored. Retried by CheckTimeouts and Shutdown.
+  std::vector<std::string> unstored_writes() const;
+  // Writes the database refused since the start (each retry that fails counts).
+  int64_t storage_failures() const { return storage_failures_; }
 
  private:
   struct Session {
@@ -119,10 +156,20 @@ class DecisionHub final : public FleetHub {
     SessionId session = 0;
     std::string name;
     int beams = 0;
+    RobotSpec spec;  // as its Hello declared it (stored with the robot)
     bool active = true;
     std::optional<double> pending_request;  // the stamp of its unanswered goal request
     std::optional<DecisionId> open_decision;
     bool last_goal_empty = false;
+    bool stored = false;      // its robots row is in the database (AddRobot succeeded)
+    int goals_answered = 0;   // Goals decided for it, with or without a target: the next step
+    size_t queued_bytes = 0;  // of its observations in Episode::pending
+    // A decision made for it whose storing failed: sent once stored (its next GoalRequest).
+    struct Unsent {
+      NewDecision decision;
+      wire::GoalInfo goal;
+    };
+    std::optional<Unsent> unsent;
   };
   struct Episode {
     std::unique_ptr<Coordinator> coordinator;
@@ -134,10 +181,21 @@ class DecisionHub final : public FleetHub {
     int rounds = 0;
     double last_stamp_s = 0.0;
     std::optional<wire::EpisodeReport> report;
+    std::chrono::steady_clock::time_point started_at;
+    int index = 0;  // 0, 1, 2... within the run
+  };
+  struct OwedWrite {
+    std::string what;
+    std::function<void()> write;
+  };
+  struct AuthFailures {
+    int count = 0;
+    double next_backoff_s = 0.0;
+    std::chrono::steady_clock::time_point last_failure, refused_until;
   };
 
   void OnHello(SessionId id, Session& session, const wire::Hello& hello);
-  void OnObservation(Session& session, const wire::Observation& observation);
+  void OnObservation(SessionId id, Session& session, const wire::Observation& observation);
   void OnGoalRequest(Session& session, const wire::GoalRequest& request);
   void OnOutcome(Session& session, const wire::GoalOutcome& outcome);
   void OnReport(Session& session, const wire::EpisodeReport& report);
@@ -151,7 +209,18 @@ class DecisionHub final : public FleetHub {
   void ApplyPending();
   void TryRound();
   void Decide(const std::vector<RobotId>& robots, double stamp_s);
-  void StoreSafely(const char* what, const std::function<void()>& write);
+  // Stores the robot's decision (and its robots row if that is still missing) and sends the
+  // Goal; when storage fails, keeps it as "unsent" and answers STORAGE_UNAVAILABLE.
+  void Deliver(EpisodeRobot& robot, EpisodeRobot::Unsent goal);
+  // Runs "write"; false (logged, counted) when the database refused it.
+  bool StoreSafely(const std::string& what, const std::function<void()>& write);
+  // Runs "write", or keeps it to retry later when the database refuses it.
+  void StoreOrOwe(const std::string& what, std::function<void()> write);
+  void RetryOwedWrites();
+  // The episode as the log and Welcome name it: its stored id (Welcome.episode_id).
+  std::string EpisodeLabel(const Episode& episode) const;
+  void CheckAuthBackoff(const Session& session);
+  void NoteAuthFailure(const Session& session);
 
   HubConfig config_;
   RunStore* store_;
@@ -163,6 +232,10 @@ class DecisionHub final : public FleetHub {
   std::optional<Episode> episode_;
   int episodes_started_ = 0;
   bool shut_down_ = false;
+  std::vector<OwedWrite> owed_;
+  int64_t storage_failures_ = 0;
+  bool storage_failing_ = false;  // the last write failed (recovery is logged once)
+  std::map<std::string, AuthFailures> auth_failures_;  // by SessionSink::PeerAddress
 };
 
 // Compares two secrets in time independent of where they differ (length still shows).

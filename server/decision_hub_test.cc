@@ -1,9 +1,15 @@
 #include "server/decision_hub.h"
 
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <deque>
+#include <filesystem>
+#include <random>
+#include <sstream>
 
 #include "proto/framing.h"
 
@@ -15,11 +21,13 @@ using wire::Error;
 // A session whose messages the test reads.
 class FakeSink final : public SessionSink {
  public:
-  explicit FakeSink(bool loopback = true) : loopback_(loopback) {}
+  explicit FakeSink(bool loopback = true, std::string peer = "fake")
+      : loopback_(loopback), peer_(std::move(peer)) {}
   void Send(const wire::ServerMessage& message) override { sent.push_back(message); }
   void Close() override { closed = true; }
   bool IsLoopback() const override { return loopback_; }
-  std::string Describe() const override { return "fake"; }
+  std::string Describe() const override { return peer_ + ":1"; }
+  std::string PeerAddress() const override { return peer_; }
 
   wire::ServerMessage Take() {
     EXPECT_FALSE(sent.empty());
@@ -33,6 +41,7 @@ class FakeSink final : public SessionSink {
 
  private:
   bool loopback_;
+  std::string peer_;
 };
 
 LaserScan ScanWithWallAt(const RobotSpec& spec, float range) {
@@ -131,7 +140,8 @@ TEST(DecisionHubTest, ASyncRoundIsIndependentOfTheDeliveryOrder) {
     for (const auto& [s, m] : second) hub.Receive(s, m);
     a->Take();
     b->Take();
-    return std::make_pair(a->Take().goal().SerializeAsString(), b->Take().goal().SerializeAsString());
+    return std::make_pair(a->Take().goal().SerializeAsString(),
+                          b->Take().goal().SerializeAsString());
   };
   EXPECT_EQ(run(false), run(true));
 }
@@ -272,6 +282,344 @@ TEST(DecisionHubTest, AnUnknownStrategyFailsAtConstruction) {
   HubConfig c = Config();
   c.strategy = "teleport";
   EXPECT_THROW(DecisionHub(c, nullptr, std::nullopt), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------------------------------
+// Storage failures (issue 9, item 1): a real RunStore whose connection fails on command.
+
+class TempDb {
+ public:
+  TempDb() {
+    std::random_device rd;
+    dir_ = std::filesystem::temp_directory_path() /
+           ("vorex-hub-" + std::to_string(::getpid()) + "-" + std::to_string(rd()));
+    std::filesystem::create_directories(dir_);
+  }
+  ~TempDb() {
+    std::error_code ignored;
+    std::filesystem::remove_all(dir_, ignored);
+  }
+  std::filesystem::path file() const { return dir_ / "hub.db"; }
+
+ private:
+  std::filesystem::path dir_;
+};
+
+using Fault = RunStore::StorageFault;
+
+struct StoredHub {
+  TempDb dir;
+  RunStore store{dir.file(), RunStoreOptions{.busy_timeout_ms = 20}};
+  RunId run = store.CreateRun({"nearest", "test", "{}", ""});
+  Clock clock;
+  DecisionHub hub;
+  explicit StoredHub(HubConfig c = Config()) : hub(c, &store, run, clock.fn()) {}
+
+  EpisodeId Episode() { return store.GetRun(run)->episodes.at(0).id; }
+  size_t Decisions() { return store.ListDecisions(Episode()).size(); }
+};
+
+class StorageFaultTest : public ::testing::TestWithParam<Fault> {};
+
+// Read-only and locked refuse every write; a full disk refuses the write that needs a page.
+TEST_P(StorageFaultTest, AGoalThatCannotBeStoredIsNotSentAndIsSentOnceStored) {
+  StoredHub h;
+  auto a = std::make_shared<FakeSink>();
+  const SessionId s = h.hub.Open(a);
+  h.hub.Receive(s, Hello("a", 1));
+  ASSERT_TRUE(a->Take().has_welcome());
+  h.store.InjectFaultForTesting(GetParam());
+  int goals = 0;
+  std::optional<wire::Error> refused;
+  for (int k = 0; k < 400 && !refused; ++k) {
+    h.clock.now += std::chrono::seconds(1);
+    h.hub.Receive(s, Observation(0, k, {0.0, 0.0, 0.0}, 3.0f));
+    h.hub.Receive(s, Request(0, k + 0.5));
+    const wire::ServerMessage m = a->Take();
+    if (m.has_error()) {
+      refused = m.error();
+    } else {
+      ASSERT_TRUE(m.has_goal());
+      ++goals;
+      EXPECT_EQ(h.Decisions(), static_cast<size_t>(goals)) << "every goal sent is stored";
+    }
+  }
+  ASSERT_TRUE(refused.has_value()) << "the fault never made a write fail";
+  EXPECT_EQ(refused->code(), Error::STORAGE_UNAVAILABLE) << refused->message();
+  EXPECT_NE(refused->message().find("again"), std::string::npos) << refused->message();
+  EXPECT_FALSE(a->closed) << "the robot may ask again";
+  EXPECT_EQ(h.Decisions(), static_cast<size_t>(goals)) << "the refused goal was not stored";
+  // Still failing: refused again, nothing decided twice.
+  h.hub.Receive(s, Request(0, 1000.0));
+  EXPECT_EQ(a->Take().error().code(), Error::STORAGE_UNAVAILABLE);
+  // Storage is back: the robot's next request gets the decision made for it, stored.
+  h.store.InjectFaultForTesting(Fault::kNone);
+  h.hub.Receive(s, Request(0, 1001.0));
+  const wire::ServerMessage goal = a->Take();
+  ASSERT_TRUE(goal.has_goal()) << goal.DebugString();
+  EXPECT_EQ(goal.goal().step(), static_cast<uint32_t>(goals + 1));
+  const std::vector<StoredDecision> stored = h.store.ListDecisions(h.Episode());
+  ASSERT_EQ(stored.size(), static_cast<size_t>(goals + 1));
+  EXPECT_EQ(stored.back().step, goals + 1);
+  ASSERT_EQ(stored.back().target.has_value(), goal.goal().has_target());
+  if (stored.back().target) {
+    EXPECT_EQ(stored.back().target->x, goal.goal().target().x());
+  }
+  // And normal service after that.
+  h.hub.Receive(s, Observation(0, 1002.0, {0.0, 0.0, 0.0}, 3.0f));
+  h.hub.Receive(s, Request(0, 1002.5));
+  EXPECT_TRUE(a->Take().has_goal());
+  EXPECT_EQ(h.Decisions(), static_cast<size_t>(goals + 2));
+  EXPECT_GE(h.hub.storage_failures(), 2);
+}
+
+INSTANTIATE_TEST_SUITE_P(Faults, StorageFaultTest,
+                         ::testing::Values(Fault::kReadOnly, Fault::kLocked, Fault::kDiskFull),
+                         [](const auto& info) {
+                           switch (info.param) {
+                             case Fault::kReadOnly:
+                               return std::string("ReadOnly");
+                             case Fault::kLocked:
+                               return std::string("Locked");
+                             default:
+                               return std::string("DiskFull");
+                           }
+                         });
+
+TEST(DecisionHubStorageTest, AHelloThatWouldStartAnUnstorableEpisodeIsRefusedAndMayComeAgain) {
+  StoredHub h;
+  h.store.InjectFaultForTesting(Fault::kReadOnly);
+  auto a = std::make_shared<FakeSink>();
+  const SessionId s = h.hub.Open(a);
+  h.hub.Receive(s, Hello("a"));
+  const wire::ServerMessage refused = a->Take();
+  ASSERT_TRUE(refused.has_error());
+  EXPECT_EQ(refused.error().code(), Error::STORAGE_UNAVAILABLE);
+  EXPECT_FALSE(a->closed);
+  EXPECT_EQ(h.hub.robot_count(), 0);
+  h.store.InjectFaultForTesting(Fault::kNone);
+  h.hub.Receive(s, Hello("a"));
+  const wire::ServerMessage welcome = a->Take();
+  ASSERT_TRUE(welcome.has_welcome());
+  EXPECT_EQ(welcome.welcome().episode_id(), static_cast<uint64_t>(h.Episode().value));
+}
+
+TEST(DecisionHubStorageTest, AnEpisodeEndThatCannotBeStoredIsStoredOnceStorageIsBack) {
+  StoredHub h;
+  auto a = std::make_shared<FakeSink>();
+  const SessionId s = h.hub.Open(a);
+  h.hub.Receive(s, Hello("a"));
+  h.hub.Receive(s, Observation(0, 0.0, {0.0, 0.0, 0.0}, 3.0f));
+  h.hub.Receive(s, Request(0, 0.5));
+  a->sent.clear();
+  h.store.InjectFaultForTesting(Fault::kLocked);
+  h.hub.Closed(s);  // the fleet leaves: the episode ends
+  ASSERT_EQ(h.hub.unstored_writes().size(), 1u);
+  EXPECT_NE(h.hub.unstored_writes()[0].find("end of episode"), std::string::npos);
+  EXPECT_EQ(h.store.GetEpisode(h.Episode())->status, EpisodeStatus::kRunning);
+  h.hub.CheckTimeouts();  // still locked
+  EXPECT_EQ(h.hub.unstored_writes().size(), 1u);
+  h.store.InjectFaultForTesting(Fault::kNone);
+  h.hub.CheckTimeouts();
+  EXPECT_TRUE(h.hub.unstored_writes().empty());
+  EXPECT_NE(h.store.GetEpisode(h.Episode())->status, EpisodeStatus::kRunning);
+  EXPECT_TRUE(h.store.LoadMapSnapshot(h.Episode()).has_value());
+}
+
+// ---------------------------------------------------------------------------------------
+// Limits from outside (issue 9).
+
+TEST(DecisionHubTest, ARobotOverTheQueuedBytesLimitIsDroppedWithQueueFull) {
+  HubConfig c = Config();
+  c.max_queued_bytes_per_robot = 64 * 1024;
+  DecisionHub hub(c, nullptr, std::nullopt);
+  auto a = std::make_shared<FakeSink>();
+  auto b = std::make_shared<FakeSink>();
+  const SessionId sa = hub.Open(a);
+  const SessionId sb = hub.Open(b);
+  hub.Receive(sa, Hello("flood", 2));
+  hub.Receive(sb, Hello("calm", 2));
+  a->Take();
+  b->Take();
+  hub.Receive(sb, Observation(1, 0.0, {1.0, 0.0, 0.0}, 3.0f));
+  // "flood" never asks for a goal; its scans wait for a round that never comes.
+  int sent = 0;
+  while (!a->closed && sent < 1000) {
+    hub.Receive(sa, Observation(0, sent * 0.1, {0.0, 0.0, 0.0}, 3.0f));
+    ++sent;
+    EXPECT_LE(hub.queued_bytes(), 2 * c.max_queued_bytes_per_robot);
+  }
+  ASSERT_TRUE(a->closed);
+  EXPECT_LT(sent, 100);
+  ASSERT_EQ(a->sent.size(), 1u) << "one error";
+  EXPECT_EQ(a->Take().error().code(), Error::QUEUE_FULL);
+  EXPECT_EQ(hub.robot_count(), 1);
+  EXPECT_LE(hub.queued_bytes(), 4096u) << "only calm's observation is left";
+  hub.Receive(sb, Request(1, 1.0));
+  EXPECT_TRUE(b->Take().has_goal()) << "the round no longer waits for the dropped robot";
+}
+
+TEST(DecisionHubTest, AFleetSizeOverMaxRobotsIsRefusedNamingBoth) {
+  HubConfig c = Config();
+  c.max_robots = 4;
+  DecisionHub hub(c, nullptr, std::nullopt);
+  auto a = std::make_shared<FakeSink>();
+  hub.Receive(hub.Open(a), Hello("a", 4294967295u));
+  const wire::Error e = a->Take().error();
+  EXPECT_EQ(e.code(), Error::BAD_VALUE);
+  EXPECT_NE(e.message().find("hello.fleet_size"), std::string::npos) << e.message();
+  EXPECT_NE(e.message().find("4294967295"), std::string::npos) << e.message();
+  EXPECT_NE(e.message().find("max_robots of 4"), std::string::npos) << e.message();
+  auto b = std::make_shared<FakeSink>();
+  hub.Receive(hub.Open(b), Hello("b", 4));
+  EXPECT_TRUE(b->Take().has_welcome());
+}
+
+TEST(DecisionHubTest, TheFirstRoundWaitsForTheFleetAtMostTheFirstRoundTimeout) {
+  HubConfig c = Config();
+  c.first_round_timeout_s = 5.0;
+  c.silence_timeout_s = 100.0;
+  Clock clock;
+  DecisionHub hub(c, nullptr, std::nullopt, clock.fn());
+  auto a = std::make_shared<FakeSink>();
+  const SessionId sa = hub.Open(a);
+  hub.Receive(sa, Hello("a", 3));  // two more announced, one comes
+  auto b = std::make_shared<FakeSink>();
+  const SessionId sb = hub.Open(b);
+  hub.Receive(sb, Hello("b", 3));
+  a->Take();
+  b->Take();
+  hub.Receive(sa, Observation(0, 0.0, {0.0, 0.0, 0.0}, 3.0f));
+  hub.Receive(sb, Observation(1, 0.0, {1.0, 0.0, 0.0}, 3.0f));
+  hub.Receive(sa, Request(0, 0.0));
+  hub.Receive(sb, Request(1, 0.0));
+  clock.now += std::chrono::seconds(4);
+  hub.CheckTimeouts();
+  EXPECT_TRUE(a->sent.empty()) << "still waiting for the third robot";
+  clock.now += std::chrono::seconds(2);
+  hub.CheckTimeouts();
+  EXPECT_TRUE(a->Take().has_goal());
+  EXPECT_TRUE(b->Take().has_goal());
+}
+
+TEST(DecisionHubTest, AMapHintResolutionOutOfRangeIsRefused) {
+  for (double res : {1e200, 1e-9, 50.0}) {
+    DecisionHub hub(Config(), nullptr, std::nullopt);
+    wire::ClientMessage m = Hello("a");
+    m.mutable_hello()->mutable_map_hint()->set_resolution(res);
+    auto a = std::make_shared<FakeSink>();
+    hub.Receive(hub.Open(a), m);
+    const wire::ServerMessage reply = a->Take();
+    ASSERT_TRUE(reply.has_error()) << res;
+    EXPECT_EQ(reply.error().code(), Error::BAD_VALUE);
+    EXPECT_NE(reply.error().message().find("hello.map_hint.resolution"), std::string::npos)
+        << reply.error().message();
+  }
+}
+
+TEST(DecisionHubTest, ABeamCountWhoseObservationCannotFitTheFrameLimitIsRefusedAtHello) {
+  DecisionHub hub(Config(), nullptr, std::nullopt);  // 64 KiB frames
+  wire::ClientMessage m = Hello("a");
+  m.mutable_hello()->mutable_spec()->mutable_lidar()->set_beams(65536);
+  auto a = std::make_shared<FakeSink>();
+  hub.Receive(hub.Open(a), m);
+  const wire::Error e = a->Take().error();
+  EXPECT_EQ(e.code(), Error::BAD_VALUE);
+  EXPECT_NE(e.message().find("hello.spec.lidar.beams"), std::string::npos) << e.message();
+  EXPECT_NE(e.message().find("65536 bytes"), std::string::npos) << e.message();
+  // The most that fits, as the message says, is admitted, and its observations are taken.
+  const size_t at = e.message().find("at most ");
+  ASSERT_NE(at, std::string::npos);
+  const int fit = std::stoi(e.message().substr(at + 8));
+  EXPECT_GT(fit, 16000);
+  EXPECT_LT(fit, 16384);
+  wire::ClientMessage ok = Hello("b");
+  ok.mutable_hello()->mutable_spec()->mutable_lidar()->set_beams(static_cast<uint32_t>(fit));
+  auto b = std::make_shared<FakeSink>();
+  const SessionId sb = hub.Open(b);
+  hub.Receive(sb, ok);
+  ASSERT_TRUE(b->Take().has_welcome());
+  RobotSpec spec;
+  spec.lidar.beams = fit;
+  wire::ClientMessage obs;
+  *obs.mutable_observation() =
+      wire::ToWire(wire::ObservationInfo{0, 1e9, {-1.5, -2.5, 3.0}, ScanWithWallAt(spec, 3.5f)});
+  obs.mutable_observation()->set_robot_id(0);
+  EXPECT_LE(obs.ByteSizeLong(), 65536u) << "the largest observation fits the frame limit";
+}
+
+TEST(DecisionHubTest, FailedAuthenticationBacksOffPerPeer) {
+  HubConfig c = Config();
+  c.fleet_token = "s3cret";
+  c.auth_failures_before_backoff = 3;
+  c.auth_backoff_s = 2.0;
+  Clock clock;
+  DecisionHub hub(c, nullptr, std::nullopt, clock.fn());
+  const auto hello = [&](const std::string& peer, const std::string& name,
+                         const std::string& token) {
+    auto sink = std::make_shared<FakeSink>(/*loopback=*/false, peer);
+    hub.Receive(hub.Open(sink), Hello(name, 0, token));
+    return sink->Take();
+  };
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(hello("tcp 10.0.0.1", "x", "guess").error().code(), Error::BAD_TOKEN);
+  }
+  // Refused unchecked now, even with the right token.
+  const wire::ServerMessage refused = hello("tcp 10.0.0.1", "x", "s3cret");
+  ASSERT_TRUE(refused.has_error());
+  EXPECT_EQ(refused.error().code(), Error::BAD_TOKEN);
+  EXPECT_NE(refused.error().message().find("failed authentications"), std::string::npos)
+      << refused.error().message();
+  // Another peer is not affected.
+  EXPECT_TRUE(hello("tcp 10.0.0.2", "y", "s3cret").has_welcome());
+  // After the back-off the peer is checked again; one more failure doubles it.
+  clock.now += std::chrono::milliseconds(2100);
+  EXPECT_EQ(hello("tcp 10.0.0.1", "x", "guess").error().code(), Error::BAD_TOKEN);
+  clock.now += std::chrono::milliseconds(2100);
+  EXPECT_NE(hello("tcp 10.0.0.1", "x", "s3cret").error().message().find("refused"),
+            std::string::npos);
+  clock.now += std::chrono::milliseconds(2100);
+  EXPECT_TRUE(hello("tcp 10.0.0.1", "x", "s3cret").has_welcome());
+}
+
+TEST(DecisionHubTest, GoalsWithoutATargetStillAdvanceTheStep) {
+  DecisionHub hub(Config(), nullptr, std::nullopt);
+  // A map of 1 m x 1 m that the first scan sees whole: nothing is left to explore.
+  wire::ClientMessage hello = Hello("a");
+  wire::HelloInfo h = wire::FromWire(hello.hello()).value();
+  h.map_hint = GridGeometry(0.1, {-0.5, -0.5}, {10, 10});
+  *hello.mutable_hello() = wire::ToWire(h);
+  auto a = std::make_shared<FakeSink>();
+  const SessionId s = hub.Open(a);
+  hub.Receive(s, hello);
+  a->Take();
+  for (int n = 1; n <= 3; ++n) {
+    hub.Receive(s, Observation(0, n, {0.0, 0.0, 0.0}, 3.0f));
+    hub.Receive(s, Request(0, n + 0.5));
+    const wire::ServerMessage goal = a->Take();
+    ASSERT_TRUE(goal.has_goal());
+    EXPECT_FALSE(goal.goal().has_target()) << "nothing left to explore";
+    EXPECT_EQ(goal.goal().step(), static_cast<uint32_t>(n)) << "the robot's n-th goal";
+  }
+}
+
+TEST(DecisionHubStorageTest, TheLogNamesEpisodesByTheirWelcomeEpisodeId) {
+  std::ostringstream log;
+  auto sink = std::make_shared<spdlog::sinks::ostream_sink_mt>(log);
+  auto previous = spdlog::default_logger();
+  spdlog::set_default_logger(std::make_shared<spdlog::logger>("test", sink));
+  {
+    StoredHub h;
+    auto a = std::make_shared<FakeSink>();
+    h.hub.Receive(h.hub.Open(a), Hello("a"));
+    const uint64_t id = a->Take().welcome().episode_id();
+    ASSERT_NE(id, 0u);
+    EXPECT_NE(log.str().find("episode " + std::to_string(id) + " started"), std::string::npos)
+        << log.str();
+    EXPECT_NE(log.str().find("joined episode " + std::to_string(id) + " "), std::string::npos)
+        << log.str();
+  }
+  spdlog::set_default_logger(previous);
 }
 
 }  // namespace

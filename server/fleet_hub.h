@@ -33,6 +33,9 @@ class SessionSink {
   virtual bool IsLoopback() const = 0;
   // "tcp 127.0.0.1:53412", "dds robot0": for the log.
   virtual std::string Describe() const = 0;
+  // The peer's address without the port ("tcp 127.0.0.1"): what the authentication back-off
+  // counts failures by. By default Describe().
+  virtual std::string PeerAddress() const { return Describe(); }
 };
 
 using SessionId = uint64_t;

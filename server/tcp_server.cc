@@ -2,8 +2,10 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <array>
 #include <boost/asio/ip/address.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/asio/write.hpp>
 #include <deque>
 #include <set>
@@ -18,13 +20,19 @@ using asio::ip::tcp;
 
 struct TcpServer::State {
   State(asio::io_context& io_, FleetHub& hub_, TcpServerConfig config_)
-      : io(io_), hub(hub_), config(std::move(config_)), acceptor(io_) {}
+      : io(io_), hub(hub_), config(std::move(config_)), acceptor(io_), retry(io_) {}
   asio::io_context& io;
   FleetHub& hub;
   TcpServerConfig config;
   tcp::acceptor acceptor;
   std::set<std::shared_ptr<Connection>> connections;
   bool accepting = true;
+  uint64_t accepted = 0;  // connections accepted so far: each one's sequence number
+  // Accept failures: the pause before the next try, and the rate-limited log.
+  asio::steady_timer retry;
+  std::chrono::milliseconds backoff{0};
+  std::chrono::steady_clock::time_point last_failure_log{};
+  uint64_t failures_unlogged = 0;
 };
 
 // One robot's connection: a SessionSink for the hub.
@@ -34,17 +42,20 @@ class TcpServer::Connection final : public SessionSink,
   Connection(std::shared_ptr<State> state, tcp::socket socket)
       : state_(std::move(state)),
         socket_(std::move(socket)),
-        decoder_(state_->config.max_frame_bytes) {
+        decoder_(state_->config.max_frame_bytes),
+        sequence_(++state_->accepted) {
     boost::system::error_code ec;
     const tcp::endpoint peer = socket_.remote_endpoint(ec);
     if (!ec) {
-      loopback_ = peer.address().is_loopback() ||
-                  (peer.address().is_v6() && peer.address().to_v6().is_v4_mapped() &&
-                   asio::ip::make_address_v4(asio::ip::v4_mapped, peer.address().to_v6())
-                       .is_loopback());
-      describe_ = "tcp " + peer.address().to_string() + ":" + std::to_string(peer.port());
+      loopback_ =
+          peer.address().is_loopback() ||
+          (peer.address().is_v6() && peer.address().to_v6().is_v4_mapped() &&
+           asio::ip::make_address_v4(asio::ip::v4_mapped, peer.address().to_v6()).is_loopback());
+      peer_address_ = "tcp " + peer.address().to_string();
+      describe_ = peer_address_ + ":" + std::to_string(peer.port());
     } else {
       describe_ = "tcp (unknown peer)";
+      peer_address_ = describe_;
     }
   }
 
@@ -55,11 +66,12 @@ class TcpServer::Connection final : public SessionSink,
 
   void Send(const wire::ServerMessage& message) override {
     if (done_) return;
+    if (message.has_welcome()) admitted_ = true;
     std::string frame = wire::EncodeFrame(message);
     queued_bytes_ += frame.size();
     if (queued_bytes_ > state_->config.max_write_queue_bytes) {
-      spdlog::warn("{}: the peer does not read its answers ({} bytes queued); dropped",
-                   describe_, queued_bytes_);
+      spdlog::warn("{}: the peer does not read its answers ({} bytes queued); dropped", describe_,
+                   queued_bytes_);
       Finish();
       return;
     }
@@ -75,12 +87,18 @@ class TcpServer::Connection final : public SessionSink,
 
   bool IsLoopback() const override { return loopback_; }
   std::string Describe() const override { return describe_; }
+  std::string PeerAddress() const override { return peer_address_; }
+  bool admitted() const { return admitted_; }
+  bool done() const { return done_ || closing_; }
+  uint64_t sequence() const { return sequence_; }
+  SessionId id() const { return id_; }
 
  private:
   void Read() {
     auto self = shared_from_this();
-    socket_.async_read_some(asio::buffer(buffer_), [self](boost::system::error_code ec,
-                                                          size_t n) { self->OnRead(ec, n); });
+    socket_.async_read_some(asio::buffer(buffer_), [self](boost::system::error_code ec, size_t n) {
+      self->OnRead(ec, n);
+    });
   }
 
   void OnRead(boost::system::error_code ec, size_t n) {
@@ -170,7 +188,9 @@ class TcpServer::Connection final : public SessionSink,
   bool closing_ = false;
   bool done_ = false;
   bool loopback_ = false;
-  std::string describe_;
+  bool admitted_ = false;
+  uint64_t sequence_ = 0;
+  std::string describe_, peer_address_;
 };
 
 namespace {
@@ -183,7 +203,8 @@ TcpServer::TcpServer(asio::io_context& io, FleetHub& hub, TcpServerConfig config
     : state_(std::make_shared<State>(io, hub, std::move(config))) {
   boost::system::error_code ec;
   const asio::ip::address address = asio::ip::make_address(state_->config.host, ec);
-  if (ec) throw std::runtime_error("--listen: \"" + state_->config.host + "\" is not an IP address");
+  if (ec)
+    throw std::runtime_error("--listen: \"" + state_->config.host + "\" is not an IP address");
   const tcp::endpoint endpoint(address, state_->config.port);
   const std::string where = state_->config.host + ":" + std::to_string(state_->config.port);
   state_->acceptor.open(endpoint.protocol(), ec);
@@ -198,6 +219,7 @@ TcpServer::~TcpServer() {
   boost::system::error_code ignored;
   state_->acceptor.close(ignored);
   state_->accepting = false;
+  state_->retry.cancel();
 }
 
 tcp::endpoint TcpServer::endpoint() const { return state_->acceptor.local_endpoint(); }
@@ -206,34 +228,98 @@ void TcpServer::StopAccepting() {
   state_->accepting = false;
   boost::system::error_code ignored;
   state_->acceptor.close(ignored);
+  state_->retry.cancel();
 }
 
 int TcpServer::connection_count() const { return static_cast<int>(state_->connections.size()); }
 
+int TcpServer::pending_connection_count() const {
+  return static_cast<int>(std::count_if(state_->connections.begin(), state_->connections.end(),
+                                        [](const auto& c) { return !c->admitted(); }));
+}
+
 namespace {
+
+// Out of file descriptors or memory: waiting is the only cure (accepting again at once
+// fails again at once).
+bool IsResourceShortage(const boost::system::error_code& ec) {
+  return ec == asio::error::no_descriptors ||
+         ec == boost::system::errc::too_many_files_open_in_system ||
+         ec == asio::error::no_buffer_space || ec == asio::error::no_memory;
+}
+
+void OnAcceptFailure(const std::shared_ptr<TcpServer::State>& state,
+                     const boost::system::error_code& ec) {
+  const auto now = std::chrono::steady_clock::now();
+  ++state->failures_unlogged;
+  if (state->last_failure_log == std::chrono::steady_clock::time_point{} ||
+      now - state->last_failure_log >= std::chrono::seconds(10)) {
+    spdlog::warn("accept: {} ({} failure(s) since the last such line); pausing accepts for {} ms",
+                 ec.message(), state->failures_unlogged,
+                 std::max<int64_t>(50, state->backoff.count()));
+    state->last_failure_log = now;
+    state->failures_unlogged = 0;
+  }
+  state->backoff = state->backoff.count() == 0
+                       ? std::chrono::milliseconds(50)
+                       : std::min(std::chrono::milliseconds(1000), state->backoff * 2);
+  state->retry.expires_after(state->backoff);
+  state->retry.async_wait([state](boost::system::error_code wait_ec) {
+    if (wait_ec || !state->accepting) return;
+    Accept(state);
+  });
+}
+
+void Admit(const std::shared_ptr<TcpServer::State>& state, tcp::socket socket) {
+  boost::system::error_code ignored;
+  socket.set_option(tcp::no_delay(true), ignored);
+  auto connection = std::make_shared<TcpServer::Connection>(state, std::move(socket));
+  int admitted = 0;
+  std::shared_ptr<TcpServer::Connection> oldest_pending;
+  int pending = 0;
+  for (const auto& c : state->connections) {
+    if (c->admitted()) {
+      ++admitted;
+    } else if (!c->done()) {
+      ++pending;
+      if (!oldest_pending || c->sequence() < oldest_pending->sequence()) oldest_pending = c;
+    }
+  }
+  if (admitted >= state->config.max_connections) {
+    spdlog::warn("{}: refused, {} robot connections open (limits.max_connections)",
+                 connection->Describe(), admitted);
+    state->connections.insert(connection);
+    connection->Start();
+    // The hub has a session for it now; tell it why and close.
+    connection->Send(wire::MakeError(wire::Error::FLEET_FULL, "too many connections"));
+    connection->Close();
+    return;
+  }
+  if (pending >= state->config.max_pending_connections && oldest_pending) {
+    // Room for the newcomer at the expense of the connection that has waited longest
+    // without saying Hello.
+    state->hub.Reject(oldest_pending->id(), wire::Error::TIMEOUT,
+                      "no hello yet, and " + std::to_string(pending) +
+                          " connections are waiting to say hello (limits.max_pending_"
+                          "connections); the oldest is closed to make room");
+  }
+  state->connections.insert(connection);
+  connection->Start();
+}
 
 void Accept(const std::shared_ptr<TcpServer::State>& state) {
   state->acceptor.async_accept([state](boost::system::error_code ec, tcp::socket socket) {
     if (!state->accepting) return;
     if (ec) {
       if (ec == asio::error::operation_aborted) return;
+      if (IsResourceShortage(ec)) {
+        OnAcceptFailure(state, ec);
+        return;
+      }
       spdlog::warn("accept: {}", ec.message());
     } else {
-      boost::system::error_code ignored;
-      socket.set_option(tcp::no_delay(true), ignored);
-      auto connection = std::make_shared<TcpServer::Connection>(state, std::move(socket));
-      if (static_cast<int>(state->connections.size()) >= state->config.max_connections) {
-        spdlog::warn("{}: refused, {} connections open", connection->Describe(),
-                     state->connections.size());
-        state->connections.insert(connection);
-        connection->Start();
-        // The hub has a session for it now; tell it why and close.
-        connection->Send(wire::MakeError(wire::Error::FLEET_FULL, "too many connections"));
-        connection->Close();
-      } else {
-        state->connections.insert(connection);
-        connection->Start();
-      }
+      state->backoff = std::chrono::milliseconds(0);
+      Admit(state, std::move(socket));
     }
     Accept(state);
   });

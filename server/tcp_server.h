@@ -9,6 +9,18 @@
 // answers wait for a peer that does not read, then the connection is dropped. Silence is the
 // hub's to judge (DecisionHub::CheckTimeouts). A stream that ends inside a frame is answered
 // with BAD_FRAME when the peer only half-closed it.
+//
+// Connections, two budgets: a connection is "pending" until the hub welcomes it (a Welcome
+// goes out on it), "admitted" after. At most "max_connections" admitted connections: one more
+// is told FLEET_FULL at accept. At most "max_pending_connections" pending ones: when a new
+// connection would exceed it, the oldest pending connection is closed (TIMEOUT) to make room,
+// so idle or slow-Hello connections never keep a robot that says Hello promptly out, and never
+// take an admitted robot's place. (The hub closes pending connections after
+// HubConfig::hello_timeout_s.)
+//
+// Accept failures: when the process is out of file descriptors (EMFILE, ENFILE) or memory,
+// accepting pauses (50 ms, doubling to 1 s while it keeps failing) instead of spinning, and
+// the failure is logged at most once every 10 s (with the count in between).
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -25,7 +37,8 @@ struct TcpServerConfig {
   uint16_t port = 7411;            // 0: any free port (see TcpServer::endpoint)
   size_t max_frame_bytes = 64 * 1024;
   size_t max_write_queue_bytes = 4 * 1024 * 1024;
-  int max_connections = 256;  // beyond it a connection is accepted, told FLEET_FULL, closed
+  int max_connections = 256;         // admitted; beyond it a connection is told FLEET_FULL, closed
+  int max_pending_connections = 64;  // not yet welcomed; beyond it the oldest is closed
 };
 
 class TcpServer {
@@ -39,6 +52,8 @@ class TcpServer {
   // Stops accepting. Open connections are the hub's to close (DecisionHub::Shutdown).
   void StopAccepting();
   int connection_count() const;
+  // Connections not yet welcomed by the hub.
+  int pending_connection_count() const;
 
   class Connection;
   struct State;

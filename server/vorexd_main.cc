@@ -5,7 +5,9 @@
 // stdout: one line "listening tcp://HOST:PORT" once the socket is bound (the port it bound,
 // when --listen asked for port 0), for scripts and tests. stderr: the log, one line per event.
 // Exit codes: 0 after SIGTERM/SIGINT and a clean shutdown, 2 for a bad flag or configuration,
-// 1 when the server cannot start (port taken, database unusable).
+// 1 when the server cannot start (port taken, database unusable), or when at shutdown the
+// database still refuses what the server owes it (the log's last error line says what: the
+// end of the run, an episode's end, goal outcomes).
 
 #include <dlfcn.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -13,6 +15,7 @@
 
 #include <CLI/CLI.hpp>
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/address.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -49,7 +52,7 @@ struct Flags {
 };
 
 int Serve(const DaemonConfig& config) {
-  RunStore store(config.db);
+  RunStore store(config.db, RunStoreOptions{.busy_timeout_ms = config.busy_timeout_ms});
   const InterruptedCounts interrupted = store.MarkInterrupted();
   if (interrupted.runs > 0 || interrupted.episodes > 0) {
     spdlog::warn(
@@ -66,6 +69,17 @@ int Serve(const DaemonConfig& config) {
       {"listen", config.tcp.host + ":" + std::to_string(config.tcp.port)},
       {"dds", config.dds_enabled ? nlohmann::json(config.dds_domain) : nlohmann::json(nullptr)}};
   const RunId run = store.CreateRun({config.hub.strategy, "fleet", run_config.dump(), ""});
+  {
+    boost::system::error_code ec;
+    const auto address = asio::ip::make_address(config.tcp.host, ec);
+    if (!ec && !address.is_loopback() && config.hub.fleet_token.empty()) {
+      spdlog::warn(
+          "--listen {}: not a loopback address, and there is no fleet token: only clients on "
+          "this machine (loopback) will be admitted, every other robot gets BAD_TOKEN. Set "
+          "--token (or token: in the configuration) to serve robots on the network",
+          config.tcp.host);
+    }
+  }
 
   asio::io_context io(1);
   // Before the "listening" line: a SIGTERM sent as soon as the port is known is handled.
@@ -136,10 +150,34 @@ int Serve(const DaemonConfig& config) {
 #if VOREX_HAVE_DDS
   dds.reset();
 #endif
-  store.FinishRun(run, RunStatus::kFinished);
-  store.CheckpointWal();
-  spdlog::info("run {} finished; {} episode(s); database {} checkpointed", run.value,
-               hub.episode_count(), config.db);
+  // What the hub could not store (the database was full, locked or read-only) it retried at
+  // Shutdown; what still fails is named, and the exit code says it.
+  std::vector<std::string> unstored = hub.unstored_writes();
+  try {
+    store.FinishRun(run, RunStatus::kFinished);
+  } catch (const std::exception& e) {
+    unstored.push_back("the end of run " + std::to_string(run.value) + " (" + e.what() + ")");
+  }
+  if (!unstored.empty()) {
+    std::string list;
+    for (const std::string& w : unstored) list += (list.empty() ? "" : "; ") + w;
+    spdlog::error(
+        "storage: could not store {} item(s): {}. What the database holds is intact; a run "
+        "left running is marked interrupted by the next vorexd on {}",
+        unstored.size(), list, config.db);
+    return 1;
+  }
+  try {
+    store.CheckpointWal();
+  } catch (const std::exception& e) {
+    spdlog::warn("storage: the WAL of {} was not checkpointed: {}", config.db, e.what());
+  }
+  spdlog::info("run {} finished; {} episode(s); database {} checkpointed{}", run.value,
+               hub.episode_count(), config.db,
+               hub.storage_failures() > 0
+                   ? " (" + std::to_string(hub.storage_failures()) +
+                         " write(s) had failed on the way; everything owed is stored now)"
+                   : std::string());
   return 0;
 }
 

@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -45,8 +46,10 @@ class TempDir {
 
 class ChildProcess {
  public:
+  // "max_open_files": the child's RLIMIT_NOFILE, when given.
   ChildProcess(const std::string& binary, const std::vector<std::string>& args,
-               const std::filesystem::path& log_file)
+               const std::filesystem::path& log_file,
+               std::optional<rlim_t> max_open_files = std::nullopt)
       : log_file_(log_file) {
     int out[2];
     if (::pipe(out) != 0) throw std::runtime_error("pipe failed");
@@ -58,6 +61,10 @@ class ChildProcess {
       if (err >= 0) ::dup2(err, STDERR_FILENO);
       ::close(out[0]);
       ::close(out[1]);
+      if (max_open_files) {
+        const rlimit limit{*max_open_files, *max_open_files};
+        if (::setrlimit(RLIMIT_NOFILE, &limit) != 0) ::_exit(126);
+      }
       std::vector<char*> argv;
       argv.push_back(const_cast<char*>(binary.c_str()));
       for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -137,18 +144,21 @@ class ChildProcess {
   int status_ = 0;
 };
 
-// A vorexd on loopback, port 0, its database and log in "dir". Extra flags after the defaults.
+// A vorexd on loopback, port 0, its database and log in "dir". Extra flags after the defaults;
+// "max_open_files" limits its file descriptors (RLIMIT_NOFILE).
 class Daemon {
  public:
   Daemon(const std::filesystem::path& dir, std::vector<std::string> extra = {},
-         const std::string& db_name = "vorex.db")
+         const std::string& db_name = "vorex.db",
+         std::optional<rlim_t> max_open_files = std::nullopt)
       : db_(dir / db_name) {
     std::vector<std::string> args = {"--listen", "127.0.0.1:0", "--db", db_.string()};
     bool dds = false;
     for (const std::string& a : extra) dds = dds || a == "--dds-domain";
     if (!dds) args.push_back("--no-dds");
     args.insert(args.end(), extra.begin(), extra.end());
-    process_.emplace(VOREXD, args, dir / ("vorexd-" + std::to_string(++count_) + ".log"));
+    process_.emplace(VOREXD, args, dir / ("vorexd-" + std::to_string(++count_) + ".log"),
+                     max_open_files);
     const std::optional<std::string> line = process_->ReadLine(std::chrono::seconds(60));
     const std::string prefix = "listening tcp://127.0.0.1:";
     if (!line || line->rfind(prefix, 0) != 0) {

@@ -91,7 +91,18 @@ class RawConnection {
               static_cast<ssize_t>(bytes.size()));
   }
   void Write(const wire::ClientMessage& message) { Write(wire::EncodeFrame(message)); }
+  // Like Write, but false (instead of a test failure) when the server has closed.
+  bool TryWrite(const wire::ClientMessage& message) {
+    const std::string bytes = wire::EncodeFrame(message);
+    return ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL) ==
+           static_cast<ssize_t>(bytes.size());
+  }
   void ShutdownWrite() { ::shutdown(fd_, SHUT_WR); }
+  // Whether the server has sent something (or closed) that is not read yet.
+  bool Readable() {
+    pollfd p{fd_, POLLIN, 0};
+    return ::poll(&p, 1, 0) > 0;
+  }
   // The next server message, nullopt when the server closed the connection (or after 20 s).
   std::optional<wire::ServerMessage> Read() {
     for (;;) {
@@ -129,6 +140,42 @@ class RawConnection {
   int fd_ = -1;
   wire::FrameDecoder decoder_{1 << 20};
 };
+
+wire::ClientMessage HelloMessage(const wire::HelloInfo& hello) {
+  wire::ClientMessage m;
+  *m.mutable_hello() = wire::ToWire(hello);
+  return m;
+}
+
+wire::ClientMessage ObservationMessage(int robot, double stamp, const LaserScan& scan) {
+  wire::ClientMessage m;
+  *m.mutable_observation() = wire::ToWire(wire::ObservationInfo{robot, stamp, {0, 0, 0}, scan});
+  return m;
+}
+
+wire::ClientMessage RequestMessage(int robot, double stamp) {
+  wire::ClientMessage m;
+  *m.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{robot, stamp});
+  return m;
+}
+
+// A configuration file in "dir" holding "yaml"; its path.
+std::string ConfigFile(const std::filesystem::path& dir, const std::string& yaml) {
+  static int count = 0;
+  const std::filesystem::path file = dir / ("vorexd-" + std::to_string(++count) + ".yaml");
+  std::ofstream(file) << yaml;
+  return file.string();
+}
+
+// A process's resident memory [bytes], from /proc.
+int64_t ResidentBytes(pid_t pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stoll(line.substr(6)) * 1024;
+  }
+  return -1;
+}
 
 std::string IntegrityCheck(const std::filesystem::path& db) {
   RunStore store(db, RunStoreOptions{.read_only = true});
@@ -549,10 +596,226 @@ TEST(VorexdCommandTest, ABadConfigFileNamesTheKey) {
   EXPECT_NE(out.find("max_robotz"), std::string::npos) << out;
 }
 
+TEST(VorexdCommandTest, TheReliabilityLimitsAreValidated) {
+  TempDir dir("limits-config");
+  const std::pair<std::string, std::string> cases[] = {
+      {"limits:\n  max_pending_connections: 0\n", "limits.max_pending_connections"},
+      {"limits:\n  max_queued_bytes_per_robot: 10\n", "limits.max_queued_bytes_per_robot"},
+      {"limits:\n  first_round_timeout_s: -1\n", "limits.first_round_timeout_s"},
+      {"limits:\n  auth_failures_before_backoff: 0\n", "limits.auth_failures_before_backoff"},
+      {"limits:\n  auth_backoff_s: 10\n  auth_backoff_max_s: 5\n", "limits.auth_backoff_max_s"},
+      {"map:\n  min_resolution: 0.5\n", "map.resolution"},
+      {"map:\n  max_resolution: 0.0001\n", "map.max_resolution"},
+      {"storage:\n  busy_timeout_ms: -1\n", "storage.busy_timeout_ms"},
+      {"storage:\n  busy_timeot_ms: 5\n", "busy_timeot_ms"},
+  };
+  for (const auto& [yaml, key] : cases) {
+    const std::string file = ConfigFile(dir.path(), "listen: 127.0.0.1:0\n" + yaml);
+    const auto [out, code] = RunCommand(std::string(VOREXD) + " --config " + file + " 2>&1");
+    EXPECT_EQ(code, 2) << yaml;
+    EXPECT_NE(out.find(key), std::string::npos) << yaml << out;
+  }
+}
+
 TEST(VorexdCommandTest, TheShippedConfigLoads) {
   TempDir dir("shipped");
   const std::string source = std::getenv("VOREX_SOURCE_DIR");
   Daemon d(dir.path(), {"--config", source + "/deploy/vorexd.yaml"});
+  EXPECT_EQ(d.Stop(), 0) << d.process().Log();
+}
+
+// ---------------------------------------------------------------------------------------
+// Reliability from outside (issue 9).
+
+// Another process holds the database's write lock (a second sqlite connection in BEGIN
+// EXCLUSIVE): the robot is told STORAGE_UNAVAILABLE (at once, not after 5 s per write), keeps
+// its connection, and gets its goal once the lock is gone; SIGTERM then exits 0.
+TEST(VorexdStorageTest, ALockedDatabaseDelaysTheGoalUntilItCanBeStored) {
+  TempDir dir("locked");
+  Daemon d(dir.path(), {"--config", ConfigFile(dir.path(), "storage:\n  busy_timeout_ms: 50\n")});
+  RawConnection c(d.port());
+  const wire::WelcomeInfo w = c.Hello(HelloFor("robot0", "", 1));
+  const RobotSpec spec;
+  c.Write(ObservationMessage(w.robot, 0.0, OpenScan(spec)));
+  std::optional<Database> locker(std::in_place, d.db());
+  locker->Execute("BEGIN EXCLUSIVE");
+  c.Write(RequestMessage(w.robot, 0.1));
+  const std::optional<wire::ServerMessage> refused = c.Read();
+  ASSERT_TRUE(refused.has_value());
+  ASSERT_TRUE(refused->has_error()) << refused->DebugString();
+  EXPECT_EQ(refused->error().code(), Error::STORAGE_UNAVAILABLE) << refused->error().message();
+  locker->Execute("ROLLBACK");
+  locker.reset();
+  c.Write(RequestMessage(w.robot, 0.2));
+  const std::optional<wire::ServerMessage> goal = c.Read();
+  ASSERT_TRUE(goal.has_value());
+  ASSERT_TRUE(goal->has_goal()) << goal->DebugString();
+  EXPECT_EQ(goal->goal().step(), 1u);
+  EXPECT_EQ(d.Stop(), 0) << d.process().Log();
+  RunStore store(d.db(), RunStoreOptions{.read_only = true});
+  const std::vector<StoredRun> runs = store.ListRuns();
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0].status, RunStatus::kFinished);
+  const std::optional<RunDetails> run = store.GetRun(runs[0].id);
+  ASSERT_EQ(run->episodes.size(), 1u);
+  EXPECT_NE(run->episodes[0].status, EpisodeStatus::kRunning);
+  const std::vector<StoredDecision> stored = store.ListDecisions(run->episodes[0].id);
+  ASSERT_EQ(stored.size(), 1u) << "the one goal sent, stored once";
+  EXPECT_EQ(stored[0].step, 1);
+}
+
+// SIGTERM while the database is still locked: the exit code and the log say what was not
+// stored; nothing stored before is lost.
+TEST(VorexdStorageTest, SigtermWhileTheDatabaseIsLockedSaysWhatItCouldNotStore) {
+  TempDir dir("locked-exit");
+  Daemon d(dir.path(), {"--config", ConfigFile(dir.path(), "storage:\n  busy_timeout_ms: 50\n")});
+  {
+    RawConnection c(d.port());
+    c.Hello(HelloFor("robot0"));
+    Database locker(d.db());
+    locker.Execute("BEGIN EXCLUSIVE");
+    d.process().Signal(SIGTERM);
+    EXPECT_EQ(d.process().Wait(), 1);
+    locker.Execute("ROLLBACK");
+  }
+  const std::string log = d.process().Log();
+  EXPECT_NE(log.find("could not store"), std::string::npos) << log;
+  EXPECT_NE(log.find("the end of run"), std::string::npos) << log;
+  EXPECT_NE(log.find("the end of episode"), std::string::npos) << log;
+  EXPECT_EQ(IntegrityCheck(d.db()), "ok");
+}
+
+// A registered robot that floods observations without asking for goals gets one QUEUE_FULL,
+// is dropped, and the memory its observations held is given back.
+TEST(VorexdLimitsTest, AFloodOfQueuedObservationsIsCutOffAndItsMemoryReleased) {
+  TempDir dir("flood");
+  Daemon d(
+      dir.path(),
+      {"--config", ConfigFile(dir.path(), "limits:\n  max_queued_bytes_per_robot: 4194304\n")});
+  RobotSpec spec;
+  spec.lidar.beams = 16000;  // about 64 KB per Observation
+  {
+    RawConnection warmup(d.port());
+    wire::HelloInfo h = HelloFor("warmup", "", 1);
+    h.spec = spec;
+    warmup.Hello(h);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const int64_t before = ResidentBytes(d.process().pid());
+  ASSERT_GT(before, 0);
+  RawConnection c(d.port());
+  wire::HelloInfo hello = HelloFor("flood", "", 2);  // a second robot that never comes
+  hello.spec = spec;
+  const wire::WelcomeInfo w = c.Hello(hello);
+  const wire::ClientMessage obs = ObservationMessage(w.robot, 0.0, OpenScan(spec));
+  int sent = 0;
+  // 128 MB if nothing stopped it; the writing stops once the server has answered.
+  while (sent < 2000 && !c.Readable() && c.TryWrite(obs)) ++sent;
+  const std::optional<wire::ServerMessage> error = c.Read();
+  ASSERT_TRUE(error.has_value()) << "sent " << sent;
+  ASSERT_TRUE(error->has_error()) << error->DebugString();
+  EXPECT_EQ(error->error().code(), Error::QUEUE_FULL) << error->error().message();
+  EXPECT_NE(error->error().message().find("max_queued_bytes_per_robot"), std::string::npos);
+  EXPECT_FALSE(c.Read().has_value()) << "the connection is closed";
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const int64_t after = ResidentBytes(d.process().pid());
+  // Loose: the 4 MiB bound plus allocator slack, far below the 128 MB sent.
+  EXPECT_LT(after - before, 48ll * 1024 * 1024) << "before " << before << ", after " << after;
+  EXPECT_EQ(d.Stop(), 0) << d.process().Log();
+}
+
+// Connections that never say Hello have their own budget: they never keep a robot out.
+TEST(VorexdLimitsTest, IdleConnectionsDoNotLockARobotOut) {
+  TempDir dir("idle");
+  Daemon d(
+      dir.path(),
+      {"--hello-timeout", "60", "--config",
+       ConfigFile(dir.path(), "limits:\n  max_connections: 8\n  max_pending_connections: 4\n")});
+  std::vector<std::unique_ptr<RawConnection>> idle;
+  for (int k = 0; k < 20; ++k) idle.push_back(std::make_unique<RawConnection>(d.port()));
+  RawConnection robot(d.port());
+  const wire::WelcomeInfo w = robot.Hello(HelloFor("legit"));
+  EXPECT_EQ(w.robot, 0);
+  // The oldest idle connection was closed to make room, with a reason.
+  const std::optional<wire::ServerMessage> first = idle.front()->Read();
+  ASSERT_TRUE(first.has_value());
+  ASSERT_TRUE(first->has_error());
+  EXPECT_EQ(first->error().code(), Error::TIMEOUT);
+  EXPECT_NE(first->error().message().find("max_pending_connections"), std::string::npos);
+  EXPECT_EQ(d.Stop(), 0) << d.process().Log();
+}
+
+// Out of file descriptors: the accept loop pauses instead of spinning, logs rarely, and
+// serves again once descriptors are free.
+TEST(VorexdLimitsTest, RunningOutOfFileDescriptorsDoesNotSpinTheAcceptLoop) {
+  TempDir dir("emfile");
+  constexpr int kMaxOpenFiles = 48;
+  Daemon d(dir.path(),
+           {"--hello-timeout", "60", "--config",
+            ConfigFile(dir.path(), "limits:\n  max_pending_connections: 1000\n")},
+           "vorex.db", kMaxOpenFiles);
+  const int open_at_start = static_cast<int>(std::distance(
+      std::filesystem::directory_iterator("/proc/" + std::to_string(d.process().pid()) + "/fd"),
+      std::filesystem::directory_iterator{}));
+  ASSERT_LT(open_at_start, kMaxOpenFiles - 4);
+  std::vector<std::unique_ptr<RawConnection>> hogs;
+  for (int k = 0; k < kMaxOpenFiles - open_at_start + 8; ++k) {
+    hogs.push_back(std::make_unique<RawConnection>(d.port()));
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const auto count_lines = [&](const std::string& what) {
+    const std::string log = d.process().Log();
+    int n = 0;
+    for (size_t at = log.find(what); at != std::string::npos; at = log.find(what, at + 1)) ++n;
+    return n;
+  };
+  const int accept_lines = count_lines("accept:");
+  EXPECT_GE(accept_lines, 1) << "the shortage is logged";
+  EXPECT_LE(accept_lines, 3) << "and rate-limited";
+  hogs.clear();
+  RawConnection robot(d.port());
+  EXPECT_EQ(robot.Hello(HelloFor("after")).robot, 0);
+  EXPECT_EQ(d.Stop(), 0) << d.process().Log();
+}
+
+// --listen on a non-loopback address without a token: a warning on stderr at start.
+TEST(VorexdCommandTest, ListeningBeyondLoopbackWithoutATokenWarns) {
+  TempDir dir("open");
+  const auto start = [&](const std::vector<std::string>& extra) {
+    std::vector<std::string> args = {"--listen", "0.0.0.0:0", "--no-dds", "--db",
+                                     (dir.path() / "vorex.db").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    static int n = 0;
+    testing::ChildProcess p(VOREXD, args, dir.path() / ("open-" + std::to_string(++n) + ".log"));
+    const std::optional<std::string> line = p.ReadLine(std::chrono::seconds(60));
+    EXPECT_TRUE(line && line->rfind("listening tcp://0.0.0.0:", 0) == 0) << p.Log();
+    p.Signal(SIGTERM);
+    EXPECT_EQ(p.Wait(), 0) << p.Log();
+    return p.Log();
+  };
+  const std::string open = start({});
+  EXPECT_NE(open.find("warning"), std::string::npos) << open;
+  EXPECT_NE(open.find("not a loopback address"), std::string::npos) << open;
+  EXPECT_NE(open.find("--token"), std::string::npos) << open;
+  const std::string with_token = start({"--token", "s3cret"});
+  EXPECT_EQ(with_token.find("not a loopback address"), std::string::npos) << with_token;
+}
+
+// A first robot that claims an impossible fleet is refused; one that announces robots that
+// never come holds the first round up for first_round_timeout_s at most.
+TEST(VorexdLimitsTest, AFleetSizeThatDoesNotArriveStallsTheFirstRoundOnlyForItsTimeout) {
+  TempDir dir("fleet-size");
+  Daemon d(dir.path(),
+           {"--config", ConfigFile(dir.path(), "limits:\n  first_round_timeout_s: 1\n")});
+  {
+    RawConnection liar(d.port());
+    liar.Write(HelloMessage(HelloFor("liar", "", 4294967295u)));
+    liar.ExpectErrorAndClose(Error::BAD_VALUE);
+  }
+  auto robot = Connect(d);
+  robot->Hello(HelloFor("robot0", "", 8));
+  robot->Observe(0.0, {0.0, 0.0, 0.0}, OpenScan(RobotSpec()));
+  EXPECT_EQ(robot->RequestGoal(0.1).step, 1);
   EXPECT_EQ(d.Stop(), 0) << d.process().Log();
 }
 
