@@ -2,13 +2,21 @@
 # the command line override what is here (vorexd --help lists them).
 
 # TCP address to serve robots on, HOST:PORT. Port 0 picks a free port (vorexd prints the one
-# it bound as "listening tcp://HOST:PORT"). 0.0.0.0 serves every interface: then set a token.
+# it bound as "listening tcp://HOST:PORT"). 0.0.0.0 serves every interface: then set a token
+# (without one vorexd warns at start, and still admits only clients on this machine).
 listen: 127.0.0.1:7411
 
 # The SQLite database: runs, episodes, robots, decisions, metrics, map snapshots, checkpoints
 # (storage/SCHEMA.md). Relative paths are relative to the working directory; the systemd unit
 # runs in /var/lib/vorex.
 db: vorex.db
+
+storage:
+  # How long a database write waits for another process's lock [ms] before it fails, 0 to
+  # 600000. Short, so a locked database never stalls the server's one thread: a goal whose
+  # decision cannot be stored is not sent; the robot gets STORAGE_UNAVAILABLE, stays connected
+  # and gets that same goal when it asks again and the write succeeds.
+  busy_timeout_ms: 250
 
 # The strategy choosing every goal: nearest, cost, utility, rrt, voronoi, or a learned one
 # (vrmatd3, rmatd3, matd3, mappo) when this build has them.
@@ -54,9 +62,14 @@ dds:
 limits:
   # Robots in one episode; one more is refused with FLEET_FULL.
   max_robots: 64
-  # TCP connections open at once.
+  # Robot connections (welcomed by the server) open at once; one more is told FLEET_FULL.
   max_connections: 256
-  # The largest frame a robot may send [bytes] (a 720-beam observation is about 3 KiB).
+  # Connections that have not said Hello yet, 1 to 100000. They never take a robot's place:
+  # when one more arrives, the one that has waited longest is closed (TIMEOUT).
+  max_pending_connections: 64
+  # The largest frame a robot may send [bytes] (a 720-beam observation is about 3 KiB). A
+  # Hello whose LiDAR beam count would not fit an Observation in it is refused with BAD_VALUE
+  # naming this limit (at 65536 bytes: at most 16361 beams).
   max_frame_bytes: 65536
   # Goal requests per robot and second, and the burst above that rate.
   max_goal_requests_per_s: 100
@@ -65,6 +78,20 @@ limits:
   silence_timeout_s: 30
   # A new connection has this long [s] to say Hello.
   hello_timeout_s: 10
+  # sync schedule: the first round of an episode waits this long [s] at most for the first
+  # robot's Hello.fleet_size robots, then starts with the robots present. (A fleet_size over
+  # max_robots is refused with BAD_VALUE.)
+  first_round_timeout_s: 30
+  # Observations one robot may have queued while its round waits for the others [bytes] (a
+  # 720-beam scan counts about 3 KiB), 65536 to 2^40; one more is answered QUEUE_FULL and the
+  # robot is dropped from the fleet.
+  max_queued_bytes_per_robot: 8388608
+  # Failed authentication (BAD_TOKEN) from one peer address: after this many failures in a
+  # row its Hellos are refused unchecked for auth_backoff_s [s], doubling with each further
+  # failure up to auth_backoff_max_s [s]; a successful Hello forgets the peer.
+  auth_failures_before_backoff: 3
+  auth_backoff_s: 1
+  auth_backoff_max_s: 60
 
 # The merged map of an episode whose first robot proposes none (Hello.map_hint), and the most
 # cells a proposed map may have.
@@ -74,3 +101,7 @@ map:
   width: 1000         # [cells]
   height: 1000        # [cells]
   max_cells: 16000000
+  # The range a Hello.map_hint resolution must lie in [m/cell]; outside it the Hello is
+  # refused with BAD_VALUE. "resolution" above must lie in it too.
+  min_resolution: 0.001
+  max_resolution: 10
