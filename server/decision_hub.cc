@@ -206,18 +206,22 @@ std::string DecisionHub::EpisodeLabel(const Episode& episode) const {
   return "(not stored, index " + std::to_string(episode.index) + ")";
 }
 
-void DecisionHub::CheckAuthBackoff(const Session& session) {
+bool DecisionHub::RefusedByAuthBackoff(Session& session) {
   const auto it = auth_failures_.find(session.sink->PeerAddress());
-  if (it == auth_failures_.end()) return;
+  if (it == auth_failures_.end()) return false;
   const auto now = clock_();
-  if (now < it->second.refused_until) {
-    throw HubError(
-        Error::BAD_TOKEN,
-        std::to_string(it->second.count) + " failed authentications from " +
-            session.sink->PeerAddress() + ": refused unchecked for another " +
-            std::to_string(static_cast<int>(std::ceil(Seconds(it->second.refused_until - now)))) +
-            " s");
-  }
+  if (now >= it->second.refused_until) return false;
+  // Answered and closed without a warning line each: a guessing peer must not flood the log
+  // (NoteAuthFailure logged when the back-off began).
+  const std::string message =
+      std::to_string(it->second.count) + " failed authentications from " +
+      session.sink->PeerAddress() + ": refused unchecked for another " +
+      std::to_string(static_cast<int>(std::ceil(Seconds(it->second.refused_until - now)))) + " s";
+  spdlog::debug("{}: BAD_TOKEN: {}", session.sink->Describe(), message);
+  session.sink->Send(wire::MakeError(Error::BAD_TOKEN, message));
+  session.closing = true;
+  session.sink->Close();
+  return true;
 }
 
 void DecisionHub::NoteAuthFailure(const Session& session) {
@@ -288,7 +292,7 @@ void DecisionHub::Receive(SessionId id, const wire::ClientMessage& message) {
 
 void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hello) {
   if (session.robot) throw HubError(Error::ALREADY_REGISTERED, "this session already said hello");
-  CheckAuthBackoff(session);
+  if (RefusedByAuthBackoff(session)) return;
   const wire::Decoded<wire::HelloInfo> info = wire::FromWire(hello);
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
   const wire::HelloInfo& h = info.value();

@@ -219,7 +219,9 @@ class DecisionHub final : public FleetHub {
   void RetryOwedWrites();
   // The episode as the log and Welcome name it: its stored id (Welcome.episode_id).
   std::string EpisodeLabel(const Episode& episode) const;
-  void CheckAuthBackoff(const Session& session);
+  // True when "session"'s peer is in its authentication back-off: then BAD_TOKEN was sent and
+  // the session closed.
+  bool RefusedByAuthBackoff(Session& session);
   void NoteAuthFailure(const Session& session);
 
   HubConfig config_;

@@ -33,6 +33,9 @@ struct TcpServer::State {
   std::chrono::milliseconds backoff{0};
   std::chrono::steady_clock::time_point last_failure_log{};
   uint64_t failures_unlogged = 0;
+  // Pending connections closed to make room, and their rate-limited log.
+  std::chrono::steady_clock::time_point last_eviction_log{};
+  uint64_t evictions_unlogged = 0;
 };
 
 // One robot's connection: a SessionSink for the hub.
@@ -298,10 +301,25 @@ void Admit(const std::shared_ptr<TcpServer::State>& state, tcp::socket socket) {
   if (pending >= state->config.max_pending_connections && oldest_pending) {
     // Room for the newcomer at the expense of the connection that has waited longest
     // without saying Hello.
-    state->hub.Reject(oldest_pending->id(), wire::Error::TIMEOUT,
-                      "no hello yet, and " + std::to_string(pending) +
-                          " connections are waiting to say hello (limits.max_pending_"
-                          "connections); the oldest is closed to make room");
+    // Told and closed here, not through the hub's Fail: a flood of connections must not
+    // become a flood of log lines (one line every 10 s says how many were closed).
+    oldest_pending->Send(wire::MakeError(
+        wire::Error::TIMEOUT, "no hello yet, and " + std::to_string(pending) +
+                                  " connections are waiting to say hello (limits.max_pending_"
+                                  "connections); the oldest is closed to make room"));
+    oldest_pending->Close();
+    ++state->evictions_unlogged;
+    const auto now = std::chrono::steady_clock::now();
+    if (state->last_eviction_log == std::chrono::steady_clock::time_point{} ||
+        now - state->last_eviction_log >= std::chrono::seconds(10)) {
+      spdlog::warn(
+          "{} connection(s) that had not said hello closed to make room for new ones "
+          "(limits.max_pending_connections {}), the latest {}",
+          state->evictions_unlogged, state->config.max_pending_connections,
+          oldest_pending->Describe());
+      state->last_eviction_log = now;
+      state->evictions_unlogged = 0;
+    }
   }
   state->connections.insert(connection);
   connection->Start();

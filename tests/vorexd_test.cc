@@ -719,6 +719,9 @@ TEST(VorexdLimitsTest, AFloodOfQueuedObservationsIsCutOffAndItsMemoryReleased) {
   EXPECT_FALSE(c.Read().has_value()) << "the connection is closed";
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const int64_t after = ResidentBytes(d.process().pid());
+  RecordProperty("observations_sent", sent);
+  RecordProperty("rss_before_bytes", std::to_string(before));
+  RecordProperty("rss_after_bytes", std::to_string(after));
   // Loose: the 4 MiB bound plus allocator slack, far below the 128 MB sent.
   EXPECT_LT(after - before, 48ll * 1024 * 1024) << "before " << before << ", after " << after;
   EXPECT_EQ(d.Stop(), 0) << d.process().Log();
@@ -770,6 +773,8 @@ TEST(VorexdLimitsTest, RunningOutOfFileDescriptorsDoesNotSpinTheAcceptLoop) {
     return n;
   };
   const int accept_lines = count_lines("accept:");
+  RecordProperty("open_fds_at_start", open_at_start);
+  RecordProperty("accept_log_lines", accept_lines);
   EXPECT_GE(accept_lines, 1) << "the shortage is logged";
   EXPECT_LE(accept_lines, 3) << "and rate-limited";
   hogs.clear();
