@@ -149,6 +149,9 @@ void DecisionHub::Closed(SessionId id) {
 
 bool DecisionHub::StoreSafely(const std::string& what, const std::function<void()>& write) {
   if (!store_) return true;
+  // Within a round, one refused write fails the rest at once: a locked database costs the
+  // round one busy timeout, not one per robot.
+  if (round_write_failed_) return false;
   try {
     write();
   } catch (const std::exception& e) {
@@ -156,6 +159,7 @@ bool DecisionHub::StoreSafely(const std::string& what, const std::function<void(
     // the caller decides what is not done without it.
     ++storage_failures_;
     storage_failing_ = true;
+    if (in_round_) round_write_failed_ = true;
     spdlog::error("storage: {}: {}", what, e.what());
     return false;
   }
@@ -179,6 +183,13 @@ void DecisionHub::StoreOrOwe(const std::string& what, std::function<void()> writ
   }
   owed_.push_back({what, std::move(write)});
 }
+
+DecisionHub::WriteBatch::WriteBatch(DecisionHub& hub) : hub_(hub) {
+  hub_.in_round_ = true;
+  hub_.round_write_failed_ = false;
+}
+
+DecisionHub::WriteBatch::~WriteBatch() { hub_.in_round_ = hub_.round_write_failed_ = false; }
 
 void DecisionHub::RetryOwedWrites() {
   size_t done = 0;
@@ -552,6 +563,7 @@ void DecisionHub::OnGoalRequest(Session& session, const wire::GoalRequest& reque
     // The robot asks again after STORAGE_UNAVAILABLE: the goal decided for it, once stored.
     EpisodeRobot::Unsent goal = std::move(*robot->unsent);
     robot->unsent.reset();
+    const WriteBatch batch(*this);
     Deliver(*robot, std::move(goal));
     return;
   }
@@ -637,6 +649,7 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
   const std::vector<GoalReply> replies = coordinator.RequestGoals(robots, stamp_s);
   ++episode.rounds;
   episode.last_stamp_s = std::max(episode.last_stamp_s, stamp_s);
+  const WriteBatch batch(*this);
 
   // Every robot's Voronoi cell over the map, from the positions the coordinator decided on.
   std::vector<RobotId> order;
@@ -706,7 +719,7 @@ void DecisionHub::Deliver(EpisodeRobot& robot, EpisodeRobot::Unsent goal) {
   const auto session = sessions_.find(robot.session);
   // Stored before it is sent: an answered goal is never lost.
   if (store_) {
-    std::string why;
+    std::string why = "the database refused an earlier write of this round";
     const auto noting = [&why](const std::function<void()>& write) {
       return [&why, write] {
         try {
@@ -814,7 +827,11 @@ void DecisionHub::EndEpisode(bool interrupted) {
 
 void DecisionHub::CheckTimeouts() {
   const auto now = clock_();
-  if (!owed_.empty()) RetryOwedWrites();
+  // Owed writes are retried once a second at most (each try may wait a busy timeout).
+  if (!owed_.empty() && Seconds(now - last_owed_retry_) >= 1.0) {
+    last_owed_retry_ = now;
+    RetryOwedWrites();
+  }
   // A first round waiting for a fleet_size that did not arrive starts when its wait is over.
   if (episode_ && config_.schedule == HubSchedule::kSync && episode_->rounds == 0 &&
       episode_->fleet_size > 0 &&

@@ -25,8 +25,10 @@
 // robot's next GoalRequest retries the write and, once it succeeds, gets exactly that Goal
 // (same step, same target; nothing is decided twice). A Hello that would start an episode the
 // database cannot record is answered the same way (the session may say Hello again). Writes
-// that answer nobody (outcomes, episode ends) are retried on every CheckTimeouts and at
-// Shutdown; unstored_writes() says what is still owed.
+// that answer nobody (outcomes, episode ends) are retried by CheckTimeouts (once a second at
+// most) and at Shutdown; unstored_writes() says what is still owed. One refused write in a
+// decision round fails the round's other writes at once, so a locked database holds the hub's
+// thread for one busy timeout per round, not one per robot.
 //
 // Limits from outside (HubConfig): per-robot bytes of queued observations (QUEUE_FULL, the
 // robot is dropped), Hello.fleet_size <= max_robots, the first round's wait for the fleet,
@@ -217,6 +219,17 @@ class DecisionHub final : public FleetHub {
   // Runs "write", or keeps it to retry later when the database refuses it.
   void StoreOrOwe(const std::string& what, std::function<void()> write);
   void RetryOwedWrites();
+  // While one lives, the first refused write fails the later ones at once (see StoreSafely).
+  class WriteBatch {
+   public:
+    explicit WriteBatch(DecisionHub& hub);
+    ~WriteBatch();
+    WriteBatch(const WriteBatch&) = delete;
+    WriteBatch& operator=(const WriteBatch&) = delete;
+
+   private:
+    DecisionHub& hub_;
+  };
   // The episode as the log and Welcome name it: its stored id (Welcome.episode_id).
   std::string EpisodeLabel(const Episode& episode) const;
   // True when "session"'s peer is in its authentication back-off: then BAD_TOKEN was sent and
@@ -236,7 +249,10 @@ class DecisionHub final : public FleetHub {
   bool shut_down_ = false;
   std::vector<OwedWrite> owed_;
   int64_t storage_failures_ = 0;
-  bool storage_failing_ = false;  // the last write failed (recovery is logged once)
+  bool storage_failing_ = false;     // the last write failed (recovery is logged once)
+  bool in_round_ = false;            // Decide is storing a round's writes
+  bool round_write_failed_ = false;  // ... and one of them failed: the rest fail at once
+  std::chrono::steady_clock::time_point last_owed_retry_{};
   std::map<std::string, AuthFailures> auth_failures_;  // by SessionSink::PeerAddress
 };
 

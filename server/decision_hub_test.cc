@@ -386,6 +386,34 @@ INSTANTIATE_TEST_SUITE_P(Faults, StorageFaultTest,
                            }
                          });
 
+TEST(DecisionHubStorageTest, ALockedDatabaseCostsARoundOneBusyTimeoutNotOnePerRobot) {
+  StoredHub h;
+  std::vector<std::shared_ptr<FakeSink>> sinks;
+  std::vector<SessionId> ids;
+  for (int k = 0; k < 3; ++k) {
+    sinks.push_back(std::make_shared<FakeSink>());
+    ids.push_back(h.hub.Open(sinks.back()));
+    h.hub.Receive(ids.back(), Hello("r" + std::to_string(k), 3));
+    sinks.back()->Take();
+  }
+  for (int k = 0; k < 3; ++k) h.hub.Receive(ids[k], Observation(k, 0.0, {1.0 * k, 0.0, 0.0}, 3.0f));
+  h.store.InjectFaultForTesting(Fault::kLocked);
+  const int64_t failures = h.hub.storage_failures();
+  for (int k = 0; k < 3; ++k) h.hub.Receive(ids[k], Request(k, 0.5));
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(sinks[k]->Take().error().code(), Error::STORAGE_UNAVAILABLE) << k;
+  }
+  EXPECT_EQ(h.hub.storage_failures(), failures + 1) << "one write waited, the others failed fast";
+  h.store.InjectFaultForTesting(Fault::kNone);
+  for (int k = 0; k < 3; ++k) {
+    h.hub.Receive(ids[k], Request(k, 0.6));
+    const wire::ServerMessage goal = sinks[k]->Take();
+    ASSERT_TRUE(goal.has_goal()) << goal.DebugString();
+    EXPECT_EQ(goal.goal().step(), 1u);
+  }
+  EXPECT_EQ(h.Decisions(), 3u);
+}
+
 TEST(DecisionHubStorageTest, AHelloThatWouldStartAnUnstorableEpisodeIsRefusedAndMayComeAgain) {
   StoredHub h;
   h.store.InjectFaultForTesting(Fault::kReadOnly);
@@ -417,9 +445,13 @@ TEST(DecisionHubStorageTest, AnEpisodeEndThatCannotBeStoredIsStoredOnceStorageIs
   ASSERT_EQ(h.hub.unstored_writes().size(), 1u);
   EXPECT_NE(h.hub.unstored_writes()[0].find("end of episode"), std::string::npos);
   EXPECT_EQ(h.store.GetEpisode(h.Episode())->status, EpisodeStatus::kRunning);
+  h.clock.now += std::chrono::seconds(2);
   h.hub.CheckTimeouts();  // still locked
   EXPECT_EQ(h.hub.unstored_writes().size(), 1u);
   h.store.InjectFaultForTesting(Fault::kNone);
+  h.hub.CheckTimeouts();  // retried once a second at most
+  EXPECT_EQ(h.hub.unstored_writes().size(), 1u);
+  h.clock.now += std::chrono::seconds(2);
   h.hub.CheckTimeouts();
   EXPECT_TRUE(h.hub.unstored_writes().empty());
   EXPECT_NE(h.store.GetEpisode(h.Episode())->status, EpisodeStatus::kRunning);
