@@ -414,6 +414,29 @@ TEST(DecisionHubStorageTest, ALockedDatabaseCostsARoundOneBusyTimeoutNotOnePerRo
   EXPECT_EQ(h.Decisions(), 3u);
 }
 
+TEST(DecisionHubStorageTest, ARobotJoiningWhileStorageFailsIsStoredBeforeItsFirstGoal) {
+  StoredHub h;
+  auto a = std::make_shared<FakeSink>();
+  auto b = std::make_shared<FakeSink>();
+  const SessionId sa = h.hub.Open(a);
+  const SessionId sb = h.hub.Open(b);
+  h.hub.Receive(sa, Hello("a", 2));
+  ASSERT_TRUE(a->Take().has_welcome());
+  h.store.InjectFaultForTesting(Fault::kReadOnly);
+  h.hub.Receive(sb, Hello("b", 2));  // joins the open episode; its robots row is not stored
+  ASSERT_TRUE(b->Take().has_welcome());
+  EXPECT_EQ(h.store.ListRobots(h.Episode()).size(), 1u);
+  h.store.InjectFaultForTesting(Fault::kNone);
+  h.hub.Receive(sa, Observation(0, 0.0, {0.0, 0.0, 0.0}, 3.0f));
+  h.hub.Receive(sb, Observation(1, 0.0, {1.0, 0.0, 0.0}, 3.0f));
+  h.hub.Receive(sa, Request(0, 0.5));
+  h.hub.Receive(sb, Request(1, 0.5));
+  EXPECT_TRUE(a->Take().has_goal());
+  EXPECT_TRUE(b->Take().has_goal());
+  EXPECT_EQ(h.store.ListRobots(h.Episode()).size(), 2u);
+  EXPECT_EQ(h.Decisions(), 2u);
+}
+
 TEST(DecisionHubStorageTest, AHelloThatWouldStartAnUnstorableEpisodeIsRefusedAndMayComeAgain) {
   StoredHub h;
   h.store.InjectFaultForTesting(Fault::kReadOnly);

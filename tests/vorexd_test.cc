@@ -2,7 +2,9 @@
 // directory and database), real robot clients over TCP, the `vorex` binary as the fleet.
 // Covers: the fleet over the wire equals `vorex sim` in-process; runs land in SQLite and
 // `vorex runs` shows them; kill -9 loses no answered decision; every bad input of issue 4
-// gets one clear error while the server keeps serving; lost robots; clean shutdown.
+// gets one clear error while the server keeps serving; lost robots; clean shutdown; and the
+// limits of issue 9 (a locked database, floods, idle connections, running out of descriptors,
+// a lying fleet size, listening beyond loopback without a token).
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
