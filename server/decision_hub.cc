@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <malloc.h>
 #include <spdlog/spdlog.h>
+#include <sqlite3.h>
 
 #include <algorithm>
 #include <climits>
@@ -147,11 +148,12 @@ void DecisionHub::Closed(SessionId id) {
   if (robot && episode_) RobotLeaves(*robot, "disconnected");
 }
 
-bool DecisionHub::StoreSafely(const std::string& what, const std::function<void()>& write) {
-  if (!store_) return true;
-  // Within a round, one refused write fails the rest at once: a locked database costs the
+DecisionHub::WriteResult DecisionHub::Write(const std::string& what,
+                                            const std::function<void()>& write) {
+  if (!store_) return WriteResult::kOk;
+  // Within a batch, one refused write fails the rest at once: a locked database costs the
   // round one busy timeout, not one per robot.
-  if (round_write_failed_) return false;
+  if (round_write_failed_) return WriteResult::kTransient;
   try {
     write();
   } catch (const std::exception& e) {
@@ -161,21 +163,45 @@ bool DecisionHub::StoreSafely(const std::string& what, const std::function<void(
     storage_failing_ = true;
     if (in_round_) round_write_failed_ = true;
     spdlog::error("storage: {}: {}", what, e.what());
-    return false;
+    // What may pass later: the file locked, full, read-only, or failing to read or write.
+    const auto* storage = dynamic_cast<const StorageError*>(&e);
+    switch (storage ? storage->sqlite_code() & 0xff : 0) {
+      case SQLITE_BUSY:
+      case SQLITE_LOCKED:
+      case SQLITE_NOMEM:
+      case SQLITE_READONLY:
+      case SQLITE_IOERR:
+      case SQLITE_FULL:
+      case SQLITE_CANTOPEN:
+      case SQLITE_PROTOCOL:
+        return WriteResult::kTransient;
+      default:
+        return WriteResult::kPermanent;
+    }
   }
   if (storage_failing_) {
     storage_failing_ = false;
     spdlog::warn("storage: writes succeed again ({}), after {} failed write(s) so far", what,
                  storage_failures_);
   }
-  return true;
+  return WriteResult::kOk;
+}
+
+bool DecisionHub::StoreSafely(const std::string& what, const std::function<void()>& write) {
+  return Write(what, write) == WriteResult::kOk;
 }
 
 void DecisionHub::StoreOrOwe(const std::string& what, std::function<void()> write) {
   if (!store_) return;
-  // Owed writes go first: their order is the order things happened in.
-  RetryOwedWrites();
-  if (owed_.empty() && StoreSafely(what, write)) return;
+  // Behind earlier owed writes (CheckTimeouts retries them in order), or now.
+  if (owed_.empty()) {
+    const WriteResult result = Write(what, write);
+    if (result == WriteResult::kOk) return;
+    if (result == WriteResult::kPermanent) {
+      spdlog::error("storage: {} is not retried: the database will never take it", what);
+      return;
+    }
+  }
   constexpr size_t kMaxOwed = 100000;
   if (owed_.size() >= kMaxOwed) {
     spdlog::error("storage: {} writes owed; \"{}\" is given up", owed_.size(), owed_.front().what);
@@ -193,7 +219,12 @@ DecisionHub::WriteBatch::~WriteBatch() { hub_.in_round_ = hub_.round_write_faile
 
 void DecisionHub::RetryOwedWrites() {
   size_t done = 0;
-  while (done < owed_.size() && StoreSafely(owed_[done].what + " (retried)", owed_[done].write)) {
+  while (done < owed_.size()) {
+    const WriteResult result = Write(owed_[done].what + " (retried)", owed_[done].write);
+    if (result == WriteResult::kTransient) break;
+    if (result == WriteResult::kPermanent) {
+      spdlog::error("storage: {} is given up: the database will never take it", owed_[done].what);
+    }
     ++done;
   }
   owed_.erase(owed_.begin(), owed_.begin() + static_cast<long>(done));
@@ -419,7 +450,6 @@ void DecisionHub::StartEpisode(const wire::HelloInfo& hello) {
   if (store_) {
     // An episode the database cannot record is not started: its decisions could not be
     // stored either. The robot may say Hello again.
-    RetryOwedWrites();
     std::string why;
     const bool stored = StoreSafely("begin episode", [&] {
       try {
@@ -740,7 +770,6 @@ void DecisionHub::Deliver(EpisodeRobot& robot, EpisodeRobot::Unsent goal) {
     }
     std::optional<DecisionId> id;
     if (robot.stored) {
-      RetryOwedWrites();
       StoreSafely("record decision step " + std::to_string(d.step) + " of " + label,
                   noting([&] { id = store_->RecordDecision(d); }));
     }

@@ -216,7 +216,12 @@ class DecisionHub final : public FleetHub {
   void Deliver(EpisodeRobot& robot, EpisodeRobot::Unsent goal);
   // Runs "write"; false (logged, counted) when the database refused it.
   bool StoreSafely(const std::string& what, const std::function<void()>& write);
-  // Runs "write", or keeps it to retry later when the database refuses it.
+  // Runs "write": done, refused for a reason that may pass (locked, full, read-only, I/O), or
+  // refused for good (a constraint, a bug), which no retry mends.
+  enum class WriteResult { kOk, kTransient, kPermanent };
+  WriteResult Write(const std::string& what, const std::function<void()>& write);
+  // Runs "write", or keeps it to retry later when the database refuses it for a reason that
+  // may pass (behind the writes already owed, in order).
   void StoreOrOwe(const std::string& what, std::function<void()> write);
   void RetryOwedWrites();
   // While one lives, the first refused write fails the later ones at once (see StoreSafely).
