@@ -123,11 +123,12 @@ void DecisionHub::Fail(SessionId id, Error::Code code, const std::string& messag
   if (session.closing) return;
   spdlog::warn("session {} ({}): {}: {}", id, session.sink->Describe(), Error::Code_Name(code),
                message);
-  session.sink->Send(wire::MakeError(code, message));
-  if (ClosesSession(code)) {
-    session.closing = true;
-    session.sink->Close();
-  }
+  const bool closes = ClosesSession(code);
+  if (closes) session.closing = true;
+  // Send may close the transport at once (a peer that does not read) and so erase "session".
+  const std::shared_ptr<SessionSink> sink = session.sink;
+  sink->Send(wire::MakeError(code, message));
+  if (closes) sink->Close();
 }
 
 void DecisionHub::Reject(SessionId session, Error::Code code, const std::string& message) {
@@ -503,14 +504,15 @@ void DecisionHub::OnObservation(SessionId id, Session& session,
     // A robot that floods observations without asking for goals: dropped now, its queue
     // released, not when the transport gets round to closing.
     const RobotId who = *session.robot;
-    Fail(id, Error::QUEUE_FULL,
-         "observation: " + std::to_string(robot->queued_bytes + bytes) +
-             " bytes of observations queued for the next decision round, over the server's "
-             "limits.max_queued_bytes_per_robot of " +
-             std::to_string(config_.max_queued_bytes_per_robot) +
-             "; ask for goals (the round waits for every robot) or send fewer scans");
+    const std::string message =
+        "observation: " + std::to_string(robot->queued_bytes + bytes) +
+        " bytes of observations queued for the next decision round, over the server's "
+        "limits.max_queued_bytes_per_robot of " +
+        std::to_string(config_.max_queued_bytes_per_robot) +
+        "; ask for goals (the round waits for every robot) or send fewer scans";
     session.robot.reset();
     RobotLeaves(who, "too many queued observations");
+    Fail(id, Error::QUEUE_FULL, message);
     ::malloc_trim(0);
     return;
   }
@@ -881,15 +883,16 @@ void DecisionHub::CheckTimeouts() {
     }
   }
   for (const auto& [id, why] : expired) {
-    const auto it = sessions_.find(id);
+    // (An earlier one's leaving may have closed this session already.)
+    auto it = sessions_.find(id);
+    if (it == sessions_.end()) continue;
     const std::optional<RobotId> robot = it->second.robot;
     Fail(id, Error::TIMEOUT, why);
     // Lost now, not when the transport gets round to closing: the others' cells and rounds
     // go on without it.
-    if (robot && episode_) {
-      it->second.robot.reset();
-      RobotLeaves(*robot, "lost (silent)");
-    }
+    it = sessions_.find(id);
+    if (it != sessions_.end()) it->second.robot.reset();
+    if (robot && episode_) RobotLeaves(*robot, "lost (silent)");
   }
 }
 
