@@ -254,18 +254,17 @@ bool IsResourceShortage(const boost::system::error_code& ec) {
 void OnAcceptFailure(const std::shared_ptr<TcpServer::State>& state,
                      const boost::system::error_code& ec) {
   const auto now = std::chrono::steady_clock::now();
+  state->backoff = state->backoff.count() == 0
+                       ? std::chrono::milliseconds(50)
+                       : std::min(std::chrono::milliseconds(1000), state->backoff * 2);
   ++state->failures_unlogged;
   if (state->last_failure_log == std::chrono::steady_clock::time_point{} ||
       now - state->last_failure_log >= std::chrono::seconds(10)) {
     spdlog::warn("accept: {} ({} failure(s) since the last such line); pausing accepts for {} ms",
-                 ec.message(), state->failures_unlogged,
-                 std::max<int64_t>(50, state->backoff.count()));
+                 ec.message(), state->failures_unlogged, state->backoff.count());
     state->last_failure_log = now;
     state->failures_unlogged = 0;
   }
-  state->backoff = state->backoff.count() == 0
-                       ? std::chrono::milliseconds(50)
-                       : std::min(std::chrono::milliseconds(1000), state->backoff * 2);
   state->retry.expires_after(state->backoff);
   state->retry.async_wait([state](boost::system::error_code wait_ec) {
     if (wait_ec || !state->accepting) return;
@@ -300,9 +299,8 @@ void Admit(const std::shared_ptr<TcpServer::State>& state, tcp::socket socket) {
   }
   if (pending >= state->config.max_pending_connections && oldest_pending) {
     // Room for the newcomer at the expense of the connection that has waited longest
-    // without saying Hello.
-    // Told and closed here, not through the hub's Fail: a flood of connections must not
-    // become a flood of log lines (one line every 10 s says how many were closed).
+    // without saying Hello. Told and closed here, not through the hub's Fail: a flood of
+    // connections must not become a flood of log lines (one line every 10 s says how many).
     oldest_pending->Send(wire::MakeError(
         wire::Error::TIMEOUT, "no hello yet, and " + std::to_string(pending) +
                                   " connections are waiting to say hello (limits.max_pending_"
