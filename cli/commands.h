@@ -57,7 +57,8 @@ struct RunsOptions {
 // Declares `runs list`, `runs show` and `runs prune`. `runs prune` runs from its own parse
 // callback and ends the process with its exit code (0, 1 on a storage error, 2 on bad input);
 // list and show are returned for the caller to run.
-void AddRunsCommands(CLI::App& runs, RunsOptions& options, CLI::App** list, CLI::App** show);
+void AddRunsCommands(CLI::App& runs, RunsOptions& options, CLI::App** list, CLI::App** show,
+                     CLI::App** prune);
 int RunRunsList(const RunsOptions& options);
 int RunRunsShow(const RunsOptions& options);
 int RunRunsPrune(const RunsOptions& options);

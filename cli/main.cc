@@ -49,7 +49,8 @@ int main(int argc, char** argv) {
   CLI::App* runs_cmd = app.add_subcommand("runs", "Query the runs stored in a vorex SQLite file");
   CLI::App* runs_list = nullptr;
   CLI::App* runs_show = nullptr;
-  vorex::AddRunsCommands(*runs_cmd, runs, &runs_list, &runs_show);
+  CLI::App* runs_prune = nullptr;
+  vorex::AddRunsCommands(*runs_cmd, runs, &runs_list, &runs_show, &runs_prune);
 
   try {
     app.parse(argc, argv);
@@ -70,6 +71,7 @@ int main(int argc, char** argv) {
     if (*fleet_cmd) return vorex::RunFleet(fleet);
     if (*runs_list) return vorex::RunRunsList(runs);
     if (*runs_show) return vorex::RunRunsShow(runs);
+    if (*runs_prune) return vorex::RunRunsPrune(runs);
   } catch (const vorex::UsageError& e) {
     std::fprintf(stderr, "vorex: %s\n", e.what());
     return 2;

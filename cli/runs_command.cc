@@ -54,22 +54,10 @@ std::string TotalsText(const nlohmann::json& e) {
 
 std::string Megabytes(int64_t bytes) { return Format("%.1f MB", static_cast<double>(bytes) / 1e6); }
 
-// What main() does with a command's result: its exit code, errors printed.
-int ReportingErrors(int (*command)(const RunsOptions&), const RunsOptions& o) {
-  try {
-    return command(o);
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "vorex: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "vorex: error: %s\n", e.what());
-    return 1;
-  }
-}
-
 }  // namespace
 
-void AddRunsCommands(CLI::App& runs, RunsOptions& o, CLI::App** list, CLI::App** show) {
+void AddRunsCommands(CLI::App& runs, RunsOptions& o, CLI::App** list, CLI::App** show,
+                     CLI::App** prune_out) {
   runs.require_subcommand(1);
   runs.add_option("--db", o.db, "The SQLite file")->capture_default_str();
   runs.add_flag("--json", o.json, "Print JSON for scripts");
@@ -95,11 +83,7 @@ void AddRunsCommands(CLI::App& runs, RunsOptions& o, CLI::App** list, CLI::App**
     sub->add_option("--db", o.db, "The SQLite file")->capture_default_str();
     sub->add_flag("--json", o.json, "Print JSON for scripts");
   }
-  // main() dispatches list and show; prune finishes here, with its own exit code.
-  prune->callback([&o] {
-    std::fflush(stdout);
-    std::exit(ReportingErrors(&RunRunsPrune, o));
-  });
+  *prune_out = prune;
 }
 
 int RunRunsList(const RunsOptions& o) {

@@ -25,7 +25,9 @@ struct RobotHello {
 
 struct GoalReply {
   RobotId robot = 0;
-  int step = 0;  // the decision round this goal belongs to (the robot's n-th goal is step n)
+  // The robot's n-th answer is step n, with a target or without (proto/README.md). The
+  // episode's step count T counts only answers with a target (sim/episode_runner.cc).
+  int step = 0;
   // The target [m] in the "map" frame; nullopt when the server has nothing left for it.
   std::optional<Point2> target;
 };

@@ -1,5 +1,8 @@
 #include "client/robot_client.h"
 
+#include <algorithm>
+#include <thread>
+
 namespace vorex {
 
 RobotClient::RobotClient(std::unique_ptr<RobotLink> link, std::chrono::milliseconds timeout)
@@ -13,17 +16,36 @@ wire::ServerMessage RobotClient::Next(const char* waiting_for) {
   }
   if (message->has_error()) throw ServerError(message->error().code(), message->error().message());
   if (message->has_bye()) {
-    throw LinkError(link_->Describe() + ": the server ended the session: " +
-                    message->bye().reason());
+    throw LinkError(link_->Describe() +
+                    ": the server ended the session: " + message->bye().reason());
   }
   return std::move(*message);
+}
+
+wire::ServerMessage RobotClient::NextRetryingStorage(const char* waiting_for,
+                                                     const std::function<void()>& again) {
+  const auto give_up = std::chrono::steady_clock::now() + timeout_;
+  std::chrono::milliseconds pause(100);
+  for (;;) {
+    try {
+      return Next(waiting_for);
+    } catch (const ServerError& e) {
+      if (e.code != wire::Error::STORAGE_UNAVAILABLE ||
+          std::chrono::steady_clock::now() + pause >= give_up) {
+        throw;
+      }
+    }
+    std::this_thread::sleep_for(pause);
+    pause = std::min<std::chrono::milliseconds>(pause * 2, std::chrono::seconds(2));
+    again();
+  }
 }
 
 wire::WelcomeInfo RobotClient::Hello(const wire::HelloInfo& hello) {
   wire::ClientMessage message;
   *message.mutable_hello() = wire::ToWire(hello);
   link_->Send(message);
-  const wire::ServerMessage reply = Next("welcome");
+  const wire::ServerMessage reply = NextRetryingStorage("welcome", [&] { link_->Send(message); });
   if (!reply.has_welcome()) throw LinkError(link_->Describe() + ": expected a welcome");
   wire::Decoded<wire::WelcomeInfo> welcome = wire::FromWire(reply.welcome());
   if (!welcome.ok()) {
@@ -36,18 +58,21 @@ wire::WelcomeInfo RobotClient::Hello(const wire::HelloInfo& hello) {
 
 void RobotClient::Observe(double stamp_s, const Pose2& pose, const LaserScan& scan) {
   wire::ClientMessage message;
-  *message.mutable_observation() = wire::ToWire(wire::ObservationInfo{robot_id_, stamp_s, pose, scan});
+  *message.mutable_observation() =
+      wire::ToWire(wire::ObservationInfo{robot_id_, stamp_s, pose, scan});
   link_->Send(message);
 }
 
 void RobotClient::SendGoalRequest(double stamp_s) {
+  last_request_stamp_s_ = stamp_s;
   wire::ClientMessage message;
   *message.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{robot_id_, stamp_s});
   link_->Send(message);
 }
 
 wire::GoalInfo RobotClient::AwaitGoal() {
-  const wire::ServerMessage reply = Next("goal");
+  const wire::ServerMessage reply =
+      NextRetryingStorage("goal", [&] { SendGoalRequest(last_request_stamp_s_); });
   if (!reply.has_goal()) throw LinkError(link_->Describe() + ": expected a goal");
   wire::Decoded<wire::GoalInfo> goal = wire::FromWire(reply.goal());
   if (!goal.ok()) throw LinkError(link_->Describe() + ": bad goal: " + goal.error().ToString());

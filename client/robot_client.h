@@ -4,10 +4,15 @@
 // requests (each answered by one Goal) and outcomes, then Bye.
 //
 // Errors: an Error from the server is thrown as ServerError (its code and message), a link
-// failure as LinkError, no answer within the timeout as LinkError too. RATE_LIMITED is the
-// one error that leaves the session open (the request was dropped; ask again later).
+// failure as LinkError, no answer within the timeout as LinkError too. Two errors leave the
+// session open: RATE_LIMITED (the request was dropped; ask again later) and
+// STORAGE_UNAVAILABLE (the server could not store its answer yet). Hello and AwaitGoal answer
+// STORAGE_UNAVAILABLE themselves: they send the Hello or the goal request again after a pause
+// (0.1 s, doubling up to 2 s) until the timeout, so a database that is briefly locked or full
+// delays a robot instead of ending its session.
 
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -53,11 +58,16 @@ class RobotClient {
   // The next message, or LinkError after the timeout; an Error becomes ServerError, a Bye
   // from the server a LinkError saying why.
   wire::ServerMessage Next(const char* waiting_for);
+  // Next, but on STORAGE_UNAVAILABLE it calls "again" after a pause and waits once more, until
+  // the timeout has passed since the first try; then the ServerError is thrown.
+  wire::ServerMessage NextRetryingStorage(const char* waiting_for,
+                                          const std::function<void()>& again);
 
   std::unique_ptr<RobotLink> link_;
   std::chrono::milliseconds timeout_;
   int robot_id_ = -1;
   wire::WelcomeInfo welcome_;
+  double last_request_stamp_s_ = 0.0;  // what AwaitGoal sends again on STORAGE_UNAVAILABLE
 };
 
 }  // namespace vorex

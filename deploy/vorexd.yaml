@@ -17,6 +17,14 @@ storage:
   # decision cannot be stored is not sent; the robot gets STORAGE_UNAVAILABLE, stays connected
   # and gets that same goal when it asks again and the write succeeds.
   busy_timeout_ms: 250
+  # Retention, applied once at start before the new run is created (the same as
+  # `vorex runs prune --keep N --older-than DAYS`): keep the newest keep_runs ended runs and
+  # those that ended less than max_age_days days ago; a run either limit keeps is kept, a
+  # running run is never deleted. Unset: keep everything. vacuum: true rewrites the file
+  # afterwards to give the freed space back (needs its size in free disk).
+  # keep_runs: 100
+  # max_age_days: 30
+  vacuum: false
 
 # The strategy choosing every goal: nearest, cost, utility, rrt, voronoi, or a learned one
 # (vrmatd3, rmatd3, matd3, mappo) when this build has them.

@@ -169,7 +169,9 @@ Error::Code ErrorCodeFor(MessageStatus status) {
   return Error::INTERNAL;
 }
 
-bool ClosesConnection(Error::Code code) { return code != Error::RATE_LIMITED; }
+bool ClosesConnection(Error::Code code) {
+  return code != Error::RATE_LIMITED && code != Error::STORAGE_UNAVAILABLE;
+}
 
 ServerMessage MakeError(Error::Code code, std::string message) {
   ServerMessage envelope;

@@ -110,7 +110,7 @@ Error::Code ErrorCodeFor(FrameStatus status);
 Error::Code ErrorCodeFor(MessageStatus status);
 
 // Whether the server closes the connection after sending this error (every code but
-// RATE_LIMITED; see proto/README.md).
+// RATE_LIMITED and STORAGE_UNAVAILABLE; see proto/README.md).
 bool ClosesConnection(Error::Code code);
 
 // A ServerMessage holding an Error.

@@ -304,9 +304,10 @@ TEST(ErrorCodeTest, MapsEveryFailureToItsCode) {
   EXPECT_EQ(ErrorCodeFor(MessageStatus::kUnknownMessage), Error::UNKNOWN_MESSAGE);
 }
 
-TEST(ErrorCodeTest, OnlyRateLimitingKeepsTheConnection) {
+TEST(ErrorCodeTest, OnlyRateLimitingAndStorageUnavailableKeepTheConnection) {
   for (int code = Error::Code_MIN; code <= Error::Code_MAX; ++code) {
-    EXPECT_EQ(ClosesConnection(static_cast<Error::Code>(code)), code != Error::RATE_LIMITED)
+    EXPECT_EQ(ClosesConnection(static_cast<Error::Code>(code)),
+              code != Error::RATE_LIMITED && code != Error::STORAGE_UNAVAILABLE)
         << Error::Code_Name(code);
   }
 }

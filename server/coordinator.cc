@@ -214,7 +214,7 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
       robot.past_goals.push_back(*reply.target);
       ++robot.goals_issued;
     }
-    reply.step = std::max(robot.goals_issued, 1);
+    reply.step = ++robot.answers;
     step_ = std::max(step_, robot.goals_issued);
     robot.open_decision = static_cast<int>(decisions_.size());
     decisions_.push_back({id, reply.step, stamp_s, robot.pose, reply.target,

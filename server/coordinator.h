@@ -99,7 +99,8 @@ class Coordinator final : public DecisionService {
 
   const LogOddsMap& merged_map() const { return merged_; }
   const std::vector<DecisionRecord>& decisions() const { return decisions_; }
-  // The highest step any robot has reached (the episode's step count T).
+  // The most goals with a target any robot has been given (the episode's step count T; the
+  // wire's GoalReply::step counts every answer, targetless ones too).
   int step() const { return step_; }
   // The latest pose of a registered robot (its start pose before any scan). Throws
   // std::out_of_range for an unknown id.
@@ -115,7 +116,8 @@ class Coordinator final : public DecisionService {
     bool has_scan = false;
     std::optional<Point2> goal;
     std::vector<Point2> past_goals;
-    int goals_issued = 0;
+    int goals_issued = 0;       // answers with a target: the episode's step count T
+    int answers = 0;            // every answer, with a target or not: GoalReply::step
     int open_decision = -1;     // index into decisions_ of the goal in progress
     int64_t known_at_goal = 0;  // merged-map known cells when its goal was decided
     bool active = true;

@@ -54,10 +54,12 @@ void ParseListen(const std::string& value, TcpServerConfig& config, const std::s
     throw ConfigError(what + ": \"" + value + "\" is not HOST:PORT");
   }
   std::string host = value.substr(0, colon);
-  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']')
+    host = host.substr(1, host.size() - 2);
   const std::string port_text = value.substr(colon + 1);
   unsigned port = 0;
-  const auto [end, ec] = std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
+  const auto [end, ec] =
+      std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
   if (ec != std::errc() || end != port_text.data() + port_text.size() || port > 65535) {
     throw ConfigError(what + ": \"" + port_text + "\" is not a port (0-65535)");
   }
@@ -88,14 +90,16 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
              "map", "log_level", "snapshot_every_steps", "storage"},
             file);
   const auto at = [&](const std::string& key) { return file + ": " + key; };
-  if (root["listen"]) ParseListen(Get<std::string>(root["listen"], at("listen")), c.tcp, at("listen"));
+  if (root["listen"])
+    ParseListen(Get<std::string>(root["listen"], at("listen")), c.tcp, at("listen"));
   if (root["db"]) c.db = Get<std::string>(root["db"], at("db"));
   if (root["strategy"]) c.hub.strategy = Get<std::string>(root["strategy"], at("strategy"));
   if (root["policy"]) c.hub.policy = Get<std::string>(root["policy"], at("policy"));
   if (root["token"]) c.hub.fleet_token = Get<std::string>(root["token"], at("token"));
   if (root["seed"]) c.hub.seed = Get<uint64_t>(root["seed"], at("seed"));
   if (root["schedule"]) {
-    c.hub.schedule = ParseSchedule(Get<std::string>(root["schedule"], at("schedule")), at("schedule"));
+    c.hub.schedule =
+        ParseSchedule(Get<std::string>(root["schedule"], at("schedule")), at("schedule"));
   }
   if (root["log_level"]) c.log_level = Get<std::string>(root["log_level"], at("log_level"));
   if (root["snapshot_every_steps"]) {
@@ -121,24 +125,30 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
                "max_pending_connections", "max_queued_bytes_per_robot", "first_round_timeout_s",
                "auth_failures_before_backoff", "auth_backoff_s", "auth_backoff_max_s"},
               at("limits"));
-    if (l["max_robots"]) c.hub.max_robots = static_cast<int>(Positive(l["max_robots"], at("limits.max_robots")));
+    if (l["max_robots"])
+      c.hub.max_robots = static_cast<int>(Positive(l["max_robots"], at("limits.max_robots")));
     if (l["max_connections"]) {
-      c.tcp.max_connections = static_cast<int>(Positive(l["max_connections"], at("limits.max_connections")));
+      c.tcp.max_connections =
+          static_cast<int>(Positive(l["max_connections"], at("limits.max_connections")));
     }
     if (l["max_frame_bytes"]) {
       const double v = Positive(l["max_frame_bytes"], at("limits.max_frame_bytes"));
-      if (v < 1024 || v > 0x7fffffff) throw ConfigError(at("limits.max_frame_bytes") + ": must be 1024 to 2147483647");
+      if (v < 1024 || v > 0x7fffffff)
+        throw ConfigError(at("limits.max_frame_bytes") + ": must be 1024 to 2147483647");
       c.tcp.max_frame_bytes = static_cast<size_t>(v);
       c.hub.max_frame_bytes = static_cast<uint32_t>(v);
     }
     if (l["max_goal_requests_per_s"]) {
-      c.hub.max_goal_requests_per_s = Positive(l["max_goal_requests_per_s"], at("limits.max_goal_requests_per_s"));
+      c.hub.max_goal_requests_per_s =
+          Positive(l["max_goal_requests_per_s"], at("limits.max_goal_requests_per_s"));
     }
     if (l["goal_request_burst"]) {
       c.hub.goal_request_burst = Positive(l["goal_request_burst"], at("limits.goal_request_burst"));
     }
-    if (l["silence_timeout_s"]) c.hub.silence_timeout_s = Positive(l["silence_timeout_s"], at("limits.silence_timeout_s"));
-    if (l["hello_timeout_s"]) c.hub.hello_timeout_s = Positive(l["hello_timeout_s"], at("limits.hello_timeout_s"));
+    if (l["silence_timeout_s"])
+      c.hub.silence_timeout_s = Positive(l["silence_timeout_s"], at("limits.silence_timeout_s"));
+    if (l["hello_timeout_s"])
+      c.hub.hello_timeout_s = Positive(l["hello_timeout_s"], at("limits.hello_timeout_s"));
     if (l["max_pending_connections"]) {
       c.tcp.max_pending_connections = static_cast<int>(WholeNumber(
           l["max_pending_connections"], at("limits.max_pending_connections"), 1, 100000));
@@ -187,12 +197,14 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
     if (m["resolution"]) res = Positive(m["resolution"], at("map.resolution"));
     if (m["origin"]) {
       const YAML::Node o = m["origin"];
-      if (!o.IsSequence() || o.size() < 2) throw ConfigError(at("map.origin") + ": expected [x, y]");
+      if (!o.IsSequence() || o.size() < 2)
+        throw ConfigError(at("map.origin") + ": expected [x, y]");
       origin = {Get<double>(o[0], at("map.origin")), Get<double>(o[1], at("map.origin"))};
     }
     if (m["width"]) size.width = static_cast<int>(Positive(m["width"], at("map.width")));
     if (m["height"]) size.height = static_cast<int>(Positive(m["height"], at("map.height")));
-    if (m["max_cells"]) c.hub.max_map_cells = static_cast<int64_t>(Positive(m["max_cells"], at("map.max_cells")));
+    if (m["max_cells"])
+      c.hub.max_map_cells = static_cast<int64_t>(Positive(m["max_cells"], at("map.max_cells")));
     if (res < c.hub.min_map_resolution || res > c.hub.max_map_resolution) {
       throw ConfigError(at("map.resolution") +
                         ": must be within map.min_resolution and "
@@ -201,11 +213,19 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
     c.hub.default_map = GridGeometry(res, origin, size);
   }
   if (const YAML::Node st = root["storage"]) {
-    CheckKeys(st, {"busy_timeout_ms"}, at("storage"));
+    CheckKeys(st, {"busy_timeout_ms", "keep_runs", "max_age_days", "vacuum"}, at("storage"));
     if (st["busy_timeout_ms"]) {
       c.busy_timeout_ms = static_cast<int>(
           WholeNumber(st["busy_timeout_ms"], at("storage.busy_timeout_ms"), 0, 600000));
     }
+    if (st["keep_runs"]) {
+      c.retention.keep_runs =
+          static_cast<int>(WholeNumber(st["keep_runs"], at("storage.keep_runs"), 0, 1'000'000'000));
+    }
+    if (st["max_age_days"]) {
+      c.retention.max_age_days = Positive(st["max_age_days"], at("storage.max_age_days"));
+    }
+    if (st["vacuum"]) c.retention.vacuum = Get<bool>(st["vacuum"], at("storage.vacuum"));
   }
   return c;
 }

@@ -28,6 +28,9 @@ struct DaemonConfig {
   // (storage.busy_timeout_ms): short, so that a locked database does not stall the hub's one
   // thread; a write that fails is answered STORAGE_UNAVAILABLE (server/decision_hub.h).
   int busy_timeout_ms = 250;
+  // Runs pruned at start, before the new run is created (storage.keep_runs,
+  // storage.max_age_days; RunStore::Prune): none set, nothing is deleted.
+  RetentionPolicy retention;
   bool dds_enabled = true;
   uint32_t dds_domain = 0;
   // A Cyclone DDS configuration (a file, or an XML document); empty: Cyclone's default, i.e.

@@ -31,18 +31,18 @@ EpisodeStatus StatusOfReport(wire::EpisodeReport::End end) {
       return EpisodeStatus::kStepCap;
     case wire::EpisodeReport::TIME_CAP:
       return EpisodeStatus::kTimeCap;
-    default:  // NO_FRONTIER, STALLED (schema v1 has no "stalled": nothing useful was left)
+    case wire::EpisodeReport::STALLED:
+      return EpisodeStatus::kStalled;
+    default:  // NO_FRONTIER
       return EpisodeStatus::kNoFrontier;
   }
 }
 
 bool Finite(double v) { return std::isfinite(v); }
 
-// A session stays open after these codes (RATE_LIMITED as wire::ClosesConnection says, and
-// STORAGE_UNAVAILABLE: the robot is to ask again).
-bool ClosesSession(Error::Code code) {
-  return code != Error::STORAGE_UNAVAILABLE && wire::ClosesConnection(code);
-}
+// A session stays open after RATE_LIMITED and STORAGE_UNAVAILABLE (the robot is to ask again),
+// as wire::ClosesConnection says.
+bool ClosesSession(Error::Code code) { return wire::ClosesConnection(code); }
 
 // [bytes] an observation holds in the sync queue: its ranges and the event around them.
 constexpr size_t kQueuedObservationOverhead = 256;

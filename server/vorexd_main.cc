@@ -21,8 +21,10 @@
 #include <boost/asio/steady_timer.hpp>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 
 #include "server/daemon_config.h"
 #include "server/decision_hub.h"
@@ -52,14 +54,37 @@ struct Flags {
   std::optional<double> silence_timeout_s, hello_timeout_s;
 };
 
+// The database could not be opened for this daemon (owned by another process, corrupt, not a
+// database): a start-up error like a bad flag, exit 2.
+class StoreOpenError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+std::unique_ptr<RunStore> OpenStore(const DaemonConfig& config) {
+  try {
+    return std::make_unique<RunStore>(config.db,
+                                      RunStoreOptions{.busy_timeout_ms = config.busy_timeout_ms});
+  } catch (const StorageError& e) {
+    throw StoreOpenError(e.what());
+  }
+}
+
 int Serve(const DaemonConfig& config) {
-  RunStore store(config.db, RunStoreOptions{.busy_timeout_ms = config.busy_timeout_ms});
+  const std::unique_ptr<RunStore> owned_store = OpenStore(config);
+  RunStore& store = *owned_store;
   const InterruptedCounts interrupted = store.MarkInterrupted();
   if (interrupted.runs > 0 || interrupted.episodes > 0) {
     spdlog::warn(
         "{}: marked {} run(s) and {} episode(s) left running by an earlier process "
         "as interrupted",
         config.db, interrupted.runs, interrupted.episodes);
+  }
+  if (config.retention.keep_runs || config.retention.max_age_days) {
+    const PruneResult pruned = store.Prune(config.retention);
+    spdlog::info(
+        "{}: retention deleted {} run(s), {} episode(s), {} decision(s), {} map snapshot(s)",
+        config.db, pruned.runs.size(), pruned.episodes, pruned.decisions, pruned.map_snapshots);
   }
   const nlohmann::json run_config = {
       {"schedule", config.hub.schedule == HubSchedule::kSync ? "sync" : "async"},
@@ -288,6 +313,9 @@ int main(int argc, char** argv) {
   }
   try {
     return Serve(config);
+  } catch (const StoreOpenError& e) {
+    std::cerr << "vorexd: " << e.what() << "\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "vorexd: " << e.what() << "\n";
     return 1;

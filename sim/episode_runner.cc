@@ -46,6 +46,7 @@ struct SimRobot {
   bool has_goal = false;  // a goal is in progress
   bool idle = false;      // the service had nothing for it (sync: this round)
   RobotTrack track;
+  int targets = 0;  // goals with a target it was given
 };
 
 // Coverage and overlap kept incrementally from the cells each robot's map newly knows.
@@ -146,8 +147,8 @@ EpisodeResult RunEpisode(const World& world, const EpisodeConfig& config,
     int given = 0;
     for (size_t k = 0; k < which.size(); ++k) {
       SimRobot& r = robots[which[k]];
-      step = std::max(step, replies[k].step);
       if (replies[k].target) {
+        step = std::max(step, ++r.targets);
         r.stack.SetGoal(*replies[k].target, now);
         r.has_goal = true;
         r.idle = false;

@@ -610,6 +610,8 @@ TEST(VorexdCommandTest, TheReliabilityLimitsAreValidated) {
       {"map:\n  max_resolution: 0.0001\n", "map.max_resolution"},
       {"storage:\n  busy_timeout_ms: -1\n", "storage.busy_timeout_ms"},
       {"storage:\n  busy_timeot_ms: 5\n", "busy_timeot_ms"},
+      {"storage:\n  keep_runs: -1\n", "storage.keep_runs"},
+      {"storage:\n  max_age_days: 0\n", "storage.max_age_days"},
   };
   for (const auto& [yaml, key] : cases) {
     const std::string file = ConfigFile(dir.path(), "listen: 127.0.0.1:0\n" + yaml);
@@ -628,6 +630,35 @@ TEST(VorexdCommandTest, TheShippedConfigLoads) {
 
 // ---------------------------------------------------------------------------------------
 // Reliability from outside (issue 9).
+
+// storage.keep_runs: at start the daemon deletes the ended runs beyond the newest N (before it
+// creates its own run), and says so in its log.
+TEST(VorexdStorageTest, RetentionAtStartKeepsTheNewestEndedRuns) {
+  TempDir dir("retention");
+  const std::string db = (std::filesystem::path(dir.path()) / "vorex.db").string();
+  {
+    RunStore store(db);
+    for (int i = 0; i < 3; ++i) store.FinishRun(store.CreateRun({"cost", "hall", "{}", ""}));
+  }
+  Daemon d(dir.path(), {"--config", ConfigFile(dir.path(), "storage:\n  keep_runs: 1\n")});
+  EXPECT_EQ(d.Stop(), 0) << d.process().Log();
+  EXPECT_NE(d.process().Log().find("retention deleted 2 run(s)"), std::string::npos)
+      << d.process().Log();
+  RunStore store(db, RunStoreOptions{.read_only = true});
+  const std::vector<StoredRun> runs = store.ListRuns();
+  ASSERT_EQ(runs.size(), 2u) << "the newest stored run and the daemon's own";
+}
+
+// A database another process owns, or a corrupt file, is a start-up error: exit 2, one line.
+TEST(VorexdStorageTest, ADatabaseItCannotOwnIsAStartUpError) {
+  TempDir dir("owned");
+  Daemon first(dir.path());
+  const auto [out, code] = RunCommand(std::string(VOREXD) + " --listen 127.0.0.1:0 --no-dds --db " +
+                                      first.db().string() + " 2>&1");
+  EXPECT_EQ(code, 2) << out;
+  EXPECT_NE(out.find("in use by process"), std::string::npos) << out;
+  EXPECT_EQ(first.Stop(), 0) << first.process().Log();
+}
 
 // Another process holds the database's write lock (a second sqlite connection in BEGIN
 // EXCLUSIVE): the robot is told STORAGE_UNAVAILABLE (at once, not after 5 s per write), keeps
@@ -664,6 +695,33 @@ TEST(VorexdStorageTest, ALockedDatabaseDelaysTheGoalUntilItCanBeStored) {
   const std::vector<StoredDecision> stored = store.ListDecisions(run->episodes[0].id);
   ASSERT_EQ(stored.size(), 1u) << "the one goal sent, stored once";
   EXPECT_EQ(stored[0].step, 1);
+}
+
+// The bundled client rides out a briefly locked database: its goal request is refused with
+// STORAGE_UNAVAILABLE, it asks again after a pause, and gets the goal once the lock is gone.
+TEST(VorexdStorageTest, TheBundledClientAsksAgainWhileStorageIsUnavailable) {
+  TempDir dir("locked-client");
+  Daemon d(dir.path(), {"--config", ConfigFile(dir.path(), "storage:\n  busy_timeout_ms: 50\n")});
+  std::unique_ptr<RobotClient> robot = Connect(d);
+  robot->Hello(HelloFor("robot0", "", 1));
+  robot->Observe(0.0, {0.0, 0.0, 0.0}, OpenScan(RobotSpec{}));
+  std::optional<Database> locker(std::in_place, d.db());
+  locker->Execute("BEGIN EXCLUSIVE");
+  std::thread unlock([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(600));
+    locker->Execute("ROLLBACK");
+    locker.reset();
+  });
+  wire::GoalInfo goal;
+  EXPECT_NO_THROW(goal = robot->RequestGoal(0.1));
+  unlock.join();
+  EXPECT_EQ(goal.step, 1);
+  robot->Bye("done");
+  EXPECT_EQ(d.Stop(), 0) << d.process().Log();
+  RunStore store(d.db(), RunStoreOptions{.read_only = true});
+  const std::optional<RunDetails> run = store.GetRun(store.ListRuns().at(0).id);
+  ASSERT_EQ(run->episodes.size(), 1u);
+  EXPECT_EQ(store.ListDecisions(run->episodes[0].id).size(), 1u);
 }
 
 // SIGTERM while the database is still locked: the exit code and the log say what was not
