@@ -481,6 +481,22 @@ TEST(DecisionHubStorageTest, AnEpisodeEndThatCannotBeStoredIsStoredOnceStorageIs
   EXPECT_TRUE(h.store.LoadMapSnapshot(h.Episode()).has_value());
 }
 
+// A fleet that reports it stalled is stored as stalled, not as no_frontier (issue 9, item 14).
+TEST(DecisionHubStorageTest, AStalledFleetIsStoredAsStalled) {
+  StoredHub h;
+  auto a = std::make_shared<FakeSink>();
+  const SessionId s = h.hub.Open(a);
+  h.hub.Receive(s, Hello("a"));
+  wire::ClientMessage report;
+  report.mutable_report()->set_robot_id(0);
+  report.mutable_report()->set_end(wire::EpisodeReport::STALLED);
+  report.mutable_report()->set_steps(3);
+  report.mutable_report()->set_true_coverage(0.5);
+  h.hub.Receive(s, report);
+  h.hub.Closed(s);
+  EXPECT_EQ(h.store.GetEpisode(h.Episode())->status, EpisodeStatus::kStalled);
+}
+
 // ---------------------------------------------------------------------------------------
 // Limits from outside (issue 9).
 
