@@ -342,6 +342,49 @@ TEST(VorexdTest, KillNineKeepsEveryAnsweredDecision) {
   EXPECT_EQ(runs[1].status, RunStatus::kFinished);
 }
 
+// The kill campaign in the tree: ten daemons on one file, each killed with SIGKILL after a
+// different number of goals, the last time with a request in flight. Every kill leaves an
+// intact file holding every goal the robot received (the one in flight may or may not be
+// there: it was stored before it was sent, if it was sent), and the next daemon goes on.
+TEST(VorexdTest, KillNineTenTimesLosesNoReceivedGoal) {
+  TempDir dir("kill9x10");
+  const RobotSpec spec;
+  for (int kill = 0; kill < 10; ++kill) {
+    std::vector<wire::GoalInfo> answered;
+    std::filesystem::path db;
+    {
+      Daemon d(dir.path());
+      db = d.db();
+      auto robot = Connect(d);
+      robot->Hello(HelloFor("robot0", "", 1));
+      Pose2 pose{0.0, 0.0, 0.0};
+      const int goals = 1 + (kill * 3) % 7;
+      for (int k = 0; k <= goals; ++k) {
+        robot->Observe(k * 10.0, pose, OpenScan(spec));
+        if (k == goals) {
+          robot->SendGoalRequest(k * 10.0 + 0.1);  // in flight when the kill comes
+          break;
+        }
+        answered.push_back(robot->RequestGoal(k * 10.0 + 0.1));
+        if (answered.back().target) pose = *answered.back().target;
+        robot->ReportOutcome(GoalStatus::kReached, k * 10.0 + 5.0);
+      }
+      d.process().Signal(SIGKILL);
+      EXPECT_EQ(d.process().Wait(), 128 + SIGKILL);
+    }
+    ASSERT_EQ(IntegrityCheck(db), "ok") << "kill " << kill;
+    RunStore store(db, RunStoreOptions{.read_only = true});
+    const std::vector<StoredRun> runs = store.ListRuns();
+    ASSERT_EQ(runs.size(), static_cast<size_t>(kill + 1));
+    const std::optional<RunDetails> details = store.GetRun(runs.back().id);
+    ASSERT_EQ(details->episodes.size(), 1u) << "kill " << kill;
+    const std::vector<StoredDecision> stored = store.ListDecisions(details->episodes[0].id);
+    ASSERT_GE(stored.size(), answered.size()) << "kill " << kill;
+    ASSERT_LE(stored.size(), answered.size() + 1) << "kill " << kill;
+    for (size_t k = 0; k < answered.size(); ++k) EXPECT_EQ(stored[k].step, answered[k].step);
+  }
+}
+
 TEST(VorexdTest, KillNineDuringAFleetLeavesAnIntactDatabase) {
   TempDir dir("kill9-fleet");
   Daemon d(dir.path());
