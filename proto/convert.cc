@@ -248,8 +248,9 @@ Decoded<GridGeometry> FromWire(const MapGeometry& geometry, std::string_view fie
   if (!origin.ok()) return origin.error();
   if (geometry.width() == 0) return FieldError{Join(field, "width"), "must be at least 1"};
   if (geometry.height() == 0) return FieldError{Join(field, "height"), "must be at least 1"};
-  const int64_t cells = int64_t{geometry.width()} * int64_t{geometry.height()};
-  if (cells > kMaxMapCells) {
+  // Two uint32 sides: their product fits uint64 (not int64: sides near 2^32 overflowed it).
+  const uint64_t cells = uint64_t{geometry.width()} * uint64_t{geometry.height()};
+  if (cells > static_cast<uint64_t>(kMaxMapCells)) {
     return FieldError{std::string(field), "width * height must be at most " +
                                               std::to_string(kMaxMapCells) + " cells, got " +
                                               std::to_string(cells)};
@@ -327,9 +328,14 @@ Decoded<HelloInfo> FromWire(const Hello& hello) {
     if (!map.ok()) return map.error();
     map_hint = map.value();
   }
-  return HelloInfo{hello.protocol_version(), hello.fleet_token(),     hello.robot_name(),
-                   std::move(spec).value(),  start.value(),           hello.fleet_size(),
-                   map_hint,                 hello.episode_seed()};
+  return HelloInfo{hello.protocol_version(),
+                   hello.fleet_token(),
+                   hello.robot_name(),
+                   std::move(spec).value(),
+                   start.value(),
+                   hello.fleet_size(),
+                   map_hint,
+                   hello.episode_seed()};
 }
 
 Welcome ToWire(const WelcomeInfo& welcome) {

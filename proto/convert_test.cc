@@ -73,8 +73,14 @@ void ExpectScanEq(const vorex::LaserScan& a, const vorex::LaserScan& b) {
 // Round trips.
 
 TEST(ConvertTest, HelloRoundTrips) {
-  const HelloInfo in{kProtocolVersion,  "token", "robot_7", SampleSpec(), {1.0, -2.0, 0.75}, 3,
-                     GridGeometry(0.05, {-10.0, -7.5}, {400, 300}), 9};
+  const HelloInfo in{kProtocolVersion,
+                     "token",
+                     "robot_7",
+                     SampleSpec(),
+                     {1.0, -2.0, 0.75},
+                     3,
+                     GridGeometry(0.05, {-10.0, -7.5}, {400, 300}),
+                     9};
   const Decoded<HelloInfo> out = FromWire(ThroughAFrame(ToWire(in)));
   ASSERT_TRUE(out.ok()) << out.error().ToString();
   EXPECT_EQ(out.value().protocol_version, in.protocol_version);
@@ -104,8 +110,9 @@ TEST(ConvertTest, DefaultSpecRoundTrips) {
 }
 
 TEST(ConvertTest, WelcomeRoundTrips) {
-  const WelcomeInfo in{4,         42,         7, kProtocolVersion, GridGeometry(0.05, {-10.0, -7.5}, {400, 300}),
-                       65536,     10.0,       "cost"};
+  const WelcomeInfo in{
+      4,     42,   7,     kProtocolVersion, GridGeometry(0.05, {-10.0, -7.5}, {400, 300}),
+      65536, 10.0, "cost"};
   const Decoded<WelcomeInfo> out = FromWire(ThroughAFrame(ToWire(in)));
   ASSERT_TRUE(out.ok()) << out.error().ToString();
   EXPECT_EQ(out.value().robot, 4);
@@ -339,6 +346,19 @@ TEST(ConvertValidationTest, MapGeometryNamesTheBadField) {
               g.set_height(1u << 15);
             }),
             "welcome.map");
+}
+
+// Found by fuzz/convert_fuzzer: sides near 2^32 overflowed the cell count in int64 (undefined
+// behaviour; in release a negative count that passed the limit and opened a "-1x-1" map).
+TEST(ConvertValidationTest, TheLargestSidesAreRefusedNotOverflowed) {
+  MapGeometry g = testing::SampleWelcome().welcome().map();
+  g.set_width(0xFFFFFFFFu);
+  g.set_height(0xFFFFFFFFu);
+  const Decoded<GridGeometry> out = FromWire(g, "hello.map_hint");
+  ASSERT_FALSE(out.ok());
+  EXPECT_EQ(out.error().field, "hello.map_hint");
+  EXPECT_NE(out.error().ToString().find("18446744065119617025"), std::string::npos)
+      << out.error().ToString();
 }
 
 TEST(ConvertValidationTest, NegativeResolutionIsExplained) {
