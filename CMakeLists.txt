@@ -9,6 +9,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(VOREX_WERROR "Treat warnings as errors" OFF)
 option(VOREX_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VOREX_BUILD_BENCH "Build the Google Benchmark targets in bench/" ON)
+# The libFuzzer build (fuzz/, the `fuzz` preset, Clang only): every source is instrumented for
+# coverage and built with ASan + UBSan, and only core/, proto/ and fuzz/ are configured, so the
+# fuzz build never compiles torch, the server or the tests.
+option(VOREX_FUZZ "Build only the libFuzzer targets in fuzz/ (Clang)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -26,6 +30,14 @@ if(VOREX_WERROR)
 endif()
 if(VOREX_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(VOREX_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VOREX_FUZZ needs Clang (libFuzzer); use the `fuzz` preset")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -73,6 +85,10 @@ endfunction()
 # Layers, each a library; a layer links only the layers above it (see ../shared/DESIGN.md).
 add_subdirectory(core)
 add_subdirectory(proto)
+if(VOREX_FUZZ)
+  add_subdirectory(fuzz)
+  return()  # the fuzz targets link core/ and proto/ only
+endif()
 add_subdirectory(policy)
 add_subdirectory(client)
 add_subdirectory(sim)

@@ -1,10 +1,14 @@
 # The two set-up commands of the README: `make demo` and `make test`. Both install what is
-# missing first (deploy/install-deps.sh, as root), then build with both cores.
+# missing first (deploy/install-deps.sh, as root), then build with both cores. `make fuzz` runs
+# the libFuzzer targets of fuzz/ for FUZZ_SECONDS each.
 SHELL := /bin/bash
 JOBS ?= 2
 VOREX := build/release/cli/vorex
+# Seconds per fuzz target: a `make fuzz` campaign, and the short pass of `make test`.
+FUZZ_SECONDS ?= 300
+FUZZ_TEST_SECONDS ?= 15
 
-.PHONY: all deps build demo test test-release test-asan bench format clean
+.PHONY: all deps build demo test test-release test-asan test-fuzz fuzz fuzz-build bench format clean
 
 all: build
 
@@ -19,8 +23,9 @@ build: deps
 demo: build
 	@bash deploy/demo.sh
 
-# Release build with -Werror, every test; then the unit tests again under ASan + UBSan.
-test: deps test-release test-asan
+# Release build with -Werror, every test; then the unit tests again under ASan + UBSan; then
+# each fuzz target for FUZZ_TEST_SECONDS from its seed corpus (fails on a crash).
+test: deps test-release test-asan test-fuzz
 
 test-release:
 	cmake --preset ci >/dev/null
@@ -31,6 +36,19 @@ test-asan:
 	cmake --preset asan >/dev/null
 	cmake --build --preset asan -j $(JOBS) --target unit_tests
 	ctest --preset asan
+
+# The fuzz targets (Clang, libFuzzer + ASan + UBSan) and only what they link: core/, proto/.
+fuzz-build:
+	cmake --preset fuzz >/dev/null
+	cmake --build --preset fuzz -j $(JOBS)
+
+test-fuzz: fuzz-build
+	FUZZ_JOBS=$(JOBS) bash fuzz/run_fuzzers.sh $(FUZZ_TEST_SECONDS)
+
+# A campaign: each target for FUZZ_SECONDS, its corpus kept in build/fuzz/corpus/ from one run
+# to the next; prints executions/s, coverage and crashes per target.
+fuzz: deps fuzz-build
+	FUZZ_JOBS=$(JOBS) bash fuzz/run_fuzzers.sh --campaign $(FUZZ_SECONDS)
 
 bench: build
 	build/release/bench/vorex_bench

@@ -19,6 +19,8 @@ packages=(
   protobuf-compiler libprotobuf-dev cyclonedds-dev cyclonedds-tools libboost-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # fuzz/: Clang 14 and its runtimes (libFuzzer, ASan, UBSan: libclang_rt.fuzzer-x86_64.a)
+  clang libclang-rt-14-dev
   # policy/learned/: libtorch (CPU), the only target that links it is vorex_learned
   libtorch-dev
   # BLAS for the learned policy (libtorch's matrix products are ~12x faster with it)
