@@ -19,3 +19,11 @@ add_dependencies(vorex_roundtrip_bench vorexd)
 add_executable(vorex_train_bench train_bench.cc)
 target_include_directories(vorex_train_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_train_bench PRIVATE vorex_training benchmark::benchmark_main)
+
+# The soak: a fleet against one vorexd for half an hour, memory and round trip per minute
+# (bench/soak_fleet.h; tests/soak_test.cc runs it for half a minute).
+add_executable(vorex_soak_bench soak_bench.cc)
+target_include_directories(vorex_soak_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_soak_bench PRIVATE vorex_connect vorex_sim CLI11::CLI11)
+target_compile_definitions(vorex_soak_bench PRIVATE VOREXD="$<TARGET_FILE:vorexd>")
+add_dependencies(vorex_soak_bench vorexd)

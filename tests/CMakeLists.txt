@@ -10,6 +10,9 @@ vorex_add_integration_test(vorexd_test vorexd_test.cc vorex_connect vorex_storag
 add_dependencies(vorexd_test vorex vorexd)
 target_compile_definitions(vorexd_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
   VOREXD="$<TARGET_FILE:vorexd>")
+vorex_add_integration_test(soak_test soak_test.cc vorex_connect vorex_sim)
+add_dependencies(soak_test vorexd)
+target_compile_definitions(soak_test PRIVATE VOREXD="$<TARGET_FILE:vorexd>")
 vorex_add_integration_test(dds_transport_test dds_transport_test.cc vorex_dds_transport vorex_dds_link)
 target_compile_definitions(dds_transport_test PRIVATE
   VOREX_CYCLONE_LOOPBACK="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
