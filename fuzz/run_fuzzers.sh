@@ -69,8 +69,11 @@ run_one() {
     mkdir -p "$seeds"
     find "$root/fuzz/corpus/$t" -maxdepth 1 -type f ! -name 'crash-*' -exec cp {} "$seeds/" \;
   fi
-  local rc=0
-  nice -n "$niceness" "$bin/$t" "${flags[@]}" "$corpus" "$seeds" >"$out/logs/$t.log" 2>&1 || rc=$?
+  # The CPU time of the target and every process it forked [s], beside the wall-clock time:
+  # on a loaded machine executions per CPU second say more than executions per second.
+  local rc=0 TIMEFORMAT='%U %S'
+  { time nice -n "$niceness" "$bin/$t" "${flags[@]}" "$corpus" "$seeds" \
+    >"$out/logs/$t.log" 2>&1 || rc=$?; } 2>"$out/logs/$t.cpu"
   echo "$rc" >"$out/logs/$t.rc"
 }
 
@@ -84,7 +87,8 @@ wait
 
 # The figures, from libFuzzer's last status line and final statistics.
 failed=0
-printf '%-20s %8s %12s %9s %7s %7s %8s %8s\n' target seconds executions exec/s cov ft corpus crashes
+printf '%-20s %8s %8s %12s %9s %9s %7s %7s %8s %8s\n' target seconds "cpu s" executions exec/s \
+  "exec/cpu" cov ft corpus crashes
 for t in "${targets[@]}"; do
   log=$out/logs/$t.log
   rc=$(cat "$out/logs/$t.rc")
@@ -103,14 +107,19 @@ for t in "${targets[@]}"; do
     rate=$(sed -nE 's/^stat::average_exec_per_sec: +([0-9]+)/\1/p' "$log")
     crashes=$((rc == 0 ? 0 : 1))
   fi
-  printf '%-20s %8s %12s %9s %7s %7s %8s %8s\n' "$t" "$seconds" "${execs:-?}" "${rate:-?}" \
-    "${cov:-?}" "${ft:-?}" "${corpus:-?}" "$crashes"
+  cpu=$(awk '{ printf "%.0f", $1 + $2 }' "$out/logs/$t.cpu" 2>/dev/null || true)
+  per_cpu=?
+  [[ -n ${execs:-} && ${cpu:-0} -gt 0 ]] && per_cpu=$((execs / cpu))
+  printf '%-20s %8s %8s %12s %9s %9s %7s %7s %8s %8s\n' "$t" "$seconds" "${cpu:-?}" \
+    "${execs:-?}" "${rate:-?}" "$per_cpu" "${cov:-?}" "${ft:-?}" "${corpus:-?}" "$crashes"
   if ((crashes > 0 || (!campaign && rc != 0))); then
     failed=1
-    echo "  $t: crash; log $log; inputs: $(ls "$out/artifacts/" | grep "^$t-" | tr '\n' ' ')" >&2
+    saved=$(find "$out/artifacts" -maxdepth 1 -name "$t-*" | sort)
+    echo "  $t: crash; log $log; $(grep -c . <<<"$saved") inputs saved, e.g. $(head -n 1 <<<"$saved")" >&2
     # Each distinct place that failed, with how often.
-    grep -E 'runtime error|contract broken|^SUMMARY: |ERROR: libFuzzer' "$log" |
-      sed -E 's/^==[0-9]+==//' | sort | uniq -c | sort -rn | head -n 8 | sed 's/^/  /' >&2 || true
+    grep -E 'runtime error|contract broken|ERROR: (AddressSanitizer|libFuzzer)' "$log" |
+      sed -E 's/^==[0-9]+==//; s/: runtime error: ([a-z -]+).*/: \1/; s/ \(.*$//' |
+      sort | uniq -c | sort -rn | head -n 8 | sed 's/^/  /' >&2 || true
   fi
 done
 echo "fuzz: ${#targets[@]} targets, ${seconds} s each, $(($(date +%s) - start)) s wall"

@@ -98,6 +98,13 @@ void WriteWireSeeds(const fs::path& out) {
     Write(out / "framing_fuzzer" / name, wire::EncodeFrame(m));
     client_stream += wire::EncodeFrame(m);
   }
+  // A Hello with the optional map_hint too (SampleHello has none).
+  wire::ClientMessage hinted = samples::SampleHello();
+  *hinted.mutable_hello()->mutable_map_hint() = samples::SampleWelcome().welcome().map();
+  hinted.mutable_hello()->set_fleet_size(4);
+  hinted.mutable_hello()->set_episode_seed(7);
+  Write(out / "convert_fuzzer" / "client_hello_with_map_hint", hinted.SerializeAsString());
+  Write(out / "framing_fuzzer" / "client_hello_with_map_hint", wire::EncodeFrame(hinted));
   for (const wire::ServerMessage& m : samples::AllServerMessages()) {
     std::string name = "server_" + NameOf(m);
     if (m.has_goal() && !m.goal().has_target()) name += "_without_target";
