@@ -13,6 +13,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -68,22 +69,25 @@ int main(int argc, char** argv) {
               o.url.c_str(), strategy.c_str(), world_name.c_str(), minutes, interval_s);
   std::fflush(stdout);
 
-  const soak::SoakReport r = soak::RunSoak(world, o);
-
   std::printf("%6s %8s %10s %8s %9s %8s %9s %9s %9s\n", "row", "end s", "RSS MiB", "goals",
               "no-target", "episodes", "p50 ms", "p99 ms", "max ms");
+  std::fflush(stdout);
+  int rows = 0;
   int64_t rss_min = INT64_MAX, rss_max = 0;
-  for (size_t i = 0; i < r.intervals.size(); ++i) {
-    const soak::SoakInterval& row = r.intervals[i];
+  o.on_interval = [&](const soak::SoakInterval& row) {
     if (row.rss_kb >= 0) {
       rss_min = std::min(rss_min, row.rss_kb);
       rss_max = std::max(rss_max, row.rss_kb);
     }
-    std::printf("%6zu %8.0f %10.1f %8lld %9lld %8lld %9.2f %9.2f %9.2f\n", i + 1, row.end_s,
+    std::printf("%6d %8.0f %10.1f %8lld %9lld %8lld %9.2f %9.2f %9.2f\n", ++rows, row.end_s,
                 row.rss_kb / 1024.0, static_cast<long long>(row.goals),
                 static_cast<long long>(row.no_target), static_cast<long long>(row.episodes),
                 row.p50_ms, row.p99_ms, row.max_ms);
-  }
+    std::fflush(stdout);
+  };
+
+  const soak::SoakReport r = soak::RunSoak(world, o);
+
   std::printf("total: %lld goals, %lld episodes, %lld errors", static_cast<long long>(r.goals),
               static_cast<long long>(r.episodes), static_cast<long long>(r.errors));
   if (!r.intervals.empty() && rss_max > 0) {

@@ -21,6 +21,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -38,17 +39,6 @@
 
 namespace vorex::soak {
 
-struct SoakOptions {
-  std::string url;  // the vorexd to soak: tcp://HOST:PORT or dds://DOMAIN
-  LinkOptions link;
-  int daemon_pid = 0;  // whose VmRSS is sampled; 0: not sampled
-  int robots = 64;
-  std::chrono::seconds duration{1800};  // wall-clock time of the soak
-  std::chrono::seconds interval{60};    // one row per interval
-  int rounds_per_episode = 40;
-  std::chrono::milliseconds answer_timeout{60000};  // per answer from the server
-};
-
 // One interval of the soak.
 struct SoakInterval {
   double end_s = 0.0;     // [s] since the soak began
@@ -59,6 +49,19 @@ struct SoakInterval {
   double p50_ms = 0.0;    // goal-request round trip of the interval's requests [ms]
   double p99_ms = 0.0;
   double max_ms = 0.0;
+};
+
+struct SoakOptions {
+  std::string url;  // the vorexd to soak: tcp://HOST:PORT or dds://DOMAIN
+  LinkOptions link;
+  int daemon_pid = 0;  // whose VmRSS is sampled; 0: not sampled
+  int robots = 64;
+  std::chrono::seconds duration{1800};  // wall-clock time of the soak
+  std::chrono::seconds interval{60};    // one row per interval
+  int rounds_per_episode = 40;
+  std::chrono::milliseconds answer_timeout{60000};  // per answer from the server
+  // Called with each interval as it closes (from the sampling thread); may be empty.
+  std::function<void(const SoakInterval&)> on_interval;
 };
 
 struct SoakReport {
@@ -132,8 +135,8 @@ class Tally {
     std::lock_guard lock(mutex_);
     if (report_.errors++ == 0) report_.first_error = what;
   }
-  // Closes the current interval.
-  void Sample(double end_s, int daemon_pid) {
+  // Closes the current interval; returns it.
+  SoakInterval Sample(double end_s, int daemon_pid) {
     std::lock_guard lock(mutex_);
     SoakInterval row;
     row.end_s = end_s;
@@ -149,6 +152,7 @@ class Tally {
     report_.goals += goals_;
     latencies_ms_.clear();
     goals_ = no_target_ = episodes_ = 0;
+    return row;
   }
   SoakReport Take() {
     std::lock_guard lock(mutex_);
@@ -264,7 +268,10 @@ inline SoakReport RunSoak(const World& world, const SoakOptions& o) {
     std::unique_lock lock(done_mutex);
     auto next = start + o.interval;
     while (!done_changed.wait_until(lock, next, [&] { return done; })) {
-      tally.Sample(seconds_since_start(), o.daemon_pid);
+      lock.unlock();
+      const SoakInterval row = tally.Sample(seconds_since_start(), o.daemon_pid);
+      if (o.on_interval) o.on_interval(row);
+      lock.lock();
       next += o.interval;
     }
   });
@@ -288,7 +295,8 @@ inline SoakReport RunSoak(const World& world, const SoakOptions& o) {
   }
   done_changed.notify_all();
   sampler.join();
-  tally.Sample(seconds_since_start(), o.daemon_pid);
+  const SoakInterval last = tally.Sample(seconds_since_start(), o.daemon_pid);
+  if (o.on_interval && last.goals > 0) o.on_interval(last);
   SoakReport report = tally.Take();
   // A last interval shorter than a second holds only the final Byes: fold it away if empty.
   if (report.intervals.size() > 1 && report.intervals.back().goals == 0 &&
