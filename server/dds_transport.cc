@@ -53,14 +53,21 @@ struct HubSide {
 
 class Sink : public SessionSink {
  public:
-  Sink(std::weak_ptr<Mailbox> mailbox, uint64_t session, std::string robot, bool loopback)
-      : mailbox_(std::move(mailbox)), session_(session), robot_(std::move(robot)),
-        loopback_(loopback) {}
+  Sink(std::weak_ptr<Mailbox> mailbox, uint64_t session, std::string robot, bool loopback,
+       std::string peer_address)
+      : mailbox_(std::move(mailbox)),
+        session_(session),
+        robot_(std::move(robot)),
+        loopback_(loopback),
+        peer_address_(std::move(peer_address)) {}
 
   void Send(const wire::ServerMessage& message) override { Push({session_, message}); }
   void Close() override { Push({session_, CloseRequest{}}); }
   bool IsLoopback() const override { return loopback_; }
   std::string Describe() const override { return "dds " + robot_; }
+  // Where its participant runs (dds::AddressOfLocators): failed authentication is counted per
+  // peer by this, not by robot name.
+  std::string PeerAddress() const override { return "dds " + peer_address_; }
 
  private:
   void Push(Outgoing outgoing) {
@@ -76,6 +83,7 @@ class Sink : public SessionSink {
   uint64_t session_;
   std::string robot_;
   bool loopback_;
+  std::string peer_address_;
 };
 
 // A message of the robot's waiting for its turn.
@@ -132,13 +140,15 @@ constexpr size_t kMaxUnpaired = 64;
 
 struct DdsTransport::Impl {
   Impl(FleetHub& hub, uint32_t domain, DdsTransportOptions options, Post post)
-      : hub(hub), options(std::move(options)), post(std::move(post)),
+      : hub(hub),
+        options(std::move(options)),
+        post(std::move(post)),
         participant(domain, this->options.cyclone_config) {
     const dds_entity_t p = participant.handle();
     const dds::QosPtr session_qos = dds::SessionQos();
     auto reader = [&](const dds_topic_descriptor_t& d, const char* name) {
-      return dds::Check(dds_create_reader(p, dds::MakeTopic(p, d, name), session_qos.get(), nullptr),
-                        name);
+      return dds::Check(
+          dds_create_reader(p, dds::MakeTopic(p, d, name), session_qos.get(), nullptr), name);
     };
     auto writer = [&](const dds_topic_descriptor_t& d, const char* name, const dds_qos_t* qos) {
       return dds::Check(dds_create_writer(p, dds::MakeTopic(p, d, name), qos, nullptr), name);
@@ -148,15 +158,16 @@ struct DdsTransport::Impl {
     outcome_reader = reader(vorex_msgs_msg_dds__GoalOutcome__desc, dds::kGoalOutcomeTopic);
     report_reader = reader(vorex_msgs_msg_dds__EpisodeReport__desc, dds::kEpisodeReportTopic);
     bye_reader = reader(vorex_msgs_msg_dds__Bye__desc, dds::kByeTopic);
-    welcome_writer = writer(vorex_msgs_msg_dds__Welcome__desc, dds::kWelcomeTopic, session_qos.get());
+    welcome_writer =
+        writer(vorex_msgs_msg_dds__Welcome__desc, dds::kWelcomeTopic, session_qos.get());
     goal_writer = writer(vorex_msgs_msg_dds__Goal__desc, dds::kGoalTopic, session_qos.get());
     error_writer = writer(vorex_msgs_msg_dds__Error__desc, dds::kErrorTopic, session_qos.get());
     server_bye_writer =
         writer(vorex_msgs_msg_dds__ServerBye__desc, dds::kServerByeTopic, session_qos.get());
     map_writer = writer(nav_msgs_msg_dds__OccupancyGrid__desc, dds::kMapTopic, dds::MapQos().get());
-    participants_reader = dds::Check(
-        dds_create_reader(p, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
-        "DCPSParticipant reader");
+    participants_reader =
+        dds::Check(dds_create_reader(p, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
+                   "DCPSParticipant reader");
 
     waitset = dds::Check(dds_create_waitset(p), "dds_create_waitset");
     mailbox->wakeup = dds::Check(dds_create_guardcondition(p), "dds_create_guardcondition");
@@ -237,7 +248,8 @@ struct DdsTransport::Impl {
 
   void TakeParticipants() {
     dds::TakeAll<dds_builtintopic_participant_t>(
-        participants_reader, [&](const dds_builtintopic_participant_t& p, const dds_sample_info_t& info) {
+        participants_reader,
+        [&](const dds_builtintopic_participant_t& p, const dds_sample_info_t& info) {
           if (info.valid_data) {
             known_participants[info.instance_handle] = dds::ToGuid(p.key);
           }
@@ -340,23 +352,23 @@ struct DdsTransport::Impl {
   }
 
   void TakeHellos() {
-    dds::TakeAll<dds::HelloMsg>(hello_reader, [&](const dds::HelloMsg& m,
-                                                  const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      const std::optional<Guid> guid = Sender(hello_reader, info);
-      if (!guid) return;  // the robot is gone already
-      SessionKey key{m.robot_name == nullptr ? "" : m.robot_name, *guid};
-      closed_keys.erase(key);
-      Session* session = Find(key);
-      if (session == nullptr) {
-        session = &OpenSession(key, m.seq);
-        session->declared_lidar = dds::FromDds(m).hello().spec().lidar();
-        session->ready = !m.await_discovery;
-        session->hello_time = Clock::now();
-        if (!robot_topics.contains(key.first)) MakeRobotTopics(*session);
-      }
-      Deliver(*session, dds::FromDds(m), {m.seq, 0});
-    });
+    dds::TakeAll<dds::HelloMsg>(
+        hello_reader, [&](const dds::HelloMsg& m, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          const std::optional<Guid> guid = Sender(hello_reader, info);
+          if (!guid) return;  // the robot is gone already
+          SessionKey key{m.robot_name == nullptr ? "" : m.robot_name, *guid};
+          closed_keys.erase(key);
+          Session* session = Find(key);
+          if (session == nullptr) {
+            session = &OpenSession(key, m.seq);
+            session->declared_lidar = dds::FromDds(m).hello().spec().lidar();
+            session->ready = !m.await_discovery;
+            session->hello_time = Clock::now();
+            if (!robot_topics.contains(key.first)) MakeRobotTopics(*session);
+          }
+          Deliver(*session, dds::FromDds(m), {m.seq, 0});
+        });
   }
 
   void TakeSessionMessages() {
@@ -484,7 +496,8 @@ struct DdsTransport::Impl {
     session->sink =
         std::make_shared<Sink>(mailbox, session->serial, key.first,
                                options.peers_are_loopback || participant.builtin_loopback() ||
-                                   OnThisHost(participant.PeerHostOf(key.second)));
+                                   OnThisHost(participant.PeerHostOf(key.second)),
+                               participant.PeerAddressOf(key.second));
     post([&hub = hub, hub_side = session->hub_side, sink = session->sink] {
       hub_side->id = hub.Open(sink);
     });
@@ -501,17 +514,21 @@ struct DdsTransport::Impl {
     topics.owner = session.serial;
     try {
       topics.scan_reader = dds::Check(
-          dds_create_reader(p, dds::MakeTopic(p, sensor_msgs_msg_dds__LaserScan__desc, dds::ScanTopic(robot)),
-                            dds::ScanReaderQos(options.reliable_scans).get(), nullptr),
+          dds_create_reader(
+              p, dds::MakeTopic(p, sensor_msgs_msg_dds__LaserScan__desc, dds::ScanTopic(robot)),
+              dds::ScanReaderQos(options.reliable_scans).get(), nullptr),
           "scan reader");
       topics.pose_reader = dds::Check(
-          dds_create_reader(p, dds::MakeTopic(p, geometry_msgs_msg_dds__PoseStamped__desc, dds::PoseTopic(robot)),
-                            dds::SessionQos().get(), nullptr),
+          dds_create_reader(
+              p, dds::MakeTopic(p, geometry_msgs_msg_dds__PoseStamped__desc, dds::PoseTopic(robot)),
+              dds::SessionQos().get(), nullptr),
           "pose reader");
-      topics.goal_pose_writer = dds::Check(
-          dds_create_writer(p, dds::MakeTopic(p, geometry_msgs_msg_dds__PoseStamped__desc, dds::GoalPoseTopic(robot)),
-                            dds::GoalPoseQos().get(), nullptr),
-          "goal_pose writer");
+      topics.goal_pose_writer =
+          dds::Check(dds_create_writer(p,
+                                       dds::MakeTopic(p, geometry_msgs_msg_dds__PoseStamped__desc,
+                                                      dds::GoalPoseTopic(robot)),
+                                       dds::GoalPoseQos().get(), nullptr),
+                     "goal_pose writer");
       topics.scan_condition = Watch(topics.scan_reader);
       topics.pose_condition = Watch(topics.pose_reader);
     } catch (const dds::DdsError& e) {

@@ -1,10 +1,13 @@
 #include "proto/dds/participant.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <map>
 #include <mutex>
+#include <string>
+#include <variant>
 #include <vector>
 
 #include "proto/dds/announced_locators.h"
@@ -59,13 +62,14 @@ Participant::Participant(uint32_t domain, const std::string& config) : domain_(d
     const bool builtin = config.empty() && (env == nullptr || *env == '\0');
     if (use.participants == 0 && (!config.empty() || builtin)) {
       // A bare path is a file; anything else (XML, file:// URIs) goes to Cyclone as it is.
-      const bool bare_path = !builtin && config.front() != '<' && config.find("://") == std::string::npos;
+      const bool bare_path =
+          !builtin && config.front() != '<' && config.find("://") == std::string::npos;
       const std::string uri = builtin ? kLoopbackConfig : bare_path ? "file://" + config : config;
       const dds_entity_t created = dds_create_domain(domain, uri.c_str());
       if (created < 0 && created != DDS_RETCODE_PRECONDITION_NOT_MET) {
         Domains().erase(domain);
-        throw DdsError("dds_create_domain(" + std::to_string(domain) +
-                       "): " + dds_strretcode(created) + " (is the Cyclone DDS configuration valid?)");
+        throw DdsError("dds_create_domain(" + std::to_string(domain) + "): " +
+                       dds_strretcode(created) + " (is the Cyclone DDS configuration valid?)");
       }
       use.domain = created > 0 ? created : 0;
       use.builtin_loopback = builtin && created > 0;
@@ -77,8 +81,7 @@ Participant::Participant(uint32_t domain, const std::string& config) : domain_(d
   if (participant_ < 0) {
     const dds_entity_t rc = participant_;
     ReleaseDomain(domain);
-    throw DdsError("dds_create_participant(" + std::to_string(domain) + "): " +
-                   dds_strretcode(rc));
+    throw DdsError("dds_create_participant(" + std::to_string(domain) + "): " + dds_strretcode(rc));
   }
   dds_guid_t guid;
   if (dds_get_guid(participant_, &guid) == DDS_RETCODE_OK) guid_ = ToGuid(guid);
@@ -114,7 +117,56 @@ PeerHost HostOfLocators(const std::vector<Locator>& locators) {
              : PeerHost::kElsewhere;
 }
 
+std::string AddressOfLocators(const std::vector<Locator>& locators) {
+  if (locators.empty()) return "no locator";
+  constexpr int32_t kUdpV4 = 1, kUdpV6 = 2, kTcpV4 = 4, kTcpV6 = 8;
+  std::vector<std::string> names;
+  for (const Locator& l : locators) {
+    if (IsLoopback(l)) continue;
+    const auto& a = l.address;
+    char text[64];
+    if (l.kind == kUdpV4 || l.kind == kTcpV4) {
+      if (a[12] >= 224 && a[12] <= 239) continue;  // multicast
+      std::snprintf(text, sizeof text, "%u.%u.%u.%u", a[12], a[13], a[14], a[15]);
+    } else if (l.kind == kUdpV6 || l.kind == kTcpV6) {
+      if (a[0] == 0xff) continue;  // multicast
+      std::string v6;
+      for (size_t i = 0; i < 16; i += 2) {
+        char group[8];
+        std::snprintf(group, sizeof group, "%x", (a[i] << 8) | a[i + 1]);
+        v6 += (i ? ":" : "") + std::string(group);
+      }
+      std::snprintf(text, sizeof text, "%s", v6.c_str());
+    } else {
+      continue;
+    }
+    names.emplace_back(text);
+  }
+  if (names.empty()) {
+    return HostOfLocators(locators) == PeerHost::kLoopback ? "loopback" : "no unicast locator";
+  }
+  std::sort(names.begin(), names.end());
+  names.erase(std::unique(names.begin(), names.end()), names.end());
+  std::string joined;
+  for (const std::string& n : names) joined += (joined.empty() ? "" : ",") + n;
+  return joined;
+}
+
 PeerHost Participant::PeerHostOf(const Guid& guid) const {
+  const auto locators = LocatorsOf(guid);
+  if (const PeerHost* host = std::get_if<PeerHost>(&locators)) return *host;
+  return HostOfLocators(std::get<std::vector<Locator>>(locators));
+}
+
+std::string Participant::PeerAddressOf(const Guid& guid) const {
+  const auto locators = LocatorsOf(guid);
+  if (const PeerHost* host = std::get_if<PeerHost>(&locators)) {
+    return *host == PeerHost::kThisProcess ? "this process" : "unknown participant";
+  }
+  return AddressOfLocators(std::get<std::vector<Locator>>(locators));
+}
+
+std::variant<std::vector<Locator>, PeerHost> Participant::LocatorsOf(const Guid& guid) const {
   if (domain_state_ == nullptr) return PeerHost::kUnknown;
   std::vector<vorex_dds_locator> found(16);
   int n = vorex_dds_announced_locators(domain_state_, guid.data(), found.data(),
@@ -133,7 +185,7 @@ PeerHost Participant::PeerHostOf(const Guid& guid) const {
     std::memcpy(l.address.data(), found[static_cast<size_t>(i)].address, l.address.size());
     locators.push_back(l);
   }
-  return HostOfLocators(locators);
+  return locators;
 }
 
 Participant::~Participant() {

@@ -13,6 +13,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 namespace vorex::dds {
@@ -48,6 +49,12 @@ enum class PeerHost {
 };
 // The PeerHost of a remote participant that announced "locators".
 PeerHost HostOfLocators(const std::vector<Locator>& locators);
+// A name for where a participant that announced "locators" runs, the key by which the server
+// counts failed authentication per peer: its unicast UDP/TCP addresses that are not loopback,
+// sorted and comma-separated ("192.168.1.20", "fe80::1"); "loopback" when all are loopback
+// (or shared memory); "no locator" when there is none. Multicast addresses name no host and
+// are left out.
+std::string AddressOfLocators(const std::vector<Locator>& locators);
 
 // A DomainParticipant on "domain", and the domain it lives in. Cyclone has at most one instance
 // of a domain per process: the first Participant of a domain in this process creates it with
@@ -79,6 +86,9 @@ class Participant {
   // robots that are configured for loopback only (CYCLONEDDS_URI with lo) from robots on a
   // network, not friend from foe; Cyclone itself trusts it the same way.
   PeerHost PeerHostOf(const Guid& guid) const;
+  // AddressOfLocators of the participant "guid"; "this process" or "unknown participant" when
+  // PeerHostOf would say kThisProcess or kUnknown.
+  std::string PeerAddressOf(const Guid& guid) const;
 
  private:
   uint32_t domain_;
@@ -86,6 +96,8 @@ class Participant {
   Guid guid_{};
   bool builtin_loopback_ = false;
   void* domain_state_ = nullptr;  // Cyclone's, for PeerHostOf (proto/dds/announced_locators.h)
+  // The locators "guid" announced; kThisProcess or kUnknown instead when there are none to read.
+  std::variant<std::vector<Locator>, PeerHost> LocatorsOf(const Guid& guid) const;
 };
 
 Guid ToGuid(const dds_guid_t& guid);

@@ -59,6 +59,19 @@ TEST(DdsLocatorTest, APeerIsLoopbackOnlyWhenEveryLocatorIs) {
   EXPECT_EQ(HostOfLocators({}), PeerHost::kElsewhere);
 }
 
+// The key the server counts failed DDS authentication by: where the peer runs, not what it
+// calls its robot, so a token guesser cannot start afresh with each new robot name.
+TEST(DdsLocatorTest, APeerIsNamedByItsUnicastAddresses) {
+  EXPECT_EQ(AddressOfLocators({V4(192, 168, 1, 20), V4(239, 255, 0, 1), V4(127, 0, 0, 1),
+                               V4(10, 0, 0, 7), V4(192, 168, 1, 20)}),
+            "10.0.0.7,192.168.1.20");
+  EXPECT_EQ(AddressOfLocators({V6({0xfe, 0x80, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1})}),
+            "fe80:0:0:0:0:0:0:1");
+  EXPECT_EQ(AddressOfLocators({V4(127, 0, 0, 1), V4(127, 0, 0, 1)}), "loopback");
+  EXPECT_EQ(AddressOfLocators({V4(239, 255, 0, 1)}), "no unicast locator");
+  EXPECT_EQ(AddressOfLocators({}), "no locator");
+}
+
 TEST(DdsLocatorTest, AParticipantOfThisProcessIsThisProcessAndAnUnknownGuidUnknown) {
   const std::string config =
       std::string("file://") + std::getenv("VOREX_SOURCE_DIR") + "/deploy/cyclonedds-loopback.xml";
