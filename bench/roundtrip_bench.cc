@@ -25,6 +25,7 @@
 #include <random>
 #include <thread>
 
+#include "bench/soak_fleet.h"
 #include "client/robot_client.h"
 #include "client/robot_link.h"
 #include "sim/lidar.h"
@@ -39,7 +40,8 @@ std::vector<std::string> Split(const std::string& s) {
   size_t start = 0;
   while (start <= s.size()) {
     const size_t comma = s.find(',', start);
-    const std::string item = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const std::string item =
+        s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     if (!item.empty()) out.push_back(item);
     if (comma == std::string::npos) break;
     start = comma + 1;
@@ -50,7 +52,8 @@ std::vector<std::string> Split(const std::string& s) {
 double Percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5));
+  const size_t k =
+      std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5));
   return v[k];
 }
 
@@ -59,32 +62,9 @@ struct Row {
   int nulls = 0;
 };
 
-// Start poses: the simulator's own (a cluster) where the world has room for one, else robots
-// spread over free space at least 0.6 m apart.
-std::vector<Pose2> Starts(const World& world, int robots, double radius) {
-  try {
-    return world.SampleStarts(robots, radius, 11);
-  } catch (const std::runtime_error&) {
-  }
-  std::mt19937_64 rng(11);
-  const GridGeometry& g = world.geometry();
-  std::uniform_real_distribution<double> ux(g.origin().x, g.origin().x + g.size().width * g.resolution());
-  std::uniform_real_distribution<double> uy(g.origin().y, g.origin().y + g.size().height * g.resolution());
-  std::vector<Pose2> starts;
-  for (int attempt = 0; attempt < 1000000 && static_cast<int>(starts.size()) < robots; ++attempt) {
-    const Point2 p{ux(rng), uy(rng)};
-    if (!world.IsFreeDisc(p, 0.3)) continue;
-    bool apart = true;
-    for (const Pose2& o : starts) apart = apart && Distance(o.position(), p) >= 0.6;
-    if (apart) starts.push_back({p.x, p.y, 0.0});
-  }
-  if (static_cast<int>(starts.size()) < robots) throw std::runtime_error("no room for the fleet");
-  return starts;
-}
-
 Row RunFleet(const World& world, const std::string& url, int robots, int rounds) {
   const RobotSpec spec;
-  const std::vector<Pose2> starts = Starts(world, robots, spec.radius);
+  const std::vector<Pose2> starts = soak::FleetStarts(world, robots, spec.radius);
   std::vector<Pose2> poses = starts;
   std::vector<std::unique_ptr<RobotClient>> clients;
   for (int i = 0; i < robots; ++i) {
@@ -123,7 +103,8 @@ Row RunFleet(const World& world, const std::string& url, int robots, int rounds)
         const auto t0 = std::chrono::steady_clock::now();
         const wire::GoalInfo goal = client.RequestGoal(stamp + 0.1);
         const double ms =
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count();
         {
           std::lock_guard lock(mutex);
           if (round > 0) row.latencies_ms.push_back(ms);
@@ -156,7 +137,9 @@ int main(int argc, char** argv) {
   std::string server;
   app.add_option("--transports", transports, "tcp, dds or both")->capture_default_str();
   app.add_option("--robots", robots, "Fleet sizes")->capture_default_str();
-  app.add_option("--rounds", rounds, "Decision rounds per fleet")->check(CLI::Range(2, 10000))->capture_default_str();
+  app.add_option("--rounds", rounds, "Decision rounds per fleet")
+      ->check(CLI::Range(2, 10000))
+      ->capture_default_str();
   app.add_option("--strategy", strategy, "vorexd --strategy")->capture_default_str();
   app.add_option("--world", world_name, "The world the fleet explores")->capture_default_str();
   app.add_option("--server", server,
@@ -189,7 +172,9 @@ int main(int argc, char** argv) {
       std::printf("%-9s %-6d %-10s %6d %9.3f %9.3f %9.3f %9.3f %7d\n", transport.c_str(), count,
                   strategy.c_str(), rounds, Percentile(row.latencies_ms, 0.5),
                   Percentile(row.latencies_ms, 0.9), Percentile(row.latencies_ms, 0.99),
-                  row.latencies_ms.empty() ? 0.0 : *std::max_element(row.latencies_ms.begin(), row.latencies_ms.end()),
+                  row.latencies_ms.empty()
+                      ? 0.0
+                      : *std::max_element(row.latencies_ms.begin(), row.latencies_ms.end()),
                   row.nulls);
       std::fflush(stdout);
       if (daemon) daemon->Stop();
