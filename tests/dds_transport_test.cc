@@ -59,9 +59,7 @@ std::string Config() { return std::string("file://") + VOREX_CYCLONE_LOOPBACK; }
 // A DDS domain of this test process's own (tests/dds_domain.h, shared with the vorexd tests).
 uint32_t TestDomain() { return testing::LeaseDdsDomain(); }
 
-std::string RobotName(int i) {
-  return "r" + std::to_string(getpid()) + "_" + std::to_string(i);
-}
+std::string RobotName(int i) { return "r" + std::to_string(getpid()) + "_" + std::to_string(i); }
 
 // What the fake hub saw, in order.
 struct Event {
@@ -279,7 +277,8 @@ class DdsTransportTest : public ::testing::Test {
       log_.push_back(line);
     };
     transport_ = std::make_unique<DdsTransport>(
-        hub_, domain_, options, [this](std::function<void()> f) { hub_thread_.Post(std::move(f)); });
+        hub_, domain_, options,
+        [this](std::function<void()> f) { hub_thread_.Post(std::move(f)); });
   }
 
   std::unique_ptr<RobotLink> Link() {
@@ -311,8 +310,9 @@ class DdsTransportTest : public ::testing::Test {
 
   bool Logged(const std::string& text) {
     std::lock_guard lock(log_mutex_);
-    return std::any_of(log_.begin(), log_.end(),
-                       [&](const std::string& line) { return line.find(text) != std::string::npos; });
+    return std::any_of(log_.begin(), log_.end(), [&](const std::string& line) {
+      return line.find(text) != std::string::npos;
+    });
   }
 
   const uint32_t domain_ = TestDomain();
@@ -347,9 +347,8 @@ TEST_F(DdsTransportTest, ObservationArrivesAsTheSameWireMessage) {
   // 12.75 s is a whole number of nanoseconds, so even the stamp is exact.
   const wire::ClientMessage sent = Observation(robot, 12.75, 1);
   link->Send(sent);
-  ASSERT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) {
-    return ReceivedBy(e, session).size() == 2;
-  }));
+  ASSERT_TRUE(hub_.WaitFor(
+      [&](const std::vector<Event>& e) { return ReceivedBy(e, session).size() == 2; }));
   const wire::ClientMessage got = ReceivedBy(hub_.Events(), session)[1];
   ASSERT_TRUE(got.has_observation()) << got.DebugString();
   EXPECT_TRUE(MessageDifferencer::Equals(got, sent));
@@ -379,20 +378,21 @@ TEST_F(DdsTransportTest, GoalReachesTheLinkAndNav2sGoalPose) {
   dds::Participant nav2(domain_, Config());
   const dds_entity_t topic = dds::MakeTopic(nav2.handle(), geometry_msgs_msg_dds__PoseStamped__desc,
                                             dds::GoalPoseTopic(name));
-  const dds_entity_t reader = dds_create_reader(nav2.handle(), topic, dds::GoalPoseQos().get(), nullptr);
+  const dds_entity_t reader =
+      dds_create_reader(nav2.handle(), topic, dds::GoalPoseQos().get(), nullptr);
   ASSERT_GT(reader, 0);
   bool got = false;
   const auto deadline = std::chrono::steady_clock::now() + kWait;
   while (!got && std::chrono::steady_clock::now() < deadline) {
-    dds::TakeAll<dds::PoseStampedMsg>(reader, [&](const dds::PoseStampedMsg& m,
-                                                  const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      EXPECT_STREQ(m.header.frame_id, "map");
-      EXPECT_EQ(m.pose.position.x, 2.5);
-      EXPECT_EQ(m.pose.position.y, -0.25);
-      EXPECT_EQ(dds::QuaternionToYaw(m.pose.orientation), 0.3);
-      got = true;
-    });
+    dds::TakeAll<dds::PoseStampedMsg>(
+        reader, [&](const dds::PoseStampedMsg& m, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          EXPECT_STREQ(m.header.frame_id, "map");
+          EXPECT_EQ(m.pose.position.x, 2.5);
+          EXPECT_EQ(m.pose.position.y, -0.25);
+          EXPECT_EQ(dds::QuaternionToYaw(m.pose.orientation), 0.3);
+          got = true;
+        });
     std::this_thread::sleep_for(10ms);
   }
   EXPECT_TRUE(got);
@@ -415,14 +415,14 @@ TEST_F(DdsTransportTest, MapIsTransientLocalForALateReader) {
   std::optional<OccupancyGrid> got;
   const auto deadline = std::chrono::steady_clock::now() + kWait;
   while (!got && std::chrono::steady_clock::now() < deadline) {
-    dds::TakeAll<dds::OccupancyGridMsg>(reader, [&](const dds::OccupancyGridMsg& m,
-                                                    const dds_sample_info_t& info) {
-      if (!info.valid_data) return;
-      EXPECT_STREQ(m.header.frame_id, "map");
-      EXPECT_EQ(m.header.stamp.sec, 3);
-      EXPECT_EQ(m.header.stamp.nanosec, 500000000u);
-      got = dds::FromDds(m);
-    });
+    dds::TakeAll<dds::OccupancyGridMsg>(
+        reader, [&](const dds::OccupancyGridMsg& m, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          EXPECT_STREQ(m.header.frame_id, "map");
+          EXPECT_EQ(m.header.stamp.sec, 3);
+          EXPECT_EQ(m.header.stamp.nanosec, 500000000u);
+          got = dds::FromDds(m);
+        });
     std::this_thread::sleep_for(10ms);
   }
   ASSERT_TRUE(got.has_value());
@@ -503,9 +503,8 @@ TEST_F(DdsTransportTest, BadSamplesReachTheHubAsTheMessagesTheySay) {
   link->Send(nan_pose);
   link->Send(short_scan);
   link->Send(bad_outcome);
-  ASSERT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) {
-    return ReceivedBy(e, session).size() == 4;
-  }));
+  ASSERT_TRUE(hub_.WaitFor(
+      [&](const std::vector<Event>& e) { return ReceivedBy(e, session).size() == 4; }));
   const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), session);
   EXPECT_TRUE(std::isnan(got[1].observation().pose().x()));
   EXPECT_EQ(got[2].observation().scan().ranges_size(), 719);
@@ -557,7 +556,8 @@ void DdsTransportTest::ServeAPlainRos2Robot(bool sensor_data_scan) {
     options.cyclone_config = Config();
     options.reliable_scans = false;
     transport_ = std::make_unique<DdsTransport>(
-        hub_, domain_, options, [this](std::function<void()> f) { hub_thread_.Post(std::move(f)); });
+        hub_, domain_, options,
+        [this](std::function<void()> f) { hub_thread_.Post(std::move(f)); });
   }
   const std::string name = RobotName(0);
   dds::Participant ros(domain_, Config());
@@ -574,11 +574,13 @@ void DdsTransportTest::ServeAPlainRos2Robot(bool sensor_data_scan) {
     return dds_create_reader(p, dds::MakeTopic(p, d, topic), qos.get(), nullptr);
   };
   const dds_entity_t hello_w = writer(vorex_msgs_msg_dds__Hello__desc, dds::kHelloTopic);
-  const dds_entity_t request_w = writer(vorex_msgs_msg_dds__GoalRequest__desc, dds::kGoalRequestTopic);
+  const dds_entity_t request_w =
+      writer(vorex_msgs_msg_dds__GoalRequest__desc, dds::kGoalRequestTopic);
   const dds_entity_t scan_w = dds_create_writer(
       p, dds::MakeTopic(p, sensor_msgs_msg_dds__LaserScan__desc, dds::ScanTopic(name)),
       sensor_data_scan ? sensor_qos.get() : qos.get(), nullptr);
-  const dds_entity_t pose_w = writer(geometry_msgs_msg_dds__PoseStamped__desc, dds::PoseTopic(name));
+  const dds_entity_t pose_w =
+      writer(geometry_msgs_msg_dds__PoseStamped__desc, dds::PoseTopic(name));
   const dds_entity_t welcome_r = reader(vorex_msgs_msg_dds__Welcome__desc, dds::kWelcomeTopic);
   const dds_entity_t goal_r = reader(vorex_msgs_msg_dds__Goal__desc, dds::kGoalTopic);
   ASSERT_TRUE(WaitMatched(hello_w, true) && WaitMatched(welcome_r, false));
@@ -598,14 +600,14 @@ void DdsTransportTest::ServeAPlainRos2Robot(bool sensor_data_scan) {
   ASSERT_EQ(dds_write(scan_w, &samples.scan.msg), DDS_RETCODE_OK);
   ASSERT_EQ(dds_write(pose_w, &samples.pose.msg), DDS_RETCODE_OK);
   // Unnumbered messages are handed on as they come: wait for the observation before asking.
-  ASSERT_TRUE(hub_.WaitFor([&](const std::vector<Event>& e) {
-    return ReceivedBy(e, session).size() == 2;
-  }));
+  ASSERT_TRUE(hub_.WaitFor(
+      [&](const std::vector<Event>& e) { return ReceivedBy(e, session).size() == 2; }));
   const wire::ClientMessage request = GoalRequest(robot, 5.0);
   const dds::Sample<dds::GoalRequestMsg> request_sample =
       dds::ToDds(request.goal_request(), name, {});
   ASSERT_EQ(dds_write(request_w, &request_sample.msg), DDS_RETCODE_OK);
-  const std::optional<wire::ServerMessage> goal = TakeAddressed<dds::GoalMsg>(goal_r, name, ros.guid());
+  const std::optional<wire::ServerMessage> goal =
+      TakeAddressed<dds::GoalMsg>(goal_r, name, ros.guid());
   ASSERT_TRUE(goal && goal->has_goal());
   EXPECT_EQ(goal->goal().robot_id(), robot);
 
@@ -817,7 +819,8 @@ TEST_F(DdsTransportTest, SixteenRobotProcessesJoinTheDomain) {
 TEST(DdsRobotProcess, SaysHelloAndWaitsForWelcome) {
   const char* robot = std::getenv("VOREX_DDS_TEST_ROBOT");
   const char* domain = std::getenv("VOREX_DDS_TEST_DOMAIN");
-  if (robot == nullptr || domain == nullptr) GTEST_SKIP() << "run by SixteenRobotProcessesJoinTheDomain";
+  if (robot == nullptr || domain == nullptr)
+    GTEST_SKIP() << "run by SixteenRobotProcessesJoinTheDomain";
   DdsLinkOptions options;  // no configuration: the built-in one (the same file's content)
   options.discovery_timeout = 60s;
   std::unique_ptr<RobotLink> link = MakeDdsLink(static_cast<uint32_t>(std::atoi(domain)), options);

@@ -31,14 +31,30 @@ void FillEveryField(google::protobuf::Message* message) {
     for (int k = 0; k < n; ++k) {
       const bool rep = f->is_repeated();
       switch (f->cpp_type()) {
-        case FieldDescriptor::CPPTYPE_INT32: rep ? r->AddInt32(message, f, 3) : r->SetInt32(message, f, 3); break;
-        case FieldDescriptor::CPPTYPE_INT64: rep ? r->AddInt64(message, f, 3) : r->SetInt64(message, f, 3); break;
-        case FieldDescriptor::CPPTYPE_UINT32: rep ? r->AddUInt32(message, f, 3) : r->SetUInt32(message, f, 3); break;
-        case FieldDescriptor::CPPTYPE_UINT64: rep ? r->AddUInt64(message, f, 3) : r->SetUInt64(message, f, 3); break;
-        case FieldDescriptor::CPPTYPE_DOUBLE: rep ? r->AddDouble(message, f, 2.5) : r->SetDouble(message, f, 2.5); break;
-        case FieldDescriptor::CPPTYPE_FLOAT: rep ? r->AddFloat(message, f, 1.5f) : r->SetFloat(message, f, 1.5f); break;
-        case FieldDescriptor::CPPTYPE_BOOL: rep ? r->AddBool(message, f, true) : r->SetBool(message, f, true); break;
-        case FieldDescriptor::CPPTYPE_STRING: rep ? r->AddString(message, f, "x") : r->SetString(message, f, "x"); break;
+        case FieldDescriptor::CPPTYPE_INT32:
+          rep ? r->AddInt32(message, f, 3) : r->SetInt32(message, f, 3);
+          break;
+        case FieldDescriptor::CPPTYPE_INT64:
+          rep ? r->AddInt64(message, f, 3) : r->SetInt64(message, f, 3);
+          break;
+        case FieldDescriptor::CPPTYPE_UINT32:
+          rep ? r->AddUInt32(message, f, 3) : r->SetUInt32(message, f, 3);
+          break;
+        case FieldDescriptor::CPPTYPE_UINT64:
+          rep ? r->AddUInt64(message, f, 3) : r->SetUInt64(message, f, 3);
+          break;
+        case FieldDescriptor::CPPTYPE_DOUBLE:
+          rep ? r->AddDouble(message, f, 2.5) : r->SetDouble(message, f, 2.5);
+          break;
+        case FieldDescriptor::CPPTYPE_FLOAT:
+          rep ? r->AddFloat(message, f, 1.5f) : r->SetFloat(message, f, 1.5f);
+          break;
+        case FieldDescriptor::CPPTYPE_BOOL:
+          rep ? r->AddBool(message, f, true) : r->SetBool(message, f, true);
+          break;
+        case FieldDescriptor::CPPTYPE_STRING:
+          rep ? r->AddString(message, f, "x") : r->SetString(message, f, "x");
+          break;
         case FieldDescriptor::CPPTYPE_ENUM: {
           const int value = f->enum_type()->value(f->enum_type()->value_count() - 1)->number();
           rep ? r->AddEnumValue(message, f, value) : r->SetEnumValue(message, f, value);
@@ -154,8 +170,7 @@ TEST(DdsConvertTest, ObservationRoundTripsRangesAndPoseExactly) {
   EXPECT_TRUE(SameTime(s.scan.msg.header.stamp, s.pose.msg.header.stamp));
   const wire::Observation back = FromDds(s.scan.msg, s.pose.msg, 3, Declared(hello));
   // 12.75 s is a whole number of nanoseconds, and the sample's scan matches its Hello's LiDAR.
-  EXPECT_TRUE(MessageDifferencer::Equals(back, observation.observation()))
-      << back.DebugString();
+  EXPECT_TRUE(MessageDifferencer::Equals(back, observation.observation())) << back.DebugString();
 }
 
 TEST(DdsConvertTest, ScanFloatsNotMatchingTheDeclaredLidarKeepTheirFloatValue) {
@@ -229,8 +244,8 @@ TEST(DdsConvertTest, YawsComeBackBitIdenticalThroughTheQuaternion) {
     if (QuaternionToYaw(YawToQuaternion(y)) == y) ++exact;
   }
   EXPECT_EQ(exact, kYaws);
-  for (double y : {0.0, -std::numbers::pi, std::numbers::pi / 2, -std::numbers::pi / 2, 1e-300,
-                   -0.5, 3.0}) {
+  for (double y :
+       {0.0, -std::numbers::pi, std::numbers::pi / 2, -std::numbers::pi / 2, 1e-300, -0.5, 3.0}) {
     EXPECT_EQ(QuaternionToYaw(YawToQuaternion(y)), y) << y;
   }
 }
@@ -296,7 +311,8 @@ TEST(DdsConvertTest, ServerMessagesRoundTripWithTheirAddress) {
 }
 
 TEST(DdsConvertTest, MapIsAnOccupancyGridInFrameMap) {
-  OccupancyGrid grid(GridGeometry(0.25, {-1.0, 2.0}, {3, 2}), std::vector<int8_t>{-1, 0, 100, 0, 0, 50});
+  OccupancyGrid grid(GridGeometry(0.25, {-1.0, 2.0}, {3, 2}),
+                     std::vector<int8_t>{-1, 0, 100, 0, 0, 50});
   const Sample<OccupancyGridMsg> s = ToDds(grid, 7.5);
   EXPECT_STREQ(s.msg.header.frame_id, "map");
   EXPECT_EQ(s.msg.header.stamp.sec, 7);

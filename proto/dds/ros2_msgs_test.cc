@@ -116,7 +116,8 @@ TEST(Ros2MsgsTest, EveryMsgFileDeclaresTheIdlStructsFieldsInOrder) {
   const std::map<std::string, Fields> idl = IdlStructs();
   ASSERT_GE(idl.size(), 13u);
   int files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(Dir() / "ros2" / "vorex_msgs" / "msg")) {
+  for (const auto& entry :
+       std::filesystem::directory_iterator(Dir() / "ros2" / "vorex_msgs" / "msg")) {
     const std::string name = entry.path().stem().string();
     ++files;
     auto it = idl.find(name);
