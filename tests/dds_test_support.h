@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <deque>
 #include <functional>
 #include <mutex>
@@ -93,6 +94,14 @@ std::optional<wire::ServerMessage> TakeAddressed(dds_entity_t reader, const std:
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   return got;
+}
+
+// A GoalRequest of "robot" at "stamp_s".
+inline wire::ClientMessage GoalRequest(uint32_t robot, double stamp_s) {
+  wire::ClientMessage m;
+  m.mutable_goal_request()->set_robot_id(robot);
+  m.mutable_goal_request()->set_stamp_s(stamp_s);
+  return m;
 }
 
 }  // namespace vorex::testing

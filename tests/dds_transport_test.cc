@@ -46,6 +46,7 @@ namespace vorex {
 namespace {
 
 using google::protobuf::util::MessageDifferencer;
+using testing::GoalRequest;
 using testing::HubThread;
 using testing::TakeAddressed;
 using testing::WaitMatched;
@@ -230,13 +231,6 @@ wire::ClientMessage Observation(uint32_t robot, double stamp_s, uint64_t seed) {
   s->set_range_min(0.12);
   s->set_range_max(5.0);
   for (int i = 0; i < 720; ++i) s->add_ranges(range(rng));
-  return m;
-}
-
-wire::ClientMessage GoalRequest(uint32_t robot, double stamp_s) {
-  wire::ClientMessage m;
-  m.mutable_goal_request()->set_robot_id(robot);
-  m.mutable_goal_request()->set_stamp_s(stamp_s);
   return m;
 }
 

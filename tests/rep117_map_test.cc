@@ -74,13 +74,6 @@ wire::ClientMessage Observation(uint32_t robot, double stamp_s) {
   return m;
 }
 
-wire::ClientMessage Request(uint32_t robot, double stamp_s) {
-  wire::ClientMessage m;
-  m.mutable_goal_request()->set_robot_id(robot);
-  m.mutable_goal_request()->set_stamp_s(stamp_s);
-  return m;
-}
-
 constexpr int kScans = 3;  // each scan once more: three misses make a cell certainly free
 
 // What the map says after kScans of Observation().
@@ -132,7 +125,7 @@ TEST(Rep117MapTest, TcpObservationsWithInfAndNanRangesUpdateTheMapAsRep117Says) 
   ASSERT_TRUE(sink->sent.front().has_welcome()) << sink->sent.front().DebugString();
   const uint32_t robot = sink->sent.front().welcome().robot_id();
   for (int i = 0; i < kScans; ++i) hub.Receive(session, ThroughAFrame(Observation(robot, 1.0 + i)));
-  hub.Receive(session, ThroughAFrame(Request(robot, 5.0)));
+  hub.Receive(session, ThroughAFrame(testing::GoalRequest(robot, 5.0)));
   ASSERT_EQ(sink->sent.size(), 2u) << sink->sent.back().DebugString();
   ASSERT_TRUE(sink->sent.back().has_goal()) << sink->sent.back().DebugString();
   EXPECT_FALSE(sink->closed);
@@ -189,7 +182,7 @@ TEST(Rep117MapTest, DdsLaserScansWithInfAndNanRangesUpdateTheMapAsRep117Says) {
     ASSERT_EQ(dds_write(pose_w, &s.pose.msg), DDS_RETCODE_OK);
   }
   const dds::Sample<dds::GoalRequestMsg> request =
-      dds::ToDds(Request(robot, 5.0).goal_request(), name, {2, kScans});
+      dds::ToDds(testing::GoalRequest(robot, 5.0).goal_request(), name, {2, kScans});
   ASSERT_EQ(dds_write(request_w, &request.msg), DDS_RETCODE_OK);
   const std::optional<wire::ServerMessage> goal =
       TakeAddressed<dds::GoalMsg>(goal_r, name, ros.guid());
