@@ -40,10 +40,6 @@ EpisodeStatus StatusOfReport(wire::EpisodeReport::End end) {
 
 bool Finite(double v) { return std::isfinite(v); }
 
-// A session stays open after RATE_LIMITED and STORAGE_UNAVAILABLE (the robot is to ask again),
-// as wire::ClosesConnection says.
-bool ClosesSession(Error::Code code) { return wire::ClosesConnection(code); }
-
 // [bytes] an observation holds in the sync queue: its ranges and the event around them.
 constexpr size_t kQueuedObservationOverhead = 256;
 
@@ -123,7 +119,8 @@ void DecisionHub::Fail(SessionId id, Error::Code code, const std::string& messag
   if (session.closing) return;
   spdlog::warn("session {} ({}): {}: {}", id, session.sink->Describe(), Error::Code_Name(code),
                message);
-  const bool closes = ClosesSession(code);
+  // Open after RATE_LIMITED and STORAGE_UNAVAILABLE: the robot is to ask again.
+  const bool closes = wire::ClosesConnection(code);
   if (closes) session.closing = true;
   // Send may close the transport at once (a peer that does not read) and so erase "session".
   const std::shared_ptr<SessionSink> sink = session.sink;
