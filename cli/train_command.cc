@@ -168,31 +168,32 @@ int RunPointerTrain(const TrainOptions& o) {
     trainer->Save(out);
     trainer->SaveActor(actor_out);
   };
-  while (trainer->episodes() < o.episodes) {
-    const int count = std::min(o.jobs, o.episodes - trainer->episodes());
-    for (const PointerTrainedEpisode& t :
-         TrainPointerEpisodes(*trainer, *worlds, o.robots, max_steps, count, o.jobs)) {
-      const EpisodeResult& r = t.outcome.result;
-      csv << t.stats.episode << ',' << t.world << ',' << r.seed << ',' << ActingName(t.acting)
-          << ',' << r.steps << ',' << r.time_s << ',' << r.coverage << ',' << (r.success ? 1 : 0)
-          << ',' << ToString(r.end) << ',' << t.stats.reward << ',' << t.stats.decisions << ','
-          << t.stats.critic_loss << ',' << t.stats.actor_loss << ',' << t.stats.updates << ','
-          << t.wall_s << '\n';
-      recent.Add(t.stats.reward, r.coverage);
-    }
-    csv.flush();
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  auto stored = [&](const PointerTrainedEpisode& t) {
+    const EpisodeResult& r = t.outcome.result;
+    csv << t.stats.episode << ',' << t.world << ',' << r.seed << ',' << ActingName(t.acting) << ','
+        << r.steps << ',' << r.time_s << ',' << r.coverage << ',' << (r.success ? 1 : 0) << ','
+        << ToString(r.end) << ',' << t.stats.reward << ',' << t.stats.decisions << ','
+        << t.stats.critic_loss << ',' << t.stats.actor_loss << ',' << t.stats.updates << ','
+        << t.wall_s << '\n';
+    recent.Add(t.stats.reward, r.coverage);
     const int done = trainer->episodes();
     if (done >= next_save) {
+      csv.flush();
       save();
       next_save += o.save_every;
     }
     if (!o.quiet) {
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       DrawBar(done, o.episodes, recent.reward(), recent.coverage(),
               elapsed > 0 ? (done - first) / elapsed : 0.0, done >= o.episodes);
     }
+  };
+  if (trainer->episodes() < o.episodes) {
+    TrainPointerEpisodes(*trainer, *worlds, o.robots, max_steps, o.episodes - trainer->episodes(),
+                         o.jobs, stored);
   }
+  csv.flush();
   save();
   const double elapsed =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -168,41 +168,42 @@ EpisodeConfig PointerEpisodeConfig(int robots, int max_steps, uint64_t seed) {
   return config;
 }
 
-std::vector<PointerTrainedEpisode> TrainPointerEpisodes(PointerTrainer& trainer,
-                                                        TrainingWorlds& worlds, int robots,
-                                                        int max_steps, int count, int jobs) {
-  std::vector<PointerTrainedEpisode> done;
-  while (static_cast<int>(done.size()) < count) {
-    const int batch = std::min(std::max(1, jobs), count - static_cast<int>(done.size()));
-    struct Job {
-      const World* world;
-      EpisodeConfig config;
-      std::unique_ptr<WorldPrivilegedView> view;
-      std::unique_ptr<PointerEpisode> episode;
-      EpisodeOutcome outcome;
-      double wall_s = 0.0;
-    };
-    std::vector<Job> work(static_cast<size_t>(batch));
-    for (int j = 0; j < batch; ++j) {
-      const int index = trainer.episodes() + j;
-      Job& job = work[static_cast<size_t>(j)];
+std::vector<PointerTrainedEpisode> TrainPointerEpisodes(
+    PointerTrainer& trainer, TrainingWorlds& worlds, int robots, int max_steps, int count, int jobs,
+    const std::function<void(const PointerTrainedEpisode&)>& on_stored) {
+  struct Job {
+    const World* world;
+    EpisodeConfig config;
+    std::unique_ptr<WorldPrivilegedView> view;
+    std::unique_ptr<PointerEpisode> episode;
+    EpisodeOutcome outcome;
+    double wall_s = 0.0;
+  };
+  using Batch = std::vector<Job>;
+  const int first = trainer.episodes();
+  int begun = 0;
+  // Begins the next batch: the actor copies are taken now, before the previous batch's updates.
+  auto begin = [&] {
+    const int size = std::min(std::max(1, jobs), count - begun);
+    Batch batch(static_cast<size_t>(size));
+    for (Job& job : batch) {
+      const int index = first + begun++;
       job.world = &worlds.For(index);
       job.config = PointerEpisodeConfig(robots, max_steps,
                                         TrainingEpisodeSeed(trainer.config().seed, index));
       job.view = std::make_unique<WorldPrivilegedView>(*job.world, job.config);
       job.episode = trainer.BeginEpisode(job.config.seed, trainer.ActingFor(index), job.view.get());
     }
-    auto run = [](Job& job) {
-      const auto start = std::chrono::steady_clock::now();
-      job.outcome = RunWithBorrowedStrategy(*job.world, job.config, job.episode->strategy());
-      job.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    };
-    std::vector<std::thread> threads;
-    for (int j = 1; j < batch; ++j)
-      threads.emplace_back(run, std::ref(work[static_cast<size_t>(j)]));
-    run(work[0]);
-    for (std::thread& t : threads) t.join();
-    for (Job& job : work) {
+    return batch;
+  };
+  auto run = [](Job& job) {
+    const auto start = std::chrono::steady_clock::now();
+    job.outcome = RunWithBorrowedStrategy(*job.world, job.config, job.episode->strategy());
+    job.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  std::vector<PointerTrainedEpisode> done;
+  auto end = [&](Batch& batch) {
+    for (Job& job : batch) {
       PointerTrainedEpisode trained;
       trained.world = job.world->name();
       trained.acting = job.episode->acting();
@@ -210,9 +211,25 @@ std::vector<PointerTrainedEpisode> TrainPointerEpisodes(PointerTrainer& trainer,
       trained.wall_s = job.wall_s;
       const EpisodeResult& r = job.outcome.result;
       trained.stats = trainer.EndEpisode(std::move(job.episode), r.coverage, r.time_s, r.success);
-      done.push_back(std::move(trained));
+      if (on_stored) {
+        on_stored(trained);
+      } else {
+        done.push_back(std::move(trained));
+      }
     }
+  };
+  // A pipeline one batch deep: while batch n is acted on its threads, this thread stores batch
+  // n-1 and runs its updates, so the updates (one core) overlap the rollouts.
+  Batch previous;
+  while (begun < count) {
+    Batch current = begin();
+    std::vector<std::thread> threads;
+    for (Job& job : current) threads.emplace_back(run, std::ref(job));
+    end(previous);
+    for (std::thread& t : threads) t.join();
+    previous = std::move(current);
   }
+  end(previous);
   return done;
 }
 

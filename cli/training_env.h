@@ -100,11 +100,14 @@ struct PointerTrainedEpisode {
   double wall_s = 0.0;
 };
 // Trains "trainer" for "count" more episodes on "worlds", up to "jobs" of them acted at once
-// on their own threads (each with a copy of the actor taken when it began), stored and trained
-// on in episode order. Deterministic for a given count and jobs.
-std::vector<PointerTrainedEpisode> TrainPointerEpisodes(PointerTrainer& trainer,
-                                                        TrainingWorlds& worlds, int robots,
-                                                        int max_steps, int count, int jobs);
+// on their own threads, stored and trained on in episode order. A pipeline one batch deep: the
+// episodes of a batch act with the actor as it was before the previous batch's updates, which
+// run on the calling thread while they act. "on_stored" (if set) is called on the calling
+// thread after each episode is stored and its updates ran (the trainer may be saved there),
+// and the episodes are returned only when it is not set. Deterministic for a given count and jobs.
+std::vector<PointerTrainedEpisode> TrainPointerEpisodes(
+    PointerTrainer& trainer, TrainingWorlds& worlds, int robots, int max_steps, int count, int jobs,
+    const std::function<void(const PointerTrainedEpisode&)>& on_stored = {});
 
 struct TrainOptions {
   std::string algo = "vrmatd3";

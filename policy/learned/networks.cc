@@ -1,5 +1,7 @@
 #include "policy/learned/networks.h"
 
+#include <dlfcn.h>
+
 #include <filesystem>
 #include <stdexcept>
 
@@ -131,6 +133,15 @@ void ApplyThreads(int threads) {
     }
   }
   at::set_num_threads(std::max(1, threads));
+  // Torch sets OpenMP's and MKL's threads, not OpenBLAS's, whose own pool (as many threads as
+  // cores, busy-waiting) then runs every matrix product beside the caller's threads: with two
+  // rollout threads and the update thread on two cores that cost a quarter of the training's
+  // wall time in spinning. The symbol is looked up at run time so that another BLAS behind
+  // libblas.so.3 also works (it is then simply absent).
+  using SetBlasThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetBlasThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
+    set(std::max(1, threads));
+  }
 }
 
 }  // namespace vorex::learned

@@ -77,7 +77,8 @@ LoadedActor LoadActor(const std::string& path);
 
 inline constexpr const char* kFormat = "vorex-learned-checkpoint-1";
 
-// Sets torch's intra-op threads (and, once per process, its inter-op threads).
+// Sets torch's intra-op threads and OpenBLAS's (and, once per process, torch's inter-op
+// threads).
 void ApplyThreads(int threads);
 
 }  // namespace vorex::learned
