@@ -18,8 +18,14 @@ packages=(
   zlib1g-dev
   # proto/ and server/: protobuf (TCP wire), Cyclone DDS with idlc (ROS 2 wire), Boost.Asio
   protobuf-compiler libprotobuf-dev cyclonedds-dev cyclonedds-tools libboost-dev
+  # web_export/: MCAP chunk compression
+  libzstd-dev liblz4-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # tests/interop/: Node.js and npm run the independent MCAP readers (npm packages from
+  # tests/interop/package-lock.json). A Node.js that brings its own npm (NodeSource's, which
+  # conflicts with Debian's npm package) needs no npm package.
+  nodejs $(command -v npm >/dev/null || echo npm)
   # fuzz/: Clang 14 and its runtimes (libFuzzer, ASan, UBSan: libclang_rt.fuzzer-x86_64.a)
   clang libclang-rt-14-dev
   # policy/learned/: libtorch (CPU), the only target that links it is vorex_learned

@@ -40,3 +40,6 @@ add_executable(learning_test learning_test.cc)
 target_link_libraries(learning_test PRIVATE vorex_training GTest::gtest_main)
 gtest_discover_tests(learning_test DISCOVERY_TIMEOUT 120
   PROPERTIES LABELS "torch;integration" TIMEOUT 600)
+
+# Interoperability tests against independent readers (npm), label "interop".
+add_subdirectory(interop)
