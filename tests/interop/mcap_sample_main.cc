@@ -2,7 +2,9 @@
 // episode (2 robots in "office", the "nearest" strategy, 3 decision rounds), and a JSON file of
 // what an independent reader must find in it (check_mcap.mjs reads both).
 //
-//   mcap_sample OUT.mcap EXPECTED.json [zstd|lz4|none] [CHUNK_SIZE_BYTES]
+//   mcap_sample OUT.mcap EXPECTED.json [zstd|lz4|none] [CHUNK_SIZE_BYTES] [no-scans]
+//
+// (no-scans leaves out /<robot>/scan, to measure the file without scans.)
 //
 // What comes from the episode: the poses (every 0.5 s simulated), the goals in their order, the
 // final explored map, coverage, overlap and steps. What is derived here, since RunEpisode keeps
@@ -97,7 +99,8 @@ std::vector<uint64_t> GoalStamps(const RobotTrack& track) {
 
 int Run(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: mcap_sample OUT.mcap EXPECTED.json [zstd|lz4|none] [CHUNK]\n");
+    std::fprintf(stderr,
+                 "usage: mcap_sample OUT.mcap EXPECTED.json [zstd|lz4|none] [CHUNK] [no-scans]\n");
     return 2;
   }
   mcap::WriterOptions options;
@@ -108,6 +111,7 @@ int Run(int argc, char** argv) {
                                         : mcap::Compression::kZstd;
   }
   if (argc > 4) options.chunk_size = std::stoull(argv[4]);
+  const bool scans = !(argc > 5 && std::string(argv[5]) == "no-scans");
 
   const World world = MakeWorld("office");
   EpisodeConfig config;
@@ -170,7 +174,7 @@ int Run(int argc, char** argv) {
     const uint16_t path_ch = channel(ros2::PathTopic(robot), ros2::kPathType);
     const uint16_t goal_ch = channel(ros2::GoalPoseTopic(robot), ros2::kPoseStampedType);
     const uint16_t cell_ch = channel(ros2::CellTopic(robot), ros2::kPolygonStampedType);
-    const uint16_t scan_ch = channel(ros2::ScanTopic(robot), ros2::kLaserScanType);
+    const uint16_t scan_ch = scans ? channel(ros2::ScanTopic(robot), ros2::kLaserScanType) : 0;
     std::vector<ros2::PoseStamped> path;
     for (size_t i = 0; i < track.poses.size(); ++i) {
       const uint64_t t = i * kPosePeriodNs;
@@ -194,18 +198,20 @@ int Run(int argc, char** argv) {
         add(t, path_ch, ros2::EncodePath(p.header, path), pf);
       }
 
-      const ros2::Header sh{ros2::TimeOfNs(t), ros2::BaseLinkFrame(robot)};
-      const LaserScan scan = lidar.Simulate(world, track.poses[i], {}, rng);
-      json sf;
-      AddTime(sf, "header.stamp", sh.stamp);
-      sf["header.frame_id"] = sh.frame_id;
-      sf["angle_min"] = F32(scan.angle_min);
-      sf["angle_increment"] = F32(scan.angle_increment);
-      sf["range_max"] = F32(scan.range_max);
-      sf["ranges.length"] = scan.ranges.size();
-      sf["ranges.@fnv1a"] = Fnv1a(scan.ranges.data(), scan.ranges.size() * sizeof(float));
-      sf["intensities.length"] = 0;
-      add(t, scan_ch, ros2::EncodeLaserScan(sh, scan), sf);
+      if (scans) {
+        const ros2::Header sh{ros2::TimeOfNs(t), ros2::BaseLinkFrame(robot)};
+        const LaserScan scan = lidar.Simulate(world, track.poses[i], {}, rng);
+        json sf;
+        AddTime(sf, "header.stamp", sh.stamp);
+        sf["header.frame_id"] = sh.frame_id;
+        sf["angle_min"] = F32(scan.angle_min);
+        sf["angle_increment"] = F32(scan.angle_increment);
+        sf["range_max"] = F32(scan.range_max);
+        sf["ranges.length"] = scan.ranges.size();
+        sf["ranges.@fnv1a"] = Fnv1a(scan.ranges.data(), scan.ranges.size() * sizeof(float));
+        sf["intensities.length"] = 0;
+        add(t, scan_ch, ros2::EncodeLaserScan(sh, scan), sf);
+      }
 
       ros2::TransformStamped tf;
       tf.header = {ros2::TimeOfNs(t), std::string(ros2::kMapFrame)};
