@@ -177,7 +177,7 @@ void McapWriter::Emit(std::span<const uint8_t> bytes) {
 }
 
 uint16_t McapWriter::AddSchema(std::string_view name, std::string_view ros2msg) {
-  if (closed_) Fail("AddSchema after Close");
+  if (closed_) Fail("AddSchema: the file is closed (by Close or a failed write)");
   if (schemas_.size() >= std::numeric_limits<uint16_t>::max()) Fail("too many schemas");
   const auto id = static_cast<uint16_t>(schemas_.size() + 1);
   schemas_.push_back({id, std::string(name), std::string(ros2msg)});
@@ -192,7 +192,7 @@ uint16_t McapWriter::AddSchema(std::string_view name, std::string_view ros2msg) 
 
 uint16_t McapWriter::AddChannel(std::string_view topic, uint16_t schema_id,
                                 std::map<std::string, std::string> metadata) {
-  if (closed_) Fail("AddChannel after Close");
+  if (closed_) Fail("AddChannel: the file is closed (by Close or a failed write)");
   if (schema_id == 0 || schema_id > schemas_.size()) {
     Fail("channel \"" + std::string(topic) + "\": schema id " + std::to_string(schema_id) +
          " was not added");
@@ -213,7 +213,7 @@ uint16_t McapWriter::AddChannel(std::string_view topic, uint16_t schema_id,
 
 void McapWriter::Write(uint16_t channel_id, uint64_t log_time_ns, uint64_t publish_time_ns,
                        std::span<const uint8_t> data) {
-  if (closed_) Fail("Write after Close");
+  if (closed_) Fail("Write: the file is closed (by Close or a failed write)");
   if (channel_id >= channels_.size()) {
     Fail("message: channel id " + std::to_string(channel_id) + " was not added");
   }

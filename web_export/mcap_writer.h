@@ -16,7 +16,8 @@
 // time (stable for equal times).
 //
 // Errors are exceptions of type McapError whose message names the file and what was wrong: a
-// file that cannot be created or written, an unknown schema or channel id, a write after Close.
+// file that cannot be created or written, an unknown schema or channel id, a call after Close
+// or after a failed write.
 
 #include <cstdint>
 #include <filesystem>

@@ -109,7 +109,7 @@ class Cursor {
 
 struct RawRecord {
   uint8_t opcode;
-  size_t offset;  // of the opcode
+  size_t offset;   // of the opcode
   size_t content;  // of the content
   size_t length;   // of the content
 };
@@ -427,13 +427,12 @@ TEST(McapWriterTest, AMessageRecordHasTheSpecifiedLayout) {
     w.Close();
   }
   const Bytes b = ReadAll(path);
-  const Bytes message = {
-      0x05, 22 + 2, 0, 0, 0, 0, 0, 0, 0,              // opcode, uint64 content length
-      0,    0,                                        // channel id
-      0,    0,      0, 0,                             // sequence
-      8,    7,      6, 5, 4, 3, 2, 1,                 // log time
-      7,    0,      0, 0, 0, 0, 0, 0,                 // publish time
-      0xAA, 0xBB};                                    // data
+  const Bytes message = {0x05, 22 + 2, 0, 0, 0, 0, 0, 0, 0,  // opcode, uint64 content length
+                         0,    0,                            // channel id
+                         0,    0,      0, 0,                 // sequence
+                         8,    7,      6, 5, 4, 3, 2, 1,     // log time
+                         7,    0,      0, 0, 0, 0, 0, 0,     // publish time
+                         0xAA, 0xBB};                        // data
   const auto at = std::search(b.begin(), b.end(), message.begin(), message.end());
   ASSERT_NE(at, b.end());
   // The chunk's records are exactly this message: its uncompressed size and CRC say so.
@@ -467,7 +466,8 @@ void WritesAndReadsBack(const WriterOptions& options, int expected_min_chunks) {
     for (int i = 0; i < 300; ++i) {
       const int c = i % 3;
       // Log times go back now and then: the index must still be sorted.
-      const uint64_t t = 1'000'000'000ull + static_cast<uint64_t>(i) * 1000 - (i % 7 == 0 ? 500 : 0);
+      const uint64_t t =
+          1'000'000'000ull + static_cast<uint64_t>(i) * 1000 - (i % 7 == 0 ? 500 : 0);
       Bytes data(static_cast<size_t>(i % 50), static_cast<uint8_t>(i));
       w.Write(ids[c], t, t + 1, data);
       written.push_back({ids[c], seq[c]++, t, t + 1, data});
@@ -499,7 +499,9 @@ TEST(McapWriterTest, ZstdChunksReadBack) {
   WritesAndReadsBack({Compression::kZstd, 1 << 20, "vorex"}, 1);
 }
 
-TEST(McapWriterTest, Lz4ChunksReadBack) { WritesAndReadsBack({Compression::kLz4, 2048, "vorex"}, 3); }
+TEST(McapWriterTest, Lz4ChunksReadBack) {
+  WritesAndReadsBack({Compression::kLz4, 2048, "vorex"}, 3);
+}
 
 TEST(McapWriterTest, UncompressedChunksReadBack) {
   WritesAndReadsBack({Compression::kNone, 1, "vorex"}, 300);  // one message a chunk
@@ -553,6 +555,8 @@ TEST(McapWriterTest, AFullDeviceIsAnErrorNamingTheFile) {
   } catch (const McapError& e) {
     EXPECT_NE(std::string(e.what()).find("/dev/full"), std::string::npos) << e.what();
   }
+  // After a failed write the file takes nothing more.
+  EXPECT_THROW(w.Write(c, 1, 1, Bytes(1, 1)), McapError);
 }
 
 }  // namespace
