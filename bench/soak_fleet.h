@@ -99,10 +99,8 @@ inline std::vector<Pose2> FleetStarts(const World& world, int robots, double rad
   }
   std::mt19937_64 rng(11);
   const GridGeometry& g = world.geometry();
-  std::uniform_real_distribution<double> ux(g.origin().x,
-                                            g.origin().x + g.size().width * g.resolution());
-  std::uniform_real_distribution<double> uy(g.origin().y,
-                                            g.origin().y + g.size().height * g.resolution());
+  std::uniform_real_distribution<double> ux(g.origin().x, g.max_corner().x);
+  std::uniform_real_distribution<double> uy(g.origin().y, g.max_corner().y);
   std::vector<Pose2> starts;
   for (int attempt = 0; attempt < 1000000 && static_cast<int>(starts.size()) < robots; ++attempt) {
     const Point2 p{ux(rng), uy(rng)};

@@ -109,10 +109,8 @@ void BM_PointerDecision(benchmark::State& state) {
   const World world = MakeWorld("hall");
   const GridGeometry& g = world.geometry();
   std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> ux(g.origin().x,
-                                            g.origin().x + g.size().width * g.resolution());
-  std::uniform_real_distribution<double> uy(g.origin().y,
-                                            g.origin().y + g.size().height * g.resolution());
+  std::uniform_real_distribution<double> ux(g.origin().x, g.max_corner().x);
+  std::uniform_real_distribution<double> uy(g.origin().y, g.max_corner().y);
   std::vector<RobotView> views;
   for (int attempt = 0; attempt < 1000000 && static_cast<int>(views.size()) < robots; ++attempt) {
     const Point2 p{ux(rng), uy(rng)};

@@ -97,7 +97,7 @@ void RobotStack::RebuildCostmap() {
 std::optional<Cell> RobotStack::NearestTraversable(Cell c, double radius) const {
   const bool allow_unknown = params_.planner.allow_unknown;
   if (costmap_.IsTraversable(c, allow_unknown)) return c;
-  const int r = static_cast<int>(std::ceil(radius / extent_.resolution()));
+  const int r = extent_.CeilCells(radius);
   const double r2 = radius * radius;
   // Known cells first: an unknown cell next to a wall is as likely the wall's inside.
   std::optional<Cell> best_known, best_unknown;
@@ -105,7 +105,7 @@ std::optional<Cell> RobotStack::NearestTraversable(Cell c, double radius) const 
   double unknown_d2 = known_d2;
   for (int dy = -r; dy <= r; ++dy) {
     for (int dx = -r; dx <= r; ++dx) {
-      const double ex = dx * extent_.resolution(), ey = dy * extent_.resolution();
+      const double ex = extent_.LengthOf(dx), ey = extent_.LengthOf(dy);
       const double d2 = ex * ex + ey * ey;
       if (d2 > r2) continue;
       const Cell n{c.x + dx, c.y + dy};
@@ -134,8 +134,8 @@ bool RobotStack::CommandCollides(const Pose2& pose, const VelocityCommand& cmd,
   const double horizon = std::max(min_horizon, stop_m / std::abs(v));  // [s]
   const double radius = spec_.radius + params_.collision_clearance;
   const double res = extent_.resolution();
-  const double step = std::max(0.5 * res, 0.02) / std::abs(v);  // [s] per sample
-  const int reach = static_cast<int>(std::ceil(radius / res));
+  const double step = std::max(extent_.LengthOf(0.5), 0.02) / std::abs(v);  // [s] per sample
+  const int reach = extent_.CeilCells(radius);
   Pose2 p = pose;
   for (double t = step; t <= horizon + 1e-9; t += step) {
     p.x += v * step * std::cos(p.yaw + 0.5 * w * step);
@@ -147,7 +147,7 @@ bool RobotStack::CommandCollides(const Pose2& pose, const VelocityCommand& cmd,
         const Cell c{centre.x + dx, centre.y + dy};
         if (!extent_.Contains(c) || map_.ValueAt(c) < OccupancyGrid::kObstacleThreshold) continue;
         // Distance from the disc centre to the cell's square.
-        const Point2 lo{extent_.origin().x + c.x * res, extent_.origin().y + c.y * res};
+        const Point2 lo = extent_.CornerOf(c);
         const double ex = std::max({lo.x - p.x, 0.0, p.x - (lo.x + res)});
         const double ey = std::max({lo.y - p.y, 0.0, p.y - (lo.y + res)});
         if (std::hypot(ex, ey) < radius) {
@@ -256,7 +256,7 @@ bool RobotStack::PathAheadBlockedOnCostmap() const {
 bool RobotStack::PathAheadBlockedOnMap() const {
   const std::vector<Point2>& path = follower_.path();
   const double res = extent_.resolution();
-  const int r = static_cast<int>(std::ceil(spec_.radius / res));
+  const int r = extent_.CeilCells(spec_.radius);
   // The same test as the costmap's "inscribed": an obstacle cell centre within the radius.
   const double r2 = spec_.radius * spec_.radius + 1e-12;
   double travelled = 0.0;

@@ -52,7 +52,6 @@ void InflateBox(const OccupancyGrid& map, const InflationParams& params, CellBox
     cv::distanceTransform(mask, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
   }
 
-  const double resolution = geometry.resolution();
   const double inscribed = params.robot_radius + kRadiusSlack;
   const double inflated = params.inflation_radius + kRadiusSlack;
   for (int y = out.y0; y < out.y1; ++y) {
@@ -66,7 +65,7 @@ void InflateBox(const OccupancyGrid& map, const InflationParams& params, CellBox
       } else if (v < 0 && params.unknown_is_obstacle) {
         c = Costmap::kNoInformation;
       } else {
-        const double d = any_source ? resolution * drow[x] : INFINITY;  // [m]
+        const double d = any_source ? geometry.LengthOf(drow[x]) : INFINITY;  // [m]
         if (d <= inscribed) {
           c = Costmap::kInscribed;
         } else if (v < 0) {
@@ -98,8 +97,7 @@ void Costmap::Reinflate(const OccupancyGrid& map, const InflationParams& params,
   // transform is exact within the source box for every output cell, since any obstacle
   // nearer than the inflation radius to an output cell lies inside it; farther obstacles only
   // matter beyond the radius, where the cost is 0 either way.
-  const int reach =
-      static_cast<int>(std::ceil(params.inflation_radius / geometry_.resolution())) + 1;
+  const int reach = geometry_.CeilCells(params.inflation_radius) + 1;
   const CellBox out = geometry_.Clip(changed.Grown(reach));
   const CellBox source = geometry_.Clip(out.Grown(reach));
   InflateBox(map, params, source, out, cost_);

@@ -16,10 +16,15 @@ Cell GridGeometry::UnboundedCellOf(Point2 p) const {
           static_cast<int>(std::floor((p.y - origin_.y) / resolution_))};
 }
 
-CellBox GridGeometry::BoxAround(Point2 p, double radius) const {
+CellBox GridGeometry::UnboundedBoxAround(Point2 p, double radius) const {
   const Cell lo = UnboundedCellOf({p.x - radius, p.y - radius});
   const Cell hi = UnboundedCellOf({p.x + radius, p.y + radius});
-  return Clip({lo.x, lo.y, hi.x + 1, hi.y + 1});
+  return {lo.x, lo.y, hi.x + 1, hi.y + 1};
+}
+
+CellBox GridGeometry::BoxBetweenBorders(Point2 lo, Point2 hi) const {
+  return {RoundCells(lo.x - origin_.x), RoundCells(lo.y - origin_.y), RoundCells(hi.x - origin_.x),
+          RoundCells(hi.y - origin_.y)};
 }
 
 std::optional<Cell> GridGeometry::CellOf(Point2 p) const {

@@ -2,6 +2,7 @@
 // The one value type that owns world <-> cell arithmetic. Nothing else converts between metres
 // and cell indices.
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 
@@ -44,6 +45,13 @@ struct CellBox {
   friend bool operator==(const CellBox&, const CellBox&) = default;
 };
 
+// A position in cell units [cells], continuous: (0, 0) is the origin corner and (i + 0.5,
+// j + 0.5) the centre of cell (i, j). Not a cell index and not a world point.
+struct GridPoint {
+  double x = 0.0;  // [cells]
+  double y = 0.0;  // [cells]
+};
+
 // Resolution, origin and size of a row-major grid. The origin is the world position of the
 // outer corner of cell (0, 0), as in a ROS map YAML (the map's yaw is not modelled: it is 0).
 class GridGeometry {
@@ -72,9 +80,35 @@ class GridGeometry {
   // The cell containing "p" even when it is outside the grid (indices may be out of range).
   Cell UnboundedCellOf(Point2 p) const;
   // The world position of the centre of "c" [m]; defined for any cell, inside or not.
-  Point2 CenterOf(Cell c) const {
-    return {origin_.x + (c.x + 0.5) * resolution_, origin_.y + (c.y + 0.5) * resolution_};
+  Point2 CenterOf(Cell c) const { return CenterAt(c.x, c.y); }
+  // CenterOf for a fractional cell index ("x", "y") [cells], e.g. the mean index of a cluster of
+  // cells: origin + (index + 0.5) * resolution [m].
+  Point2 CenterAt(double x, double y) const {
+    return {origin_.x + (x + 0.5) * resolution_, origin_.y + (y + 0.5) * resolution_};
   }
+  // The world position of the corner of "c" nearest the origin [m]: the cell covers
+  // [CornerOf(c), CornerOf(c) + resolution] on both axes. Defined for any cell.
+  Point2 CornerOf(Cell c) const {
+    return {origin_.x + c.x * resolution_, origin_.y + c.y * resolution_};
+  }
+  // "p" [m] in cell units from the origin corner, (p - origin) / resolution [cells]; any "p".
+  GridPoint GridPointOf(Point2 p) const {
+    return {(p.x - origin_.x) / resolution_, (p.y - origin_.y) / resolution_};
+  }
+
+  // A length [m] as a whole number of cells: FloorCells gives the whole cells that fit in it,
+  // CeilCells the fewest that span it (e.g. a search radius), RoundCells the nearest count
+  // (std::lround: halves away from zero). The count must fit in an int.
+  int FloorCells(double length) const { return static_cast<int>(std::floor(length / resolution_)); }
+  int CeilCells(double length) const { return static_cast<int>(std::ceil(length / resolution_)); }
+  int RoundCells(double length) const {
+    return static_cast<int>(std::lround(length / resolution_));
+  }
+  // The length of "cells" cells [m] (any real number of cells).
+  double LengthOf(double cells) const { return cells * resolution_; }
+  // The area of "cells" cells [m^2].
+  double AreaOf(int64_t cells) const { return cells * resolution_ * resolution_; }
+
   // Row-major index of an in-grid cell.
   int64_t IndexOf(Cell c) const { return int64_t{c.y} * size_.width + c.x; }
   Cell CellAt(int64_t index) const {
@@ -87,8 +121,15 @@ class GridGeometry {
     return {clamp(box.x0, size_.width), clamp(box.y0, size_.height), clamp(box.x1, size_.width),
             clamp(box.y1, size_.height)};
   }
-  // The cells within "radius" [m] of "p" (a square box, clipped to the grid).
-  CellBox BoxAround(Point2 p, double radius) const;
+  // The cells that hold a point within "radius" [m] of "p" along both axes (the square box
+  // of the disc), clipped to the grid.
+  CellBox BoxAround(Point2 p, double radius) const { return Clip(UnboundedBoxAround(p, radius)); }
+  // The same box, not clipped (indices may be out of range).
+  CellBox UnboundedBoxAround(Point2 p, double radius) const;
+  // The cells between the cell borders nearest to "lo" and "hi" [m] (a rectangle in metres
+  // snapped to the grid lines, each border rounded as RoundCells), not clipped. Empty when two
+  // opposite borders round to the same grid line.
+  CellBox BoxBetweenBorders(Point2 lo, Point2 hi) const;
 
   friend bool operator==(const GridGeometry&, const GridGeometry&) = default;
 

@@ -86,7 +86,7 @@ struct ScanTrace {
     const Point2 origin = p.position();
     const double range_max = s.range_max;
     const bool can_clear_to_max = std::isfinite(range_max) && range_max > 0.0;
-    const double surface_depth = 0.01 * g.resolution();  // [m]
+    const double surface_depth = g.LengthOf(0.01);  // [m]
     const int64_t width = g.width();
     for (size_t beam = 0; beam < s.ranges.size(); ++beam) {
       const double r = s.ranges[beam];

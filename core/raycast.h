@@ -22,11 +22,10 @@ template <typename Visit>
 bool TraverseSegment(const GridGeometry& geometry, Point2 from, Point2 to, Visit&& visit) {
   const int width = geometry.width(), height = geometry.height();
   if (width <= 0 || height <= 0) return true;
-  const double res = geometry.resolution();
-  const Point2 o = geometry.origin();
   // Work in cell units.
-  const double x0 = (from.x - o.x) / res, y0 = (from.y - o.y) / res;
-  const double x1 = (to.x - o.x) / res, y1 = (to.y - o.y) / res;
+  const GridPoint start = geometry.GridPointOf(from), end = geometry.GridPointOf(to);
+  const double x0 = start.x, y0 = start.y;
+  const double x1 = end.x, y1 = end.y;
   const double dx = x1 - x0, dy = y1 - y0;
   if (!(std::isfinite(x0) && std::isfinite(y0) && std::isfinite(dx) && std::isfinite(dy))) {
     return true;
@@ -102,11 +101,11 @@ double CastRay(const GridGeometry& geometry, Point2 origin, double angle, double
   const Point2 end{origin.x + max_range * dir.x, origin.y + max_range * dir.y};
   double hit = max_range;
   const double res = geometry.resolution();
-  const Point2 o = geometry.origin();
   TraverseSegment(geometry, origin, end, [&](Cell c) {
     if (!is_blocked(c)) return true;
     // Distance to where the ray enters cell c: the larger of the slab entry parameters.
-    const double x_lo = o.x + c.x * res, y_lo = o.y + c.y * res;
+    const Point2 corner = geometry.CornerOf(c);
+    const double x_lo = corner.x, y_lo = corner.y;
     double t_enter = 0.0;
     if (dir.x != 0.0) {
       const double tx = ((dir.x > 0 ? x_lo : x_lo + res) - origin.x) / dir.x;

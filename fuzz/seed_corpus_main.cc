@@ -67,9 +67,7 @@ std::string DdsSeed(uint8_t selector, const dds::Sample<T>& sample,
 // A width x height window of "map" starting at cell (x0, y0), as its own grid.
 vorex::OccupancyGrid Crop(const vorex::OccupancyGrid& map, int x0, int y0, int width, int height) {
   const vorex::GridGeometry& g = map.geometry();
-  const vorex::GridGeometry window(
-      g.resolution(), {g.origin().x + x0 * g.resolution(), g.origin().y + y0 * g.resolution()},
-      {width, height});
+  const vorex::GridGeometry window(g.resolution(), g.CornerOf({x0, y0}), {width, height});
   vorex::OccupancyGrid out(window);
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) out.Set({x, y}, map.At({x0 + x, y0 + y}));

@@ -113,7 +113,7 @@ CandidateObservation CandidateRound::Observe(size_t r, double last_gain) const {
     for (const Point2 g : view.past_goals)
       past_distance = std::min(past_distance, Distance(c.goal, g));
     const double frontier_m =
-        snapshot_.frontiers[c.frontier_index].size() * context_.map.geometry().resolution();
+        context_.map.geometry().LengthOf(snapshot_.frontiers[c.frontier_index].size());
     float* f = &obs.features[static_cast<size_t>(k * kCandidateFeatures)];
     f[0] = Scaled(own_cost, kPathScale, kPathCap);
     f[1] = Scaled(other_cost, kPathScale, kPathCap);

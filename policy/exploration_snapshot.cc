@@ -13,17 +13,10 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Calls "visit(Cell)" for every in-grid cell whose centre lies within "radius" [m] of "p".
 template <typename Visit>
 void ForEachCellInDisc(const GridGeometry& geometry, Point2 p, double radius, Visit&& visit) {
-  const double res = geometry.resolution();
-  const Point2 o = geometry.origin();
-  const int x_lo = std::max(0, static_cast<int>(std::floor((p.x - radius - o.x) / res)));
-  const int y_lo = std::max(0, static_cast<int>(std::floor((p.y - radius - o.y) / res)));
-  const int x_hi =
-      std::min(geometry.width() - 1, static_cast<int>(std::floor((p.x + radius - o.x) / res)));
-  const int y_hi =
-      std::min(geometry.height() - 1, static_cast<int>(std::floor((p.y + radius - o.y) / res)));
+  const CellBox box = geometry.BoxAround(p, radius);
   const double r2 = radius * radius;
-  for (int y = y_lo; y <= y_hi; ++y) {
-    for (int x = x_lo; x <= x_hi; ++x) {
+  for (int y = box.y0; y < box.y1; ++y) {
+    for (int x = box.x0; x < box.x1; ++x) {
       const Cell c{x, y};
       const Point2 d = geometry.CenterOf(c) - p;
       if (Dot(d, d) <= r2) visit(c, Dot(d, d));

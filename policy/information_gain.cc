@@ -26,24 +26,17 @@ double VisibleUnknownArea(const OccupancyGrid& map, Point2 from, double range, i
 
 double UnknownAreaInDisc(const OccupancyGrid& map, Point2 center, double radius) {
   const GridGeometry& geometry = map.geometry();
-  const double res = geometry.resolution();
-  const Point2 o = geometry.origin();
-  const int x_lo = std::max(0, static_cast<int>(std::floor((center.x - radius - o.x) / res)));
-  const int y_lo = std::max(0, static_cast<int>(std::floor((center.y - radius - o.y) / res)));
-  const int x_hi =
-      std::min(geometry.width() - 1, static_cast<int>(std::floor((center.x + radius - o.x) / res)));
-  const int y_hi = std::min(geometry.height() - 1,
-                            static_cast<int>(std::floor((center.y + radius - o.y) / res)));
+  const CellBox box = geometry.BoxAround(center, radius);
   const double r2 = radius * radius;
   int count = 0;
-  for (int y = y_lo; y <= y_hi; ++y) {
-    for (int x = x_lo; x <= x_hi; ++x) {
+  for (int y = box.y0; y < box.y1; ++y) {
+    for (int x = box.x0; x < box.x1; ++x) {
       const Cell c{x, y};
       const Point2 d = geometry.CenterOf(c) - center;
       if (Dot(d, d) <= r2 && map.IsUnknown(c)) ++count;
     }
   }
-  return count * res * res;
+  return geometry.AreaOf(count);
 }
 
 }  // namespace vorex

@@ -49,7 +49,7 @@ class IntegralImage {
 std::optional<Cell> NearestTraversable(const Costmap& costmap, Point2 p, double radius) {
   const GridGeometry& g = costmap.geometry();
   if (const auto own = g.CellOf(p); own && costmap.IsTraversable(*own, false)) return own;
-  const int r = static_cast<int>(std::ceil(radius / g.resolution()));
+  const int r = g.CeilCells(radius);
   const Cell centre = g.UnboundedCellOf(p);
   std::optional<Cell> best;
   double best_d = kInfinity;
@@ -111,7 +111,7 @@ double OracleStrategy::Gain(Point2 from, const std::vector<uint8_t>& open) const
 
 void OracleStrategy::Claim(Point2 from, std::vector<uint8_t>& open) const {
   const GridGeometry& g = world_->geometry();
-  const double dr = 0.5 * g.resolution();
+  const double dr = g.LengthOf(0.5);
   for (int k = 0; k < params_.claim_rays; ++k) {
     const double angle = k * 2.0 * std::numbers::pi / params_.claim_rays;
     const Point2 dir{std::cos(angle), std::sin(angle)};
@@ -143,8 +143,7 @@ std::vector<GoalDecision> OracleStrategy::Decide(const DecisionContext& context)
   }
 
   // Candidates: per bin of "spacing" cells, the eligible cell nearest the bin's centre.
-  const int spacing =
-      std::max(1, static_cast<int>(std::lround(params_.candidate_spacing / g.resolution())));
+  const int spacing = std::max(1, g.RoundCells(params_.candidate_spacing));
   const int bins_x = (g.width() + spacing - 1) / spacing;
   const int bins_y = (g.height() + spacing - 1) / spacing;
   std::vector<int64_t> best_in_bin(static_cast<size_t>(bins_x) * bins_y, -1);
@@ -178,8 +177,8 @@ std::vector<GoalDecision> OracleStrategy::Decide(const DecisionContext& context)
     candidates.push_back({c, p});
   }
 
-  const double cell_area = g.resolution() * g.resolution();
-  const int range_cells = static_cast<int>(std::ceil(params_.sensor_range / g.resolution()));
+  const double cell_area = g.AreaOf(1);
+  const int range_cells = g.CeilCells(params_.sensor_range);
   std::vector<GoalDecision> decisions;
   for (const RobotView& view : context.robots) {
     if (!view.needs_goal) continue;

@@ -54,8 +54,9 @@ void WriteEpisodePng(const World& world, const EpisodeResult& result,
     }
   }
   auto to_px = [&](Point2 p) {
-    const double fx = (p.x - g.origin().x) / g.resolution() * scale;
-    const double fy = (p.y - g.origin().y) / g.resolution() * scale;
+    const GridPoint q = g.GridPointOf(p);
+    const double fx = q.x * scale;
+    const double fy = q.y * scale;
     return cv::Point(static_cast<int>(fx), static_cast<int>(img.rows - fy));
   };
   const int thickness = std::max(1, scale / 2);
