@@ -1,41 +1,23 @@
 #include "core/astar.h"
 
 #include <algorithm>
-#include <array>
 #include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <numbers>
 
+#include "core/grid_search.h"
+
 namespace vorex {
 namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
-// The deadline is read at the first and then once per this many expansions.
-constexpr int64_t kDeadlineCheckInterval = 4096;
 
-// The 8 moves, orthogonal first; the order fixes how equal-cost paths are broken.
-struct Move {
-  int dx;
-  int dy;
-};
-constexpr Move kMoves[8] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}, {1, 1}, {-1, 1}, {-1, -1}, {1, -1}};
-
-// Step weights by cost value: a step into a cell of cost c costs its length times weight[c]; a
-// negative weight marks cells that may not be entered.
-std::array<float, 256> WeightTable(const PlanOptions& options) {
-  assert(options.cost_weight >= 0.0);
-  std::array<float, 256> weight;
-  for (int c = 0; c < 256; ++c) {
-    weight[c] = c < Costmap::kInscribed ? static_cast<float>(1.0 + options.cost_weight * c) : -1.0f;
-  }
-  if (options.allow_unknown) {
-    const double unknown_cost = std::clamp(options.unknown_cost, 0, 252);
-    weight[Costmap::kNoInformation] = static_cast<float>(1.0 + options.cost_weight * unknown_cost);
-  }
-  return weight;
-}
+using grid_search::kDeadlineCheckInterval;
+using grid_search::kEightNeighbours;
+using grid_search::Key;
+using grid_search::MoveModel;
 
 // Octile distance between two cells [cells]: the shortest 8-connected path on an empty grid.
 double Octile(int dx, int dy) {
@@ -44,21 +26,11 @@ double Octile(int dx, int dy) {
   return std::max(dx, dy) + (std::numbers::sqrt2 - 1.0) * std::min(dx, dy);
 }
 
-// An open-list entry. "key" is f for A* and g for Dijkstra, quantised to kKeyQuantum so that
-// sums equal in exact arithmetic compare equal despite rounding; ties go to the smaller "tie"
-// (the heuristic part: the entry nearer the goal), then to the smaller cell index, so the order
-// never depends on the heap. Without the quantisation, rounding noise decides among the many
-// equal-f cells of an open grid and A* expands all of them.
-constexpr double kKeyQuantum = 1e-9;  // [m]
-// std::llround(cost / kKeyQuantum) for cost >= 0 (half away from zero), without the call: the
-// truncation and the fraction are exact in double arithmetic.
-int64_t Key(double cost) {
-  const double q = cost / kKeyQuantum;
-  if (!(q >= 0.0 && q < 0x1p62)) return std::llround(q);
-  int64_t k = static_cast<int64_t>(q);
-  if (q - static_cast<double>(k) >= 0.5) ++k;
-  return k;
-}
+// An open-list entry. "key" is f for A* and g for Dijkstra, as grid_search::Key quantises it;
+// ties go to the smaller "tie" (the heuristic part: the entry nearer the goal), then to the
+// smaller cell index, so the order never depends on the heap. Without the quantisation,
+// rounding noise decides among the many equal-f cells of an open grid and A* expands all of
+// them.
 struct OpenEntry {
   int64_t key;
   float tie;
@@ -202,77 +174,11 @@ class BucketQueue {
   bool heap_mode_ = false;
 };
 
-// The moves out of a cell over one costmap and one set of options.
-class MoveModel {
- public:
-  MoveModel(const Costmap& costmap, const PlanOptions& options)
-      : cost_(costmap.data().data()),
-        width_(costmap.geometry().width()),
-        height_(costmap.geometry().height()),
-        weight_(WeightTable(options)) {
-    const double resolution = costmap.geometry().resolution();
-    for (int k = 0; k < 8; ++k) {
-      const bool diagonal = kMoves[k].dx != 0 && kMoves[k].dy != 0;
-      length_[k] = diagonal ? resolution * std::numbers::sqrt2 : resolution;
-      offset_[k] = kMoves[k].dx + int64_t{kMoves[k].dy} * width_;
-    }
-  }
-
-  // The cheapest and the dearest step into an enterable cell [m].
-  double min_step() const {
-    double lo = kInfinity;
-    for (int k = 0; k < 8; ++k) {
-      for (const float w : weight_) {
-        if (w >= 0.0f) lo = std::min(lo, length_[k] * w);
-      }
-    }
-    return lo;
-  }
-  double max_step() const {
-    double hi = 0.0;
-    for (int k = 0; k < 8; ++k) {
-      for (const float w : weight_) hi = std::max(hi, length_[k] * w);
-    }
-    return hi;
-  }
-
-  // Calls "relax(next, move, step_cost [m])" for every move out of cell (x, y), index "i", into
-  // an enterable cell; a diagonal move only when both orthogonal cells it passes are enterable.
-  template <typename Relax>
-  [[gnu::always_inline]] void ForEachMove(int x, int y, int64_t i, Relax&& relax) const {
-    bool enterable[4];
-    for (int k = 0; k < 4; ++k) {
-      enterable[k] = false;
-      const int nx = x + kMoves[k].dx;
-      const int ny = y + kMoves[k].dy;
-      if (nx < 0 || ny < 0 || nx >= width_ || ny >= height_) continue;
-      const float w = weight_[cost_[i + offset_[k]]];
-      if (w < 0.0f) continue;
-      enterable[k] = true;
-      relax(i + offset_[k], k, length_[k] * w);
-    }
-    for (int k = 4; k < 8; ++k) {
-      // Diagonal k passes orthogonals k - 4 and (k - 3) % 4: (1,1) passes (1,0) and (0,1), etc.
-      if (!enterable[k - 4] || !enterable[(k - 3) % 4]) continue;
-      const float w = weight_[cost_[i + offset_[k]]];
-      if (w >= 0.0f) relax(i + offset_[k], k, length_[k] * w);
-    }
-  }
-
- private:
-  const uint8_t* cost_;
-  int width_;
-  int height_;
-  std::array<float, 256> weight_;
-  std::array<double, 8> length_;
-  std::array<int64_t, 8> offset_;
-};
-
 double CellPathLength(const std::vector<Cell>& cells, double resolution) {
   double length = 0.0;
   for (size_t i = 1; i < cells.size(); ++i) {
     const bool diagonal = cells[i].x != cells[i - 1].x && cells[i].y != cells[i - 1].y;
-    length += diagonal ? resolution * std::numbers::sqrt2 : resolution;
+    length += grid_search::MoveLength(resolution, diagonal);
   }
   return length;
 }
@@ -330,7 +236,8 @@ PlanResult PlanPath(const Costmap& costmap, Cell start, Cell goal, const PlanOpt
       const double g_next = g_here + step;
       if (g_next >= ws.G(next)) return;
       ws.Open(next, g_next, static_cast<int32_t>(i));
-      const double h = resolution * Octile(goal.x - x - kMoves[k].dx, goal.y - y - kMoves[k].dy);
+      const double h = resolution * Octile(goal.x - x - kEightNeighbours[k].dx,
+                                           goal.y - y - kEightNeighbours[k].dy);
       ws.Push({Key(g_next + h), static_cast<float>(h), static_cast<int32_t>(next)});
     });
   }

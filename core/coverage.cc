@@ -2,6 +2,8 @@
 
 #include <cassert>
 
+#include "core/grid_search.h"
+
 namespace vorex {
 
 ExplorableArea::ExplorableArea(const OccupancyGrid& truth, std::span<const Point2> starts)
@@ -13,24 +15,16 @@ ExplorableArea::ExplorableArea(const OccupancyGrid& truth, std::span<const Point
     mask_[geometry_.IndexOf(*c)] = 1;
     queue.push_back(geometry_.IndexOf(*c));
   }
-  constexpr int kDx[4] = {1, 0, -1, 0};
-  constexpr int kDy[4] = {0, 1, 0, -1};
-  for (size_t head = 0; head < queue.size(); ++head) {
-    const Cell c = geometry_.CellAt(queue[head]);
-    for (int k = 0; k < 4; ++k) {
-      const Cell next{c.x + kDx[k], c.y + kDy[k]};
-      if (!geometry_.Contains(next)) continue;
-      const int64_t i = geometry_.IndexOf(next);
-      if (mask_[i] || !truth.IsFree(next)) continue;
-      mask_[i] = 1;
-      queue.push_back(i);
-    }
-  }
+  grid_search::FloodFill(geometry_.size(), queue, [&](int64_t, int64_t i) {
+    if (mask_[i] || !truth.IsFree(geometry_.CellAt(i))) return false;
+    mask_[i] = 1;
+    return true;
+  });
   count_ = static_cast<int64_t>(queue.size());
 }
 
 double ExplorableArea::area_m2() const {
-  return count_ * geometry_.resolution() * geometry_.resolution();
+  return geometry_.AreaOf(count_);
 }
 
 double ExplorableArea::CoverageOf(const OccupancyGrid& map) const {

@@ -6,16 +6,16 @@
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 #include <algorithm>
-#include <array>
 #include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <functional>
 #include <limits>
-#include <numbers>
 #include <optional>
 #include <queue>
 #include <utility>
+
+#include "core/grid_search.h"
 
 namespace vorex {
 namespace {
@@ -120,33 +120,7 @@ double DistanceToSegment(Point2 p, Point2 a, Point2 b) {
   return Distance(p, a + t * ab);
 }
 
-// Geodesic search: the 8 moves, orthogonal first, as in core/astar.cc.
-struct Move {
-  int dx;
-  int dy;
-};
-constexpr Move kMoves[8] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}, {1, 1}, {-1, 1}, {-1, -1}, {1, -1}};
-constexpr int64_t kDeadlineCheckInterval = 4096;
-// Path costs are compared after quantising to this [m] (as core/astar.cc does), so that sums
-// equal in exact arithmetic tie and the lower robot index wins regardless of rounding.
-constexpr double kKeyQuantum = 1e-9;
 constexpr double kSeedRadius = 0.5;  // [m]
-
-int64_t Key(double cost) { return std::llround(cost / kKeyQuantum); }
-
-// Step weights by cost value, identical to ComputeDistanceField's (including the float
-// rounding); negative marks cells that may not be entered.
-std::array<float, 256> WeightTable(const PlanOptions& options) {
-  std::array<float, 256> weight;
-  for (int c = 0; c < 256; ++c) {
-    weight[c] = c < Costmap::kInscribed ? static_cast<float>(1.0 + options.cost_weight * c) : -1.0f;
-  }
-  if (options.allow_unknown) {
-    const double unknown_cost = std::clamp(options.unknown_cost, 0, 252);
-    weight[Costmap::kNoInformation] = static_cast<float>(1.0 + options.cost_weight * unknown_cost);
-  }
-  return weight;
-}
 
 // The cell a robot at "p" [m] starts its search from, if any (see GeodesicVoronoi).
 std::optional<Cell> SeedCell(const Costmap& costmap, Point2 p, bool allow_unknown) {
@@ -261,18 +235,12 @@ GeodesicPartition GeodesicVoronoi(const Costmap& costmap, std::span<const Point2
   partition.distance.assign(static_cast<size_t>(n), std::numeric_limits<float>::infinity());
   if (n == 0 || robots.empty()) return partition;
 
-  const std::array<float, 256> weight = WeightTable(options);
+  const grid_search::MoveModel moves(costmap, options);
   const int width = geometry.width();
-  const int height = geometry.height();
-  std::array<double, 8> length;
-  std::array<int64_t, 8> offset;
-  for (int k = 0; k < 8; ++k) {
-    const bool diagonal = kMoves[k].dx != 0 && kMoves[k].dy != 0;
-    length[k] = diagonal ? geometry.resolution() * std::numbers::sqrt2 : geometry.resolution();
-    offset[k] = kMoves[k].dx + int64_t{kMoves[k].dy} * width;
-  }
 
   // Labels (key, robot) compare lexicographically: cheaper first, then the lower robot index.
+  // Keys are quantised path costs (grid_search::Key), so that sums equal in exact arithmetic tie
+  // and the lower robot index wins regardless of rounding.
   struct Entry {
     int64_t key;
     int32_t robot;
@@ -304,14 +272,13 @@ GeodesicPartition GeodesicVoronoi(const Costmap& costmap, std::span<const Point2
     open.push({0, robot, static_cast<int32_t>(i)});
   }
 
-  const uint8_t* cost = costmap.data().data();
   int64_t expansions = 0;
   while (!open.empty()) {
     const Entry e = open.top();
     open.pop();
     const int64_t i = e.index;
     if (closed[i]) continue;
-    if (expansions++ % kDeadlineCheckInterval == 0 && options.deadline.Expired()) {
+    if (expansions++ % grid_search::kDeadlineCheckInterval == 0 && options.deadline.Expired()) {
       partition.complete = false;
       break;
     }
@@ -322,31 +289,16 @@ GeodesicPartition GeodesicVoronoi(const Costmap& costmap, std::span<const Point2
     partition.distance[i] = static_cast<float>(g[i]);
     const int x = static_cast<int>(i % width);
     const int y = static_cast<int>(i / width);
-    auto relax = [&](int k) {
-      const int64_t next = i + offset[k];
+    moves.ForEachMove(x, y, i, [&](int64_t next, int, double step) {
       if (closed[next]) return;
-      const double g_next = g[i] + length[k] * weight[cost[next]];
-      const int64_t k_next = Key(g_next);
+      const double g_next = g[i] + step;
+      const int64_t k_next = grid_search::Key(g_next);
       if (!better(k_next, e.robot, next)) return;
       g[next] = g_next;
       key[next] = k_next;
       label[next] = e.robot;
       open.push({k_next, e.robot, static_cast<int32_t>(next)});
-    };
-    bool enterable[4];
-    for (int k = 0; k < 4; ++k) {
-      const int nx = x + kMoves[k].dx;
-      const int ny = y + kMoves[k].dy;
-      enterable[k] =
-          nx >= 0 && ny >= 0 && nx < width && ny < height && weight[cost[i + offset[k]]] >= 0.0f;
-      if (enterable[k]) relax(k);
-    }
-    for (int k = 4; k < 8; ++k) {
-      // Diagonal k passes orthogonals k - 4 and (k - 3) % 4: no corner cutting.
-      if (enterable[k - 4] && enterable[(k - 3) % 4] && weight[cost[i + offset[k]]] >= 0.0f) {
-        relax(k);
-      }
-    }
+    });
   }
   return partition;
 }

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <limits>
 #include <numbers>
 
+#include "core/grid_search.h"
 #include "core/raycast.h"
 
 namespace vorex {
@@ -21,7 +21,7 @@ double CleanAction(double a) { return std::isnan(a) ? 0.0 : std::clamp(a, -1.0, 
 // would put it in a neighbour.
 Point2 ChordMiddle(const GridGeometry& g, Point2 from, Point2 to, Cell hit) {
   const double res = g.resolution();
-  const Point2 lo{g.origin().x + hit.x * res, g.origin().y + hit.y * res};
+  const Point2 lo = g.CornerOf(hit);
   const Point2 ray = to - from;
   double t0 = 0.0, t1 = 1.0;
   const double origin[2] = {from.x, from.y}, dir[2] = {ray.x, ray.y}, low[2] = {lo.x, lo.y};
@@ -124,21 +124,17 @@ ReachableTarget ReachableAlongRay(const Costmap& costmap, Point2 from, Point2 to
     return c.x >= box.x0 && c.x < box.x1 && c.y >= box.y0 && c.y < box.y1;
   };
   auto slot = [&](Cell c) { return static_cast<size_t>((c.y - box.y0) * bw + (c.x - box.x0)); };
-  std::deque<Cell> queue;
+  std::vector<size_t> queue;  // slots: box-local row-major indices
   if (in_box(*start)) {
     reached[slot(*start)] = 1;
-    queue.push_back(*start);
+    queue.push_back(slot(*start));
   }
-  while (!queue.empty()) {
-    const Cell c = queue.front();
-    queue.pop_front();
-    for (const Cell d : {Cell{1, 0}, Cell{-1, 0}, Cell{0, 1}, Cell{0, -1}}) {
-      const Cell m{c.x + d.x, c.y + d.y};
-      if (!in_box(m) || reached[slot(m)] || !costmap.IsTraversable(m, false)) continue;
-      reached[slot(m)] = 1;
-      queue.push_back(m);
-    }
-  }
+  grid_search::FloodFill(GridSize{bw, bh}, queue, [&](size_t, size_t s) {
+    const Cell m{box.x0 + static_cast<int>(s % bw), box.y0 + static_cast<int>(s / bw)};
+    if (reached[s] || !costmap.IsTraversable(m, false)) return false;
+    reached[s] = 1;
+    return true;
+  });
   auto usable = [&](Cell c) {
     return in_box(c) && reached[slot(c)] && (costmap.IsTraversable(c, false) || c == *start);
   };

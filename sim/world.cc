@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "core/grid_search.h"
 #include "core/map_io.h"
 
 namespace vorex {
@@ -46,12 +47,7 @@ struct CellRect {
 class Canvas {
  public:
   Canvas(double width_m, double height_m, int8_t fill)
-      : geometry_(kBuiltinResolution, {0.0, 0.0}, {ToCells(width_m), ToCells(height_m)}),
-        grid_(geometry_, fill) {}
-
-  static int ToCells(double metres) {
-    return static_cast<int>(std::lround(metres / kBuiltinResolution));
-  }
+      : geometry_(Sized(width_m, height_m)), grid_(geometry_, fill) {}
 
   // Sets the cells of [x0, x1) x [y0, y1) (clipped to the grid) to "value".
   void FillCells(CellRect r, int8_t value) {
@@ -66,7 +62,7 @@ class Canvas {
   void Clear(double x0, double y0, double x1, double y1) { Fill(x0, y0, x1, y1, kFree); }
   // Closed outer walls of "thickness" [m] around a free interior.
   void OuterWalls(double thickness) {
-    const int t = ToCells(thickness);
+    const int t = geometry_.RoundCells(thickness);
     const int w = geometry_.width(), h = geometry_.height();
     FillCells({0, 0, w, t}, kOccupied);
     FillCells({0, h - t, w, h}, kOccupied);
@@ -77,10 +73,16 @@ class Canvas {
   const OccupancyGrid& grid() const { return grid_; }
 
  private:
+  // The built-in grid of "width_m" x "height_m" [m], each rounded to whole cells.
+  static GridGeometry Sized(double width_m, double height_m) {
+    const GridGeometry lines(kBuiltinResolution, {0.0, 0.0}, {});
+    return {
+        kBuiltinResolution, {0.0, 0.0}, {lines.RoundCells(width_m), lines.RoundCells(height_m)}};
+  }
   void Fill(double x0, double y0, double x1, double y1, int8_t value) {
-    FillCells({ToCells(std::min(x0, x1)), ToCells(std::min(y0, y1)), ToCells(std::max(x0, x1)),
-               ToCells(std::max(y0, y1))},
-              value);
+    const CellBox b = geometry_.BoxBetweenBorders({std::min(x0, x1), std::min(y0, y1)},
+                                                  {std::max(x0, x1), std::max(y0, y1)});
+    FillCells({b.x0, b.y0, b.x1, b.y1}, value);
   }
 
   GridGeometry geometry_;
@@ -256,7 +258,7 @@ class RandomBuilding {
     Canvas canvas(width, height, kFree);
     canvas_ = &canvas;
     const int t = kWall;
-    canvas.OuterWalls(t * kBuiltinResolution);
+    canvas.OuterWalls(canvas.grid().geometry().LengthOf(t));
     Split({t, t, canvas.grid().geometry().width() - t, canvas.grid().geometry().height() - t}, 0);
     for (const CellRect& d : doors_) canvas.FillCells(d, kFree);
     for (const CellRect& room : rooms_) Clutter(room);
@@ -405,29 +407,21 @@ World::World(std::string name, const OccupancyGrid& map)
   }
 }
 
-double World::FreeArea() const {
-  const double res = geometry().resolution();
-  return static_cast<double>(free_cells_) * res * res;
-}
+double World::FreeArea() const { return geometry().AreaOf(free_cells_); }
 
 double World::ExactClearance(Point2 p, double search_radius) const {
   const GridGeometry& g = geometry();
-  const double res = g.resolution();
-  const double half = 0.5 * res;
-  const Point2 o = g.origin();
+  const double half = g.LengthOf(0.5);
   // One cell of slack on each side: a square whose edge is exactly "search_radius" away.
-  const int x_lo = static_cast<int>(std::floor((p.x - search_radius - o.x) / res)) - 1;
-  const int x_hi = static_cast<int>(std::floor((p.x + search_radius - o.x) / res)) + 1;
-  const int y_lo = static_cast<int>(std::floor((p.y - search_radius - o.y) / res)) - 1;
-  const int y_hi = static_cast<int>(std::floor((p.y + search_radius - o.y) / res)) + 1;
+  const CellBox box = g.UnboundedBoxAround(p, search_radius).Grown(1);
   double best_sq = search_radius * search_radius;
-  for (int y = y_lo; y <= y_hi; ++y) {
-    const double dy = std::max(std::abs(p.y - (o.y + (y + 0.5) * res)) - half, 0.0);
+  for (int y = box.y0; y < box.y1; ++y) {
+    const double dy = std::max(std::abs(p.y - g.CenterOf({box.x0, y}).y) - half, 0.0);
     const double dy_sq = dy * dy;
     if (dy_sq >= best_sq) continue;
-    for (int x = x_lo; x <= x_hi; ++x) {
+    for (int x = box.x0; x < box.x1; ++x) {
       if (!IsObstacle({x, y})) continue;
-      const double dx = std::max(std::abs(p.x - (o.x + (x + 0.5) * res)) - half, 0.0);
+      const double dx = std::max(std::abs(p.x - g.CenterOf({x, y}).x) - half, 0.0);
       best_sq = std::min(best_sq, dx * dx + dy_sq);
     }
   }
@@ -442,7 +436,7 @@ double World::ClearanceLowerBound(Point2 p) const {
   if (!(u >= 0.0 && v >= 0.0 && u < g.width() && v < g.height())) return 0.0;
   const int x = static_cast<int>(u), y = static_cast<int>(v);
   const double du = u - x - 0.5, dv = v - y - 0.5;  // [cells], offset from the cell centre
-  const double offset = std::sqrt(du * du + dv * dv) * g.resolution();
+  const double offset = g.LengthOf(std::sqrt(du * du + dv * dv));
   const double bound = CentreDistance(int64_t{y} * g.width() + x) - offset -
                        g.resolution() * std::numbers::sqrt2 / 2.0;
   return std::max(bound, 0.0);
@@ -471,7 +465,7 @@ bool World::IsFreeDisc(Point2 centre, double radius) const {
   const double d = CentreDistance(geometry().IndexOf(*cell));
   if (d - offset - res * std::numbers::sqrt2 / 2.0 >= radius) return true;
   // Some obstacle square is nearer than its centre, which is nearer than d + offset.
-  if (d + offset - 0.5 * res < radius) return false;
+  if (d + offset - geometry().LengthOf(0.5) < radius) return false;
   return ExactClearance(centre, radius) >= radius;
 }
 
@@ -486,34 +480,21 @@ std::vector<Pose2> World::SampleStarts(int n, double robot_radius, uint64_t seed
   for (int64_t i = 0; i < cells; ++i) {
     drivable[i] = IsFreeDisc(g.CenterOf(g.CellAt(i)), robot_radius) ? 1 : 0;
   }
-  const auto neighbours = [&](int64_t i, auto&& visit) {
-    const Cell c = g.CellAt(i);
-    if (c.x > 0) visit(i - 1);
-    if (c.x + 1 < g.width()) visit(i + 1);
-    if (c.y > 0) visit(i - g.width());
-    if (c.y + 1 < g.height()) visit(i + g.width());
-  };
   int32_t best_component = -1;
   int64_t best_size = 0;
   int32_t next_id = 0;
-  std::vector<int64_t> stack;
+  std::vector<int64_t> queue;
   for (int64_t start = 0; start < cells; ++start) {
     if (!drivable[start] || component[start] >= 0) continue;
     const int32_t id = next_id++;
-    int64_t size = 0;
     component[start] = id;
-    stack.assign(1, start);
-    while (!stack.empty()) {
-      const int64_t i = stack.back();
-      stack.pop_back();
-      ++size;
-      neighbours(i, [&](int64_t j) {
-        if (drivable[j] && component[j] < 0) {
-          component[j] = id;
-          stack.push_back(j);
-        }
-      });
-    }
+    queue.assign(1, start);
+    grid_search::FloodFill(g.size(), queue, [&](int64_t, int64_t j) {
+      if (!drivable[j] || component[j] >= 0) return false;
+      component[j] = id;
+      return true;
+    });
+    const int64_t size = static_cast<int64_t>(queue.size());
     if (size > best_size) {
       best_size = size;
       best_component = id;
@@ -528,17 +509,16 @@ std::vector<Pose2> World::SampleStarts(int n, double robot_radius, uint64_t seed
     }
   }
   std::mt19937_64 rng(seed);
-  const double res = g.resolution();
   // A seeded point inside cell "i" with the start clearance, if the draw finds one.
   const auto jittered = [&](int64_t i) -> std::optional<Point2> {
     const Point2 c = g.CenterOf(g.CellAt(i));
-    const Point2 p{c.x + UniformReal(rng, -0.49, 0.49) * res,
-                   c.y + UniformReal(rng, -0.49, 0.49) * res};
+    const Point2 p{c.x + g.LengthOf(UniformReal(rng, -0.49, 0.49)),
+                   c.y + g.LengthOf(UniformReal(rng, -0.49, 0.49))};
     if (IsFreeDisc(p, clearance)) return p;
     if (IsFreeDisc(c, clearance)) return c;
     return std::nullopt;
   };
-  const int spread_steps = static_cast<int>(std::floor(kTeamSpread / res));
+  const int spread_steps = g.FloorCells(kTeamSpread);
   std::vector<int32_t> steps(static_cast<size_t>(cells), -1);
   std::vector<int64_t> reached;
   constexpr int kTeamAttempts = 100;
@@ -550,16 +530,16 @@ std::vector<Pose2> World::SampleStarts(int n, double robot_radius, uint64_t seed
     for (int64_t i : reached) steps[i] = -1;  // the previous attempt's marks
     reached.assign(1, first_cell);
     steps[first_cell] = 0;
-    for (size_t k = 0; k < reached.size(); ++k) {
-      const int64_t i = reached[k];
-      if (steps[i] >= spread_steps) continue;
-      neighbours(i, [&](int64_t j) {
-        if (component[j] == best_component && steps[j] < 0) {
+    grid_search::FloodFill(
+        g.size(), reached,
+        [&](int64_t i, int64_t j) {
+          if (steps[i] >= spread_steps || component[j] != best_component || steps[j] >= 0) {
+            return false;
+          }
           steps[j] = steps[i] + 1;
-          reached.push_back(j);
-        }
-      });
-    }
+          return true;
+        },
+        grid_search::kFourNeighboursWestFirst);
     std::vector<int64_t> nearby;
     for (int64_t i : reached) {
       if (IsFreeDisc(g.CenterOf(g.CellAt(i)), clearance)) nearby.push_back(i);
