@@ -1,103 +1,94 @@
 #include "core/frontier.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 
+#include "core/grid_search.h"
+
 namespace vorex {
 namespace {
 
-constexpr int kDx4[4] = {1, 0, -1, 0};
-constexpr int kDy4[4] = {0, 1, 0, -1};
-constexpr int kDx8[8] = {1, 1, 0, -1, -1, -1, 0, 1};
-constexpr int kDy8[8] = {0, 1, 1, 1, 0, -1, -1, -1};
+using grid_search::kEightNeighbours;
+using grid_search::kFourNeighbours;
+using grid_search::Offset;
 
 bool IsFreeValue(int8_t v) { return v >= 0 && v < OccupancyGrid::kObstacleThreshold; }
 
-// Flat-array views of the two maps and the cell classes FindFrontiers needs.
+// A flat-array view of an occupancy grid and the cell classes frontier search needs.
 class FrontierGrid {
  public:
-  FrontierGrid(const OccupancyGrid& map, const Costmap& costmap)
-      : geometry_(map.geometry()),
-        w_(geometry_.width()),
-        h_(geometry_.height()),
-        occupancy_(map.data()),
-        cost_(costmap.data()) {
-    assert(costmap.geometry() == map.geometry());
-  }
+  explicit FrontierGrid(const OccupancyGrid& map)
+      : w_(map.geometry().width()), h_(map.geometry().height()), occupancy_(map.data()) {}
 
-  const GridGeometry& geometry() const { return geometry_; }
-  int width() const { return w_; }
-  int height() const { return h_; }
-  int64_t size() const { return int64_t{w_} * h_; }
+  GridSize size() const { return {w_, h_}; }
   bool InGrid(int x, int y) const { return x >= 0 && y >= 0 && x < w_ && y < h_; }
   int64_t Index(int x, int y) const { return int64_t{y} * w_ + x; }
 
   bool IsFree(int64_t i) const { return IsFreeValue(occupancy_[i]); }
-  // A robot centre may go here on known ground: costmap traversable without unknown, map free.
-  bool IsPassable(int64_t i) const { return cost_[i] < Costmap::kInscribed && IsFree(i); }
-  bool IsFrontier(int x, int y) const {
-    if (occupancy_[Index(x, y)] >= 0) return false;
-    for (int k = 0; k < 4; ++k) {
-      const int nx = x + kDx4[k];
-      const int ny = y + kDy4[k];
-      if (InGrid(nx, ny) && IsFree(Index(nx, ny))) return true;
+  // Unknown with a free 4-neighbour.
+  bool IsFrontier(int64_t i) const {
+    if (occupancy_[i] >= 0) return false;
+    const int x = static_cast<int>(i % w_);
+    const int y = static_cast<int>(i / w_);
+    for (const Offset d : kFourNeighbours) {
+      if (InGrid(x + d.dx, y + d.dy) && IsFree(Index(x + d.dx, y + d.dy))) return true;
     }
     return false;
   }
+  // Calls "visit(index)" for each in-grid neighbour of cell "c" in "neighbours".
+  template <size_t N, typename Visit>
+  void ForEachNeighbour(Cell c, const std::array<Offset, N>& neighbours, Visit&& visit) const {
+    for (const Offset d : neighbours) {
+      if (InGrid(c.x + d.dx, c.y + d.dy)) visit(Index(c.x + d.dx, c.y + d.dy));
+    }
+  }
 
  private:
-  GridGeometry geometry_;
   int w_;
   int h_;
   const std::vector<int8_t>& occupancy_;
-  const std::vector<uint8_t>& cost_;
 };
 
-// Breadth-first fill over 4-neighbours for which "admit(index)" holds, from "seeds" (taken
-// whatever "admit" says), writing "label" into "labels" and leaving every other cell as it was.
-// On return "queue" holds the filled cells in visiting order.
+// Sets "label" in "labels" on "seeds" (row-major indices, taken whatever "admit" says) and on
+// every cell 4-connected to them through cells for which "admit(index)" holds, leaving every
+// other cell as it was. On return "queue" holds the filled cells in visiting order.
 template <typename Label, typename Admit>
-void Fill(const FrontierGrid& grid, std::span<const int32_t> seeds, Label label,
-          std::vector<Label>& labels, std::vector<int32_t>& queue, Admit&& admit) {
+void Fill(GridSize size, std::span<const int32_t> seeds, Label label, std::vector<Label>& labels,
+          std::vector<int32_t>& queue, Admit&& admit) {
   queue.clear();
   for (int32_t s : seeds) {
     if (labels[s] == label) continue;
     labels[s] = label;
     queue.push_back(s);
   }
-  for (size_t head = 0; head < queue.size(); ++head) {
-    const int32_t i = queue[head];
-    const int x = i % grid.width();
-    const int y = i / grid.width();
-    for (int k = 0; k < 4; ++k) {
-      const int nx = x + kDx4[k];
-      const int ny = y + kDy4[k];
-      if (!grid.InGrid(nx, ny)) continue;
-      const int32_t j = static_cast<int32_t>(grid.Index(nx, ny));
-      if (labels[j] == label || !admit(j)) continue;
-      labels[j] = label;
-      queue.push_back(j);
-    }
-  }
+  grid_search::FloodFill(size, queue, [&](int32_t, int32_t j) {
+    if (labels[j] == label || !admit(j)) return false;
+    labels[j] = label;
+    return true;
+  });
 }
 
-// Buffers reused across calls on one thread: fresh pages cost more than the search itself.
-struct Scratch {
-  std::vector<uint8_t> reachable;
-  std::vector<uint8_t> visited;
-  std::vector<int32_t> component;
-  std::vector<uint8_t> component_has_goal;
-  std::vector<int32_t> queue;
-  std::vector<int32_t> cluster;
-
-  static Scratch& ForThisThread() {
-    thread_local Scratch scratch;
-    return scratch;
+// A frontier of the sorted cell indices "cluster": its cells and their centroid.
+Frontier MakeFrontier(const GridGeometry& geometry, std::span<const int32_t> cluster) {
+  Frontier f;
+  f.cells.reserve(cluster.size());
+  double sum_x = 0.0;
+  double sum_y = 0.0;
+  for (int32_t i : cluster) {
+    const Cell c = geometry.CellAt(i);
+    f.cells.push_back(c);
+    sum_x += c.x;
+    sum_y += c.y;
   }
-};
+  const double mean_x = sum_x / cluster.size();  // [cells]
+  const double mean_y = sum_y / cluster.size();
+  f.centroid = geometry.CenterAt(mean_x, mean_y);
+  return f;
+}
 
 // The best candidate so far: smallest distance to the centroid, then smallest index.
 struct Nearest {
@@ -111,160 +102,158 @@ struct Nearest {
   }
 };
 
+double DistanceToCentroid(const GridGeometry& geometry, const Frontier& f, int64_t i) {
+  return Distance(geometry.CenterOf(geometry.CellAt(i)), f.centroid);
+}
+
 }  // namespace
 
-std::vector<Frontier> FindFrontiers(const OccupancyGrid& map, const Costmap& costmap,
-                                    std::span<const Cell> robot_cells,
-                                    const FrontierOptions& options) {
-  const FrontierGrid grid(map, costmap);
-  const GridGeometry& geometry = grid.geometry();
-  const int64_t n = grid.size();
-  const int w = grid.width();
+std::vector<Frontier> ClusterFrontiers(const OccupancyGrid& map, const FrontierOptions& options) {
+  const FrontierGrid grid(map);
+  const int64_t n = map.geometry().cell_count();
   std::vector<Frontier> frontiers;
   if (n == 0) return frontiers;
   assert(n <= std::numeric_limits<int32_t>::max());
-  Scratch& scratch = Scratch::ForThisThread();
-  std::vector<int32_t>& queue = scratch.queue;
-  queue.reserve(static_cast<size_t>(n));
+  // Buffers reused across calls on one thread: fresh pages cost more than the search itself.
+  thread_local std::vector<uint8_t> visited;
+  thread_local std::vector<int32_t> cluster;
+  visited.assign(static_cast<size_t>(n), 0);
+  // Clusters by 8-connectivity in index order: each cluster is found from its smallest index,
+  // so the clusters come out sorted.
+  for (int32_t start = 0; start < n; ++start) {
+    if (visited[start] || !grid.IsFrontier(start)) continue;
+    visited[start] = 1;
+    cluster.assign(1, start);
+    auto enter = [&](int32_t, int32_t j) {
+      if (visited[j] || !grid.IsFrontier(j)) return false;
+      visited[j] = 1;
+      return true;
+    };
+    grid_search::FloodFill(grid.size(), cluster, enter, kEightNeighbours);
+    if (static_cast<int>(cluster.size()) < options.min_cluster_size) continue;
+    std::sort(cluster.begin(), cluster.end());
+    frontiers.push_back(MakeFrontier(map.geometry(), cluster));
+  }
+  return frontiers;
+}
 
-  // Reachable known ground: 1 where connected to a robot cell.
-  std::vector<uint8_t>& reachable = scratch.reachable;
-  reachable.assign(static_cast<size_t>(n), 0);
+void FrontierGoalChooser::Reset(const OccupancyGrid& map, const Costmap& costmap,
+                                std::span<const Cell> robot_cells) {
+  assert(costmap.geometry() == map.geometry());
+  map_ = &map;
+  costmap_ = &costmap;
+  components_labelled_ = false;
+  const GridGeometry& geometry = map.geometry();
+  assert(geometry.cell_count() <= std::numeric_limits<int32_t>::max());
+  queue_.reserve(static_cast<size_t>(geometry.cell_count()));
+  reachable_.assign(static_cast<size_t>(geometry.cell_count()), 0);
   std::vector<int32_t> seeds;
   for (Cell c : robot_cells) {
     if (geometry.Contains(c)) seeds.push_back(static_cast<int32_t>(geometry.IndexOf(c)));
   }
-  Fill(grid, seeds, uint8_t{1}, reachable, queue, [&](int32_t j) { return grid.IsPassable(j); });
-  auto is_goal = [&](int64_t i) { return reachable[i] == 1 && grid.IsPassable(i); };
+  const FrontierGrid grid(map);
+  const std::vector<uint8_t>& cost = costmap.data();
+  Fill(geometry.size(), seeds, uint8_t{1}, reachable_, queue_,
+       [&](int32_t j) { return cost[j] < Costmap::kInscribed && grid.IsFree(j); });
+}
 
-  // Components of free space (4-connected), labelled only if some cluster needs them.
-  std::vector<int32_t>& component = scratch.component;
-  std::vector<uint8_t>& component_has_goal = scratch.component_has_goal;
-  bool components_labelled = false;
-  auto label_components = [&]() {
-    component.assign(static_cast<size_t>(n), -1);
-    component_has_goal.clear();
-    int32_t next = 0;
-    for (int32_t i = 0; i < n; ++i) {
-      if (component[i] >= 0 || !grid.IsFree(i)) continue;
-      const int32_t seed[1] = {i};
-      Fill(grid, seed, next, component, queue, [&](int32_t j) { return grid.IsFree(j); });
-      bool has_goal = false;
-      for (int32_t j : queue) has_goal = has_goal || is_goal(j);
-      component_has_goal.push_back(has_goal ? 1 : 0);
-      ++next;
-    }
-    components_labelled = true;
-  };
+bool FrontierGoalChooser::IsGoal(int64_t i) const {
+  // A robot centre may go here on known ground: costmap traversable without unknown, map free.
+  return reachable_[i] == 1 && costmap_->data()[i] < Costmap::kInscribed &&
+         IsFreeValue(map_->data()[i]);
+}
 
-  // Frontier cells, clustered by 8-connectivity in index order: each cluster is found from its
-  // smallest index, so the clusters come out sorted.
-  std::vector<uint8_t>& visited = scratch.visited;
-  visited.assign(static_cast<size_t>(n), 0);
-  std::vector<int32_t>& cluster = scratch.cluster;
-  for (int32_t start = 0; start < n; ++start) {
-    if (visited[start]) continue;
-    const int sx = static_cast<int>(start % w);
-    const int sy = static_cast<int>(start / w);
-    if (!grid.IsFrontier(sx, sy)) continue;
-    cluster.clear();
-    visited[start] = 1;
-    cluster.push_back(start);
-    for (size_t head = 0; head < cluster.size(); ++head) {
-      const int x = static_cast<int>(cluster[head] % w);
-      const int y = static_cast<int>(cluster[head] / w);
-      for (int k = 0; k < 8; ++k) {
-        const int nx = x + kDx8[k];
-        const int ny = y + kDy8[k];
-        if (!grid.InGrid(nx, ny)) continue;
-        const int32_t j = static_cast<int32_t>(grid.Index(nx, ny));
-        if (visited[j] || !grid.IsFrontier(nx, ny)) continue;
-        visited[j] = 1;
-        cluster.push_back(j);
-      }
-    }
-    if (static_cast<int>(cluster.size()) < options.min_cluster_size) continue;
-    std::sort(cluster.begin(), cluster.end());
+bool FrontierGoalChooser::IsReachable(Cell c) const {
+  return map_ != nullptr && map_->geometry().Contains(c) && IsGoal(map_->geometry().IndexOf(c));
+}
 
-    Frontier f;
-    f.cells.reserve(cluster.size());
-    double sum_x = 0.0;
-    double sum_y = 0.0;
-    for (int32_t i : cluster) {
-      const Cell c = geometry.CellAt(i);
-      f.cells.push_back(c);
-      sum_x += c.x;
-      sum_y += c.y;
-    }
-    const double mean_x = sum_x / cluster.size();  // [cells]
-    const double mean_y = sum_y / cluster.size();
-    const double res = geometry.resolution();
-    f.centroid = {geometry.origin().x + (mean_x + 0.5) * res,
-                  geometry.origin().y + (mean_y + 0.5) * res};
-    auto distance_to_centroid = [&](int64_t i) {
-      return Distance(geometry.CenterOf(geometry.CellAt(i)), f.centroid);
-    };
+std::optional<Cell> FrontierGoalChooser::GoalOf(const Frontier& frontier) {
+  if (map_ == nullptr) return std::nullopt;
+  int64_t goal = NearestTouching(frontier);
+  if (goal < 0) goal = NearestInBorderedSpace(frontier);
+  if (goal < 0) return std::nullopt;
+  return map_->geometry().CellAt(goal);
+}
 
-    // First choice: a goal cell touching the cluster (8-neighbour of one of its cells).
-    Nearest best;
-    for (int32_t i : cluster) {
-      const int x = static_cast<int>(i % w);
-      const int y = static_cast<int>(i / w);
-      for (int k = 0; k < 8; ++k) {
-        const int nx = x + kDx8[k];
-        const int ny = y + kDy8[k];
-        if (!grid.InGrid(nx, ny)) continue;
-        const int64_t j = grid.Index(nx, ny);
-        if (is_goal(j)) best.Offer(distance_to_centroid(j), j);
-      }
-    }
-
-    // Otherwise: the nearest goal cell in the free space the cluster borders (the robot can get
-    // into that space, but not up to the frontier, e.g. through a doorway narrower than the
-    // robot's inscribed radius). Searched in square rings around the centroid's cell.
-    if (best.index < 0) {
-      if (!components_labelled) label_components();
-      std::vector<int32_t> bordering;
-      for (int32_t i : cluster) {
-        const int x = static_cast<int>(i % w);
-        const int y = static_cast<int>(i / w);
-        for (int k = 0; k < 4; ++k) {
-          const int nx = x + kDx4[k];
-          const int ny = y + kDy4[k];
-          if (!grid.InGrid(nx, ny)) continue;
-          const int32_t label = component[grid.Index(nx, ny)];
-          if (label >= 0 && component_has_goal[label]) bordering.push_back(label);
-        }
-      }
-      std::sort(bordering.begin(), bordering.end());
-      bordering.erase(std::unique(bordering.begin(), bordering.end()), bordering.end());
-      if (!bordering.empty()) {
-        const Cell centre = geometry.UnboundedCellOf(f.centroid);
-        const int max_ring = std::max(grid.width(), grid.height()) + 1;
-        for (int r = 0; r <= max_ring; ++r) {
-          // Every cell of ring "r" is at least (r - 0.5) cells from the centroid.
-          if (best.index >= 0 && (r - 0.5) * res > best.distance) break;
-          for (int dy = -r; dy <= r; ++dy) {
-            const int y = centre.y + dy;
-            if (y < 0 || y >= grid.height()) continue;
-            const int step = (dy == -r || dy == r) ? 1 : 2 * r;
-            for (int dx = -r; dx <= r; dx += std::max(step, 1)) {
-              const int x = centre.x + dx;
-              if (x < 0 || x >= w) continue;
-              const int64_t j = grid.Index(x, y);
-              if (!is_goal(j) ||
-                  !std::binary_search(bordering.begin(), bordering.end(), component[j])) {
-                continue;
-              }
-              best.Offer(distance_to_centroid(j), j);
-            }
-          }
-        }
-      }
-    }
-    if (best.index >= 0) f.nearest_reachable = geometry.CellAt(best.index);
-    frontiers.push_back(std::move(f));
+int64_t FrontierGoalChooser::NearestTouching(const Frontier& frontier) const {
+  const FrontierGrid grid(*map_);
+  Nearest best;
+  for (const Cell c : frontier.cells) {
+    grid.ForEachNeighbour(c, kEightNeighbours, [&](int64_t j) {
+      if (IsGoal(j)) best.Offer(DistanceToCentroid(map_->geometry(), frontier, j), j);
+    });
   }
+  return best.index;
+}
+
+// The robot can get into that space, but not up to the frontier, e.g. through a doorway
+// narrower than the robot's inscribed radius. Searched in square rings around the centroid's
+// cell, which stop once no nearer cell can come.
+int64_t FrontierGoalChooser::NearestInBorderedSpace(const Frontier& frontier) {
+  if (!components_labelled_) LabelComponents();
+  const GridGeometry& geometry = map_->geometry();
+  const FrontierGrid grid(*map_);
+  std::vector<int32_t> bordering;
+  for (const Cell c : frontier.cells) {
+    grid.ForEachNeighbour(c, kFourNeighbours, [&](int64_t j) {
+      const int32_t label = component_[j];
+      if (label >= 0 && component_has_goal_[label]) bordering.push_back(label);
+    });
+  }
+  std::sort(bordering.begin(), bordering.end());
+  bordering.erase(std::unique(bordering.begin(), bordering.end()), bordering.end());
+  Nearest best;
+  if (bordering.empty()) return best.index;
+  const Cell centre = geometry.UnboundedCellOf(frontier.centroid);
+  const int max_ring = std::max(geometry.width(), geometry.height()) + 1;
+  for (int r = 0; r <= max_ring; ++r) {
+    // Every cell of ring "r" is at least (r - 0.5) cells from the centroid.
+    if (best.index >= 0 && geometry.LengthOf(r - 0.5) > best.distance) break;
+    for (int dy = -r; dy <= r; ++dy) {
+      const int y = centre.y + dy;
+      if (y < 0 || y >= geometry.height()) continue;
+      const int step = (dy == -r || dy == r) ? 1 : 2 * r;
+      for (int dx = -r; dx <= r; dx += std::max(step, 1)) {
+        const int x = centre.x + dx;
+        if (x < 0 || x >= geometry.width()) continue;
+        const int64_t j = grid.Index(x, y);
+        if (IsGoal(j) && std::binary_search(bordering.begin(), bordering.end(), component_[j])) {
+          best.Offer(DistanceToCentroid(geometry, frontier, j), j);
+        }
+      }
+    }
+  }
+  return best.index;
+}
+
+// Components of free space (4-connected), and which of them hold a goal cell.
+void FrontierGoalChooser::LabelComponents() {
+  const FrontierGrid grid(*map_);
+  const int64_t n = map_->geometry().cell_count();
+  component_.assign(static_cast<size_t>(n), -1);
+  component_has_goal_.clear();
+  int32_t next = 0;
+  for (int32_t i = 0; i < n; ++i) {
+    if (component_[i] >= 0 || !grid.IsFree(i)) continue;
+    const int32_t seed[1] = {i};
+    Fill(grid.size(), seed, next, component_, queue_, [&](int32_t j) { return grid.IsFree(j); });
+    bool has_goal = false;
+    for (int32_t j : queue_) has_goal = has_goal || IsGoal(j);
+    component_has_goal_.push_back(has_goal ? 1 : 0);
+    ++next;
+  }
+  components_labelled_ = true;
+}
+
+std::vector<Frontier> FindFrontiers(const OccupancyGrid& map, const Costmap& costmap,
+                                    std::span<const Cell> robot_cells,
+                                    const FrontierOptions& options) {
+  std::vector<Frontier> frontiers = ClusterFrontiers(map, options);
+  if (frontiers.empty()) return frontiers;
+  // Reused across calls on one thread, for its buffers.
+  thread_local FrontierGoalChooser chooser;
+  chooser.Reset(map, costmap, robot_cells);
+  for (Frontier& f : frontiers) f.nearest_reachable = chooser.GoalOf(f);
   return frontiers;
 }
 

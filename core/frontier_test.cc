@@ -241,5 +241,123 @@ TEST(FrontierTest, IsDeterministic) {
   }
 }
 
+TEST(ClusterFrontiersTest, FindsTheClustersWithCentroidsAndNoGoals) {
+  const OccupancyGrid map = Draw({
+      "?#???#?",
+      ".......",
+      "....#..",
+  });
+  FrontierOptions options;
+  options.min_cluster_size = 1;
+  const std::vector<Frontier> clusters = ClusterFrontiers(map, options);
+  ASSERT_EQ(clusters.size(), 3u);
+  EXPECT_EQ(clusters[1].cells, (std::vector<Cell>{{2, 0}, {3, 0}, {4, 0}}));
+  EXPECT_DOUBLE_EQ(clusters[1].centroid.x, 0.35);
+  EXPECT_DOUBLE_EQ(clusters[1].centroid.y, 0.05);
+  for (const Frontier& f : clusters) EXPECT_FALSE(f.nearest_reachable.has_value());
+  options.min_cluster_size = 2;
+  EXPECT_EQ(ClusterFrontiers(map, options).size(), 1u);
+  EXPECT_TRUE(ClusterFrontiers(OccupancyGrid(GridGeometry(0.1, {0.0, 0.0}, {0, 0}))).empty());
+}
+
+TEST(FrontierGoalChooserTest, ReachableCellsArePassableKnownFreeCellsConnectedToARobot) {
+  const OccupancyGrid map = Draw({"...#..?", "...#...", "...#..."});
+  const std::vector<Cell> robots = {{0, 1}, {-1, 0}};  // the second is outside the grid
+  const Costmap costmap = Uninflated(map);
+  const FrontierGoalChooser chooser(map, costmap, robots);
+  EXPECT_TRUE(chooser.IsReachable({0, 1}));
+  EXPECT_TRUE(chooser.IsReachable({2, 2}));
+  EXPECT_FALSE(chooser.IsReachable({3, 1}));  // the wall
+  EXPECT_FALSE(chooser.IsReachable({5, 1}));  // behind it
+  EXPECT_FALSE(chooser.IsReachable({6, 0}));  // unknown
+  EXPECT_FALSE(chooser.IsReachable({7, 0}));  // outside the grid
+  EXPECT_FALSE(FrontierGoalChooser().IsReachable({0, 0}));
+}
+
+TEST(FrontierGoalChooserTest, ARobotCellSeedsTheFillButIsNotItselfAGoalWhenInscribed) {
+  const OccupancyGrid map = Draw({"....", "....", "####"});
+  InflationParams params;
+  params.robot_radius = 0.1;  // one cell: row 1 is inscribed, row 0 free
+  params.inflation_radius = 0.1;
+  const Costmap costmap = InflateObstacles(map, params);
+  ASSERT_FALSE(costmap.IsTraversable({1, 1}, false));
+  ASSERT_TRUE(costmap.IsTraversable({1, 0}, false));
+  const std::vector<Cell> robots = {{1, 1}};
+  const FrontierGoalChooser chooser(map, costmap, robots);
+  EXPECT_FALSE(chooser.IsReachable({1, 1}));
+  EXPECT_TRUE(chooser.IsReachable({1, 0}));
+  EXPECT_TRUE(chooser.IsReachable({3, 0}));
+}
+
+TEST(FrontierGoalChooserTest, GoalOfFollowsTheThreeRulesAndResetStartsOver) {
+  const OccupancyGrid map = Draw({
+      "....#...?",
+      "....#...?",
+      "....#...?",
+  });
+  const Costmap costmap = Uninflated(map);
+  const std::vector<Frontier> clusters = ClusterFrontiers(map);
+  ASSERT_EQ(clusters.size(), 1u);
+  FrontierGoalChooser chooser;
+  EXPECT_EQ(chooser.GoalOf(clusters[0]), std::nullopt);  // before the first Reset
+  const std::vector<Cell> west = {{0, 1}};
+  chooser.Reset(map, costmap, west);
+  EXPECT_EQ(chooser.GoalOf(clusters[0]), std::nullopt);  // rule 3: behind the wall
+  const std::vector<Cell> east = {{6, 0}};
+  chooser.Reset(map, costmap, east);
+  EXPECT_EQ(chooser.GoalOf(clusters[0]), (Cell{7, 1}));  // rule 1: at the frontier's edge
+  EXPECT_FALSE(chooser.IsReachable({0, 1}));
+}
+
+TEST(FrontierGoalChooserTest, GoalOfFallsBackToTheBorderedFreeSpace) {
+  // Free space the frontier borders, with only its far end passable after inflation: rule 2.
+  OccupancyGrid map(GridGeometry(0.05, {0.0, 0.0}, {12, 5}), kOccupied);
+  for (int x = 0; x < 11; ++x) map.Set({x, 2}, kFree);
+  for (int x = 0; x < 3; ++x) {
+    for (int y = 0; y < 5; ++y) map.Set({x, y}, kFree);
+  }
+  map.Set({11, 2}, kUnknown);
+  InflationParams params;
+  params.robot_radius = 0.05;  // the 1-cell corridor is inscribed, the 3-cell room is not
+  params.inflation_radius = 0.05;
+  const Costmap costmap = InflateObstacles(map, params);
+  ASSERT_FALSE(costmap.IsTraversable({10, 2}, false));
+  ASSERT_FALSE(costmap.IsTraversable({3, 2}, false));
+  ASSERT_TRUE(costmap.IsTraversable({2, 2}, false));  // its obstacles are diagonal neighbours
+  FrontierOptions options;
+  options.min_cluster_size = 1;
+  const std::vector<Frontier> clusters = ClusterFrontiers(map, options);
+  ASSERT_EQ(clusters.size(), 1u);
+  const std::vector<Cell> robots = {{1, 2}};
+  FrontierGoalChooser chooser(map, costmap, robots);
+  const std::optional<Cell> goal = chooser.GoalOf(clusters[0]);
+  ASSERT_TRUE(goal.has_value());
+  EXPECT_TRUE(chooser.IsReachable(*goal));
+  EXPECT_EQ(*goal, (Cell{2, 2}));  // the room's passable cell nearest the frontier
+}
+
+TEST(FrontierTest, FindFrontiersIsClusteringThenGoalChoice) {
+  OccupancyGrid map(GridGeometry(0.05, {-3.0, 2.0}, {200, 160}), kUnknown);
+  for (int y = 10; y < 150; ++y) {
+    for (int x = 10; x < 190; ++x) {
+      if ((x - 100) * (x - 100) + (y - 80) * (y - 80) > 70 * 70 + (x % 13) * 40) continue;
+      map.Set({x, y}, (x % 31 == 0 && y % 23 < 12) ? kOccupied : kFree);
+    }
+  }
+  const Costmap costmap = InflateObstacles(map, {});
+  const std::vector<Cell> robots = {{100, 80}, {40, 85}};
+  const std::vector<Frontier> found = FindFrontiers(map, costmap, robots);
+  std::vector<Frontier> composed = ClusterFrontiers(map);
+  FrontierGoalChooser chooser(map, costmap, robots);
+  for (Frontier& f : composed) f.nearest_reachable = chooser.GoalOf(f);
+  ASSERT_FALSE(found.empty());
+  ASSERT_EQ(found.size(), composed.size());
+  for (size_t i = 0; i < found.size(); ++i) {
+    EXPECT_EQ(found[i].cells, composed[i].cells);
+    EXPECT_EQ(found[i].centroid, composed[i].centroid);
+    EXPECT_EQ(found[i].nearest_reachable, composed[i].nearest_reachable);
+  }
+}
+
 }  // namespace
 }  // namespace vorex
