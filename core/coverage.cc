@@ -23,9 +23,7 @@ ExplorableArea::ExplorableArea(const OccupancyGrid& truth, std::span<const Point
   count_ = static_cast<int64_t>(queue.size());
 }
 
-double ExplorableArea::area_m2() const {
-  return geometry_.AreaOf(count_);
-}
+double ExplorableArea::area_m2() const { return geometry_.AreaOf(count_); }
 
 double ExplorableArea::CoverageOf(const OccupancyGrid& map) const {
   assert(map.geometry() == geometry_);
