@@ -8,7 +8,7 @@ VOREX := build/release/cli/vorex
 FUZZ_SECONDS ?= 300
 FUZZ_TEST_SECONDS ?= 15
 
-.PHONY: all deps build demo test test-release test-asan test-fuzz fuzz fuzz-build bench format clean
+.PHONY: all deps build demo test test-release test-asan test-fuzz fuzz fuzz-build bench format format-check clean
 
 all: build
 
@@ -23,9 +23,10 @@ build: deps
 demo: build
 	@bash deploy/demo.sh
 
-# Release build with -Werror, every test; then the unit tests again under ASan + UBSan; then
-# each fuzz target for FUZZ_TEST_SECONDS from its seed corpus (fails on a crash).
-test: deps test-release test-asan test-fuzz
+# Formatting first (format-check); then the Release build with -Werror, every test; then the
+# unit tests again under ASan + UBSan; then each fuzz target for FUZZ_TEST_SECONDS from its seed
+# corpus (fails on a crash).
+test: deps format-check test-release test-asan test-fuzz
 
 test-release:
 	cmake --preset ci >/dev/null
@@ -53,8 +54,17 @@ fuzz: deps fuzz-build
 bench: build
 	build/release/bench/vorex_bench
 
+# Every C and C++ source as .clang-format (Google, 100 columns) says, with Debian 12's
+# clang-format 14. `make format-check` fails naming the files that differ; `make format` fixes.
+SOURCES = $$(git ls-files '*.h' '*.cc' '*.c' 2>/dev/null || find . -path ./build -prune -o \( -name '*.h' -o -name '*.cc' -o -name '*.c' \) -print)
+
 format:
-	clang-format -i $$(git ls-files '*.h' '*.cc')
+	clang-format -i $(SOURCES)
+
+format-check:
+	@bad=$$(for f in $(SOURCES); do clang-format --dry-run -Werror "$$f" >/dev/null 2>&1 || echo "$$f"; done); \
+	if [ -n "$$bad" ]; then echo "not formatted (run make format):" $$bad; exit 1; fi; \
+	echo "format-check: every C/C++ source is formatted"
 
 clean:
 	rm -rf build

@@ -6,6 +6,8 @@ set -euo pipefail
 packages=(
   # toolchain
   build-essential cmake ninja-build ccache pkg-config git
+  # `make format` and `make test`'s format check (.clang-format)
+  clang-format
   # core/: geometry, map I/O, inflation (OpenCV distance transform), PNG output
   libeigen3-dev libyaml-cpp-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
