@@ -53,7 +53,7 @@ void RecordEpisode(RunStore& store, int64_t run, int index, const EpisodeConfig&
   }
   for (const DecisionRecord& d : coordinator.decisions()) {
     const DecisionId id =
-        store.RecordDecision({episode, d.robot, d.step, d.stamp_s, d.pose, d.target, {}});
+        store.RecordDecision({episode, d.robot.value, d.step, d.stamp_s, d.pose, d.target, {}});
     if (d.target && d.outcome != GoalStatus::kActive) {
       store.SetDecisionOutcome(id, d.outcome, d.stamp_s);
     }

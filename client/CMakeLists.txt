@@ -5,7 +5,7 @@ add_library(vorex_client
   robot_stack.cc
 )
 target_include_directories(vorex_client PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vorex_client PUBLIC vorex_core vorex_policy)
+target_link_libraries(vorex_client PUBLIC vorex_core)
 
 # The connection library: one robot's link to vorexd (TCP; DDS when built), the typed session
 # over it, and the simulated fleet as a DecisionService over many such sessions.

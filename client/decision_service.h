@@ -12,8 +12,8 @@
 #include "core/goal_status.h"
 #include "core/laser_scan.h"
 #include "core/pose.h"
+#include "core/robot_id.h"
 #include "core/robot_spec.h"
-#include "policy/strategy.h"
 
 namespace vorex {
 
@@ -24,7 +24,7 @@ struct RobotHello {
 };
 
 struct GoalReply {
-  RobotId robot = 0;
+  RobotId robot;
   // The robot's n-th answer is step n, with a target or without (proto/README.md). The
   // episode's step count T counts only answers with a target (sim/episode_runner.cc).
   int step = 0;

@@ -16,11 +16,12 @@ RobotClient& RemoteFleet::Client(RobotId robot) {
   for (auto& [id, client] : clients_) {
     if (id == robot && client) return *client;
   }
-  throw std::out_of_range("no connected robot with id " + std::to_string(robot));
+  throw std::out_of_range("no connected robot with id " + ToString(robot));
 }
 
 RobotId RemoteFleet::Register(const RobotHello& hello) {
-  auto client = std::make_unique<RobotClient>(OpenLink(options_.url, options_.link), options_.timeout);
+  auto client =
+      std::make_unique<RobotClient>(OpenLink(options_.url, options_.link), options_.timeout);
   wire::HelloInfo info;
   info.fleet_token = options_.fleet_token;
   info.robot_name = hello.name;
@@ -37,13 +38,11 @@ RobotId RemoteFleet::Register(const RobotHello& hello) {
   return welcome.robot;
 }
 
-void RemoteFleet::Observe(RobotId robot, double stamp_s, const Pose2& pose,
-                          const LaserScan& scan) {
+void RemoteFleet::Observe(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) {
   Client(robot).Observe(stamp_s, pose, scan);
 }
 
-std::vector<GoalReply> RemoteFleet::RequestGoals(std::span<const RobotId> robots,
-                                                 double stamp_s) {
+std::vector<GoalReply> RemoteFleet::RequestGoals(std::span<const RobotId> robots, double stamp_s) {
   for (RobotId id : robots) Client(id).SendGoalRequest(stamp_s);
   std::vector<GoalReply> replies;
   for (RobotId id : robots) {

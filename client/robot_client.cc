@@ -91,7 +91,7 @@ void RobotClient::ReportOutcome(GoalStatus status, double stamp_s) {
 }
 
 void RobotClient::Report(wire::EpisodeReport report) {
-  report.set_robot_id(static_cast<uint32_t>(robot_id_));
+  report.set_robot_id(static_cast<uint32_t>(robot_id_.value));
   wire::ClientMessage message;
   *message.mutable_report() = std::move(report);
   link_->Send(message);

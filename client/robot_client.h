@@ -50,7 +50,7 @@ class RobotClient {
   // Says Bye and closes the link. Never throws.
   void Bye(const std::string& reason);
 
-  int robot_id() const { return robot_id_; }
+  RobotId robot_id() const { return robot_id_; }
   const wire::WelcomeInfo& welcome() const { return welcome_; }
   RobotLink& link() { return *link_; }
 
@@ -65,7 +65,7 @@ class RobotClient {
 
   std::unique_ptr<RobotLink> link_;
   std::chrono::milliseconds timeout_;
-  int robot_id_ = -1;
+  RobotId robot_id_{-1};
   wire::WelcomeInfo welcome_;
   double last_request_stamp_s_ = 0.0;  // what AwaitGoal sends again on STORAGE_UNAVAILABLE
 };

@@ -41,7 +41,7 @@ struct CandidateOptions {
 
 // One robot's decision problem. Candidate slots are padded to K: slot k < count is real.
 struct CandidateObservation {
-  RobotId robot = 0;
+  RobotId robot;
   size_t robot_index = 0;  // into DecisionContext::robots
   int count = 0;
   std::vector<float> features;        // K * kCandidateFeatures

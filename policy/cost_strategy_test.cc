@@ -44,10 +44,10 @@ TEST(CostStrategyTest, BlacklistsAFailedGoalUntilReset) {
   strategy.Reset(1);
   const auto first = strategy.Decide(world.Context(robots)).at(0);
   ASSERT_TRUE(NearX(first, kLeftFrontierX));
-  strategy.OnOutcome(0, *first.target, GoalStatus::kUnreachable);
+  strategy.OnOutcome(RobotId(0), *first.target, GoalStatus::kUnreachable);
   EXPECT_EQ(strategy.blacklist().size(), 1u);
   EXPECT_TRUE(NearX(strategy.Decide(world.Context(robots)).at(0), kRightFrontierX));
-  strategy.OnOutcome(0, *strategy.Decide(world.Context(robots)).at(0).target,
+  strategy.OnOutcome(RobotId(0), *strategy.Decide(world.Context(robots)).at(0).target,
                      GoalStatus::kTimedOut);
   EXPECT_FALSE(strategy.Decide(world.Context(robots)).at(0).target.has_value());
   strategy.Reset(1);
@@ -59,7 +59,7 @@ TEST(CostStrategyTest, KeepsAReachedGoalOffTheBlacklist) {
   const std::vector<RobotView> robots = {Robot(0, 1.05, 2.05)};
   CostStrategy strategy;
   const auto first = strategy.Decide(world.Context(robots)).at(0);
-  strategy.OnOutcome(0, *first.target, GoalStatus::kReached);
+  strategy.OnOutcome(RobotId(0), *first.target, GoalStatus::kReached);
   EXPECT_TRUE(strategy.blacklist().empty());
 }
 

@@ -25,7 +25,7 @@ struct FrontierCandidate {
 
 // Where one robot can drive to.
 struct RobotField {
-  RobotId id = 0;
+  RobotId id;
   Point2 position;  // [m], map frame
   // The traversable known-free cell the field grows from: the robot's own cell, or the nearest
   // such cell within SnapshotOptions::start_snap_radius; nullopt when there is none.

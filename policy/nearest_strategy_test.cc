@@ -23,7 +23,7 @@ TEST(NearestStrategyTest, SendsTheRobotToTheNearerFrontierOnAFreeCell) {
   strategy.Reset(1);
   const auto decisions = strategy.Decide(world.Context(robots));
   ASSERT_EQ(decisions.size(), 1u);
-  EXPECT_EQ(decisions[0].robot, 0);
+  EXPECT_EQ(decisions[0].robot, RobotId(0));
   ASSERT_TRUE(decisions[0].target.has_value());
   EXPECT_TRUE(OnTraversableFreeCell(world, *decisions[0].target));
   EXPECT_LT(DistanceToFrontierCell(world.map, *decisions[0].target), 0.3);
@@ -58,7 +58,7 @@ TEST(NearestStrategyTest, AvoidsTheFrontierAnotherRobotIsDrivingTo) {
   NearestStrategy strategy;
   const auto decisions = strategy.Decide(world.Context(robots));
   ASSERT_EQ(decisions.size(), 1u);
-  EXPECT_EQ(decisions[0].robot, 1);
+  EXPECT_EQ(decisions[0].robot, RobotId(1));
   ASSERT_TRUE(decisions[0].target.has_value());
   EXPECT_LT(std::abs(decisions[0].target->x - kRightFrontierX), 0.3);
 }

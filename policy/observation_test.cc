@@ -11,9 +11,9 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-RobotView At(RobotId id, double x, double y, double yaw = 0.0) {
+RobotView At(int id, double x, double y, double yaw = 0.0) {
   RobotView view;
-  view.id = id;
+  view.id = RobotId(id);
   view.pose = {x, y, yaw};
   return view;
 }

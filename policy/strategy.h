@@ -17,14 +17,13 @@
 #include "core/laser_scan.h"
 #include "core/occupancy_grid.h"
 #include "core/pose.h"
+#include "core/robot_id.h"
 
 namespace vorex {
 
-using RobotId = int;
-
 // What the decision server knows of one robot.
 struct RobotView {
-  RobotId id = 0;
+  RobotId id;
   Pose2 pose;                       // in the merged "map" frame
   double radius = 0.105;            // [m]
   bool needs_goal = false;          // this robot is asking for a target now
@@ -45,7 +44,7 @@ struct DecisionContext {
 };
 
 struct GoalDecision {
-  RobotId robot = 0;
+  RobotId robot;
   // The chosen target [m] in the map frame, or nullopt: nothing left that this robot can
   // usefully explore.
   std::optional<Point2> target;

@@ -110,7 +110,7 @@ TEST_P(DecideInThickWallMazeTest, SendsRobotsOnlyToKnownFreeReachableCells) {
       // Reachable: in the corridor or its doorway, the only known free space.
       EXPECT_TRUE(cell->y >= 2 && cell->y <= 9 && cell->x >= 2 && cell->x <= 38)
           << "robot " << d.robot << " sent to cell (" << cell->x << ", " << cell->y << ")";
-      robots[static_cast<size_t>(d.robot)].past_goals.push_back(*d.target);
+      robots[static_cast<size_t>(d.robot.value)].past_goals.push_back(*d.target);
     }
   }
   EXPECT_GT(targets, 0);

@@ -71,9 +71,9 @@ inline TestWorld ManyDoorRoom() {
   return MakeWorld(std::move(map));
 }
 
-inline RobotView Robot(RobotId id, double x, double y, bool needs_goal = true) {
+inline RobotView Robot(int id, double x, double y, bool needs_goal = true) {
   RobotView view;
-  view.id = id;
+  view.id = RobotId(id);
   view.pose = {x, y, 0.0};
   view.needs_goal = needs_goal;
   return view;

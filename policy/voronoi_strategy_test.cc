@@ -38,8 +38,8 @@ TEST(VoronoiStrategyTest, KeepsEachRobotsGoalInItsOwnCell) {
   EXPECT_TRUE(NearX(decisions[1], 0.35));
   for (const GoalDecision& d : decisions) {
     EXPECT_TRUE(OnTraversableFreeCell(world, *d.target));
-    const Point2 own = robots[d.robot].pose.position();
-    const Point2 other = robots[1 - d.robot].pose.position();
+    const Point2 own = robots[static_cast<size_t>(d.robot.value)].pose.position();
+    const Point2 other = robots[static_cast<size_t>(1 - d.robot.value)].pose.position();
     EXPECT_LT(PathCost(world, own, *d.target), PathCost(world, other, *d.target)) << d.robot;
   }
   NearestStrategy nearest;

@@ -52,11 +52,11 @@ std::optional<FieldError> CheckNonNegative(double value, std::string_view field)
   return CheckAbove(value, 0.0, false, field);
 }
 
-Decoded<int> RobotIdFromWire(uint32_t id, std::string_view field) {
+Decoded<vorex::RobotId> RobotIdFromWire(uint32_t id, std::string_view field) {
   if (id > static_cast<uint32_t>(INT_MAX)) {
     return FieldError{std::string(field), "is out of range, got " + std::to_string(id)};
   }
-  return static_cast<int>(id);
+  return vorex::RobotId(static_cast<int>(id));
 }
 
 std::optional<FieldError> CheckRobotName(const std::string& name, std::string_view field) {
@@ -340,7 +340,7 @@ Decoded<HelloInfo> FromWire(const Hello& hello) {
 
 Welcome ToWire(const WelcomeInfo& welcome) {
   Welcome wire;
-  wire.set_robot_id(static_cast<uint32_t>(welcome.robot));
+  wire.set_robot_id(static_cast<uint32_t>(welcome.robot.value));
   wire.set_run_id(welcome.run_id);
   wire.set_episode_id(welcome.episode_id);
   wire.set_protocol_version(welcome.protocol_version);
@@ -352,7 +352,7 @@ Welcome ToWire(const WelcomeInfo& welcome) {
 }
 
 Decoded<WelcomeInfo> FromWire(const Welcome& welcome) {
-  Decoded<int> robot = RobotIdFromWire(welcome.robot_id(), "welcome.robot_id");
+  Decoded<vorex::RobotId> robot = RobotIdFromWire(welcome.robot_id(), "welcome.robot_id");
   if (!robot.ok()) return robot.error();
   if (auto error = CheckProtocolVersion(welcome.protocol_version(), "welcome.protocol_version")) {
     return *error;
@@ -375,7 +375,7 @@ Decoded<WelcomeInfo> FromWire(const Welcome& welcome) {
 
 Observation ToWire(const ObservationInfo& observation) {
   Observation wire;
-  wire.set_robot_id(static_cast<uint32_t>(observation.robot));
+  wire.set_robot_id(static_cast<uint32_t>(observation.robot.value));
   wire.set_stamp_s(observation.stamp_s);
   *wire.mutable_pose() = ToWire(observation.pose);
   *wire.mutable_scan() = ToWire(observation.scan);
@@ -383,7 +383,7 @@ Observation ToWire(const ObservationInfo& observation) {
 }
 
 Decoded<ObservationInfo> FromWire(const Observation& observation, int expected_beams) {
-  Decoded<int> robot = RobotIdFromWire(observation.robot_id(), "observation.robot_id");
+  Decoded<vorex::RobotId> robot = RobotIdFromWire(observation.robot_id(), "observation.robot_id");
   if (!robot.ok()) return robot.error();
   if (auto error = CheckFinite(observation.stamp_s(), "observation.stamp_s")) return *error;
   if (!observation.has_pose()) return Missing("observation.pose");
@@ -398,13 +398,13 @@ Decoded<ObservationInfo> FromWire(const Observation& observation, int expected_b
 
 GoalRequest ToWire(const GoalRequestInfo& request) {
   GoalRequest wire;
-  wire.set_robot_id(static_cast<uint32_t>(request.robot));
+  wire.set_robot_id(static_cast<uint32_t>(request.robot.value));
   wire.set_stamp_s(request.stamp_s);
   return wire;
 }
 
 Decoded<GoalRequestInfo> FromWire(const GoalRequest& request) {
-  Decoded<int> robot = RobotIdFromWire(request.robot_id(), "goal_request.robot_id");
+  Decoded<vorex::RobotId> robot = RobotIdFromWire(request.robot_id(), "goal_request.robot_id");
   if (!robot.ok()) return robot.error();
   if (auto error = CheckFinite(request.stamp_s(), "goal_request.stamp_s")) return *error;
   return GoalRequestInfo{robot.value(), request.stamp_s()};
@@ -412,7 +412,7 @@ Decoded<GoalRequestInfo> FromWire(const GoalRequest& request) {
 
 Goal ToWire(const GoalInfo& goal) {
   Goal wire;
-  wire.set_robot_id(static_cast<uint32_t>(goal.robot));
+  wire.set_robot_id(static_cast<uint32_t>(goal.robot.value));
   wire.set_step(static_cast<uint32_t>(goal.step));
   if (goal.target) *wire.mutable_target() = ToWire(*goal.target);
   for (const vorex::Point2& vertex : goal.cell) *wire.add_cell() = ToWire(vertex);
@@ -420,7 +420,7 @@ Goal ToWire(const GoalInfo& goal) {
 }
 
 Decoded<GoalInfo> FromWire(const Goal& goal) {
-  Decoded<int> robot = RobotIdFromWire(goal.robot_id(), "goal.robot_id");
+  Decoded<vorex::RobotId> robot = RobotIdFromWire(goal.robot_id(), "goal.robot_id");
   if (!robot.ok()) return robot.error();
   if (goal.step() > static_cast<uint32_t>(INT_MAX)) {
     return FieldError{"goal.step", "is out of range, got " + std::to_string(goal.step())};
@@ -450,14 +450,14 @@ Decoded<GoalInfo> FromWire(const Goal& goal) {
 GoalOutcome ToWire(const OutcomeInfo& outcome) {
   assert(outcome.status != GoalStatus::kActive);
   GoalOutcome wire;
-  wire.set_robot_id(static_cast<uint32_t>(outcome.robot));
+  wire.set_robot_id(static_cast<uint32_t>(outcome.robot.value));
   wire.set_status(ToWire(outcome.status));
   wire.set_stamp_s(outcome.stamp_s);
   return wire;
 }
 
 Decoded<OutcomeInfo> FromWire(const GoalOutcome& outcome) {
-  Decoded<int> robot = RobotIdFromWire(outcome.robot_id(), "goal_outcome.robot_id");
+  Decoded<vorex::RobotId> robot = RobotIdFromWire(outcome.robot_id(), "goal_outcome.robot_id");
   if (!robot.ok()) return robot.error();
   Decoded<GoalStatus> status = FromWire(outcome.status(), "goal_outcome.status");
   if (!status.ok()) return status.error();

@@ -8,7 +8,8 @@
 // The *Info structs are the validated contents of one message. They carry more than the
 // decision service's own types (client/decision_service.h, a layer below this one): HelloInfo
 // is RobotHello plus the protocol version and the fleet token, GoalInfo is GoalReply plus the
-// target's yaw and the robot's Voronoi cell. Robot ids are `int`, as RobotId.
+// target's yaw and the robot's Voronoi cell. Robot ids are vorex::RobotId (a uint32 on the wire, at
+// most INT_MAX).
 
 #include <cassert>
 #include <cstdint>
@@ -23,6 +24,7 @@
 #include "core/grid_geometry.h"
 #include "core/laser_scan.h"
 #include "core/pose.h"
+#include "core/robot_id.h"
 #include "core/robot_spec.h"
 #include "proto/vorex.pb.h"
 
@@ -85,7 +87,7 @@ struct HelloInfo {
 };
 
 struct WelcomeInfo {
-  int robot = 0;
+  vorex::RobotId robot;
   uint64_t run_id = 0;
   uint64_t episode_id = 0;
   uint32_t protocol_version = kProtocolVersion;
@@ -96,26 +98,26 @@ struct WelcomeInfo {
 };
 
 struct ObservationInfo {
-  int robot = 0;
+  vorex::RobotId robot;
   double stamp_s = 0.0;  // [s]
   vorex::Pose2 pose;     // "map" frame
   vorex::LaserScan scan;
 };
 
 struct GoalRequestInfo {
-  int robot = 0;
+  vorex::RobotId robot;
   double stamp_s = 0.0;  // [s]
 };
 
 struct GoalInfo {
-  int robot = 0;
+  vorex::RobotId robot;
   int step = 0;
   std::optional<vorex::Pose2> target;  // "map" frame; nullopt: nothing left for the robot
   std::vector<vorex::Point2> cell;     // [m], "map" frame, counter-clockwise; may be empty
 };
 
 struct OutcomeInfo {
-  int robot = 0;
+  vorex::RobotId robot;
   GoalStatus status = GoalStatus::kReached;  // never kActive
   double stamp_s = 0.0;                      // [s]
 };

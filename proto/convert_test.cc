@@ -111,11 +111,11 @@ TEST(ConvertTest, DefaultSpecRoundTrips) {
 
 TEST(ConvertTest, WelcomeRoundTrips) {
   const WelcomeInfo in{
-      4,     42,   7,     kProtocolVersion, GridGeometry(0.05, {-10.0, -7.5}, {400, 300}),
-      65536, 10.0, "cost"};
+      RobotId(4), 42,   7,     kProtocolVersion, GridGeometry(0.05, {-10.0, -7.5}, {400, 300}),
+      65536,      10.0, "cost"};
   const Decoded<WelcomeInfo> out = FromWire(ThroughAFrame(ToWire(in)));
   ASSERT_TRUE(out.ok()) << out.error().ToString();
-  EXPECT_EQ(out.value().robot, 4);
+  EXPECT_EQ(out.value().robot, RobotId(4));
   EXPECT_EQ(out.value().run_id, 42u);
   EXPECT_EQ(out.value().episode_id, 7u);
   EXPECT_EQ(out.value().strategy, "cost");
@@ -128,34 +128,35 @@ TEST(ConvertTest, WelcomeRoundTrips) {
 }
 
 TEST(ConvertTest, ObservationRoundTrips) {
-  const ObservationInfo in{2, 12.5, {3.0, 4.0, -2.5}, SampleScan()};
+  const ObservationInfo in{RobotId(2), 12.5, {3.0, 4.0, -2.5}, SampleScan()};
   const Decoded<ObservationInfo> out = FromWire(ThroughAFrame(ToWire(in)), 8);
   ASSERT_TRUE(out.ok()) << out.error().ToString();
-  EXPECT_EQ(out.value().robot, 2);
+  EXPECT_EQ(out.value().robot, RobotId(2));
   EXPECT_EQ(out.value().stamp_s, 12.5);
   EXPECT_EQ(out.value().pose, in.pose);
   ExpectScanEq(out.value().scan, in.scan);
 }
 
 TEST(ConvertTest, GoalRequestRoundTrips) {
-  const Decoded<GoalRequestInfo> out = FromWire(ThroughAFrame(ToWire(GoalRequestInfo{5, 3.25})));
+  const Decoded<GoalRequestInfo> out =
+      FromWire(ThroughAFrame(ToWire(GoalRequestInfo{RobotId(5), 3.25})));
   ASSERT_TRUE(out.ok()) << out.error().ToString();
-  EXPECT_EQ(out.value().robot, 5);
+  EXPECT_EQ(out.value().robot, RobotId(5));
   EXPECT_EQ(out.value().stamp_s, 3.25);
 }
 
 TEST(ConvertTest, GoalWithTargetAndCellRoundTrips) {
-  const GoalInfo in{1, 6, vorex::Pose2{2.0, 3.0, 1.0}, {{0, 0}, {4, 0}, {4, 4}, {0, 4}}};
+  const GoalInfo in{RobotId(1), 6, vorex::Pose2{2.0, 3.0, 1.0}, {{0, 0}, {4, 0}, {4, 4}, {0, 4}}};
   const Decoded<GoalInfo> out = FromWire(ThroughAFrame(ToWire(in)));
   ASSERT_TRUE(out.ok()) << out.error().ToString();
-  EXPECT_EQ(out.value().robot, 1);
+  EXPECT_EQ(out.value().robot, RobotId(1));
   EXPECT_EQ(out.value().step, 6);
   EXPECT_EQ(out.value().target, in.target);
   EXPECT_EQ(out.value().cell, in.cell);
 }
 
 TEST(ConvertTest, GoalWithoutTargetRoundTrips) {
-  const Goal wire = ToWire(GoalInfo{0, 9, std::nullopt, {}});
+  const Goal wire = ToWire(GoalInfo{RobotId(0), 9, std::nullopt, {}});
   EXPECT_FALSE(wire.has_target());
   const Decoded<GoalInfo> out = FromWire(ThroughAFrame(wire));
   ASSERT_TRUE(out.ok()) << out.error().ToString();
@@ -167,10 +168,11 @@ TEST(ConvertTest, GoalWithoutTargetRoundTrips) {
 TEST(ConvertTest, EveryFinalGoalStatusRoundTrips) {
   for (GoalStatus s : {GoalStatus::kReached, GoalStatus::kUnreachable, GoalStatus::kBlocked,
                        GoalStatus::kTimedOut}) {
-    const Decoded<OutcomeInfo> out = FromWire(ThroughAFrame(ToWire(OutcomeInfo{3, s, 8.0})));
+    const Decoded<OutcomeInfo> out =
+        FromWire(ThroughAFrame(ToWire(OutcomeInfo{RobotId(3), s, 8.0})));
     ASSERT_TRUE(out.ok()) << out.error().ToString();
     EXPECT_EQ(out.value().status, s) << ToString(s);
-    EXPECT_EQ(out.value().robot, 3);
+    EXPECT_EQ(out.value().robot, RobotId(3));
     EXPECT_EQ(out.value().stamp_s, 8.0);
   }
   EXPECT_EQ(ToWire(GoalStatus::kActive), GoalOutcome::STATUS_UNSPECIFIED);

@@ -65,18 +65,18 @@ TargetRejection Coordinator::Check(const Pose2& pose, Point2 target) const {
 
 Coordinator::Robot& Coordinator::Get(RobotId id) {
   const auto it = robots_.find(id);
-  if (it == robots_.end()) throw std::out_of_range("unknown robot id " + std::to_string(id));
+  if (it == robots_.end()) throw std::out_of_range("unknown robot id " + ToString(id));
   return it->second;
 }
 
 Pose2 Coordinator::robot_pose(RobotId id) const {
   const auto it = robots_.find(id);
-  if (it == robots_.end()) throw std::out_of_range("unknown robot id " + std::to_string(id));
+  if (it == robots_.end()) throw std::out_of_range("unknown robot id " + ToString(id));
   return it->second.pose;
 }
 
 RobotId Coordinator::Register(const RobotHello& hello) {
-  const RobotId id = next_id_++;
+  const RobotId id(next_id_++);
   Robot robot;
   robot.name = hello.name;
   robot.spec = hello.spec;

@@ -67,7 +67,7 @@ std::string_view ToString(TargetRejection rejection);
 
 // One answered goal request: what a run's log and database keep.
 struct DecisionRecord {
-  RobotId robot = 0;
+  RobotId robot;
   int step = 0;
   double stamp_s = 0.0;                      // [s]
   Pose2 pose;                                // the robot's pose when it was decided
@@ -145,7 +145,7 @@ class Coordinator final : public DecisionService {
   std::map<RobotId, Robot> robots_;
   std::vector<DecisionRecord> decisions_;
   std::vector<Point2> failed_targets_;
-  RobotId next_id_ = 0;
+  int next_id_ = 0;  // the next RobotId's value
   int step_ = 0;
   double first_stamp_s_ = -1.0;
 };

@@ -90,7 +90,7 @@ struct GuardedRoom {
 
   Pose2 pose{2.5, 2.5, 0.0};
   Coordinator coordinator;
-  RobotId id = 0;
+  RobotId id;
 };
 
 TEST(CoordinatorTest, ReplacesATargetAtTheRobotsOwnPositionByTheFallbacksAnswer) {
@@ -150,7 +150,7 @@ TEST(CoordinatorTest, NeverSendsATargetTheRobotCannotReach) {
   // A second robot in a closed ring of walls at (8.5, 3), 0.6 m round: known free space that
   // the first robot's scans never connect to its room.
   GuardedRoom room([](const RobotView& v) -> std::optional<Point2> {
-    if (v.id == 0) return Point2{8.5, 3.3};
+    if (v.id == RobotId(0)) return Point2{8.5, 3.3};
     return std::nullopt;
   });
   const Pose2 island{8.5, 3.0, 0.0};
@@ -196,8 +196,8 @@ TEST(CoordinatorTest, RejectsAnUnknownStrategyByName) {
 
 TEST(CoordinatorTest, AssignsIdsInOrderOfArrival) {
   Coordinator c(Config());
-  EXPECT_EQ(c.Register({"a", {}, {1.0, 1.0, 0.0}}), 0);
-  EXPECT_EQ(c.Register({"b", {}, {2.0, 1.0, 0.0}}), 1);
+  EXPECT_EQ(c.Register({"a", {}, {1.0, 1.0, 0.0}}), RobotId(0));
+  EXPECT_EQ(c.Register({"b", {}, {2.0, 1.0, 0.0}}), RobotId(1));
 }
 
 TEST(CoordinatorTest, SendsTheRobotTowardsTheOpeningItsScanRevealed) {
@@ -237,9 +237,9 @@ TEST(CoordinatorTest, NeverSendsARobotBackToATargetThatFailed) {
 
 TEST(CoordinatorTest, AnUnknownRobotIdIsAnError) {
   Coordinator c(Config());
-  const std::vector<RobotId> ids = {7};
+  const std::vector<RobotId> ids = {RobotId(7)};
   EXPECT_THROW(c.RequestGoals(ids, 0.0), std::out_of_range);
-  EXPECT_THROW(c.ReportOutcome(7, GoalStatus::kReached, 0.0), std::out_of_range);
+  EXPECT_THROW(c.ReportOutcome(RobotId(7), GoalStatus::kReached, 0.0), std::out_of_range);
 }
 
 TEST(CoordinatorTest, ARobotThatLeftIsNoLongerConsidered) {

@@ -14,6 +14,14 @@
 #include "core/voronoi.h"
 #include "proto/framing.h"
 
+// Robot ids in log lines, as the wire writes them.
+template <>
+struct fmt::formatter<vorex::RobotId> : fmt::formatter<int> {
+  auto format(vorex::RobotId id, fmt::format_context& context) const {
+    return fmt::formatter<int>::format(id.value, context);
+  }
+};
+
 namespace vorex {
 namespace {
 
@@ -404,8 +412,8 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   er.spec = h.spec;
   // Stored now if the database takes it, else before its first decision (Deliver).
   er.stored =
-      StoreSafely("add robot " + std::to_string(robot) + " to episode " + EpisodeLabel(episode),
-                  [&] { store_->AddRobot(*episode.stored, robot, h.robot_name, h.spec); });
+      StoreSafely("add robot " + ToString(robot) + " to episode " + EpisodeLabel(episode),
+                  [&] { store_->AddRobot(*episode.stored, robot.value, h.robot_name, h.spec); });
   episode.robots[robot] = er;
   session.robot = robot;
   wire::WelcomeInfo welcome;
@@ -476,10 +484,10 @@ DecisionHub::EpisodeRobot* DecisionHub::RobotOf(Session& session, uint32_t quote
   if (!session.robot || !episode_) {
     throw HubError(Error::NOT_REGISTERED, "say hello first");
   }
-  if (quoted_id != static_cast<uint32_t>(*session.robot)) {
+  if (quoted_id != static_cast<uint32_t>(session.robot->value)) {
     throw HubError(Error::WRONG_ROBOT, std::string(field) + ": " + std::to_string(quoted_id) +
                                            " is not this session's robot (" +
-                                           std::to_string(*session.robot) + ")");
+                                           ToString(*session.robot) + ")");
   }
   return &episode_->robots.at(*session.robot);
 }
@@ -711,7 +719,7 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
     if (pos < static_cast<long>(cells.size())) goal.cell = cells[pos].polygon.vertices;
     robot.open_decision.reset();
     NewDecision decision{episode.stored.value_or(EpisodeId{}),
-                         reply.robot,
+                         reply.robot.value,
                          goal.step,
                          stamp_s,
                          record.pose,

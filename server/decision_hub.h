@@ -149,7 +149,7 @@ class DecisionHub final : public FleetHub {
   struct PendingEvent {
     double stamp_s = 0.0;
     int kind = 0;  // 0 observation, 1 outcome: the in-process runner's order within a tick
-    RobotId robot = 0;
+    RobotId robot;
     uint64_t seq = 0;
     wire::ObservationInfo observation;          // kind 0
     GoalStatus outcome = GoalStatus::kReached;  // kind 1

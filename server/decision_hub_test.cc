@@ -69,14 +69,14 @@ wire::ClientMessage Hello(const std::string& name, uint32_t fleet_size = 0,
 
 wire::ClientMessage Observation(int robot, double stamp, Pose2 pose, float wall) {
   wire::ClientMessage m;
-  *m.mutable_observation() =
-      wire::ToWire(wire::ObservationInfo{robot, stamp, pose, ScanWithWallAt(RobotSpec(), wall)});
+  *m.mutable_observation() = wire::ToWire(
+      wire::ObservationInfo{RobotId(robot), stamp, pose, ScanWithWallAt(RobotSpec(), wall)});
   return m;
 }
 
 wire::ClientMessage Request(int robot, double stamp) {
   wire::ClientMessage m;
-  *m.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{robot, stamp});
+  *m.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{RobotId(robot), stamp});
   return m;
 }
 
@@ -613,8 +613,8 @@ TEST(DecisionHubTest, ABeamCountWhoseObservationCannotFitTheFrameLimitIsRefusedA
   RobotSpec spec;
   spec.lidar.beams = fit;
   wire::ClientMessage obs;
-  *obs.mutable_observation() =
-      wire::ToWire(wire::ObservationInfo{0, 1e9, {-1.5, -2.5, 3.0}, ScanWithWallAt(spec, 3.5f)});
+  *obs.mutable_observation() = wire::ToWire(
+      wire::ObservationInfo{RobotId(0), 1e9, {-1.5, -2.5, 3.0}, ScanWithWallAt(spec, 3.5f)});
   obs.mutable_observation()->set_robot_id(0);
   EXPECT_LE(obs.ByteSizeLong(), 65536u) << "the largest observation fits the frame limit";
 }

@@ -37,7 +37,7 @@ namespace {
 
 // One simulated robot: its body in the world and the stack it runs.
 struct SimRobot {
-  RobotId id = 0;
+  RobotId id;
   DiffDriveBody body;
   RobotStack stack;
   std::mt19937_64 rng;

@@ -50,9 +50,9 @@ Known MiddleRoomKnown(const World& world) {
   return k;
 }
 
-RobotView Asking(RobotId id, Point2 p) {
+RobotView Asking(int id, Point2 p) {
   RobotView view;
-  view.id = id;
+  view.id = RobotId(id);
   view.pose = Pose2{p.x, p.y, 0.0};
   view.needs_goal = true;
   return view;
@@ -73,7 +73,7 @@ TEST(OracleStrategyTest, GoesWhereTheTruthHasSomethingToSee) {
   OracleStrategy oracle(world);
   const auto decisions = oracle.Decide({known.map, known.costmap, robots, 1, 0.0});
   ASSERT_EQ(decisions.size(), 1u);
-  EXPECT_EQ(decisions[0].robot, 0);
+  EXPECT_EQ(decisions[0].robot, RobotId(0));
   ASSERT_TRUE(decisions[0].target);
   EXPECT_GT(decisions[0].target->x, 5.5);
   ExpectTrulyTraversable(world, *decisions[0].target);
@@ -107,7 +107,7 @@ TEST(OracleStrategyTest, ARobotDrivingThereCountsAsHavingThatAreaCovered) {
   OracleStrategy oracle(world);
   const auto decisions = oracle.Decide({known.map, known.costmap, robots, 1, 0.0});
   ASSERT_EQ(decisions.size(), 1u);
-  EXPECT_EQ(decisions[0].robot, 1);
+  EXPECT_EQ(decisions[0].robot, RobotId(1));
   ASSERT_TRUE(decisions[0].target);
   EXPECT_GT(decisions[0].target->x, 5.0);
 }

@@ -147,15 +147,16 @@ class StandStillService final : public DecisionService {
  public:
   RobotId Register(const RobotHello& hello) override {
     poses_.push_back(hello.start_pose);
-    return static_cast<RobotId>(poses_.size() - 1);
+    return RobotId(static_cast<int>(poses_.size() - 1));
   }
   void Observe(RobotId robot, double, const Pose2& pose, const LaserScan&) override {
-    poses_[robot] = pose;
+    poses_[static_cast<size_t>(robot.value)] = pose;
   }
   std::vector<GoalReply> RequestGoals(std::span<const RobotId> robots, double) override {
     std::vector<GoalReply> replies;
     ++step_;
-    for (RobotId r : robots) replies.push_back({r, step_, poses_[r].position()});
+    for (RobotId r : robots)
+      replies.push_back({r, step_, poses_[static_cast<size_t>(r.value)].position()});
     return replies;
   }
   void ReportOutcome(RobotId, GoalStatus, double) override {}

@@ -83,7 +83,7 @@ class BestEffortRobot {
     std::optional<wire::ServerMessage> last;
     for (int attempt = 0; attempt < 20; ++attempt) {
       wire::ObservationInfo o;
-      o.robot = static_cast<int>(robot);
+      o.robot = RobotId(static_cast<int>(robot));
       o.stamp_s = 1.0 + attempt;
       const RobotSpec spec;
       o.scan.angle_min = spec.lidar.angle_min;

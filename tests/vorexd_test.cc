@@ -149,13 +149,13 @@ wire::ClientMessage HelloMessage(const wire::HelloInfo& hello) {
   return m;
 }
 
-wire::ClientMessage ObservationMessage(int robot, double stamp, const LaserScan& scan) {
+wire::ClientMessage ObservationMessage(RobotId robot, double stamp, const LaserScan& scan) {
   wire::ClientMessage m;
   *m.mutable_observation() = wire::ToWire(wire::ObservationInfo{robot, stamp, {0, 0, 0}, scan});
   return m;
 }
 
-wire::ClientMessage RequestMessage(int robot, double stamp) {
+wire::ClientMessage RequestMessage(RobotId robot, double stamp) {
   wire::ClientMessage m;
   *m.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{robot, stamp});
   return m;
@@ -493,7 +493,7 @@ class BadInputTest : public ::testing::Test {
     return m;
   }
 
-  wire::ClientMessage ObservationMessage(int robot, Pose2 pose, LaserScan scan) {
+  wire::ClientMessage ObservationMessage(RobotId robot, Pose2 pose, LaserScan scan) {
     wire::ClientMessage m;
     *m.mutable_observation() = wire::ToWire(wire::ObservationInfo{robot, 0.5, pose, scan});
     return m;
@@ -582,7 +582,7 @@ TEST_F(BadInputTest, AScanOfTheWrongLength) {
 TEST_F(BadInputTest, AGoalRequestBeforeRegistering) {
   RawConnection c(daemon_->port());
   wire::ClientMessage m;
-  *m.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{0, 0.0});
+  *m.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{RobotId(0), 0.0});
   c.Write(m);
   c.ExpectErrorAndClose(Error::NOT_REGISTERED);
 }
@@ -590,9 +590,9 @@ TEST_F(BadInputTest, AGoalRequestBeforeRegistering) {
 TEST_F(BadInputTest, ARobotIdThatIsNotTheSenders) {
   RawConnection c(daemon_->port());
   const wire::WelcomeInfo w = c.Hello(HelloFor("liar", kToken));
-  ASSERT_NE(w.robot, 0);  // "good" is robot 0
+  ASSERT_NE(w.robot, RobotId(0));  // "good" is robot 0
   wire::ClientMessage m;
-  *m.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{0, 0.0});
+  *m.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{RobotId(0), 0.0});
   c.Write(m);
   c.ExpectErrorAndClose(Error::WRONG_ROBOT);
 }
@@ -841,7 +841,7 @@ TEST(VorexdLimitsTest, IdleConnectionsDoNotLockARobotOut) {
   for (int k = 0; k < 20; ++k) idle.push_back(std::make_unique<RawConnection>(d.port()));
   RawConnection robot(d.port());
   const wire::WelcomeInfo w = robot.Hello(HelloFor("legit"));
-  EXPECT_EQ(w.robot, 0);
+  EXPECT_EQ(w.robot, RobotId(0));
   // The oldest idle connection was closed to make room, with a reason.
   const std::optional<wire::ServerMessage> first = idle.front()->Read();
   ASSERT_TRUE(first.has_value());
@@ -882,7 +882,7 @@ TEST(VorexdLimitsTest, RunningOutOfFileDescriptorsDoesNotSpinTheAcceptLoop) {
   EXPECT_LE(accept_lines, 3) << "and rate-limited";
   hogs.clear();
   RawConnection robot(d.port());
-  EXPECT_EQ(robot.Hello(HelloFor("after")).robot, 0);
+  EXPECT_EQ(robot.Hello(HelloFor("after")).robot, RobotId(0));
   EXPECT_EQ(d.Stop(), 0) << d.process().Log();
 }
 

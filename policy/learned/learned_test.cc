@@ -255,10 +255,10 @@ struct WalledRoom {
 
 std::vector<RobotView> TwoRobotsAcrossTheWall() {
   std::vector<RobotView> robots(2);
-  robots[0].id = 0;
+  robots[0].id = RobotId(0);
   robots[0].pose = {2.05, 5.05, 0.0};
   robots[0].needs_goal = true;
-  robots[1].id = 1;
+  robots[1].id = RobotId(1);
   robots[1].pose = {6.05, 5.05, 3.14159};
   robots[1].needs_goal = true;
   return robots;
@@ -271,10 +271,12 @@ TEST(DecisionStepTest, VoronoiTargetsStayInTheRobotsGeodesicCell) {
   const std::vector<RobotView> robots = TwoRobotsAcrossTheWall();
   const DecisionContext context{room.map, room.costmap, robots};
   const std::vector<std::array<float, 2>> actions = {{0.0f, -0.3f}, {0.0f, -1.0f}};
-  const std::vector<GoalDecision> free = TargetsOf(context, {0, 1}, actions, false, {});
+  const std::vector<GoalDecision> free =
+      TargetsOf(context, {RobotId(0), RobotId(1)}, actions, false, {});
   ASSERT_TRUE(free[0].target);
   EXPECT_NEAR(free[0].target->x, 3.775, 1e-6);
-  const std::vector<GoalDecision> clamped = TargetsOf(context, {0, 1}, actions, true, {});
+  const std::vector<GoalDecision> clamped =
+      TargetsOf(context, {RobotId(0), RobotId(1)}, actions, true, {});
   ASSERT_EQ(clamped.size(), 2u);
   ASSERT_TRUE(clamped[0].target);
   EXPECT_LT(clamped[0].target->x, 2.9);
