@@ -22,8 +22,7 @@ namespace vorex::learned {
 class TrunkImpl : public torch::nn::Module {
  public:
   TrunkImpl(int64_t in, int64_t hidden, int64_t out, bool gru);
-  std::tuple<torch::Tensor, torch::Tensor> forward(const torch::Tensor& x,
-                                                   const torch::Tensor& h0);
+  std::tuple<torch::Tensor, torch::Tensor> forward(const torch::Tensor& x, const torch::Tensor& h0);
   bool recurrent() const { return recurrent_; }
   int64_t hidden() const { return hidden_; }
 
@@ -98,7 +97,7 @@ class ActorRunner {
   void Reset() { hidden_.clear(); }
 
  private:
-  std::map<int, torch::Tensor> hidden_;
+  std::map<RobotId, torch::Tensor> hidden_;
 };
 
 }  // namespace vorex::learned
