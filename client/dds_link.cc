@@ -24,10 +24,12 @@ class DdsLink : public RobotLink {
       const dds_entity_t p = participant_->handle();
       const dds::QosPtr qos = dds::SessionQos();
       auto writer = [&](const dds_topic_descriptor_t& d, const char* name) {
-        return dds::Check(dds_create_writer(p, dds::MakeTopic(p, d, name), qos.get(), nullptr), name);
+        return dds::Check(dds_create_writer(p, dds::MakeTopic(p, d, name), qos.get(), nullptr),
+                          name);
       };
       auto reader = [&](const dds_topic_descriptor_t& d, const char* name) {
-        return dds::Check(dds_create_reader(p, dds::MakeTopic(p, d, name), qos.get(), nullptr), name);
+        return dds::Check(dds_create_reader(p, dds::MakeTopic(p, d, name), qos.get(), nullptr),
+                          name);
       };
       hello_writer_ = writer(vorex_msgs_msg_dds__Hello__desc, dds::kHelloTopic);
       request_writer_ = writer(vorex_msgs_msg_dds__GoalRequest__desc, dds::kGoalRequestTopic);
@@ -53,8 +55,12 @@ class DdsLink : public RobotLink {
   void Send(const wire::ClientMessage& message) override {
     CheckUsable();
     switch (message.message_case()) {
-      case wire::ClientMessage::kHello: SendHello(message.hello()); break;
-      case wire::ClientMessage::kObservation: SendObservation(message.observation()); break;
+      case wire::ClientMessage::kHello:
+        SendHello(message.hello());
+        break;
+      case wire::ClientMessage::kObservation:
+        SendObservation(message.observation());
+        break;
       case wire::ClientMessage::kGoalRequest:
         Write(request_writer_, dds::ToDds(message.goal_request(), robot_, NextOrder()).msg);
         break;
@@ -125,12 +131,15 @@ class DdsLink : public RobotLink {
       const dds::QosPtr qos = dds::SessionQos();
       try {
         scan_writer_ = dds::Check(
-            dds_create_writer(p, dds::MakeTopic(p, sensor_msgs_msg_dds__LaserScan__desc, dds::ScanTopic(robot_)),
-                              qos.get(), nullptr),
+            dds_create_writer(
+                p, dds::MakeTopic(p, sensor_msgs_msg_dds__LaserScan__desc, dds::ScanTopic(robot_)),
+                qos.get(), nullptr),
             "scan writer");
         pose_writer_ = dds::Check(
-            dds_create_writer(p, dds::MakeTopic(p, geometry_msgs_msg_dds__PoseStamped__desc, dds::PoseTopic(robot_)),
-                              qos.get(), nullptr),
+            dds_create_writer(
+                p,
+                dds::MakeTopic(p, geometry_msgs_msg_dds__PoseStamped__desc, dds::PoseTopic(robot_)),
+                qos.get(), nullptr),
             "pose writer");
       } catch (const dds::DdsError& e) {
         // Not a valid topic name; the server will reject the name itself.
@@ -146,7 +155,8 @@ class DdsLink : public RobotLink {
     const Clock::time_point deadline = Clock::now() + options_.discovery_timeout;
     for (;;) {
       bool all = true;
-      for (dds_entity_t w : {hello_writer_, request_writer_, outcome_writer_, report_writer_, bye_writer_}) {
+      for (dds_entity_t w :
+           {hello_writer_, request_writer_, outcome_writer_, report_writer_, bye_writer_}) {
         all = all && dds::MatchedCount(w, true) > 0;
       }
       for (dds_entity_t r : {welcome_reader_, goal_reader_, error_reader_, server_bye_reader_}) {
@@ -166,15 +176,17 @@ class DdsLink : public RobotLink {
 
   void SendObservation(const wire::Observation& observation) {
     if (scan_writer_ == 0 || pose_writer_ == 0) {
-      throw LinkError(describe_ + ": an Observation needs a Hello with a robot name first (its "
-                                  "topics are rt/<robot>/scan and rt/<robot>/pose)");
+      throw LinkError(describe_ +
+                      ": an Observation needs a Hello with a robot name first (its "
+                      "topics are rt/<robot>/scan and rt/<robot>/pose)");
     }
     if (!observation_topics_matched_) {
       const Clock::time_point deadline = Clock::now() + options_.discovery_timeout;
       // Matched with the server's readers, not just any (rviz may read the scan too); the
       // server is the participant that sent our messages.
       auto matched = [&](dds_entity_t writer) {
-        return server_ ? dds::MatchedWith(writer, true, *server_) : dds::MatchedCount(writer, true) > 0;
+        return server_ ? dds::MatchedWith(writer, true, *server_)
+                       : dds::MatchedCount(writer, true) > 0;
       };
       while (!matched(scan_writer_) || !matched(pose_writer_)) {
         if (ServerGone()) throw LinkError(describe_ + ": vorexd left the domain");
@@ -246,7 +258,7 @@ class DdsLink : public RobotLink {
   bool observation_topics_matched_ = false;
   bool server_seen_ = false;
   std::optional<dds::Guid> server_;  // vorexd's participant, once it has answered
-  uint32_t next_in_ = 1;  // the server numbers its messages to us from 1
+  uint32_t next_in_ = 1;             // the server numbers its messages to us from 1
   std::map<uint32_t, wire::ServerMessage> held_;
   std::vector<wire::ServerMessage> unordered_;
   bool ended_ = false;

@@ -17,10 +17,10 @@
 namespace vorex {
 
 struct RemoteFleetOptions {
-  std::string url;          // "tcp://HOST:PORT" or "dds://DOMAIN" (see OpenLink)
+  std::string url;  // "tcp://HOST:PORT" or "dds://DOMAIN" (see OpenLink)
   LinkOptions link;
-  std::string fleet_token;  // vorexd --token; empty for a loopback server without one
-  uint32_t fleet_size = 0;  // the robots that will register (Hello.fleet_size)
+  std::string fleet_token;               // vorexd --token; empty for a loopback server without one
+  uint32_t fleet_size = 0;               // the robots that will register (Hello.fleet_size)
   std::optional<GridGeometry> map_hint;  // the world's extent (Hello.map_hint)
   uint64_t episode_seed = 0;             // Hello.episode_seed
   std::chrono::milliseconds timeout{60000};  // per answer

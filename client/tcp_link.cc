@@ -27,11 +27,10 @@ class TcpLink final : public RobotLink {
     if (ec) throw LinkError(describe_ + ": cannot resolve: " + ec.message());
     // A connect with a deadline: async, run for at most the timeout.
     bool done = false;
-    asio::async_connect(socket_, endpoints,
-                        [&](boost::system::error_code e, const tcp::endpoint&) {
-                          ec = e;
-                          done = true;
-                        });
+    asio::async_connect(socket_, endpoints, [&](boost::system::error_code e, const tcp::endpoint&) {
+      ec = e;
+      done = true;
+    });
     io_.run_for(options.connect_timeout);
     if (!done) {
       socket_.close(ec);

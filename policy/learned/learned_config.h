@@ -27,23 +27,23 @@ bool UsesGru(Algo algo);
 
 struct LearnerConfig {
   Algo algo = Algo::kVrMatd3;
-  int robots = 2;     // the fleet size the centralised critics are built for
-  int hidden = 256;   // table 1: hidden units of every layer
-  int max_steps = 20; // table 1: RL steps (decision rounds) per episode
-  double gamma = 0.9;           // table 1
-  double actor_lr = 2.5e-4;     // table 1
-  double critic_lr = 2.5e-4;    // table 1
+  int robots = 2;             // the fleet size the centralised critics are built for
+  int hidden = 256;           // table 1: hidden units of every layer
+  int max_steps = 20;         // table 1: RL steps (decision rounds) per episode
+  double gamma = 0.9;         // table 1
+  double actor_lr = 2.5e-4;   // table 1
+  double critic_lr = 2.5e-4;  // table 1
   // Table 1: transitions (RL steps) per gradient update. The update samples whole episodes,
   // ceil(batch / max_steps) of them: 4 sequences of 20 steps for the defaults.
   int batch = 64;
-  double noise_std = 0.3;       // table 1: Gaussian exploration noise on the actions
+  double noise_std = 0.3;  // table 1: Gaussian exploration noise on the actions
   // MATD3 (Fujimoto et al. 2018 defaults).
   double target_noise_std = 0.2;  // target policy smoothing
   double target_noise_clip = 0.5;
-  int policy_delay = 2;           // critic updates per actor (and target) update
-  double tau = 0.005;             // soft target update
-  int replay_episodes = 2000;     // replay capacity [episodes]
-  int warmup_episodes = 16;       // episodes collected before the first update
+  int policy_delay = 2;        // critic updates per actor (and target) update
+  double tau = 0.005;          // soft target update
+  int replay_episodes = 2000;  // replay capacity [episodes]
+  int warmup_episodes = 16;    // episodes collected before the first update
   // Gradient updates after each episode; TD3 updates once per environment step, which with
   // 20-step episodes would be 20. 10 (one per two RL steps) keeps 800 hall episodes within the
   // issue's 20 minutes on two cores.

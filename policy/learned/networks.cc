@@ -139,7 +139,8 @@ void ApplyThreads(int threads) {
   // wall time in spinning. The symbol is looked up at run time so that another BLAS behind
   // libblas.so.3 also works (it is then simply absent).
   using SetBlasThreads = void (*)(int);
-  if (auto set = reinterpret_cast<SetBlasThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
+  if (auto set =
+          reinterpret_cast<SetBlasThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
     set(std::max(1, threads));
   }
 }

@@ -111,10 +111,8 @@ struct Order {
 };
 
 Sample<HelloMsg> ToDds(const wire::Hello& hello, uint32_t seq, bool await_discovery);
-Sample<GoalRequestMsg> ToDds(const wire::GoalRequest& request, std::string_view robot,
-                             Order order);
-Sample<GoalOutcomeMsg> ToDds(const wire::GoalOutcome& outcome, std::string_view robot,
-                             Order order);
+Sample<GoalRequestMsg> ToDds(const wire::GoalRequest& request, std::string_view robot, Order order);
+Sample<GoalOutcomeMsg> ToDds(const wire::GoalOutcome& outcome, std::string_view robot, Order order);
 Sample<EpisodeReportMsg> ToDds(const wire::EpisodeReport& report, std::string_view robot,
                                Order order);
 Sample<ByeMsg> ToDds(const wire::Bye& bye, std::string_view robot, Order order);
@@ -135,14 +133,14 @@ struct ObservationSamples {
 ObservationSamples ToDds(const wire::Observation& observation, std::string_view robot);
 // The Observation of a scan and the pose at its stamp (the caller pairs them), for the robot
 // "robot_id" whose Hello declared "declared" (nullopt: not known, the floats are kept).
-wire::Observation FromDds(const LaserScanMsg& scan, const PoseStampedMsg& pose,
-                          uint32_t robot_id, const std::optional<wire::LidarSpec>& declared);
+wire::Observation FromDds(const LaserScanMsg& scan, const PoseStampedMsg& pose, uint32_t robot_id,
+                          const std::optional<wire::LidarSpec>& declared);
 
 // ---------------------------------------------------------------------------------------
 // Server -> robot.
 
 struct Address {
-  std::string robot;  // robot_name
+  std::string robot;   // robot_name
   Guid participant{};  // the robot's DomainParticipant
   uint32_t seq = 0;    // the message's number among the server's messages to this robot
 };
