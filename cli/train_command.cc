@@ -175,10 +175,10 @@ int RunPointerTrain(const TrainOptions& o) {
         << ToString(r.end) << ',' << t.stats.reward << ',' << t.stats.decisions << ','
         << t.stats.critic_loss << ',' << t.stats.actor_loss << ',' << t.stats.updates << ','
         << t.wall_s << '\n';
+    csv.flush();  // the curve can be followed while it trains (one row per episode)
     recent.Add(t.stats.reward, r.coverage);
     const int done = trainer->episodes();
     if (done >= next_save) {
-      csv.flush();
       save();
       next_save += o.save_every;
     }
