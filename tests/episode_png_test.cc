@@ -30,11 +30,13 @@ TEST(EpisodePngTest, DrawsTheExploredMapWithColouredTracks) {
        std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   const std::filesystem::path png = dir / "office.png";
-  WriteEpisodePng(world, r, png);
+  const EpisodePngLayout layout = WriteEpisodePng(world, r, png);
   const cv::Mat img = cv::imread(png.string(), cv::IMREAD_COLOR);
   ASSERT_FALSE(img.empty());
-  // The picture keeps the map's aspect ratio (office: 12 m wide, 17 m tall).
-  EXPECT_NEAR(static_cast<double>(img.rows) / img.cols, 17.0 / 12.0, 0.02);
+  EXPECT_EQ(img.rows, layout.height);
+  EXPECT_EQ(img.cols, layout.width);
+  // The map keeps its aspect ratio (office: 12 m wide, 17 m tall).
+  EXPECT_NEAR(static_cast<double>(layout.map_height) / img.cols, 17.0 / 12.0, 0.02);
   // Some pixels are neither grey nor white: the robots' colours.
   int coloured = 0;
   for (int y = 0; y < img.rows; ++y) {

@@ -25,3 +25,15 @@ vorex_add_test(mcap_writer_test mcap_writer_test.cc vorex_mcap PkgConfig::VOREX_
   PkgConfig::VOREX_LZ4)
 # Checks the CDR against Cyclone DDS's own serializer for the types proto/dds already has.
 vorex_add_test(ros2_messages_test ros2_messages_test.cc vorex_mcap vorex_dds)
+
+# The self-contained HTML report of a stored run (html_report.h): reads storage/, draws with
+# SVG and an inline script, embeds the map snapshots as PNG data: URIs.
+add_library(vorex_report
+  html_report.cc
+)
+target_include_directories(vorex_report PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_report
+  PUBLIC vorex_storage
+  PRIVATE vorex_web_export nlohmann_json::nlohmann_json opencv::imgcodecs opencv::core)
+
+vorex_add_test(html_report_test html_report_test.cc vorex_report vorex_web_export)
