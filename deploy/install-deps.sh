@@ -28,6 +28,8 @@ packages=(
   # tests/interop/package-lock.json). A Node.js that brings its own npm (NodeSource's, which
   # conflicts with Debian's npm package) needs no npm package.
   nodejs $(command -v npm >/dev/null || echo npm)
+  # tests/browser/: headless Chromium loads the HTML report (driven over the DevTools protocol)
+  chromium
   # fuzz/: Clang 14 and its runtimes (libFuzzer, ASan, UBSan: libclang_rt.fuzzer-x86_64.a)
   clang libclang-rt-14-dev
   # policy/learned/: libtorch (CPU), the only target that links it is vorex_learned
