@@ -423,7 +423,7 @@ void RenderCoveragePlot(std::ostringstream& out, const ReportInput& input) {
   out << "<h2>Coverage and overlap over time</h2>\n<svg class=\"plot\" id=\"coverage-plot\" "
          "viewBox=\"0 0 "
       << f.w << " " << f.h << "\" data-series=\"" << input.episodes.size() << "\">\n";
-  RenderAxes(out, f, "time [s]", "[%]");
+  RenderAxes(out, f, "time [s]", "coverage, overlap [%]");
   for (size_t i = 0; i < input.episodes.size(); ++i) {
     const ReportEpisode& e = input.episodes[i];
     const char* colour = SeriesColour(i);
@@ -439,9 +439,11 @@ void RenderCoveragePlot(std::ostringstream& out, const ReportInput& input) {
     out << "<polyline class=\"coverage\" data-episode=\"" << e.index << "\" data-rows=\""
         << e.metrics.size() << "\" data-points=\"" << kept.size() << "\" points=\"" << points
         << "\" fill=\"none\" stroke=\"" << colour << "\" stroke-width=\"2\"/>\n";
-    // The episode's end: its final coverage, and its final overlap (the only overlap value of
-    // an episode whose steps carry none).
-    const std::optional<double> coverage = e.true_coverage ? e.true_coverage : e.coverage;
+    // The episode's end: its final coverage (the series' measure: the server's own when its
+    // steps carry no true coverage), and its final overlap (the only overlap value of an
+    // episode whose steps carry none).
+    const bool true_measure = e.metrics.empty() ? e.true_coverage.has_value() : has_true;
+    const std::optional<double> coverage = true_measure ? e.true_coverage : e.coverage;
     const double end = e.time_s.value_or(EndStampOf(e));
     if (coverage) {
       out << "<circle class=\"coverage-end\" data-episode=\"" << e.index << "\" cx=\""
@@ -471,8 +473,10 @@ void RenderCoveragePlot(std::ostringstream& out, const ReportInput& input) {
     out << "<span class=\"swatch\" style=\"background:" << SeriesColour(i) << "\"></span>episode "
         << input.episodes[i].index << " (" << Escape(input.episodes[i].strategy) << ") &nbsp; ";
   }
-  out << "<br>solid line: coverage at each stored step; dot: final coverage; dashed line: "
-         "overlap at each step (where stored); square: final overlap.</p>\n";
+  out << "<br>solid line: coverage at each stored step (the true coverage where the simulator "
+         "reported it, else the share of the map's cells known); dot: final coverage, same "
+         "measure; dashed line: overlap at each step (where stored); square: final "
+         "overlap.</p>\n";
 }
 
 void RenderComparison(std::ostringstream& out, const ReportInput& input) {
