@@ -4,7 +4,9 @@
 // for anything but the file itself and data: URIs; checks the plot's points, the goals, the
 // tables and the replay's slider against what the database holds; saves a screenshot.
 //
-//   node check_report.mjs CHROMIUM REPORT.html EXPECTED.json SCREENSHOT.png
+//   node check_report.mjs CHROMIUM REPORT.html EXPECTED.json SCREENSHOT.png [SCALE]
+//
+// SCALE (default 1) shrinks the screenshot (0.7: 70 % of the page's CSS pixels).
 //
 // EXPECTED.json (from run_report_browser.sh's sqlite3 queries):
 //   {"episodes": [{"index": 0, "metrics": 12, "goals": 24, "snapshots": 6, "cells": 24}, ...],
@@ -17,7 +19,8 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { pathToFileURL } from 'node:url';
 
-const [chromiumPath, reportPath, expectedPath, screenshotPath] = process.argv.slice(2);
+const [chromiumPath, reportPath, expectedPath, screenshotPath, scaleArg] = process.argv.slice(2);
+const screenshotScale = Number(scaleArg ?? 1);
 const expected = JSON.parse(fs.readFileSync(expectedPath, 'utf8'));
 const failures = [];
 const check = (ok, what) => {
@@ -26,6 +29,14 @@ const check = (ok, what) => {
 
 function sleep(ms) {
   return new Promise((resolve) => setTimeout(resolve, ms));
+}
+
+function killGroup(child) {
+  try {
+    process.kill(-child.pid, 'SIGKILL');
+  } catch {
+    // already gone
+  }
 }
 
 // Starts Chromium with a fresh profile and the DevTools port it picks; returns the process and
@@ -40,7 +51,8 @@ async function launch() {
     '--window-size=1100,900', 'about:blank',
   ];
   if (process.getuid && process.getuid() === 0) args.unshift('--no-sandbox');
-  const child = spawn(chromiumPath, args, { stdio: ['ignore', 'ignore', 'pipe'] });
+  // Its own process group, so that a kill reaches its helper processes too.
+  const child = spawn(chromiumPath, args, { stdio: ['ignore', 'ignore', 'pipe'], detached: true });
   let stderr = '';
   child.stderr.on('data', (d) => { stderr += d; });
   const portFile = path.join(profile, 'DevToolsActivePort');
@@ -52,7 +64,7 @@ async function launch() {
     if (child.exitCode !== null) break;
     await sleep(100);
   }
-  child.kill('SIGKILL');
+  killGroup(child);
   throw new Error(`chromium did not start: ${stderr.slice(-500)}`);
 }
 
@@ -184,7 +196,7 @@ try {
   const { cssContentSize } = await Page.getLayoutMetrics();
   const { data } = await Page.captureScreenshot({
     format: 'png', captureBeyondViewport: true,
-    clip: { x: 0, y: 0, width: Math.ceil(cssContentSize.width), height: Math.ceil(cssContentSize.height), scale: 1 },
+    clip: { x: 0, y: 0, width: Math.ceil(cssContentSize.width), height: Math.ceil(cssContentSize.height), scale: screenshotScale },
   });
   fs.writeFileSync(screenshotPath, Buffer.from(data, 'base64'));
   // Events still in flight (a late console error) are counted too.
@@ -192,13 +204,23 @@ try {
 } catch (error) {
   failures.push(String(error?.stack ?? error));
 } finally {
-  if (client) await client.close().catch(() => {});
-  if (child.exitCode === null) {
-    const exited = new Promise((resolve) => child.once('exit', resolve));
-    child.kill('SIGKILL');
-    await exited;
+  // A clean shutdown (Browser.close) ends Chromium's helpers too; a kill of its group if that
+  // takes more than 5 s.
+  const exited = child.exitCode !== null ? Promise.resolve()
+    : new Promise((resolve) => child.once('exit', resolve));
+  if (client) {
+    await client.Browser.close().catch(() => {});
+    await client.close().catch(() => {});
   }
-  fs.rmSync(profile, { recursive: true, force: true, maxRetries: 5 });
+  const timer = setTimeout(() => killGroup(child), 5000);
+  await exited;
+  clearTimeout(timer);
+  killGroup(child);
+  try {
+    fs.rmSync(profile, { recursive: true, force: true, maxRetries: 5, retryDelay: 200 });
+  } catch {
+    // run_report_browser.sh removes its whole directory anyway
+  }
 }
 
 for (const f of failures) console.error(`check_report: FAIL: ${f}`);
