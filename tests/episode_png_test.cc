@@ -14,42 +14,6 @@
 namespace vorex {
 namespace {
 
-TEST(EpisodePngTest, DrawsTheExploredMapWithColouredTracks) {
-  const World world = MakeWorld("office");
-  EpisodeConfig config;
-  config.seed = 3;
-  config.max_steps = 3;
-  CoordinatorConfig cc;
-  cc.map_geometry = world.geometry();
-  cc.strategy = "nearest";
-  Coordinator coordinator(cc);
-  const EpisodeResult r = RunEpisode(world, config, coordinator);
-
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() /
-      ("vorex_png_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-       std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
-  const std::filesystem::path png = dir / "office.png";
-  const EpisodePngLayout layout = WriteEpisodePng(world, r, png);
-  const cv::Mat img = cv::imread(png.string(), cv::IMREAD_COLOR);
-  ASSERT_FALSE(img.empty());
-  EXPECT_EQ(img.rows, layout.height);
-  EXPECT_EQ(img.cols, layout.width);
-  // The map keeps its aspect ratio (office: 12 m wide, 17 m tall).
-  EXPECT_NEAR(static_cast<double>(layout.map_height) / img.cols, 17.0 / 12.0, 0.02);
-  // Some pixels are neither grey nor white: the robots' colours.
-  int coloured = 0;
-  for (int y = 0; y < img.rows; ++y) {
-    for (int x = 0; x < img.cols; ++x) {
-      const cv::Vec3b p = img.at<cv::Vec3b>(y, x);
-      if (std::max({p[0], p[1], p[2]}) - std::min({p[0], p[1], p[2]}) > 60) ++coloured;
-    }
-  }
-  EXPECT_GT(coloured, 100);
-  std::filesystem::remove_all(dir);
-}
-
 // The drawn goal labels of "layout" overlap none of one another.
 void ExpectDisjoint(const EpisodePngLayout& layout) {
   for (size_t a = 0; a < layout.labels.size(); ++a) {
@@ -81,16 +45,45 @@ std::filesystem::path TempPng(const std::string& name) {
   return dir / (name + ".png");
 }
 
-TEST(EpisodePngTest, ALongEpisodeHasATitleBandALegendAndLabelsThatDoNotOverlap) {
-  const World world = MakeWorld("hall");
+// A "nearest" episode of "world" with "robots" robots; "max_steps" 0: no cap.
+EpisodeResult RunNearest(const World& world, uint64_t seed, int robots, int max_steps) {
   EpisodeConfig config;
-  config.seed = 5;
-  config.robots = 3;
+  config.seed = seed;
+  config.robots = robots;
+  if (max_steps > 0) config.max_steps = max_steps;
   CoordinatorConfig cc;
   cc.map_geometry = world.geometry();
   cc.strategy = "nearest";
   Coordinator coordinator(cc);
-  const EpisodeResult r = RunEpisode(world, config, coordinator);
+  return RunEpisode(world, config, coordinator);
+}
+
+TEST(EpisodePngTest, DrawsTheExploredMapWithColouredTracks) {
+  const World world = MakeWorld("office");
+  const EpisodeResult r = RunNearest(world, 3, EpisodeConfig{}.robots, 3);
+  const std::filesystem::path png = TempPng("office");
+  const EpisodePngLayout layout = WriteEpisodePng(world, r, png);
+  const cv::Mat img = cv::imread(png.string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty());
+  EXPECT_EQ(img.rows, layout.height);
+  EXPECT_EQ(img.cols, layout.width);
+  // The map keeps its aspect ratio (office: 12 m wide, 17 m tall).
+  EXPECT_NEAR(static_cast<double>(layout.map_height) / img.cols, 17.0 / 12.0, 0.02);
+  // Some pixels are neither grey nor white: the robots' colours.
+  int coloured = 0;
+  for (int y = 0; y < img.rows; ++y) {
+    for (int x = 0; x < img.cols; ++x) {
+      const cv::Vec3b p = img.at<cv::Vec3b>(y, x);
+      if (std::max({p[0], p[1], p[2]}) - std::min({p[0], p[1], p[2]}) > 60) ++coloured;
+    }
+  }
+  EXPECT_GT(coloured, 100);
+  std::filesystem::remove_all(png.parent_path());
+}
+
+TEST(EpisodePngTest, ALongEpisodeHasATitleBandALegendAndLabelsThatDoNotOverlap) {
+  const World world = MakeWorld("hall");
+  const EpisodeResult r = RunNearest(world, 5, 3, 0);
   const std::filesystem::path png = TempPng("hall");
   const EpisodePngLayout layout = WriteEpisodePng(world, r, png);
   const cv::Mat img = cv::imread(png.string(), cv::IMREAD_COLOR);
