@@ -8,7 +8,7 @@
 #include <unistd.h>
 
 #include <cmath>
-#include <regex>
+#include <string>
 
 #include "web_export/map_image.h"
 
@@ -17,6 +17,22 @@ namespace {
 
 using ::testing::HasSubstr;
 using ::testing::Not;
+
+// How often "needle" occurs in "text".
+size_t Count(const std::string& text, const std::string& needle) {
+  size_t n = 0;
+  for (size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) ++n;
+  return n;
+}
+
+// The text after the first "prefix" in "html" up to the next double quote; none when there is
+// no "prefix".
+std::optional<std::string> ValueAfter(const std::string& html, const std::string& prefix) {
+  const size_t at = html.find(prefix);
+  if (at == std::string::npos) return std::nullopt;
+  const size_t begin = at + prefix.size();
+  return html.substr(begin, html.find('"', begin) - begin);
+}
 
 class HtmlReportTest : public ::testing::Test {
  protected:
@@ -113,25 +129,16 @@ TEST_F(HtmlReportTest, TheReportIsSelfContainedAndHoldsEveryStoredPoint) {
   EXPECT_THAT(html, HasSubstr("office &lt;&amp;&gt; &quot;x&quot;"));
   EXPECT_THAT(html, Not(HasSubstr("office <&>")));
   // The coverage series has one vertex per stored step, and says so.
-  const std::regex series(
+  const std::optional<std::string> points = ValueAfter(
+      html,
       "<polyline class=\"coverage\" data-episode=\"0\" data-rows=\"3\" data-points=\"3\" "
-      "points=\"([^\"]*)\"");
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(html, m, series));
-  const std::string points = m[1];
-  EXPECT_EQ(std::count(points.begin(), points.end(), ','), 3);
+      "points=\"");
+  ASSERT_TRUE(points.has_value());
+  EXPECT_EQ(Count(*points, ","), 3u);
   // Two map snapshots embedded as PNGs, one replay, six goals (three per robot), stored cells.
-  size_t images = 0;
-  for (size_t at = html.find("data:image/png;base64,"); at != std::string::npos;
-       at = html.find("data:image/png;base64,", at + 1)) {
-    ++images;
-  }
-  EXPECT_EQ(images, 2u);
+  EXPECT_EQ(Count(html, "data:image/png;base64,"), 2u);
   EXPECT_THAT(html, HasSubstr("class=\"replay\" data-episode=\"0\""));
-  const std::regex goal("<g class=\"goal\"");
-  EXPECT_EQ(
-      std::distance(std::sregex_iterator(html.begin(), html.end(), goal), std::sregex_iterator()),
-      6);
+  EXPECT_EQ(Count(html, "<g class=\"goal\""), 6u);
   EXPECT_THAT(html, HasSubstr("<polygon class=\"cell\""));
   // One strategy: no comparison.
   EXPECT_THAT(html, Not(HasSubstr("Strategies compared")));
@@ -168,12 +175,11 @@ TEST_F(HtmlReportTest, ALongTrajectoryIsThinnedForDrawing) {
   e.robots.push_back(robot);
   input.episodes.push_back(e);
   const std::string html = RenderHtmlReport(input);
-  std::smatch m;
-  ASSERT_TRUE(
-      std::regex_search(html, m,
-                        std::regex("class=\"track-full\" data-robot=\"0\" data-points=\"(\\d+)\" "
-                                   "data-poses=\"20000\"")));
-  const int drawn = std::stoi(m[1]);
+  const std::optional<std::string> drawn_text =
+      ValueAfter(html, "class=\"track-full\" data-robot=\"0\" data-points=\"");
+  ASSERT_TRUE(drawn_text.has_value());
+  EXPECT_THAT(html, HasSubstr("data-points=\"" + *drawn_text + "\" data-poses=\"20000\""));
+  const int drawn = std::stoi(*drawn_text);
   EXPECT_LE(drawn, 1500);
   EXPECT_GT(drawn, 100);
   EXPECT_LT(html.size(), 200'000u);
