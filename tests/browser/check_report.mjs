@@ -192,6 +192,17 @@ try {
   console.log(`check_report: robots at 30 % ${JSON.stringify(early.robots)}, at the end ${JSON.stringify(late.robots)}; ` +
     `goals ${early.goals} -> ${late.goals}; map step ${early.step} -> ${late.step}`);
 
+  // The episode chooser shows one replay at a time.
+  if (expected.episodes.length > 1) {
+    const last = expected.episodes[expected.episodes.length - 1].index;
+    const shown = await evaluate(`(() => { const c = document.getElementById('episode-chooser');
+        c.value = '${last}'; c.dispatchEvent(new Event('change'));
+        const visible = [...document.querySelectorAll('.replay')].filter((r) => !r.hidden).map((r) => Number(r.dataset.episode));
+        c.value = '${expected.episodes[0].index}'; c.dispatchEvent(new Event('change'));
+        return visible; })()`);
+    check(shown.length === 1 && shown[0] === last, `episode chooser: replays ${JSON.stringify(shown)} shown, expected [${last}]`);
+  }
+
   // The screenshot: the whole page, at the end of the episode.
   const { cssContentSize } = await Page.getLayoutMetrics();
   const { data } = await Page.captureScreenshot({
