@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "storage/map_codec.h"
@@ -161,6 +162,42 @@ RobotSpec SpecFromJson(const std::string& text, const std::filesystem::path& pat
   }
 }
 
+// Scan ranges as little-endian uint16 millimetres (the `u16_mm` encoding of SCHEMA.md).
+constexpr uint16_t kScanRangeInfinite = 65535;  // above 65.533 m, or +inf
+constexpr uint16_t kScanRangeInvalid = 65534;   // NaN or negative
+
+std::vector<uint8_t> EncodeRanges(const std::vector<float>& ranges) {
+  std::vector<uint8_t> bytes(2 * ranges.size());
+  for (size_t i = 0; i < ranges.size(); ++i) {
+    const float r = ranges[i];
+    uint16_t v = kScanRangeInvalid;
+    if (r >= 0.0f) {  // false for NaN
+      const double mm = std::round(static_cast<double>(r) * 1000.0);
+      v = mm < kScanRangeInvalid ? static_cast<uint16_t>(mm) : kScanRangeInfinite;
+    }
+    bytes[2 * i] = static_cast<uint8_t>(v & 0xff);
+    bytes[2 * i + 1] = static_cast<uint8_t>(v >> 8);
+  }
+  return bytes;
+}
+
+std::vector<float> DecodeRanges(const std::vector<uint8_t>& bytes) {
+  std::vector<float> ranges(bytes.size() / 2);
+  for (size_t i = 0; i < ranges.size(); ++i) {
+    const uint16_t v = static_cast<uint16_t>(bytes[2 * i] | (bytes[2 * i + 1] << 8));
+    ranges[i] = v == kScanRangeInfinite  ? std::numeric_limits<float>::infinity()
+                : v == kScanRangeInvalid ? std::numeric_limits<float>::quiet_NaN()
+                                         : static_cast<float>(v) / 1000.0f;
+  }
+  return ranges;
+}
+
+void RequireFinitePose(const Pose2& pose, std::string_view what) {
+  RequireFinite(pose.x, std::string(what) + " x");
+  RequireFinite(pose.y, std::string(what) + " y");
+  RequireFinite(pose.yaw, std::string(what) + " yaw");
+}
+
 template <typename Enum>
 Enum ParseOrThrow(std::optional<Enum> value, const std::string& text, std::string_view what) {
   if (!value) throw StorageError("unknown " + std::string(what) + " '" + text + "' in database");
@@ -188,7 +225,9 @@ StoredRun ReadRun(const Statement& q) {
 
 constexpr std::string_view kEpisodeColumns =
     "id, run_id, episode_index, seed, started_at, ended_at, status, steps, time_s, coverage, "
-    "overlap, path_m, true_coverage";
+    "overlap, path_m, true_coverage, "
+    "coalesce(strategy, (SELECT r.strategy FROM runs r WHERE r.id = episodes.run_id)), "
+    "coalesce(world, (SELECT r.world FROM runs r WHERE r.id = episodes.run_id))";
 
 StoredEpisode ReadEpisode(const Statement& q) {
   StoredEpisode e;
@@ -206,6 +245,8 @@ StoredEpisode ReadEpisode(const Statement& q) {
   e.overlap = q.ColumnOptionalDouble(10);
   e.path_m = q.ColumnOptionalDouble(11);
   e.true_coverage = q.ColumnOptionalDouble(12);
+  e.strategy = q.ColumnOptionalText(13).value_or("");
+  e.world = q.ColumnOptionalText(14).value_or("");
   return e;
 }
 
@@ -470,15 +511,21 @@ FROM doomed d ORDER BY d.id
   return result;
 }
 
-EpisodeId RunStore::BeginEpisode(RunId run, int index, uint64_t seed) {
+EpisodeId RunStore::BeginEpisode(RunId run, int index, uint64_t seed, std::string_view strategy,
+                                 std::string_view world) {
+  const auto text_or_null = [](std::string_view text) {
+    return text.empty() ? std::nullopt : std::optional<std::string>(text);
+  };
   Transaction transaction(db_);
   db_.Prepare(
-         "INSERT INTO episodes (run_id, episode_index, seed, started_at, status) "
-         "VALUES (?1, ?2, ?3, ?4, 'running')")
+         "INSERT INTO episodes (run_id, episode_index, seed, started_at, status, strategy, "
+         "world) VALUES (?1, ?2, ?3, ?4, 'running', ?5, ?6)")
       .BindInt(1, run.value)
       .BindInt(2, index)
       .BindInt(3, SeedToSql(seed))
       .BindText(4, Now())
+      .BindOptionalText(5, text_or_null(strategy))
+      .BindOptionalText(6, text_or_null(world))
       .Run();
   const EpisodeId id{db_.LastInsertRowId()};
   transaction.Commit();
@@ -642,6 +689,137 @@ WHERE d.episode_id = ?1 ORDER BY d.id
     decisions.push_back(std::move(d));
   }
   return decisions;
+}
+
+namespace {
+
+// Throws the StorageError that says why no row was written for robot "robot_index" of
+// "episode": the episode is unknown or the robot is not registered in it.
+[[noreturn]] void ThrowUnregistered(RunStore& store, EpisodeId episode, int robot_index,
+                                    std::string_view what) {
+  const std::string which = "episode " + std::to_string(episode.value);
+  if (!store.GetEpisode(episode))
+    throw StorageError("cannot record a " + std::string(what) + ": no " + which);
+  throw StorageError("cannot record a " + std::string(what) + ": robot " +
+                     std::to_string(robot_index) + " is not registered in " + which);
+}
+
+}  // namespace
+
+void RunStore::RecordPoses(EpisodeId episode, std::span<const NewPose> poses) {
+  for (const NewPose& p : poses) {
+    RequireFinite(p.stamp_s, "pose stamp");
+    RequireFinitePose(p.pose, "pose");
+  }
+  Transaction transaction(db_);
+  Statement insert = db_.Prepare(R"sql(
+INSERT INTO poses (episode_id, robot_id, stamp_s, x, y, yaw)
+SELECT ?1, r.id, ?3, ?4, ?5, ?6 FROM robots r WHERE r.episode_id = ?1 AND r.robot_index = ?2
+ON CONFLICT (episode_id, robot_id, stamp_s) DO UPDATE SET
+  x = excluded.x, y = excluded.y, yaw = excluded.yaw
+)sql");
+  for (const NewPose& p : poses) {
+    insert.Reset();
+    insert.BindInt(1, episode.value)
+        .BindInt(2, p.robot_index)
+        .BindDouble(3, p.stamp_s)
+        .BindDouble(4, p.pose.x)
+        .BindDouble(5, p.pose.y)
+        .BindDouble(6, p.pose.yaw)
+        .Run();
+    if (db_.Changes() != 1) ThrowUnregistered(*this, episode, p.robot_index, "pose");
+  }
+  transaction.Commit();
+}
+
+std::vector<StoredPose> RunStore::ListPoses(EpisodeId episode) {
+  Statement q = db_.Prepare(R"sql(
+SELECT p.robot_id, p.stamp_s, p.x, p.y, p.yaw
+FROM poses p JOIN robots r ON r.id = p.robot_id
+WHERE p.episode_id = ?1 ORDER BY r.robot_index, p.stamp_s
+)sql");
+  q.BindInt(1, episode.value);
+  std::vector<StoredPose> poses;
+  while (q.Step()) {
+    poses.push_back({StoredRobotId{q.ColumnInt(0)},
+                     q.ColumnDouble(1),
+                     {q.ColumnDouble(2), q.ColumnDouble(3), q.ColumnDouble(4)}});
+  }
+  return poses;
+}
+
+void RunStore::RecordScan(EpisodeId episode, const NewScan& scan) {
+  RecordScans(episode, std::span<const NewScan>(&scan, 1));
+}
+
+void RunStore::RecordScans(EpisodeId episode, std::span<const NewScan> scans) {
+  for (const NewScan& s : scans) {
+    RequireFinite(s.stamp_s, "scan stamp");
+    RequireFinitePose(s.pose, "scan pose");
+    RequireFinite(s.scan.angle_min, "scan angle_min");
+    RequireFinite(s.scan.angle_increment, "scan angle_increment");
+    RequireFinite(s.scan.range_min, "scan range_min");
+    RequireFinite(s.scan.range_max, "scan range_max");
+  }
+  Transaction transaction(db_);
+  Statement insert = db_.Prepare(R"sql(
+INSERT INTO scans (episode_id, robot_id, stamp_s, pose_x, pose_y, pose_yaw, angle_min,
+                   angle_increment, range_min, range_max, beams, encoding, ranges)
+SELECT ?1, r.id, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, 'u16_mm', ?12
+FROM robots r WHERE r.episode_id = ?1 AND r.robot_index = ?2
+ON CONFLICT (episode_id, robot_id, stamp_s) DO UPDATE SET
+  pose_x = excluded.pose_x, pose_y = excluded.pose_y, pose_yaw = excluded.pose_yaw,
+  angle_min = excluded.angle_min, angle_increment = excluded.angle_increment,
+  range_min = excluded.range_min, range_max = excluded.range_max, beams = excluded.beams,
+  encoding = excluded.encoding, ranges = excluded.ranges
+)sql");
+  for (const NewScan& s : scans) {
+    insert.Reset();
+    insert.BindInt(1, episode.value)
+        .BindInt(2, s.robot_index)
+        .BindDouble(3, s.stamp_s)
+        .BindDouble(4, s.pose.x)
+        .BindDouble(5, s.pose.y)
+        .BindDouble(6, s.pose.yaw)
+        .BindDouble(7, s.scan.angle_min)
+        .BindDouble(8, s.scan.angle_increment)
+        .BindDouble(9, s.scan.range_min)
+        .BindDouble(10, s.scan.range_max)
+        .BindInt(11, static_cast<int64_t>(s.scan.ranges.size()))
+        .BindBlob(12, EncodeRanges(s.scan.ranges))
+        .Run();
+    if (db_.Changes() != 1) ThrowUnregistered(*this, episode, s.robot_index, "scan");
+  }
+  transaction.Commit();
+}
+
+std::vector<StoredScan> RunStore::ListScans(EpisodeId episode) {
+  Statement q = db_.Prepare(R"sql(
+SELECT s.robot_id, s.stamp_s, s.pose_x, s.pose_y, s.pose_yaw, s.angle_min, s.angle_increment,
+       s.range_min, s.range_max, s.beams, s.encoding, s.ranges
+FROM scans s JOIN robots r ON r.id = s.robot_id
+WHERE s.episode_id = ?1 ORDER BY r.robot_index, s.stamp_s
+)sql");
+  q.BindInt(1, episode.value);
+  std::vector<StoredScan> scans;
+  while (q.Step()) {
+    StoredScan s;
+    s.robot = StoredRobotId{q.ColumnInt(0)};
+    s.stamp_s = q.ColumnDouble(1);
+    s.pose = {q.ColumnDouble(2), q.ColumnDouble(3), q.ColumnDouble(4)};
+    s.scan.angle_min = q.ColumnDouble(5);
+    s.scan.angle_increment = q.ColumnDouble(6);
+    s.scan.range_min = q.ColumnDouble(7);
+    s.scan.range_max = q.ColumnDouble(8);
+    const std::vector<uint8_t> bytes = q.ColumnBlob(11);
+    if (q.ColumnText(10) != "u16_mm" || bytes.size() != 2 * static_cast<size_t>(q.ColumnInt(9))) {
+      throw StorageError("malformed scan of episode " + std::to_string(episode.value) + " at " +
+                         std::to_string(s.stamp_s) + " s in '" + path().string() + "'");
+    }
+    s.scan.ranges = DecodeRanges(bytes);
+    scans.push_back(std::move(s));
+  }
+  return scans;
 }
 
 void RunStore::RecordStepMetrics(EpisodeId episode, const StepMetrics& m) {

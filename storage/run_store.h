@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "core/goal_status.h"
+#include "core/laser_scan.h"
 #include "core/occupancy_grid.h"
 #include "core/pose.h"
 #include "core/robot_spec.h"
@@ -115,6 +116,10 @@ struct StoredEpisode {
   std::optional<double> overlap{};
   std::optional<double> path_m{};
   std::optional<double> true_coverage{};
+  // What the episode ran: its own strategy and world where BeginEpisode was given them (a run
+  // of `vorex eval --db` mixes several), else the run's.
+  std::string strategy{};
+  std::string world{};
 };
 
 struct RunDetails {
@@ -154,6 +159,37 @@ struct StoredDecision {
   std::optional<GoalStatus> outcome{};      // none until SetDecisionOutcome
   std::optional<double> outcome_stamp_s{};  // [s]
   std::string decided_at{};                 // ISO 8601 UTC, wall clock
+};
+
+// One sample of a robot's pose stream (schema 3), as RecordPoses takes it.
+struct NewPose {
+  int robot_index = 0;   // as given to AddRobot
+  double stamp_s = 0.0;  // [s], the observation's time stamp
+  Pose2 pose{};          // map frame; finite
+};
+
+struct StoredPose {
+  StoredRobotId robot;  // robots row (ListRobots maps it to the index and name)
+  double stamp_s;       // [s]
+  Pose2 pose;           // map frame
+};
+
+// One LiDAR scan with the pose it was taken from (schema 3), as RecordScan takes it.
+struct NewScan {
+  int robot_index = 0;   // as given to AddRobot
+  double stamp_s = 0.0;  // [s]
+  Pose2 pose{};          // the LiDAR's pose, map frame; finite
+  LaserScan scan{};      // angle and range limits finite
+};
+
+// A stored scan. Ranges are stored as whole millimetres (see storage/SCHEMA.md, `scans`): a
+// finite range in [0, 65.533] m reads back within 0.5 mm, a larger or infinite one as +inf, a
+// NaN or negative one as NaN.
+struct StoredScan {
+  StoredRobotId robot;
+  double stamp_s = 0.0;  // [s]
+  Pose2 pose{};
+  LaserScan scan{};
 };
 
 struct StepMetrics {
@@ -265,8 +301,10 @@ class RunStore {
   // run.
   PruneResult Prune(const RetentionPolicy& policy);
 
-  // Starts episode "index" (unique within the run) of a run.
-  EpisodeId BeginEpisode(RunId run, int index, uint64_t seed);
+  // Starts episode "index" (unique within the run) of a run. "strategy" and "world": what this
+  // episode runs when the run mixes several (empty: the run's).
+  EpisodeId BeginEpisode(RunId run, int index, uint64_t seed, std::string_view strategy = {},
+                         std::string_view world = {});
   // Ends a running episode. Throws StorageError if it is not running or "totals" says
   // kRunning.
   void EndEpisode(EpisodeId episode, const EpisodeTotals& totals);
@@ -289,6 +327,22 @@ class RunStore {
   // earlier outcome. Throws StorageError for an unknown id.
   void SetDecisionOutcome(DecisionId id, GoalStatus outcome, double stamp_s);
   std::vector<StoredDecision> ListDecisions(EpisodeId episode);  // in the order recorded
+
+  // Stores samples of the robots' pose streams, all in one transaction (one savepoint inside a
+  // caller's). A second sample of a robot at the same stamp replaces the first. Throws
+  // StorageError (nothing of the batch stored) when a robot is not registered in the episode
+  // or a value is not finite.
+  void RecordPoses(EpisodeId episode, std::span<const NewPose> poses);
+  // Every stored pose of the episode, by robot index, then stamp.
+  std::vector<StoredPose> ListPoses(EpisodeId episode);
+  // Stores one scan (ranges encoded as StoredScan says); a second scan of a robot at the same
+  // stamp replaces the first. Throws StorageError like RecordPoses, and for a scan whose angle
+  // or range limits are not finite.
+  void RecordScan(EpisodeId episode, const NewScan& scan);
+  // RecordScan for each of "scans", in one transaction.
+  void RecordScans(EpisodeId episode, std::span<const NewScan> scans);
+  // Every stored scan of the episode, by robot index, then stamp.
+  std::vector<StoredScan> ListScans(EpisodeId episode);
 
   // Stores the metrics of one step; a second call for the same step replaces the first.
   void RecordStepMetrics(EpisodeId episode, const StepMetrics& metrics);

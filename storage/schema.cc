@@ -172,9 +172,50 @@ DROP TABLE map_snapshots;
 ALTER TABLE map_snapshots_v2 RENAME TO map_snapshots;
 )sql";
 
+// Version 3: what a viewer needs to replay an episode. The pose stream of every robot ("poses",
+// every observation's pose or one per configurable interval) and, optionally, its scans
+// ("scans", ranges as little-endian uint16 millimetres); and, for runs that mix strategies or
+// worlds (`vorex eval --db`), each episode's own strategy and world (NULL: the run's). New
+// tables and added columns only: nothing existing is rebuilt.
+constexpr std::string_view kSchemaV3 = R"sql(
+ALTER TABLE episodes ADD COLUMN strategy TEXT;
+ALTER TABLE episodes ADD COLUMN world TEXT;
+
+CREATE TABLE poses (
+  episode_id  INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE,
+  robot_id    INTEGER NOT NULL,
+  stamp_s     REAL NOT NULL,
+  x           REAL NOT NULL,
+  y           REAL NOT NULL,
+  yaw         REAL NOT NULL,
+  PRIMARY KEY (episode_id, robot_id, stamp_s),
+  FOREIGN KEY (robot_id, episode_id) REFERENCES robots(id, episode_id) ON DELETE CASCADE
+) WITHOUT ROWID;
+
+CREATE TABLE scans (
+  id               INTEGER PRIMARY KEY,
+  episode_id       INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE,
+  robot_id         INTEGER NOT NULL,
+  stamp_s          REAL NOT NULL,
+  pose_x           REAL NOT NULL,
+  pose_y           REAL NOT NULL,
+  pose_yaw         REAL NOT NULL,
+  angle_min        REAL NOT NULL,
+  angle_increment  REAL NOT NULL,
+  range_min        REAL NOT NULL,
+  range_max        REAL NOT NULL,
+  beams            INTEGER NOT NULL CHECK (beams >= 0),
+  encoding         TEXT NOT NULL CHECK (encoding IN ('u16_mm')),
+  ranges           BLOB NOT NULL CHECK (typeof(ranges) = 'blob' AND length(ranges) = 2 * beams),
+  UNIQUE (episode_id, robot_id, stamp_s),
+  FOREIGN KEY (robot_id, episode_id) REFERENCES robots(id, episode_id) ON DELETE CASCADE
+);
+)sql";
+
 constexpr std::array kMigrations = {
     Migration{1, kSchemaV1},
     Migration{2, kSchemaV2},
+    Migration{3, kSchemaV3},
 };
 
 // Foreign key enforcement off for the lifetime of this object (it cannot change inside a

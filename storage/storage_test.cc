@@ -657,6 +657,53 @@ TEST_F(StorageTest, AReaderNeedsTheMigrationDoneFirst) {
   EXPECT_TRUE(reader.ListRuns().empty());
 }
 
+TEST_F(StorageTest, MigratesASchema2DatabaseAndRecordsPosesInIt) {
+  const fs::path path = Path("v2.db");
+  {
+    Database db(path);
+    EnsureSchema(db, VorexMigrations().first(2));
+    ASSERT_EQ(db.QueryInt("PRAGMA user_version"), 2);
+    db.Execute(R"sql(
+INSERT INTO runs VALUES (1, '2025-01-01T00:00:00.000Z', NULL, 'cost', 'office', '{}', 'lab',
+                         'running');
+INSERT INTO episodes (id, run_id, episode_index, seed, started_at, status)
+  VALUES (1, 1, 0, 5, '2025-01-01T00:00:01.000Z', 'stalled');
+INSERT INTO episodes (id, run_id, episode_index, seed, started_at)
+  VALUES (2, 1, 1, 6, '2025-01-01T00:00:02.000Z');
+INSERT INTO robots VALUES (1, 2, 0, 'robot0', '{}');
+)sql");
+  }
+  RunStore store(path);
+  Database& db = store.database();
+  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), 3);
+  EXPECT_EQ(db.QueryText("PRAGMA integrity_check"), "ok");
+  EXPECT_FALSE(db.Prepare("PRAGMA foreign_key_check").Step());
+  // Old episodes have no strategy of their own: they read the run's.
+  const StoredEpisode old = *store.GetEpisode(EpisodeId{1});
+  EXPECT_EQ(old.status, EpisodeStatus::kStalled);
+  EXPECT_EQ(old.strategy, "cost");
+  EXPECT_EQ(old.world, "office");
+  const NewPose pose{.robot_index = 0, .stamp_s = 1.5, .pose = {1, 2, 0.5}};
+  store.RecordPoses(EpisodeId{2}, std::span(&pose, 1));
+  ASSERT_EQ(store.ListPoses(EpisodeId{2}).size(), 1u);
+  EXPECT_EQ(store.ListPoses(EpisodeId{2})[0].robot, StoredRobotId{1});
+  EXPECT_TRUE(store.ListScans(EpisodeId{2}).empty());
+}
+
+TEST_F(StorageTest, MigratesASchema1DatabaseToTheLatestVersion) {
+  const fs::path path = Path("v1.db");
+  {
+    Database db(path);
+    EnsureSchema(db, VorexMigrations().first(1));
+  }
+  RunStore store(path);
+  EXPECT_EQ(store.database().QueryInt("PRAGMA user_version"), 3);
+  const Fixture f = MakeRunningEpisode(store);
+  const NewPose pose{.robot_index = 1, .stamp_s = 0.0, .pose = {0, 0, 0}};
+  store.RecordPoses(f.episode, std::span(&pose, 1));
+  EXPECT_EQ(store.ListPoses(f.episode).size(), 1u);
+}
+
 // --- The typed API -------------------------------------------------------------------------
 
 TEST_F(StorageTest, RunRoundTrip) {
@@ -683,6 +730,134 @@ TEST_F(StorageTest, RunRoundTrip) {
   EXPECT_THROW(store.FinishRun(run), StorageError);
   EXPECT_EQ(store.GetRun(RunId{run.value + 100}), std::nullopt);
   EXPECT_FALSE(store.ListRuns()[0].host.empty());
+}
+
+TEST_F(StorageTest, PosesListByRobotThenStampAndReplaceASampleOfTheSameStamp) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  const std::vector<NewPose> poses = {
+      {.robot_index = 1, .stamp_s = 0.4, .pose = {1.0, 2.0, 0.5}},
+      {.robot_index = 0, .stamp_s = 0.2, .pose = {-1.0, 0.25, -3.0}},
+      {.robot_index = 1, .stamp_s = 0.2, .pose = {0.5, 2.0, 0.25}},
+      {.robot_index = 0, .stamp_s = 0.0, .pose = {-1.5, 0.0, 3.0}},
+  };
+  store.RecordPoses(f.episode, poses);
+  const NewPose again{.robot_index = 1, .stamp_s = 0.4, .pose = {9.0, 9.0, 1.0}};
+  store.RecordPoses(f.episode, std::span(&again, 1));
+  const std::vector<StoredRobot> robots = store.ListRobots(f.episode);
+  const std::vector<StoredPose> stored = store.ListPoses(f.episode);
+  ASSERT_EQ(stored.size(), 4u);
+  EXPECT_EQ(stored[0].robot, robots[0].id);
+  EXPECT_EQ(stored[0].stamp_s, 0.0);
+  EXPECT_EQ(stored[0].pose, (Pose2{-1.5, 0.0, 3.0}));
+  EXPECT_EQ(stored[1].stamp_s, 0.2);
+  EXPECT_EQ(stored[2].robot, robots[1].id);
+  EXPECT_EQ(stored[2].pose, (Pose2{0.5, 2.0, 0.25}));
+  EXPECT_EQ(stored[3].pose, (Pose2{9.0, 9.0, 1.0}));
+  EXPECT_TRUE(store.ListPoses(EpisodeId{f.episode.value + 1}).empty());
+}
+
+TEST_F(StorageTest, RecordPosesStoresNothingOfABatchWithABadSample) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  const std::vector<NewPose> unregistered = {
+      {.robot_index = 0, .stamp_s = 0.0, .pose = {}},
+      {.robot_index = 7, .stamp_s = 0.0, .pose = {}},
+  };
+  try {
+    store.RecordPoses(f.episode, unregistered);
+    FAIL() << "stored a pose of an unregistered robot";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("robot 7 is not registered"));
+  }
+  const std::vector<NewPose> not_finite = {
+      {.robot_index = 0, .stamp_s = 0.0, .pose = {}},
+      {.robot_index = 1, .stamp_s = 1.0, .pose = {0, std::nan(""), 0}},
+  };
+  EXPECT_THROW(store.RecordPoses(f.episode, not_finite), StorageError);
+  const NewPose one{.robot_index = 0, .stamp_s = 0.0, .pose = {}};
+  try {
+    store.RecordPoses(EpisodeId{99}, std::span(&one, 1));
+    FAIL() << "stored a pose in an unknown episode";
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("no episode 99"));
+  }
+  EXPECT_TRUE(store.ListPoses(f.episode).empty());
+}
+
+TEST_F(StorageTest, ScansRoundTripToTheMillimetre) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  const float inf = std::numeric_limits<float>::infinity();
+  NewScan scan{.robot_index = 1, .stamp_s = 2.5, .pose = {1.0, -2.0, 0.75}};
+  scan.scan.angle_min = -3.14159;
+  scan.scan.angle_increment = 0.0087;
+  scan.scan.range_min = 0.12;
+  scan.scan.range_max = 5.0;
+  scan.scan.ranges = {0.0f, 1.2344f, 4.9996f, 5.0f, 65.533f, 70.0f, inf, std::nanf(""), -1.0f};
+  store.RecordScan(f.episode, scan);
+  NewScan earlier = scan;
+  earlier.robot_index = 0;
+  earlier.stamp_s = 9.0;
+  earlier.scan.ranges = {};
+  store.RecordScans(f.episode, std::span(&earlier, 1));
+
+  const std::vector<StoredScan> scans = store.ListScans(f.episode);
+  ASSERT_EQ(scans.size(), 2u);
+  EXPECT_EQ(scans[0].robot, store.ListRobots(f.episode)[0].id);
+  EXPECT_TRUE(scans[0].scan.ranges.empty());
+  const StoredScan& s = scans[1];
+  EXPECT_EQ(s.stamp_s, 2.5);
+  EXPECT_EQ(s.pose, (Pose2{1.0, -2.0, 0.75}));
+  EXPECT_EQ(s.scan.angle_min, -3.14159);
+  EXPECT_EQ(s.scan.angle_increment, 0.0087);
+  EXPECT_EQ(s.scan.range_min, 0.12);
+  EXPECT_EQ(s.scan.range_max, 5.0);
+  ASSERT_EQ(s.scan.ranges.size(), 9u);
+  EXPECT_EQ(s.scan.ranges[0], 0.0f);
+  EXPECT_NEAR(s.scan.ranges[1], 1.234f, 1e-6);
+  EXPECT_NEAR(s.scan.ranges[2], 5.0f, 1e-6);
+  EXPECT_NEAR(s.scan.ranges[3], 5.0f, 1e-6);
+  EXPECT_NEAR(s.scan.ranges[4], 65.533f, 1e-4);
+  EXPECT_EQ(s.scan.ranges[5], inf);
+  EXPECT_EQ(s.scan.ranges[6], inf);
+  EXPECT_TRUE(std::isnan(s.scan.ranges[7]));
+  EXPECT_TRUE(std::isnan(s.scan.ranges[8]));
+  EXPECT_EQ(store.database().QueryInt("SELECT length(ranges) FROM scans WHERE beams = 9"), 18);
+
+  NewScan bad = scan;
+  bad.scan.range_max = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(store.RecordScan(f.episode, bad), StorageError);
+  bad = scan;
+  bad.robot_index = 5;
+  EXPECT_THROW(store.RecordScan(f.episode, bad), StorageError);
+  EXPECT_EQ(store.ListScans(f.episode).size(), 2u);
+}
+
+TEST_F(StorageTest, DeletingARunDeletesItsPosesAndScans) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  const NewPose pose{.robot_index = 0, .stamp_s = 0.0, .pose = {}};
+  store.RecordPoses(f.episode, std::span(&pose, 1));
+  NewScan scan{.robot_index = 1, .stamp_s = 0.0, .pose = {}};
+  scan.scan.ranges = {1.0f};
+  store.RecordScan(f.episode, scan);
+  store.FinishRun(f.run);
+  EXPECT_EQ(store.Prune({.keep_runs = 0}).runs.size(), 1u);
+  EXPECT_EQ(store.database().QueryInt("SELECT count(*) FROM poses"), 0);
+  EXPECT_EQ(store.database().QueryInt("SELECT count(*) FROM scans"), 0);
+}
+
+TEST_F(StorageTest, AnEpisodeMayNameItsOwnStrategyAndWorld) {
+  RunStore store(Path("v.db"));
+  const RunId run = store.CreateRun({.strategy = "cost,utility", .world = "hall"});
+  const EpisodeId own = store.BeginEpisode(run, 0, 1, "utility", "office");
+  const EpisodeId inherited = store.BeginEpisode(run, 1, 1);
+  EXPECT_EQ(store.GetEpisode(own)->strategy, "utility");
+  EXPECT_EQ(store.GetEpisode(own)->world, "office");
+  EXPECT_EQ(store.GetRun(run)->episodes[1].id, inherited);
+  EXPECT_EQ(store.GetRun(run)->episodes[1].strategy, "cost,utility");
+  EXPECT_EQ(store.GetRun(run)->episodes[1].world, "hall");
 }
 
 TEST_F(StorageTest, CreateRunFillsInTheHostAndRejectsInvalidJson) {
