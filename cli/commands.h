@@ -29,6 +29,17 @@ void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags);
 // --world, --seed and --episodes, as `vorex sim` and `vorex fleet` take them.
 void AddWorldFlags(CLI::App& app, std::string& world, uint64_t& seed, int& episodes);
 
+// What --db records beyond the decisions (cli/episodes.h EpisodeRecordingOptions).
+struct RecordFlags {
+  double pose_interval_s = 0.2;  // [s]; 0: every observation
+  bool record_scans = false;
+  int snapshot_every = 10;  // decision rounds; 0: only the final map
+};
+// --pose-interval, --record-scans and --snapshot-every, as `vorex sim` and `vorex eval` take them.
+void AddRecordFlags(CLI::App& app, RecordFlags& flags);
+struct EpisodeRecordingOptions;
+EpisodeRecordingOptions MakeRecordingOptions(const RecordFlags& flags);
+
 struct SimOptions {
   std::string world = "hall";
   std::string strategy = "cost";
@@ -40,6 +51,7 @@ struct SimOptions {
   std::string db;      // record the run in this SQLite file when set
   std::string policy;  // a learned strategy's checkpoint; empty: the shipped one
   EpisodeFlags episode;
+  RecordFlags record;
 };
 void AddSimOptions(CLI::App& app, SimOptions& options);
 int RunSim(const SimOptions& options);
@@ -73,7 +85,9 @@ struct EvalOptions {
   std::string policies;  // ALGO=FILE,...: checkpoints for learned strategies
   // Paired comparisons, each "A,B" (or several pairs in one: "A,B,C,D"): A - B per seed.
   std::vector<std::string> compare;
+  std::string db;  // record every episode in this SQLite file (one run) when set
   EpisodeFlags episode;
+  RecordFlags record;
 };
 void AddEvalOptions(CLI::App& app, EvalOptions& options);
 int RunEval(const EvalOptions& options);

@@ -49,4 +49,20 @@ void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags) {
       ->capture_default_str();
 }
 
+void AddRecordFlags(CLI::App& app, RecordFlags& flags) {
+  app.add_option("--pose-interval", flags.pose_interval_s,
+                 "With --db: record a robot's pose at most once per this many seconds of its "
+                 "observations' stamps [s]; 0: every observation")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  app.add_flag("--record-scans", flags.record_scans,
+               "With --db: record the LiDAR scan of every recorded pose too (for `vorex export "
+               "--mcap`; about 0.4 MB per robot-minute, see the README)");
+  app.add_option("--snapshot-every", flags.snapshot_every,
+                 "With --db: store the merged map every this many decision rounds (unchanged "
+                 "maps are not stored again); 0: only the final map")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
 }  // namespace vorex

@@ -1,14 +1,87 @@
 #include "cli/episodes.h"
 
+#include <algorithm>
+
+#include "core/voronoi.h"
 #include "server/coordinator.h"
 #include "sim/oracle_strategy.h"
 #include "storage/run_store.h"
 
 namespace vorex {
+namespace {
+
+// The coordinator with a recorder in front: every call is passed on unchanged (the episode is
+// the same as without it); on the way it notes what the database keeps for viewers.
+class RecordingService final : public DecisionService {
+ public:
+  RecordingService(Coordinator& coordinator, const EpisodeRecordingOptions& options,
+                   EpisodeTrace& trace)
+      : coordinator_(coordinator), options_(options), trace_(trace) {}
+
+  RobotId Register(const RobotHello& hello) override {
+    const RobotId id = coordinator_.Register(hello);
+    active_.push_back(id);
+    return id;
+  }
+  void Observe(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) override {
+    trace_.observations.Observe(robot.value, stamp_s, pose, scan);
+    coordinator_.Observe(robot, stamp_s, pose, scan);
+  }
+  std::vector<GoalReply> RequestGoals(std::span<const RobotId> robots, double stamp_s) override {
+    std::vector<GoalReply> replies = coordinator_.RequestGoals(robots, stamp_s);
+    NoteRound(replies, stamp_s);
+    return replies;
+  }
+  void ReportOutcome(RobotId robot, GoalStatus status, double stamp_s) override {
+    coordinator_.ReportOutcome(robot, status, stamp_s);
+  }
+  void Leave(RobotId robot) override {
+    coordinator_.Leave(robot);
+    active_.erase(std::remove(active_.begin(), active_.end(), robot), active_.end());
+  }
+
+ private:
+  // The cells of the round's decisions (as vorexd computes them: server/decision_hub.cc), the
+  // round's metrics and, every snapshot_every_steps rounds, the merged map.
+  void NoteRound(const std::vector<GoalReply>& replies, double stamp_s) {
+    std::vector<Point2> positions;
+    for (RobotId id : active_) positions.push_back(coordinator_.robot_pose(id).position());
+    const OccupancyGrid map = coordinator_.merged_map().ToOccupancyGrid();
+    const std::vector<VoronoiCell> cells = EuclideanVoronoi(positions, BoundsOf(map.geometry()));
+    const size_t first = coordinator_.decisions().size() - replies.size();
+    for (size_t k = 0; k < replies.size(); ++k) {
+      const auto pos =
+          std::find(active_.begin(), active_.end(), replies[k].robot) - active_.begin();
+      if (pos < static_cast<long>(cells.size())) {
+        trace_.cells[first + k] = cells[pos].polygon.vertices;
+      }
+    }
+    ++rounds_;
+    int64_t free_cells = 0;
+    for (int8_t v : map.data()) free_cells += v == 0 ? 1 : 0;
+    const double resolution = map.geometry().resolution();
+    trace_.metrics.push_back(
+        {coordinator_.step(), stamp_s,
+         static_cast<double>(map.CountKnown()) /
+             static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count())),
+         static_cast<double>(free_cells) * resolution * resolution, std::nullopt});
+    if (options_.snapshot_every_steps > 0 && rounds_ % options_.snapshot_every_steps == 0) {
+      trace_.snapshots.push_back({coordinator_.step(), map});
+    }
+  }
+
+  Coordinator& coordinator_;
+  const EpisodeRecordingOptions& options_;
+  EpisodeTrace& trace_;
+  std::vector<RobotId> active_;  // registered and not left, by id
+  int rounds_ = 0;
+};
+
+}  // namespace
 
 EpisodeResult RunInProcess(const World& world, const std::string& strategy,
                            const EpisodeConfig& config, const EpisodeDone& done,
-                           const std::string& policy) {
+                           const std::string& policy, const EpisodeRecordingOptions* recording) {
   CoordinatorConfig coordinator_config;
   coordinator_config.map_geometry = world.geometry();
   coordinator_config.strategy = strategy;
@@ -20,8 +93,16 @@ EpisodeResult RunInProcess(const World& world, const std::string& strategy,
       strategy == kOracleStrategyName
           ? Coordinator(coordinator_config, std::make_unique<OracleStrategy>(world))
           : Coordinator(coordinator_config);
-  EpisodeResult result = RunEpisode(world, config, coordinator);
-  if (done) done(coordinator, result);
+  EpisodeTrace trace{
+      ObservationRecorder(recording ? recording->observations : RecordingOptions{}), {}, {}, {}};
+  EpisodeResult result;
+  if (recording) {
+    RecordingService recorder(coordinator, *recording, trace);
+    result = RunEpisode(world, config, recorder);
+  } else {
+    result = RunEpisode(world, config, coordinator);
+  }
+  if (done) done(coordinator, result, trace);
   return result;
 }
 
@@ -45,19 +126,28 @@ EpisodeStatus StatusOf(EpisodeEnd end) {
 }  // namespace
 
 void RecordEpisode(RunStore& store, int64_t run, int index, const EpisodeConfig& config,
-                   const Coordinator& coordinator, const EpisodeResult& result) {
+                   const Coordinator& coordinator, const EpisodeResult& result,
+                   const EpisodeTrace& trace, const std::string& strategy,
+                   const std::string& world) {
   Transaction transaction(store.database());
-  const EpisodeId episode = store.BeginEpisode(RunId{run}, index, result.seed);
+  const EpisodeId episode = store.BeginEpisode(RunId{run}, index, result.seed, strategy, world);
   for (size_t r = 0; r < result.tracks.size(); ++r) {
     store.AddRobot(episode, static_cast<int>(r), result.tracks[r].name, config.spec);
   }
-  for (const DecisionRecord& d : coordinator.decisions()) {
+  for (size_t i = 0; i < coordinator.decisions().size(); ++i) {
+    const DecisionRecord& d = coordinator.decisions()[i];
+    const auto cell = trace.cells.find(i);
     const DecisionId id =
-        store.RecordDecision({episode, d.robot.value, d.step, d.stamp_s, d.pose, d.target, {}});
+        store.RecordDecision({episode, d.robot.value, d.step, d.stamp_s, d.pose, d.target,
+                              cell == trace.cells.end() ? std::vector<Point2>{} : cell->second});
     if (d.target && d.outcome != GoalStatus::kActive) {
       store.SetDecisionOutcome(id, d.outcome, d.stamp_s);
     }
   }
+  store.RecordPoses(episode, trace.observations.poses());
+  store.RecordScans(episode, trace.observations.scans());
+  for (const StepMetrics& m : trace.metrics) store.RecordStepMetrics(episode, m);
+  for (const MapSnapshot& s : trace.snapshots) store.SaveMapSnapshot(episode, s.step, s.grid);
   const OccupancyGrid merged = coordinator.merged_map().ToOccupancyGrid();
   store.SaveMapSnapshot(episode, result.steps, merged);
   EpisodeTotals totals;

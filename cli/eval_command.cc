@@ -2,6 +2,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <iostream>
 #include <map>
 #include <mutex>
@@ -14,6 +15,7 @@
 #include "cli/paired_stats.h"
 #include "policy/strategy.h"
 #include "sim/oracle_strategy.h"
+#include "storage/run_store.h"
 
 namespace vorex {
 namespace {
@@ -69,7 +71,12 @@ void AddEvalOptions(CLI::App& app, EvalOptions& o) {
   app.add_flag("--json", o.json,
                "Print one JSON row per world and strategy (and per world and --compare pair) "
                "instead of the tables");
+  app.add_option("--db", o.db,
+                 "Record every episode (robots, decisions, poses, metrics, maps) in this SQLite "
+                 "file, as one run whose episodes name their strategy and world; see `vorex "
+                 "runs` and `vorex export`");
   AddEpisodeFlags(app, o.episode);
+  AddRecordFlags(app, o.record);
 }
 
 int RunEval(const EvalOptions& o) {
@@ -128,6 +135,28 @@ int RunEval(const EvalOptions& o) {
       for (int k = 0; k < o.seeds; ++k) jobs.push_back({w, s, o.first_seed + k});
     }
   }
+  // One run for the whole evaluation; each episode names its strategy and world.
+  std::optional<RunStore> store;
+  RunId run{};
+  std::mutex store_mutex;  // the workers record their episodes one at a time
+  if (!o.db.empty()) {
+    store.emplace(o.db);
+    const nlohmann::json run_config = {{"robots", o.episode.robots},
+                                       {"seeds", o.seeds},
+                                       {"first_seed", o.first_seed},
+                                       {"worlds", world_specs},
+                                       {"strategies", strategies},
+                                       {"schedule", o.episode.schedule},
+                                       {"max_time_s", o.episode.max_time_s},
+                                       {"target_coverage", o.episode.target_coverage},
+                                       {"lidar_noise_m", o.episode.noise_m},
+                                       {"pose_interval_s", o.record.pose_interval_s},
+                                       {"record_scans", o.record.record_scans},
+                                       {"snapshot_every", o.record.snapshot_every}};
+    run = store->CreateRun({o.strategies, o.worlds, run_config.dump(), ""});
+  }
+  const EpisodeRecordingOptions recording = MakeRecordingOptions(o.record);
+  std::exception_ptr failure;  // the first episode that could not be recorded
   std::vector<EpisodeResult> results(jobs.size());
   std::atomic<size_t> next{0};
   std::atomic<int> done{0};
@@ -141,7 +170,23 @@ int RunEval(const EvalOptions& o) {
       const Job& job = jobs[i];
       const EpisodeConfig config = MakeEpisodeConfig(o.episode, job.seed);
       const std::string& strategy = strategies[job.strategy];
-      results[i] = RunInProcess(worlds[job.world], strategy, config, nullptr, policy(strategy));
+      EpisodeDone record = nullptr;
+      if (store) {
+        record = [&, i](const Coordinator& coordinator, const EpisodeResult& result,
+                        const EpisodeTrace& trace) {
+          std::lock_guard lock(store_mutex);
+          if (failure) return;
+          try {
+            RecordEpisode(*store, run.value, static_cast<int>(i), config, coordinator, result,
+                          trace, strategy, world_specs[job.world]);
+          } catch (...) {
+            failure = std::current_exception();
+            next = jobs.size();  // no more episodes: the run cannot be recorded
+          }
+        };
+      }
+      results[i] = RunInProcess(worlds[job.world], strategy, config, record, policy(strategy),
+                                store ? &recording : nullptr);
       results[i].explored = {};  // keep memory flat over many episodes
       results[i].tracks.clear();
       const int d = ++done;
@@ -154,6 +199,17 @@ int RunEval(const EvalOptions& o) {
     threads.emplace_back(worker);
   }
   for (auto& t : threads) t.join();
+  if (store) {
+    if (failure) {
+      std::fprintf(stderr, "\n");
+      store->FinishRun(run, RunStatus::kInterrupted);
+      std::rethrow_exception(failure);
+    }
+    store->FinishRun(run);
+    if (!o.json) {
+      std::printf("recorded as run %lld in %s\n", static_cast<long long>(run.value), o.db.c_str());
+    }
+  }
 
   // The episode of world "w", strategy "s" and the k-th seed (jobs are in that nested order).
   auto result_of = [&](size_t w, size_t s, int k) -> const EpisodeResult& {

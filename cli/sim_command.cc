@@ -53,8 +53,8 @@ void AddSimOptions(CLI::App& app, SimOptions& o) {
   app.add_flag("--json", o.json, "Print one JSON object per episode, one per line");
   app.add_flag("-v,--verbose", o.verbose, "Print every robot's goals and their outcomes to stderr");
   app.add_option("--db", o.db,
-                 "Record the run (episodes, robots, decisions, final map) in this SQLite file; "
-                 "see `vorex runs`");
+                 "Record the run (episodes, robots, decisions, poses, metrics, maps) in this "
+                 "SQLite file; see `vorex runs` and `vorex export`");
   app.add_option(
       "--policy", o.policy,
       "Checkpoint of a learned strategy (vrptr, vrmatd3, rmatd3, matd3, mappo) [default: the "
@@ -62,6 +62,11 @@ void AddSimOptions(CLI::App& app, SimOptions& o) {
   app.add_option("--png", o.png,
                  "Draw the last episode's explored map, trajectories and goals to this PNG");
   AddEpisodeFlags(app, o.episode);
+  AddRecordFlags(app, o.record);
+}
+
+EpisodeRecordingOptions MakeRecordingOptions(const RecordFlags& flags) {
+  return {{flags.pose_interval_s, flags.record_scans}, flags.snapshot_every};
 }
 
 int RunSim(const SimOptions& o) {
@@ -77,18 +82,24 @@ int RunSim(const SimOptions& o) {
                                        {"schedule", o.episode.schedule},
                                        {"max_time_s", o.episode.max_time_s},
                                        {"target_coverage", o.episode.target_coverage},
-                                       {"lidar_noise_m", o.episode.noise_m}};
+                                       {"lidar_noise_m", o.episode.noise_m},
+                                       {"pose_interval_s", o.record.pose_interval_s},
+                                       {"record_scans", o.record.record_scans},
+                                       {"snapshot_every", o.record.snapshot_every}};
     run = store->CreateRun({o.strategy, o.world, run_config.dump(), ""});
   }
+  const EpisodeRecordingOptions recording = MakeRecordingOptions(o.record);
   for (int k = 0; k < o.episodes; ++k) {
     const EpisodeConfig config = MakeEpisodeConfig(o.episode, o.seed + k);
     EpisodeDone record = nullptr;
     if (store) {
-      record = [&](const Coordinator& coordinator, const EpisodeResult& result) {
-        RecordEpisode(*store, run.value, k, config, coordinator, result);
+      record = [&](const Coordinator& coordinator, const EpisodeResult& result,
+                   const EpisodeTrace& trace) {
+        RecordEpisode(*store, run.value, k, config, coordinator, result, trace);
       };
     }
-    const EpisodeResult r = RunInProcess(world, o.strategy, config, record, o.policy);
+    const EpisodeResult r =
+        RunInProcess(world, o.strategy, config, record, o.policy, store ? &recording : nullptr);
     if (o.json) {
       std::cout << EpisodeJson(r, o.strategy, config).dump() << std::endl;
     } else {

@@ -213,7 +213,10 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
     c.hub.default_map = GridGeometry(res, origin, size);
   }
   if (const YAML::Node st = root["storage"]) {
-    CheckKeys(st, {"busy_timeout_ms", "keep_runs", "max_age_days", "vacuum"}, at("storage"));
+    CheckKeys(st,
+              {"busy_timeout_ms", "keep_runs", "max_age_days", "vacuum", "pose_interval_s",
+               "record_scans"},
+              at("storage"));
     if (st["busy_timeout_ms"]) {
       c.busy_timeout_ms = static_cast<int>(
           WholeNumber(st["busy_timeout_ms"], at("storage.busy_timeout_ms"), 0, 600000));
@@ -226,6 +229,16 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
       c.retention.max_age_days = Positive(st["max_age_days"], at("storage.max_age_days"));
     }
     if (st["vacuum"]) c.retention.vacuum = Get<bool>(st["vacuum"], at("storage.vacuum"));
+    if (st["pose_interval_s"]) {
+      const double v = Get<double>(st["pose_interval_s"], at("storage.pose_interval_s"));
+      if (!(v >= 0.0 && v <= 3600.0)) {
+        throw ConfigError(at("storage.pose_interval_s") + ": must be from 0 to 3600 [s]");
+      }
+      c.hub.recording.pose_interval_s = v;
+    }
+    if (st["record_scans"]) {
+      c.hub.recording.scans = Get<bool>(st["record_scans"], at("storage.record_scans"));
+    }
   }
   return c;
 }

@@ -453,6 +453,7 @@ void DecisionHub::StartEpisode(const wire::HelloInfo& hello) {
   episode.fleet_size = hello.fleet_size;
   episode.started_at = clock_();
   episode.index = episodes_started_;
+  episode.observations = ObservationRecorder(config_.recording);
   if (store_) {
     // An episode the database cannot record is not started: its decisions could not be
     // stored either. The robot may say Hello again.
@@ -499,6 +500,11 @@ void DecisionHub::OnObservation(SessionId id, Session& session,
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
   Episode& episode = *episode_;
   wire::ObservationInfo obs = std::move(info).value();
+  // Recorded as it arrives (nothing of it reaches the coordinator here); not while the
+  // database refuses writes, so that the buffer stays bounded.
+  if (episode.stored && robot->stored && !storage_failing_) {
+    episode.observations.Observe(obs.robot.value, obs.stamp_s, obs.pose, obs.scan);
+  }
   if (config_.schedule == HubSchedule::kAsync) {
     episode.coordinator->Observe(obs.robot, obs.stamp_s, obs.pose, obs.scan);
     episode.last_stamp_s = std::max(episode.last_stamp_s, obs.stamp_s);
@@ -749,6 +755,13 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
     }
     if (map_listener_) map_listener_(map, stamp_s);
   }
+  FlushObservations(episode);  // last: a refused write fails nothing else of the round
+}
+
+void DecisionHub::FlushObservations(Episode& episode) {
+  if (!episode.stored || episode.observations.poses().empty()) return;
+  StoreSafely("record the poses of episode " + EpisodeLabel(episode),
+              [&] { episode.observations.Flush(*store_, *episode.stored); });
 }
 
 void DecisionHub::Deliver(EpisodeRobot& robot, EpisodeRobot::Unsent goal) {
@@ -816,6 +829,7 @@ void DecisionHub::RobotLeaves(RobotId robot, const char* why) {
 
 void DecisionHub::EndEpisode(bool interrupted) {
   Episode& episode = *episode_;
+  FlushObservations(episode);
   if (episode.stored) {
     const Coordinator& coordinator = *episode.coordinator;
     OccupancyGrid map = coordinator.merged_map().ToOccupancyGrid();

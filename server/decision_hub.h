@@ -51,6 +51,7 @@
 #include "proto/convert.h"
 #include "server/coordinator.h"
 #include "server/fleet_hub.h"
+#include "storage/observation_recorder.h"
 #include "storage/run_store.h"
 
 namespace vorex {
@@ -102,6 +103,11 @@ struct HubConfig {
   // Store a merged-map snapshot every this many rounds (and at the episode's end); 0: only at
   // the end.
   int snapshot_every_steps = 0;
+  // What is stored of the robots' observations besides the map: the pose stream (one pose per
+  // robot and pose_interval_s) and, with "scans", their scans (storage.pose_interval_s,
+  // storage.record_scans). Written with each decision round and at the episode's end; not
+  // owed (a refused write loses those poses, never a decision).
+  RecordingOptions recording;
 };
 
 class DecisionHub final : public FleetHub {
@@ -184,7 +190,8 @@ class DecisionHub final : public FleetHub {
     double last_stamp_s = 0.0;
     std::optional<wire::EpisodeReport> report;
     std::chrono::steady_clock::time_point started_at;
-    int index = 0;  // 0, 1, 2... within the run
+    int index = 0;                     // 0, 1, 2... within the run
+    ObservationRecorder observations;  // poses and scans not yet stored (HubConfig::recording)
   };
   struct OwedWrite {
     std::string what;
@@ -211,6 +218,8 @@ class DecisionHub final : public FleetHub {
   void ApplyPending();
   void TryRound();
   void Decide(const std::vector<RobotId>& robots, double stamp_s);
+  // Stores the episode's buffered poses and scans (StoreSafely: refused, they are dropped).
+  void FlushObservations(Episode& episode);
   // Stores the robot's decision (and its robots row if that is still missing) and sends the
   // Goal; when storage fails, keeps it as "unsent" and answers STORAGE_UNAVAILABLE.
   void Deliver(EpisodeRobot& robot, EpisodeRobot::Unsent goal);

@@ -497,6 +497,32 @@ TEST(DecisionHubStorageTest, AStalledFleetIsStoredAsStalled) {
   EXPECT_EQ(h.store.GetEpisode(h.Episode())->status, EpisodeStatus::kStalled);
 }
 
+TEST(DecisionHubStorageTest, ThePoseStreamAndScansAreStoredDecimatedByStamp) {
+  HubConfig config = Config();
+  config.recording = {.pose_interval_s = 0.5, .scans = true};
+  StoredHub h(config);
+  auto a = std::make_shared<FakeSink>();
+  const SessionId s = h.hub.Open(a);
+  h.hub.Receive(s, Hello("a", 1));
+  ASSERT_TRUE(a->Take().has_welcome());
+  for (int k = 0; k < 6; ++k) h.hub.Receive(s, Observation(0, 0.25 * k, {0.1 * k, 0, 0}, 2.0f));
+  h.hub.Receive(s, Request(0, 1.5));
+  ASSERT_TRUE(a->Take().has_goal());
+  // Stored with the round: stamps 0, 0.5 and 1.0 of 0, 0.25, ..., 1.25.
+  std::vector<StoredPose> poses = h.store.ListPoses(h.Episode());
+  ASSERT_EQ(poses.size(), 3u);
+  EXPECT_EQ(poses[1].stamp_s, 0.5);
+  EXPECT_NEAR(poses[2].pose.x, 0.4, 1e-12);
+  ASSERT_EQ(h.store.ListScans(h.Episode()).size(), 3u);
+  EXPECT_FLOAT_EQ(h.store.ListScans(h.Episode())[0].scan.ranges[0], 2.0f);
+  // ... and at the episode's end.
+  h.hub.Receive(s, Observation(0, 2.0, {1, 1, 0}, 2.0f));
+  h.hub.Closed(s);
+  poses = h.store.ListPoses(h.Episode());
+  ASSERT_EQ(poses.size(), 4u);
+  EXPECT_EQ(poses[3].pose, (Pose2{1, 1, 0}));
+}
+
 // ---------------------------------------------------------------------------------------
 // Limits from outside (issue 9).
 

@@ -52,6 +52,8 @@ struct Flags {
   bool dds_best_effort_scans = false;
   std::optional<int> max_robots;
   std::optional<double> silence_timeout_s, hello_timeout_s;
+  std::optional<double> pose_interval_s;
+  bool record_scans = false;
 };
 
 // The database could not be opened for this daemon (owned by another process, corrupt, not a
@@ -252,6 +254,13 @@ int main(int argc, char** argv) {
   app.add_option("--hello-timeout", f.hello_timeout_s,
                  "Seconds a new connection has to say hello (default 10)")
       ->check(CLI::PositiveNumber);
+  app.add_option("--pose-interval", f.pose_interval_s,
+                 "Store a robot's pose at most once per this many seconds of its observations' "
+                 "stamps; 0: every observation (storage.pose_interval_s, default 0.2)")
+      ->check(CLI::Range(0.0, 3600.0));
+  app.add_flag("--record-scans", f.record_scans,
+               "Store the scans of the stored poses too, for `vorex export --mcap` "
+               "(storage.record_scans)");
   app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error (default info)")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
   try {
@@ -279,6 +288,8 @@ int main(int argc, char** argv) {
     if (f.silence_timeout_s) config.hub.silence_timeout_s = *f.silence_timeout_s;
     if (f.hello_timeout_s) config.hub.hello_timeout_s = *f.hello_timeout_s;
     if (f.log_level) config.log_level = *f.log_level;
+    if (f.pose_interval_s) config.hub.recording.pose_interval_s = *f.pose_interval_s;
+    if (f.record_scans) config.hub.recording.scans = true;
   } catch (const ConfigError& e) {
     std::cerr << "vorexd: " << e.what() << "\n";
     return 2;

@@ -5,6 +5,7 @@ find_package(ZLIB REQUIRED)  # map snapshots are stored zlib-compressed
 
 add_library(vorex_storage
   map_codec.cc
+  observation_recorder.cc
   owner_lock.cc
   run_store.cc
   schema.cc
@@ -18,3 +19,4 @@ target_link_libraries(vorex_storage
 
 vorex_add_test(storage_test storage_test.cc vorex_storage)
 vorex_add_test(map_codec_test map_codec_test.cc vorex_storage)
+vorex_add_test(observation_recorder_test observation_recorder_test.cc vorex_storage)
