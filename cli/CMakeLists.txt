@@ -19,6 +19,7 @@ add_executable(vorex
   episode_flags.cc
   episodes.cc
   eval_command.cc
+  export_command.cc
   fleet_command.cc
   main.cc
   runs_command.cc
@@ -27,4 +28,4 @@ add_executable(vorex
 )
 target_include_directories(vorex PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex PRIVATE
-  vorex_paired_stats vorex_training vorex_sim vorex_server vorex_connect vorex_storage vorex_web_export CLI11::CLI11 nlohmann_json::nlohmann_json)
+  vorex_paired_stats vorex_training vorex_sim vorex_server vorex_connect vorex_storage vorex_web_export vorex_mcap_export CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -75,6 +75,15 @@ int RunRunsList(const RunsOptions& options);
 int RunRunsShow(const RunsOptions& options);
 int RunRunsPrune(const RunsOptions& options);
 
+struct ExportOptions {
+  int64_t run = 0;
+  int episode = 0;  // index within the run
+  std::string db = "vorex.db";
+  std::string mcap;  // write the episode as an MCAP file when set
+};
+void AddExportOptions(CLI::App& app, ExportOptions& options);
+int RunExport(const ExportOptions& options);
+
 struct EvalOptions {
   std::string worlds = "corridor,hall,office";
   std::string strategies = "nearest,cost,utility,rrt,voronoi";

@@ -52,6 +52,11 @@ int main(int argc, char** argv) {
   CLI::App* runs_prune = nullptr;
   vorex::AddRunsCommands(*runs_cmd, runs, &runs_list, &runs_show, &runs_prune);
 
+  vorex::ExportOptions export_options;
+  CLI::App* export_cmd = app.add_subcommand(
+      "export", "Write a stored episode as files to look at (MCAP for Foxglove or Lichtblick)");
+  vorex::AddExportOptions(*export_cmd, export_options);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -72,6 +77,7 @@ int main(int argc, char** argv) {
     if (*runs_list) return vorex::RunRunsList(runs);
     if (*runs_show) return vorex::RunRunsShow(runs);
     if (*runs_prune) return vorex::RunRunsPrune(runs);
+    if (*export_cmd) return vorex::RunExport(export_options);
   } catch (const vorex::UsageError& e) {
     std::fprintf(stderr, "vorex: %s\n", e.what());
     return 2;

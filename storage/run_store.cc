@@ -959,6 +959,14 @@ ORDER BY step DESC LIMIT 1
   return MapSnapshot{stored_step, OccupancyGrid(geometry, std::move(cells))};
 }
 
+std::vector<int> RunStore::ListMapSnapshotSteps(EpisodeId episode) {
+  Statement q = db_.Prepare("SELECT step FROM map_snapshots WHERE episode_id = ?1 ORDER BY step");
+  q.BindInt(1, episode.value);
+  std::vector<int> steps;
+  while (q.Step()) steps.push_back(static_cast<int>(q.ColumnInt(0)));
+  return steps;
+}
+
 CheckpointId RunStore::SaveCheckpoint(const NewCheckpoint& c, std::span<const uint8_t> bytes) {
   RequireJson(c.config_json, "checkpoint config");
   const std::string sha256 = Sha256Hex(bytes);

@@ -359,6 +359,8 @@ class RunStore {
   // StorageError when the stored cells do not decompress to width * height cells or do not
   // match their CRC-32.
   std::optional<MapSnapshot> LoadMapSnapshot(EpisodeId episode, std::optional<int> step = {});
+  // The steps the episode has snapshots at, ascending (LoadMapSnapshot of each gives it).
+  std::vector<int> ListMapSnapshotSteps(EpisodeId episode);
 
   // Stores "bytes" as a checkpoint, with their size and SHA-256.
   CheckpointId SaveCheckpoint(const NewCheckpoint& checkpoint, std::span<const uint8_t> bytes);

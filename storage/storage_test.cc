@@ -834,6 +834,17 @@ TEST_F(StorageTest, ScansRoundTripToTheMillimetre) {
   EXPECT_EQ(store.ListScans(f.episode).size(), 2u);
 }
 
+TEST_F(StorageTest, ListMapSnapshotStepsNamesEveryStoredSnapshotInOrder) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  const GridGeometry geometry(0.5, {0, 0}, {2, 2});
+  EXPECT_TRUE(store.SaveMapSnapshot(f.episode, 7, OccupancyGrid(geometry, {0, 0, 0, 0})));
+  EXPECT_TRUE(store.SaveMapSnapshot(f.episode, 3, OccupancyGrid(geometry, {-1, 0, 0, 0})));
+  EXPECT_FALSE(store.SaveMapSnapshot(f.episode, 9, OccupancyGrid(geometry, {0, 0, 0, 0})));
+  EXPECT_EQ(store.ListMapSnapshotSteps(f.episode), (std::vector<int>{3, 7}));
+  EXPECT_TRUE(store.ListMapSnapshotSteps(EpisodeId{99}).empty());
+}
+
 TEST_F(StorageTest, DeletingARunDeletesItsPosesAndScans) {
   RunStore store(Path("v.db"));
   const Fixture f = MakeRunningEpisode(store);

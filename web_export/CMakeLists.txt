@@ -25,3 +25,10 @@ vorex_add_test(mcap_writer_test mcap_writer_test.cc vorex_mcap PkgConfig::VOREX_
   PkgConfig::VOREX_LZ4)
 # Checks the CDR against Cyclone DDS's own serializer for the types proto/dds already has.
 vorex_add_test(ros2_messages_test ros2_messages_test.cc vorex_mcap vorex_dds)
+
+# One stored episode as an MCAP file (`vorex export --mcap`): the storage layer read, the MCAP
+# writer and ROS 2 messages written.
+add_library(vorex_mcap_export mcap_export.cc)
+target_include_directories(vorex_mcap_export PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_mcap_export PUBLIC vorex_storage vorex_mcap)
+vorex_add_test(mcap_export_test mcap_export_test.cc vorex_mcap_export PkgConfig::VOREX_ZSTD)
