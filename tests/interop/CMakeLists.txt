@@ -10,3 +10,10 @@ add_test(NAME mcap_interop
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_mcap_interop.sh $<TARGET_FILE:mcap_sample>
           ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(mcap_interop PROPERTIES LABELS interop SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# `vorex export --mcap` of recorded `vorex sim --db` episodes, read by the same npm readers and
+# checked against the database (run_export_interop.sh, check_export.mjs).
+add_test(NAME export_interop
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_export_interop.sh $<TARGET_FILE:vorex>
+          ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(export_interop PROPERTIES LABELS interop SKIP_RETURN_CODE 77 TIMEOUT 600)
