@@ -33,7 +33,7 @@ void AddWorldFlags(CLI::App& app, std::string& world, uint64_t& seed, int& episo
 struct RecordFlags {
   double pose_interval_s = 0.2;  // [s]; 0: every observation
   bool record_scans = false;
-  int snapshot_every = 10;  // decision rounds; 0: only the final map
+  int snapshot_every = 1;  // decision rounds; 0: only the final map
 };
 // --pose-interval, --record-scans and --snapshot-every, as `vorex sim` and `vorex eval` take them.
 void AddRecordFlags(CLI::App& app, RecordFlags& flags);

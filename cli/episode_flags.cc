@@ -57,7 +57,7 @@ void AddRecordFlags(CLI::App& app, RecordFlags& flags) {
       ->capture_default_str();
   app.add_flag("--record-scans", flags.record_scans,
                "With --db: record the LiDAR scan of every recorded pose too (for `vorex export "
-               "--mcap`; about 0.4 MB per robot-minute, see the README)");
+               "--mcap`; about 160 kB per simulated robot-minute, see the README)");
   app.add_option("--snapshot-every", flags.snapshot_every,
                  "With --db: store the merged map every this many decision rounds (unchanged "
                  "maps are not stored again); 0: only the final map")

@@ -22,7 +22,7 @@ struct EpisodeRecordingOptions {
   RecordingOptions observations{};  // the pose stream's interval, and the scans or not
   // A merged-map snapshot every this many decision rounds (and always one at the end); 0: only
   // at the end. Unchanged maps are not stored again (RunStore::SaveMapSnapshot).
-  int snapshot_every_steps = 10;
+  int snapshot_every_steps = 1;
 };
 
 // What a recorded in-process episode gathered while it ran, for RecordEpisode.

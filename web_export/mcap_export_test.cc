@@ -61,15 +61,15 @@ TEST_F(McapExportTest, WritesEveryTopicOfTheStoredEpisode) {
   const McapExportSummary summary =
       ExportEpisodeMcap(store, episode, dir_ / "e.mcap", {.path_period_s = 1.0});
   const std::map<std::string, int64_t> want = {
-      {"/map", 3},              // steps 1 and 2, and the newest again at the end (3 s)
-      {"/vorex/metrics", 3},    // steps 1 and 2, and the totals
-      {"/tf", 1},               // with the one scan
-      {"/robot0/pose", 9},      // every stored pose
+      {"/map", 3},            // steps 1 and 2, and the newest again at the end (3 s)
+      {"/vorex/metrics", 3},  // steps 1 and 2, and the totals
+      {"/tf", 1},             // with the one scan
+      {"/robot0/pose", 9},    // every stored pose
       {"/robot1/pose", 9},
-      {"/robot0/path", 3},      // at 0, 1 and 2 s (its last pose)
+      {"/robot0/path", 3},  // at 0, 1 and 2 s (its last pose)
       {"/robot1/path", 3},
-      {"/robot0/goal_pose", 1}, // robot1's decision has no target
-      {"/robot0/cell", 1},      // and no cell
+      {"/robot0/goal_pose", 1},  // robot1's decision has no target
+      {"/robot0/cell", 1},       // and no cell
       {"/robot1/scan", 1},
   };
   EXPECT_EQ(summary.messages_by_topic, want);
