@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -39,6 +40,9 @@ struct RecordFlags {
 void AddRecordFlags(CLI::App& app, RecordFlags& flags);
 struct EpisodeRecordingOptions;
 EpisodeRecordingOptions MakeRecordingOptions(const RecordFlags& flags);
+// The run configuration `vorex sim --db` and `vorex eval --db` store: the episode and
+// recording flags (each command adds its own keys).
+nlohmann::json RecordedRunConfig(const EpisodeFlags& episode, const RecordFlags& record);
 
 struct SimOptions {
   std::string world = "hall";

@@ -141,18 +141,11 @@ int RunEval(const EvalOptions& o) {
   std::mutex store_mutex;  // the workers record their episodes one at a time
   if (!o.db.empty()) {
     store.emplace(o.db);
-    const nlohmann::json run_config = {{"robots", o.episode.robots},
-                                       {"seeds", o.seeds},
-                                       {"first_seed", o.first_seed},
-                                       {"worlds", world_specs},
-                                       {"strategies", strategies},
-                                       {"schedule", o.episode.schedule},
-                                       {"max_time_s", o.episode.max_time_s},
-                                       {"target_coverage", o.episode.target_coverage},
-                                       {"lidar_noise_m", o.episode.noise_m},
-                                       {"pose_interval_s", o.record.pose_interval_s},
-                                       {"record_scans", o.record.record_scans},
-                                       {"snapshot_every", o.record.snapshot_every}};
+    nlohmann::json run_config = RecordedRunConfig(o.episode, o.record);
+    run_config["seeds"] = o.seeds;
+    run_config["first_seed"] = o.first_seed;
+    run_config["worlds"] = world_specs;
+    run_config["strategies"] = strategies;
     run = store->CreateRun({o.strategies, o.worlds, run_config.dump(), ""});
   }
   const EpisodeRecordingOptions recording = MakeRecordingOptions(o.record);

@@ -65,6 +65,17 @@ void AddSimOptions(CLI::App& app, SimOptions& o) {
   AddRecordFlags(app, o.record);
 }
 
+nlohmann::json RecordedRunConfig(const EpisodeFlags& episode, const RecordFlags& record) {
+  return {{"robots", episode.robots},
+          {"schedule", episode.schedule},
+          {"max_time_s", episode.max_time_s},
+          {"target_coverage", episode.target_coverage},
+          {"lidar_noise_m", episode.noise_m},
+          {"pose_interval_s", record.pose_interval_s},
+          {"record_scans", record.record_scans},
+          {"snapshot_every", record.snapshot_every}};
+}
+
 EpisodeRecordingOptions MakeRecordingOptions(const RecordFlags& flags) {
   return {{flags.pose_interval_s, flags.record_scans}, flags.snapshot_every};
 }
@@ -76,16 +87,9 @@ int RunSim(const SimOptions& o) {
   RunId run{};
   if (!o.db.empty()) {
     store.emplace(o.db);
-    const nlohmann::json run_config = {{"robots", o.episode.robots},
-                                       {"seed", o.seed},
-                                       {"episodes", o.episodes},
-                                       {"schedule", o.episode.schedule},
-                                       {"max_time_s", o.episode.max_time_s},
-                                       {"target_coverage", o.episode.target_coverage},
-                                       {"lidar_noise_m", o.episode.noise_m},
-                                       {"pose_interval_s", o.record.pose_interval_s},
-                                       {"record_scans", o.record.record_scans},
-                                       {"snapshot_every", o.record.snapshot_every}};
+    nlohmann::json run_config = RecordedRunConfig(o.episode, o.record);
+    run_config["seed"] = o.seed;
+    run_config["episodes"] = o.episodes;
     run = store->CreateRun({o.strategy, o.world, run_config.dump(), ""});
   }
   const EpisodeRecordingOptions recording = MakeRecordingOptions(o.record);
