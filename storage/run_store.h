@@ -296,9 +296,9 @@ class RunStore {
   std::vector<StoredRun> ListRuns();  // by id
   std::optional<RunDetails> GetRun(RunId run);
   // Deletes the ended runs "policy" does not keep, with everything they hold (episodes,
-  // robots, decisions, metrics, map snapshots; their checkpoints stay, run set to none), in one
-  // transaction. Throws StorageError for a negative limit, or on a read-only store unless a dry
-  // run.
+  // robots, decisions, metrics, map snapshots, poses, scans; their checkpoints stay, run set
+  // to none), in one transaction. Throws StorageError for a negative limit, or on a read-only
+  // store unless a dry run.
   PruneResult Prune(const RetentionPolicy& policy);
 
   // Starts episode "index" (unique within the run) of a run. "strategy" and "world": what this
