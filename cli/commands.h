@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -29,6 +30,20 @@ void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags);
 // --world, --seed and --episodes, as `vorex sim` and `vorex fleet` take them.
 void AddWorldFlags(CLI::App& app, std::string& world, uint64_t& seed, int& episodes);
 
+// What --db records beyond the decisions (cli/episodes.h EpisodeRecordingOptions).
+struct RecordFlags {
+  double pose_interval_s = 0.2;  // [s]; 0: every observation
+  bool record_scans = false;
+  int snapshot_every = 1;  // decision rounds; 0: only the final map
+};
+// --pose-interval, --record-scans and --snapshot-every, as `vorex sim` and `vorex eval` take them.
+void AddRecordFlags(CLI::App& app, RecordFlags& flags);
+struct EpisodeRecordingOptions;
+EpisodeRecordingOptions MakeRecordingOptions(const RecordFlags& flags);
+// The run configuration `vorex sim --db` and `vorex eval --db` store: the episode and
+// recording flags (each command adds its own keys).
+nlohmann::json RecordedRunConfig(const EpisodeFlags& episode, const RecordFlags& record);
+
 struct SimOptions {
   std::string world = "hall";
   std::string strategy = "cost";
@@ -40,6 +55,7 @@ struct SimOptions {
   std::string db;      // record the run in this SQLite file when set
   std::string policy;  // a learned strategy's checkpoint; empty: the shipped one
   EpisodeFlags episode;
+  RecordFlags record;
 };
 void AddSimOptions(CLI::App& app, SimOptions& options);
 int RunSim(const SimOptions& options);
@@ -63,6 +79,15 @@ int RunRunsList(const RunsOptions& options);
 int RunRunsShow(const RunsOptions& options);
 int RunRunsPrune(const RunsOptions& options);
 
+struct ExportOptions {
+  int64_t run = 0;
+  int episode = 0;  // index within the run
+  std::string db = "vorex.db";
+  std::string mcap;  // write the episode as an MCAP file when set
+};
+void AddExportOptions(CLI::App& app, ExportOptions& options);
+int RunExport(const ExportOptions& options);
+
 struct EvalOptions {
   std::string worlds = "corridor,hall,office";
   std::string strategies = "nearest,cost,utility,rrt,voronoi";
@@ -73,7 +98,9 @@ struct EvalOptions {
   std::string policies;  // ALGO=FILE,...: checkpoints for learned strategies
   // Paired comparisons, each "A,B" (or several pairs in one: "A,B,C,D"): A - B per seed.
   std::vector<std::string> compare;
+  std::string db;  // record every episode in this SQLite file (one run) when set
   EpisodeFlags episode;
+  RecordFlags record;
 };
 void AddEvalOptions(CLI::App& app, EvalOptions& options);
 int RunEval(const EvalOptions& options);

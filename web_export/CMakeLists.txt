@@ -37,3 +37,10 @@ target_link_libraries(vorex_report
   PRIVATE vorex_web_export nlohmann_json::nlohmann_json opencv::imgcodecs opencv::core)
 
 vorex_add_test(html_report_test html_report_test.cc vorex_report vorex_web_export)
+
+# One stored episode as an MCAP file (`vorex export --mcap`): the storage layer read, the MCAP
+# writer and ROS 2 messages written.
+add_library(vorex_mcap_export mcap_export.cc)
+target_include_directories(vorex_mcap_export PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_mcap_export PUBLIC vorex_storage vorex_mcap)
+vorex_add_test(mcap_export_test mcap_export_test.cc vorex_mcap_export PkgConfig::VOREX_ZSTD)
