@@ -28,4 +28,4 @@ add_executable(vorex
 )
 target_include_directories(vorex PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex PRIVATE
-  vorex_paired_stats vorex_training vorex_sim vorex_server vorex_connect vorex_storage vorex_web_export vorex_mcap_export CLI11::CLI11 nlohmann_json::nlohmann_json)
+  vorex_paired_stats vorex_training vorex_sim vorex_server vorex_connect vorex_storage vorex_web_export vorex_mcap_export vorex_report CLI11::CLI11 nlohmann_json::nlohmann_json)

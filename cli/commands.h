@@ -81,9 +81,12 @@ int RunRunsPrune(const RunsOptions& options);
 
 struct ExportOptions {
   int64_t run = 0;
-  int episode = 0;  // index within the run
+  // The episode's index within the run: the one the MCAP holds (0 when not given); the HTML
+  // report holds every episode of the run unless it is given.
+  std::optional<int> episode;
   std::string db = "vorex.db";
   std::string mcap;  // write the episode as an MCAP file when set
+  std::string html;  // write the run as a self-contained HTML report when set
 };
 void AddExportOptions(CLI::App& app, ExportOptions& options);
 int RunExport(const ExportOptions& options);

@@ -25,6 +25,11 @@ storage:
   # keep_runs: 100
   # max_age_days: 30
   vacuum: false
+  # [s] One stored pose per robot per this much of its stamps (table poses, for
+  # `vorex export`); 0: every observation.
+  pose_interval_s: 0.2
+  # Also store every scan (table scans; about 160 kB per robot-minute, README "MCAP export").
+  record_scans: false
 
 # The strategy choosing every goal: nearest, cost, utility, rrt, voronoi, or a learned one
 # (vrmatd3, rmatd3, matd3, mappo) when this build has them.

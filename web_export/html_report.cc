@@ -21,22 +21,25 @@ namespace {
 
 // ---- Reading the store.
 
-// The trajectory of "robot" in "episode". Schema v1 stores no pose stream, so this is the poses
-// the robot was decided from, in the order decided (one per goal request). With the pose stream
-// (RunStore::ListPoses(episode), StoredPose{robot, stamp_s, pose}) this becomes: the poses of
-// ListPoses whose robot is "robot.id", in stamp order.
-std::vector<ReportPose> TrajectoryOf(RunStore& /*store*/, EpisodeId /*episode*/,
-                                     const StoredRobot& /*robot*/,
+// The trajectory of "robot" in "episode": its stored pose stream (RunStore::ListPoses, schema 3),
+// in stamp order. An episode stored before the pose stream (schema 1 and 2) has none; then the
+// poses the robot was decided from, in the order decided (one per goal request).
+std::vector<ReportPose> TrajectoryOf(const std::vector<StoredPose>& poses, const StoredRobot& robot,
                                      const std::vector<ReportDecision>& decisions) {
   std::vector<ReportPose> trajectory;
+  for (const StoredPose& p : poses) {
+    if (p.robot == robot.id) trajectory.push_back({p.stamp_s, p.pose});
+  }
+  if (!trajectory.empty()) return trajectory;
   trajectory.reserve(decisions.size());
   for (const ReportDecision& d : decisions) trajectory.push_back({d.stamp_s, d.pose});
   return trajectory;
 }
 
-// The strategy that ran "episode" of "run". Schema v1 keeps one strategy per run.
-std::string StrategyOf(const StoredRun& run, const StoredEpisode& /*episode*/) {
-  return run.strategy;
+// The strategy that ran "episode" of "run": the episode's own (schema 3, several per run with
+// `vorex eval --db`), which RunStore fills with the run's for older episodes.
+std::string StrategyOf(const StoredRun& run, const StoredEpisode& episode) {
+  return episode.strategy.empty() ? run.strategy : episode.strategy;
 }
 
 // Every map snapshot of "episode", by step (RunStore keeps no list of them: walks back from the
@@ -106,7 +109,7 @@ ReportInput LoadReportInput(RunStore& store, RunId run) {
     e.id = stored.id;
     e.index = stored.index;
     e.strategy = StrategyOf(input.run, stored);
-    e.world = input.run.world;
+    e.world = stored.world.empty() ? input.run.world : stored.world;
     e.seed = stored.seed;
     e.status = stored.status;
     e.steps = stored.steps;
@@ -120,6 +123,7 @@ ReportInput LoadReportInput(RunStore& store, RunId run) {
     }
     e.maps = MapsOf(store, stored.id);
     const std::vector<StoredDecision> decisions = store.ListDecisions(stored.id);
+    const std::vector<StoredPose> poses = store.ListPoses(stored.id);
     for (const StoredRobot& robot : store.ListRobots(stored.id)) {
       ReportRobot r;
       r.index = robot.index;
@@ -128,7 +132,7 @@ ReportInput LoadReportInput(RunStore& store, RunId run) {
         if (d.robot_index != robot.index) continue;
         r.decisions.push_back({d.step, d.stamp_s, d.pose, d.target, d.cell, d.outcome});
       }
-      r.trajectory = TrajectoryOf(store, stored.id, robot, r.decisions);
+      r.trajectory = TrajectoryOf(poses, robot, r.decisions);
       e.robots.push_back(std::move(r));
     }
     FillTimeTo90(e, target);

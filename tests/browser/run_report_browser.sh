@@ -87,19 +87,32 @@ daemon=
 "$sample" "$db" 1 "$work/report.html" 2
 echo "report_browser: report $(stat -c %s "$work/report.html") bytes"
 
-# What the report must hold, counted by SQLite itself, in the report's episode order.
-sqlite3 -json "file:$db?mode=ro" "
-  select (row_number() over (order by e.run_id, e.episode_index)) - 1 as \"index\",
-    (select count(*) from step_metrics m where m.episode_id = e.id) as metrics,
-    (select count(*) from decisions d where d.episode_id = e.id and d.target_x is not null) as goals,
-    (select count(*) from decisions d where d.episode_id = e.id and d.cell is not null) as cells,
-    (select count(*) from map_snapshots s where s.episode_id = e.id) as snapshots,
-    (select count(*) from robots r where r.episode_id = e.id) as robots
-  from episodes e where e.run_id in (1, 2) order by e.run_id, e.episode_index" >"$work/episodes.json"
-strategies=$(sqlite3 "file:$db?mode=ro" "select count(distinct strategy) from runs where id in (1, 2)")
-printf '{"episodes": %s, "strategies": %s}\n' "$(cat "$work/episodes.json")" "$strategies" \
-  >"$work/expected.json"
-cat "$work/expected.json"
+# What a report of "runs" (a SQL list) must hold, counted by SQLite itself, in the report's
+# episode order, written to "$1".
+expect() {
+  local out=$1 runs=$2
+  sqlite3 -json "file:$db?mode=ro" "
+    select (row_number() over (order by e.run_id, e.episode_index)) - 1 as \"index\",
+      (select count(*) from step_metrics m where m.episode_id = e.id) as metrics,
+      (select count(*) from decisions d where d.episode_id = e.id and d.target_x is not null) as goals,
+      (select count(*) from decisions d where d.episode_id = e.id and d.cell is not null) as cells,
+      (select count(*) from map_snapshots s where s.episode_id = e.id) as snapshots,
+      (select count(*) from robots r where r.episode_id = e.id) as robots
+    from episodes e where e.run_id in ($runs) order by e.run_id, e.episode_index" >"$work/episodes.json"
+  local strategies
+  strategies=$(sqlite3 "file:$db?mode=ro" "select count(distinct coalesce(e.strategy, r.strategy))
+    from episodes e join runs r on r.id = e.run_id where e.run_id in ($runs)")
+  printf '{"episodes": %s, "strategies": %s}\n' "$(cat "$work/episodes.json")" "$strategies" >"$out"
+  cat "$out"
+}
 
+expect "$work/expected.json" "1, 2"
 node "$npm_dir/check_report.mjs" "$chromium" "$work/report.html" "$work/expected.json" \
   "$bin/report.png"
+
+# The same checks on what `vorex export --html` writes for run 2 (the in-process episodes, with
+# their pose streams, cells, step metrics and snapshots).
+"$vorex" export 2 --db "$db" --html "$work/run2.html"
+expect "$work/expected2.json" "2"
+node "$npm_dir/check_report.mjs" "$chromium" "$work/run2.html" "$work/expected2.json" \
+  "$work/run2.png"
