@@ -39,7 +39,8 @@ Output RunVorex(const std::string& args) {
 }
 
 TEST(CliTest, HelpExitsZeroOnEveryCommand) {
-  for (const char* cmd : {"--help", "sim --help", "eval --help", "train --help", "tune --help"}) {
+  for (const char* cmd : {"--help", "sim --help", "eval --help", "train --help", "tune --help",
+                          "fleet --help", "runs --help", "export --help"}) {
     const Output o = RunVorex(cmd);
     EXPECT_EQ(o.exit_code, 0) << cmd;
     EXPECT_NE(o.out.find("--"), std::string::npos) << cmd;
@@ -51,7 +52,8 @@ TEST(CliTest, BadFlagValuesExitTwo) {
        {"sim --robots 0", "sim --robots abc", "sim --world nowhere", "sim --strategy magic",
         "sim --schedule sometimes", "sim --world /nonexistent/map.yaml",
         "eval --strategies nearest,bogus", "frobnicate", "train --algo vrptrx",
-        "tune --w-gain 0.2,abc", "tune --worlds nowhere", "sim --strategy utility:w_speed=1"}) {
+        "tune --w-gain 0.2,abc", "tune --worlds nowhere", "sim --strategy utility:w_speed=1",
+        "export", "export 1 --db /nonexistent/r.db --html r.html", "export 1 --episode -1"}) {
     EXPECT_EQ(RunVorex(args).exit_code, 2) << args;
   }
 }
