@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <random>
+#include <span>
+#include <utility>
 
 #include "client/robot_stack.h"
 #include "core/coverage.h"
@@ -78,197 +80,247 @@ class MetricTracker {
   int64_t overlapping_ = 0;
 };
 
-}  // namespace
+// One episode, step by step: Scan (the LiDAR and integration), Assign (a decision request),
+// Tick (control, physics and goal outcomes) and Finish (the result). Each step is a member
+// function of its own so that a profile attributes the episode's time to them one by one.
+class Episode {
+ public:
+  Episode(const World& world, const EpisodeConfig& config, DecisionService& service);
 
-EpisodeResult RunEpisode(const World& world, const EpisodeConfig& config,
-                         DecisionService& service) {
-  const auto wall_start = std::chrono::steady_clock::now();
-  EpisodeResult result;
-  result.world = world.name();
-  result.robots = config.robots;
-  result.seed = config.seed;
+  // Runs the episode to its end and returns the result; call once.
+  EpisodeResult Run();
 
-  const std::vector<Pose2> starts =
-      world.SampleStarts(config.robots, config.spec.radius, config.seed);
-  std::vector<Point2> start_points;
-  for (const Pose2& p : starts) start_points.push_back(p.position());
-  const ExplorableArea explorable(world.truth(), start_points);
-  MetricTracker metrics(explorable);
+ private:
+  // The discs of every robot but "self", for the LiDAR and collisions.
+  std::span<const Disc> DiscsExcept(size_t self);
+  // Scans every robot whose motion filter passes (or all, when "force").
+  [[gnu::noinline]] void Scan(bool force);
+  // Gives goals to "which" (indices into robots_); returns how many got one.
+  [[gnu::noinline]] int Assign(const std::vector<size_t>& which);
+  // One control tick: drives the robots, samples tracks, scans, collects goal outcomes.
+  [[gnu::noinline]] void Tick();
+  // Fills in the result's totals, tracks and the union of the robots' maps.
+  [[gnu::noinline]] EpisodeResult Finish(EpisodeEnd end);
+  bool TargetReached() const { return metrics_.coverage() >= config_.target_coverage; }
+  bool StepsCapped() const { return config_.max_steps && step_ >= *config_.max_steps; }
 
+  const World& world_;
+  const EpisodeConfig& config_;
+  DecisionService& service_;
+  std::chrono::steady_clock::time_point wall_start_;
+  EpisodeResult result_;
+  std::vector<Pose2> starts_;
+  ExplorableArea explorable_;
+  MetricTracker metrics_;
+  std::vector<SimRobot> robots_;
+  std::vector<Disc> others_;  // DiscsExcept's buffer
+  double now_ = 0.0;          // [s] simulated
+  int step_ = 0;              // the most targets any robot was given
+  int64_t tick_ = 0;
+  int scan_every_ = 1;   // ticks per LiDAR period
+  int track_every_ = 1;  // ticks per track sample
+  bool retry_idle_ = false;
+};
+
+std::vector<Point2> PositionsOf(const std::vector<Pose2>& poses) {
+  std::vector<Point2> points;
+  for (const Pose2& p : poses) points.push_back(p.position());
+  return points;
+}
+
+Episode::Episode(const World& world, const EpisodeConfig& config, DecisionService& service)
+    : world_(world),
+      config_(config),
+      service_(service),
+      wall_start_(std::chrono::steady_clock::now()),
+      starts_(world.SampleStarts(config.robots, config.spec.radius, config.seed)),
+      explorable_(world.truth(), PositionsOf(starts_)),
+      metrics_(explorable_) {
+  result_.world = world.name();
+  result_.robots = config.robots;
+  result_.seed = config.seed;
+
+  const std::vector<Pose2>& starts = starts_;
   RobotStackParams stack_params;
   stack_params.track_newly_known = true;
-  std::vector<SimRobot> robots;
-  robots.reserve(starts.size());
+  robots_.reserve(starts.size());
   for (size_t i = 0; i < starts.size(); ++i) {
     RobotHello hello{"robot" + std::to_string(i), config.spec, starts[i]};
     const RobotId id = service.Register(hello);
-    robots.push_back(SimRobot{id, DiffDriveBody(config.spec, starts[i]),
-                              RobotStack(world.geometry(), config.spec, stack_params),
-                              std::mt19937_64(config.seed * 1000003ULL + i), starts[i], -1e9, false,
-                              false, RobotTrack{hello.name, {}, {}, {}, 0.0}});
-    robots.back().track.poses.push_back(starts[i]);
+    robots_.push_back(SimRobot{id, DiffDriveBody(config.spec, starts[i]),
+                               RobotStack(world.geometry(), config.spec, stack_params),
+                               std::mt19937_64(config.seed * 1000003ULL + i), starts[i], -1e9,
+                               false, false, RobotTrack{hello.name, {}, {}, {}, 0.0}});
+    robots_.back().track.poses.push_back(starts[i]);
   }
-
-  double now = 0.0;
-  std::vector<Disc> others;
-  auto discs_except = [&](size_t self) {
-    others.clear();
-    for (size_t j = 0; j < robots.size(); ++j) {
-      if (j != self) others.push_back({robots[j].body.pose().position(), config.spec.radius});
-    }
-    return std::span<const Disc>(others);
-  };
-  // Scans every robot whose motion filter passes (or all, when "force").
-  auto scan_robots = [&](bool force) {
-    for (size_t i = 0; i < robots.size(); ++i) {
-      SimRobot& r = robots[i];
-      const Pose2 pose = r.body.pose();
-      const bool moved =
-          Distance(pose.position(), r.last_scan_pose.position()) >= config.scan_min_travel_m ||
-          std::abs(NormalizeAngle(pose.yaw - r.last_scan_pose.yaw)) >= config.scan_min_turn_rad;
-      if (!force && !moved && now - r.last_scan_s < config.scan_max_interval_s) continue;
-      const LaserScan scan = SimulateScan(world, pose, config.spec.lidar, discs_except(i), r.rng);
-      r.stack.IntegrateScan(pose, scan);
-      metrics.Add(r.stack.TakeNewlyKnownCells());
-      service.Observe(r.id, now, pose, scan);
-      r.last_scan_pose = pose;
-      r.last_scan_s = now;
-      ++result.scans;
-    }
-  };
-  auto target_reached = [&] { return metrics.coverage() >= config.target_coverage; };
-
-  // Gives goals to "which" (indices into robots); returns how many got one.
-  int step = 0;
-  auto assign = [&](const std::vector<size_t>& which) {
-    std::vector<RobotId> ids;
-    for (size_t i : which) ids.push_back(robots[i].id);
-    const std::vector<GoalReply> replies = service.RequestGoals(ids, now);
-    int given = 0;
-    for (size_t k = 0; k < which.size(); ++k) {
-      SimRobot& r = robots[which[k]];
-      if (replies[k].target) {
-        step = std::max(step, ++r.targets);
-        r.stack.SetGoal(*replies[k].target, now);
-        r.has_goal = true;
-        r.idle = false;
-        r.track.goals.push_back(*replies[k].target);
-        ++given;
-      } else {
-        r.has_goal = false;
-        r.idle = true;
-      }
-    }
-    return given;
-  };
-
-  scan_robots(/*force=*/true);
-  const int scan_every =
+  scan_every_ =
       std::max(1, static_cast<int>(std::lround(config.scan_period_s / config.control_period_s)));
-  const int track_every = std::max(1, static_cast<int>(std::lround(0.5 / config.control_period_s)));
-  int64_t tick = 0;
-  EpisodeEnd end = EpisodeEnd::kTimeCap;
-  const double dt = config.control_period_s;
+  track_every_ = std::max(1, static_cast<int>(std::lround(0.5 / config.control_period_s)));
+}
 
-  auto steps_capped = [&] { return config.max_steps && step >= *config.max_steps; };
-  bool finished = target_reached();
+std::span<const Disc> Episode::DiscsExcept(size_t self) {
+  others_.clear();
+  for (size_t j = 0; j < robots_.size(); ++j) {
+    if (j != self) others_.push_back({robots_[j].body.pose().position(), config_.spec.radius});
+  }
+  return std::span<const Disc>(others_);
+}
+
+void Episode::Scan(bool force) {
+  for (size_t i = 0; i < robots_.size(); ++i) {
+    SimRobot& r = robots_[i];
+    const Pose2 pose = r.body.pose();
+    const bool moved =
+        Distance(pose.position(), r.last_scan_pose.position()) >= config_.scan_min_travel_m ||
+        std::abs(NormalizeAngle(pose.yaw - r.last_scan_pose.yaw)) >= config_.scan_min_turn_rad;
+    if (!force && !moved && now_ - r.last_scan_s < config_.scan_max_interval_s) continue;
+    const LaserScan scan = SimulateScan(world_, pose, config_.spec.lidar, DiscsExcept(i), r.rng);
+    r.stack.IntegrateScan(pose, scan);
+    metrics_.Add(r.stack.TakeNewlyKnownCells());
+    service_.Observe(r.id, now_, pose, scan);
+    r.last_scan_pose = pose;
+    r.last_scan_s = now_;
+    ++result_.scans;
+  }
+}
+
+int Episode::Assign(const std::vector<size_t>& which) {
+  std::vector<RobotId> ids;
+  for (size_t i : which) ids.push_back(robots_[i].id);
+  const std::vector<GoalReply> replies = service_.RequestGoals(ids, now_);
+  int given = 0;
+  for (size_t k = 0; k < which.size(); ++k) {
+    SimRobot& r = robots_[which[k]];
+    if (replies[k].target) {
+      step_ = std::max(step_, ++r.targets);
+      r.stack.SetGoal(*replies[k].target, now_);
+      r.has_goal = true;
+      r.idle = false;
+      r.track.goals.push_back(*replies[k].target);
+      ++given;
+    } else {
+      r.has_goal = false;
+      r.idle = true;
+    }
+  }
+  return given;
+}
+
+void Episode::Tick() {
+  const double dt = config_.control_period_s;
+  for (size_t i = 0; i < robots_.size(); ++i) {
+    SimRobot& r = robots_[i];
+    if (!r.has_goal) continue;
+    const VelocityCommand cmd = r.stack.Update(r.body.pose(), now_, dt);
+    const StepResult moved = r.body.Step(cmd, dt, world_, DiscsExcept(i));
+    r.track.path_m += moved.distance;
+  }
+  now_ += dt;
+  ++tick_;
+  if (tick_ % track_every_ == 0) {
+    for (SimRobot& r : robots_) r.track.poses.push_back(r.body.pose());
+  }
+  if (tick_ % scan_every_ == 0) Scan(/*force=*/false);
+  // Goal outcomes.
+  for (SimRobot& r : robots_) {
+    if (!r.has_goal) continue;
+    const GoalStatus status = r.stack.status();
+    if (status == GoalStatus::kActive) continue;
+    r.has_goal = false;
+    r.track.outcomes.push_back(status);
+    service_.ReportOutcome(r.id, status, now_);
+    retry_idle_ = true;
+  }
+}
+
+EpisodeResult Episode::Run() {
+  Scan(/*force=*/true);
+  EpisodeEnd end = EpisodeEnd::kTimeCap;
+  bool finished = TargetReached();
   if (finished) end = EpisodeEnd::kCoverage;
 
   // Sync: a round starts when no robot has a goal in progress. Async: a robot asks as soon as
   // it has none; one that was told "nothing left" asks again only after another goal ended.
-  bool retry_idle = false;
   int64_t explored_at_last_round = -1;
   int stalled_requests = 0;  // goal requests since the explored area last grew
   while (!finished) {
     std::vector<size_t> requesting;
-    for (size_t i = 0; i < robots.size(); ++i) {
-      if (robots[i].has_goal) continue;
-      if (config.schedule == Schedule::kAsync && robots[i].idle && !retry_idle) continue;
+    for (size_t i = 0; i < robots_.size(); ++i) {
+      if (robots_[i].has_goal) continue;
+      if (config_.schedule == Schedule::kAsync && robots_[i].idle && !retry_idle_) continue;
       requesting.push_back(i);
     }
-    const bool round_start = config.schedule == Schedule::kSync ? requesting.size() == robots.size()
-                                                                : !requesting.empty();
+    const bool round_start = config_.schedule == Schedule::kSync
+                                 ? requesting.size() == robots_.size()
+                                 : !requesting.empty();
     if (round_start) {
-      if (steps_capped()) {
+      if (StepsCapped()) {
         end = EpisodeEnd::kStepCap;
         break;
       }
-      if (metrics.explored_cells() == explored_at_last_round) {
+      if (metrics_.explored_cells() == explored_at_last_round) {
         stalled_requests += static_cast<int>(requesting.size());
-        if (stalled_requests >= config.max_stalled_rounds * static_cast<int>(robots.size())) {
+        if (stalled_requests >= config_.max_stalled_rounds * static_cast<int>(robots_.size())) {
           end = EpisodeEnd::kStalled;
           break;
         }
       } else {
         stalled_requests = 0;
-        explored_at_last_round = metrics.explored_cells();
+        explored_at_last_round = metrics_.explored_cells();
       }
-      assign(requesting);
-      retry_idle = false;
+      Assign(requesting);
+      retry_idle_ = false;
       const bool anyone_busy =
-          std::any_of(robots.begin(), robots.end(), [](const SimRobot& r) { return r.has_goal; });
+          std::any_of(robots_.begin(), robots_.end(), [](const SimRobot& r) { return r.has_goal; });
       if (!anyone_busy) {
         end = EpisodeEnd::kNoFrontier;
         break;
       }
     }
-    // Drive one tick.
-    for (size_t i = 0; i < robots.size(); ++i) {
-      SimRobot& r = robots[i];
-      if (!r.has_goal) continue;
-      const VelocityCommand cmd = r.stack.Update(r.body.pose(), now, dt);
-      const StepResult moved = r.body.Step(cmd, dt, world, discs_except(i));
-      r.track.path_m += moved.distance;
-    }
-    now += dt;
-    ++tick;
-    if (tick % track_every == 0) {
-      for (SimRobot& r : robots) r.track.poses.push_back(r.body.pose());
-    }
-    if (tick % scan_every == 0) scan_robots(/*force=*/false);
-    // Goal outcomes.
-    for (SimRobot& r : robots) {
-      if (!r.has_goal) continue;
-      const GoalStatus status = r.stack.status();
-      if (status == GoalStatus::kActive) continue;
-      r.has_goal = false;
-      r.track.outcomes.push_back(status);
-      service.ReportOutcome(r.id, status, now);
-      retry_idle = true;
-    }
-    if (target_reached()) {
+    Tick();
+    if (TargetReached()) {
       end = EpisodeEnd::kCoverage;
       finished = true;
-    } else if (now >= config.max_time_s) {
+    } else if (now_ >= config_.max_time_s) {
       end = EpisodeEnd::kTimeCap;
       finished = true;
     }
   }
+  return Finish(end);
+}
 
-  for (SimRobot& r : robots) {
+EpisodeResult Episode::Finish(EpisodeEnd end) {
+  for (SimRobot& r : robots_) {
     r.track.poses.push_back(r.body.pose());
-    result.path_m += r.track.path_m;
+    result_.path_m += r.track.path_m;
   }
-  result.steps = step;
-  result.time_s = now;
-  result.coverage = metrics.coverage();
-  result.overlap = metrics.overlap();
-  result.success = end == EpisodeEnd::kCoverage;
-  result.end = end;
+  result_.steps = step_;
+  result_.time_s = now_;
+  result_.coverage = metrics_.coverage();
+  result_.overlap = metrics_.overlap();
+  result_.success = end == EpisodeEnd::kCoverage;
+  result_.end = end;
   // The union of the robots' maps: a cell known to any robot; occupied if any robot says so.
-  result.explored = OccupancyGrid(world.geometry(), kUnknown);
-  for (const SimRobot& r : robots) {
+  result_.explored = OccupancyGrid(world_.geometry(), kUnknown);
+  for (const SimRobot& r : robots_) {
     const OccupancyGrid m = r.stack.MapSnapshot();
-    auto& out = result.explored.mutable_data();
+    auto& out = result_.explored.mutable_data();
     for (size_t k = 0; k < out.size(); ++k) {
       const int8_t v = m.data()[k];
       if (v >= 0 && (out[k] < 0 || v > out[k])) out[k] = v;
     }
   }
-  for (SimRobot& r : robots) result.tracks.push_back(std::move(r.track));
-  result.wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  return result;
+  for (SimRobot& r : robots_) result_.tracks.push_back(std::move(r.track));
+  result_.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+  return std::move(result_);
+}
+
+}  // namespace
+
+EpisodeResult RunEpisode(const World& world, const EpisodeConfig& config,
+                         DecisionService& service) {
+  return Episode(world, config, service).Run();
 }
 
 }  // namespace vorex
