@@ -141,14 +141,23 @@ class BucketQueue {
   // The entry that expands first. Not empty.
   OpenEntry Pop() {
     assert(size_ > 0);
-    --size_;
     if (heap_mode_) {
+      --size_;
       std::vector<OpenEntry>& h = buckets_[0];
       std::pop_heap(h.begin(), h.end(), ExpandsLater);
       const OpenEntry e = h.back();
       h.pop_back();
       return e;
     }
+    const OpenEntry e = Top();
+    ++head_;
+    --size_;
+    return e;
+  }
+  // The entry Pop() would return, left in the queue. Not empty.
+  OpenEntry Top() {
+    assert(size_ > 0);
+    if (heap_mode_) return buckets_[0].front();
     for (;;) {
       std::vector<OpenEntry>& b = buckets_[static_cast<size_t>(current_) % buckets_.size()];
       if (!sorted_) {
@@ -157,7 +166,7 @@ class BucketQueue {
         sorted_ = true;
         head_ = 0;
       }
-      if (head_ < b.size()) return b[head_++];
+      if (head_ < b.size()) return b[head_];
       b.clear();
       ++current_;
       sorted_ = false;
@@ -299,6 +308,165 @@ DistanceField ComputeDistanceField(const Costmap& costmap, Cell source,
         });
   }
   return field;
+}
+
+// The state of one lazy search: per cell its g [m] and a stamp saying, for the current
+// generation, whether the cell is reachable (found by the flood fill), open or closed.
+struct LazyDistanceField::Search {
+  struct Node {
+    double g = 0.0;      // [m], valid once open
+    uint32_t stamp = 0;  // 3 * generation: reachable, + 1: open, + 2: closed
+  };
+  std::vector<Node> node;
+  uint32_t generation = 0;
+  BucketQueue open;
+  std::vector<int32_t> fill;  // the flood fill's queue
+  GridGeometry geometry;
+  std::optional<MoveModel> moves;
+
+  // A pool of searches per thread: a field's buffers go back to it when the field dies.
+  static std::vector<std::unique_ptr<Search>>& Pool() {
+    thread_local std::vector<std::unique_ptr<Search>> pool;
+    return pool;
+  }
+  static std::unique_ptr<Search> Take() {
+    std::vector<std::unique_ptr<Search>>& pool = Pool();
+    if (pool.empty()) return std::make_unique<Search>();
+    std::unique_ptr<Search> s = std::move(pool.back());
+    pool.pop_back();
+    return s;
+  }
+  static void Give(std::unique_ptr<Search> s) {
+    constexpr size_t kMaxPooled = 256;
+    s->moves.reset();
+    if (Pool().size() < kMaxPooled) Pool().push_back(std::move(s));
+  }
+
+  // Every cell becomes unknown to this generation.
+  void Begin(int64_t n) {
+    if (static_cast<int64_t>(node.size()) < n) {
+      node.assign(static_cast<size_t>(n), Node{});
+      generation = 0;
+    }
+    if (generation >= std::numeric_limits<uint32_t>::max() / 3 - 1) {
+      std::fill(node.begin(), node.end(), Node{});
+      generation = 0;
+    }
+    ++generation;
+  }
+  bool Reachable(int64_t i) const { return node[i].stamp >= 3 * generation; }
+  bool Closed(int64_t i) const { return node[i].stamp == 3 * generation + 2; }
+  double G(int64_t i) const { return node[i].stamp >= 3 * generation + 1 ? node[i].g : kInfinity; }
+
+  // Settles the next cell, as one iteration of ComputeDistanceField's loop; false when none
+  // is left.
+  bool SettleNext() {
+    const int width = geometry.width();
+    while (!open.Empty()) {
+      const int64_t i = open.Pop().index;
+      if (Closed(i)) continue;
+      node[i].stamp = 3 * generation + 2;
+      const double g_here = node[i].g;
+      const int x = static_cast<int>(i % width);
+      const int y = static_cast<int>(i / width);
+      moves->ForEachMove(
+          x, y, i, [&](int64_t next, int, double step) __attribute__((always_inline)) {
+            if (Closed(next)) return;
+            const double g_next = g_here + step;
+            if (g_next >= G(next)) return;
+            node[next] = {g_next, 3 * generation + 1};
+            open.Push({Key(g_next), 0.0f, static_cast<int32_t>(next)});
+          });
+      return true;
+    }
+    return false;
+  }
+};
+
+LazyDistanceField::LazyDistanceField() = default;
+LazyDistanceField::LazyDistanceField(LazyDistanceField&&) noexcept = default;
+LazyDistanceField& LazyDistanceField::operator=(LazyDistanceField&& other) noexcept {
+  if (this != &other) {
+    if (search_) Search::Give(std::move(search_));
+    search_ = std::move(other.search_);
+  }
+  return *this;
+}
+LazyDistanceField::~LazyDistanceField() {
+  if (search_) Search::Give(std::move(search_));
+}
+
+LazyDistanceField::LazyDistanceField(const Costmap& costmap, Cell source,
+                                     const PlanOptions& options) {
+  const GridGeometry& geometry = costmap.geometry();
+  assert(geometry.cell_count() <= std::numeric_limits<int32_t>::max());
+  search_ = Search::Take();
+  Search& s = *search_;
+  s.geometry = geometry;
+  s.Begin(geometry.cell_count());
+  s.moves.emplace(costmap, options);
+  s.open.Begin(Key(s.moves->min_step()), Key(s.moves->max_step()));
+  s.fill.clear();
+  if (!costmap.IsTraversable(source, options.allow_unknown)) return;
+  // The cells the search can settle: the source's component of enterable cells, 4-connected
+  // (a diagonal move needs both orthogonal cells it passes, so it joins no other component).
+  const std::array<float, 256> weight = grid_search::StepWeights(options);
+  const uint8_t* cost = costmap.data().data();
+  const int64_t source_index = geometry.IndexOf(source);
+  s.node[source_index].stamp = 3 * s.generation;
+  s.fill.push_back(static_cast<int32_t>(source_index));
+  grid_search::FloodFill(geometry.size(), s.fill, [&](int32_t, int32_t j) {
+    if (s.Reachable(j) || weight[cost[j]] < 0.0f) return false;
+    s.node[j].stamp = 3 * s.generation;
+    return true;
+  });
+  s.node[source_index] = {0.0, 3 * s.generation + 1};
+  s.open.Push({0, 0.0f, static_cast<int32_t>(source_index)});
+}
+
+bool LazyDistanceField::Reachable(Cell c) const {
+  return search_ && search_->geometry.Contains(c) &&
+         search_->Reachable(search_->geometry.IndexOf(c));
+}
+
+float LazyDistanceField::Cost(Cell c) const {
+  if (!Reachable(c)) return std::numeric_limits<float>::infinity();
+  Search& s = *search_;
+  const int64_t i = s.geometry.IndexOf(c);
+  while (!s.Closed(i)) {
+    [[maybe_unused]] const bool settled = s.SettleNext();
+    assert(settled);
+  }
+  return static_cast<float>(s.node[i].g);
+}
+
+void LazyDistanceField::GrowTo(double bound) const {
+  if (!search_) return;
+  Search& s = *search_;
+  const int64_t bound_key = Key(bound);
+  while (!s.open.Empty()) {
+    const OpenEntry top = s.open.Top();
+    if (s.Closed(top.index)) {
+      s.open.Pop();
+      continue;
+    }
+    if (top.key >= bound_key) return;
+    s.SettleNext();
+  }
+}
+
+std::optional<float> LazyDistanceField::SettledCost(Cell c) const {
+  if (!Reachable(c)) return std::nullopt;
+  const int64_t i = search_->geometry.IndexOf(c);
+  if (!search_->Closed(i)) return std::nullopt;
+  return static_cast<float>(search_->node[i].g);
+}
+
+bool LazyDistanceField::exhausted() const {
+  if (!search_) return true;
+  Search& s = *search_;
+  while (!s.open.Empty() && s.Closed(s.open.Top().index)) s.open.Pop();  // stale entries
+  return s.open.Empty();
 }
 
 }  // namespace vorex

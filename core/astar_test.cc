@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -291,6 +292,101 @@ TEST(DistanceFieldTest, StopsIncompleteWhenTheDeadlineHasPassed) {
   const DistanceField field = ComputeDistanceField(Open(20, 20), {0, 0}, options);
   EXPECT_FALSE(field.complete);
   EXPECT_FALSE(field.Reachable({19, 19}));
+}
+
+// A costmap of random obstacles, inflated costs and unknown cells (seeded).
+Costmap RandomCostmap(int width, int height, uint32_t seed) {
+  std::vector<uint8_t> cost(static_cast<size_t>(width) * height);
+  uint32_t state = seed;
+  for (uint8_t& c : cost) {
+    state = state * 1664525u + 1013904223u;
+    const uint32_t r = (state >> 8) % 100;
+    c = r < 15 ? Costmap::kLethal : r < 20 ? Costmap::kNoInformation : r < 40 ? r * 6 : 0;
+  }
+  return Costmap(GridGeometry(kResolution, {0.0, 0.0}, {width, height}), std::move(cost));
+}
+
+TEST(LazyDistanceFieldTest, EqualsTheFullFieldBitForBitInAnyReadOrder) {
+  for (uint32_t seed : {1u, 2u, 3u}) {
+    const Costmap costmap = RandomCostmap(37, 29, seed);
+    for (bool allow_unknown : {true, false}) {
+      PlanOptions options;
+      options.allow_unknown = allow_unknown;
+      const Cell source{18, 14};
+      const DistanceField full = ComputeDistanceField(costmap, source, options);
+      // Read far cells first, then everything backwards, so that reads land both inside and
+      // beyond what the search has settled.
+      const LazyDistanceField lazy(costmap, source, options);
+      std::vector<Cell> order{{36, 28}, {0, 0}, {18, 14}};
+      for (int64_t i = costmap.geometry().cell_count() - 1; i >= 0; --i) {
+        order.push_back(costmap.geometry().CellAt(i));
+      }
+      for (const Cell c : order) {
+        SCOPED_TRACE(::testing::Message() << "seed=" << seed << " x=" << c.x << " y=" << c.y);
+        EXPECT_EQ(lazy.Reachable(c), full.Reachable(c));
+        const float a = full.At(c), b = lazy.Cost(c);
+        EXPECT_TRUE(a == b || (std::isinf(a) && std::isinf(b)));
+      }
+      EXPECT_TRUE(lazy.exhausted());
+    }
+  }
+}
+
+TEST(LazyDistanceFieldTest, ReachableDoesNotGrowTheSearchAndGrowToSettlesBelowTheBound) {
+  const Costmap costmap = Open(40, 40);
+  const LazyDistanceField field(costmap, {0, 0}, {});
+  EXPECT_TRUE(field.Reachable({39, 39}));
+  EXPECT_FALSE(field.Reachable({40, 0}));
+  EXPECT_FALSE(field.SettledCost({1, 0}).has_value());
+  field.GrowTo(0.5);  // [m]: 10 cells of 0.05 m
+  EXPECT_FALSE(field.exhausted());
+  const DistanceField full = ComputeDistanceField(costmap, {0, 0}, {});
+  for (int y = 0; y < 40; ++y) {
+    for (int x = 0; x < 40; ++x) {
+      const std::optional<float> settled = field.SettledCost({x, y});
+      if (full.At({x, y}) < 0.5f - 1e-6f) {
+        ASSERT_TRUE(settled.has_value());
+        EXPECT_EQ(*settled, full.At({x, y}));
+      } else if (full.At({x, y}) > 0.5f + 1e-6f) {
+        EXPECT_FALSE(settled.has_value());
+      }
+    }
+  }
+  EXPECT_EQ(field.Cost({39, 39}), full.At({39, 39}));
+}
+
+TEST(LazyDistanceFieldTest, FromABlockedSourceOrWithoutOneEveryCellIsUnreachable) {
+  const Costmap costmap = Draw({"#...", "...."});
+  const LazyDistanceField blocked(costmap, {0, 0}, {});
+  EXPECT_TRUE(blocked.has_source());
+  EXPECT_FALSE(blocked.Reachable({1, 1}));
+  EXPECT_TRUE(std::isinf(blocked.Cost({1, 1})));
+  EXPECT_TRUE(blocked.exhausted());
+  const LazyDistanceField none;
+  EXPECT_FALSE(none.has_source());
+  EXPECT_FALSE(none.Reachable({1, 1}));
+  EXPECT_TRUE(std::isinf(none.Cost({1, 1})));
+}
+
+TEST(LazyDistanceFieldTest, InterleavedFieldsDoNotDisturbEachOther) {
+  const Costmap costmap = RandomCostmap(30, 30, 9);
+  const DistanceField a_full = ComputeDistanceField(costmap, {3, 3}, {});
+  const DistanceField b_full = ComputeDistanceField(costmap, {25, 20}, {});
+  LazyDistanceField a(costmap, {3, 3}, {});
+  LazyDistanceField b(costmap, {25, 20}, {});
+  for (int64_t i = 0; i < costmap.geometry().cell_count(); ++i) {
+    const Cell c = costmap.geometry().CellAt(i);
+    const float fa = a.Cost(c), fb = b.Cost(c);
+    EXPECT_TRUE(fa == a_full.At(c) || (std::isinf(fa) && std::isinf(a_full.At(c))));
+    EXPECT_TRUE(fb == b_full.At(c) || (std::isinf(fb) && std::isinf(b_full.At(c))));
+    if (i == 100) {
+      // A field moved and a new one made from the pool mid-way change nothing.
+      LazyDistanceField moved = std::move(a);
+      a = std::move(moved);
+      const LazyDistanceField other(costmap, {10, 10}, {});
+      other.GrowTo(1.0);
+    }
+  }
 }
 
 }  // namespace

@@ -46,7 +46,7 @@ std::vector<GoalDecision> CostStrategy::Decide(const DecisionContext& context) {
     for (size_t i = 0; i < n; ++i) {
       const FrontierCandidate& c = snapshot.candidates[i];
       const Frontier& f = snapshot.frontiers[c.frontier_index];
-      reachable[i] = std::isfinite(robot.PathCost(c.goal_cell));
+      reachable[i] = robot.Reachable(c.goal_cell);
       const double min_distance = MinDistanceToCells(geometry, robot.position, f.cells);
       const double cost =
           params_.potential_scale * min_distance * res - params_.gain_scale * f.size() * res;

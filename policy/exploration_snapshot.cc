@@ -43,8 +43,7 @@ std::optional<Cell> NearestCellInDisc(const GridGeometry& geometry, Point2 p, do
 }  // namespace
 
 double RobotField::PathCost(Cell c) const {
-  if (!computed() || !field.geometry.Contains(c)) return kInfinity;
-  const float v = field.At(c);
+  const float v = field.Cost(c);
   return std::isfinite(v) ? static_cast<double>(v) : kInfinity;
 }
 
@@ -73,8 +72,8 @@ bool IsTargetCell(const OccupancyGrid& map, const Costmap& costmap, Cell c) {
 std::optional<Cell> NearestReachableCell(const OccupancyGrid& map, const Costmap& costmap,
                                          const RobotField& robot, Point2 p, double max_radius) {
   if (!robot.computed()) return std::nullopt;
-  return NearestCellInDisc(robot.field.geometry, p, max_radius, [&](Cell c) {
-    return std::isfinite(robot.PathCost(c)) && IsTargetCell(map, costmap, c);
+  return NearestCellInDisc(map.geometry(), p, max_radius, [&](Cell c) {
+    return robot.Reachable(c) && IsTargetCell(map, costmap, c);
   });
 }
 
@@ -106,7 +105,7 @@ ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
     if (robot.start) {
       starts.push_back(*robot.start);
       if (options.fields_for_all_robots || view.needs_goal) {
-        robot.field = ComputeDistanceField(context.costmap, *robot.start, ExplorationPlanOptions());
+        robot.field = LazyDistanceField(context.costmap, *robot.start, ExplorationPlanOptions());
       }
     }
     snapshot.robots.push_back(std::move(robot));
@@ -124,7 +123,7 @@ ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
                                         return false;
                                       }
                                       for (const RobotField& r : snapshot.robots) {
-                                        if (std::isfinite(r.PathCost(c))) return true;
+                                        if (r.Reachable(c)) return true;
                                       }
                                       return false;
                                     });
@@ -171,18 +170,37 @@ std::optional<Point2> NearestFrontierGoal(const ExplorationSnapshot& snapshot,
                                           const RobotField& robot, const TakenGoals& taken,
                                           const GridGeometry& geometry) {
   const size_t n = snapshot.candidates.size();
-  std::vector<double> score(n);
   std::vector<char> eligible(n), is_taken(n);
+  bool any_untaken = false;
   for (size_t i = 0; i < n; ++i) {
     const FrontierCandidate& c = snapshot.candidates[i];
-    const double cost = robot.PathCost(c.goal_cell);
-    eligible[i] = std::isfinite(cost);
-    score[i] = -cost;
+    eligible[i] = robot.Reachable(c.goal_cell);
     is_taken[i] = taken.IsTaken(robot.id, c.goal, &snapshot.frontiers[c.frontier_index], geometry);
+    any_untaken = any_untaken || (eligible[i] && !is_taken[i]);
   }
-  const auto best = PickBest(score, eligible, is_taken);
-  if (!best) return std::nullopt;
-  return snapshot.candidates[*best].goal;
+  // PickBest over -PathCost, preferring untaken candidates, without growing the field past the
+  // answer: grow it to a radius, and stop once the cheapest settled candidate of the preferred
+  // group is cheaper, by more than rounding, than any cell still unsettled (those cost at
+  // least the radius); ties go to the lower index as in PickBest.
+  const bool want_taken = !any_untaken;
+  for (double radius = 2.0;; radius *= 2.0) {  // [m]
+    robot.field.GrowTo(radius);
+    const bool all_settled = robot.field.exhausted();
+    std::optional<size_t> best;
+    double best_cost = kInfinity;
+    for (size_t i = 0; i < n; ++i) {
+      if (!eligible[i] || static_cast<bool>(is_taken[i]) != want_taken) continue;
+      const std::optional<float> cost = robot.field.SettledCost(snapshot.candidates[i].goal_cell);
+      if (cost && static_cast<double>(*cost) < best_cost) {
+        best = i;
+        best_cost = *cost;
+      }
+    }
+    if (best && (all_settled || best_cost * (1.0 + 1e-6) + 1e-6 < radius)) {
+      return snapshot.candidates[*best].goal;
+    }
+    if (all_settled) return std::nullopt;  // no eligible candidate
+  }
 }
 
 std::optional<size_t> PickBest(std::span<const double> score, std::span<const char> eligible,

@@ -30,12 +30,16 @@ struct RobotField {
   // The traversable known-free cell the field grows from: the robot's own cell, or the nearest
   // such cell within SnapshotOptions::start_snap_radius; nullopt when there is none.
   std::optional<Cell> start;
-  DistanceField field;  // empty (no cells) unless computed
+  // Grown only as far as it is read (see LazyDistanceField: one thread at a time); no source
+  // unless computed.
+  LazyDistanceField field;
 
-  bool computed() const { return !field.cost.empty(); }
+  bool computed() const { return field.has_source(); }
   // Path cost [m] from the robot to "c"; +infinity when unreachable, outside the grid, or when
-  // the field was not computed.
+  // the field was not computed. Grows the field as far as "c".
   double PathCost(Cell c) const;
+  // std::isfinite(PathCost(c)), without growing the field.
+  bool Reachable(Cell c) const { return field.Reachable(c); }
 };
 
 struct SnapshotOptions {

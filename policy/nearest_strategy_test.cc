@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include "policy/exploration_snapshot.h"
 #include "policy/test_worlds.h"
 
 namespace vorex {
@@ -100,6 +103,48 @@ TEST(NearestStrategyTest, DecidesOnlyForRobotsThatAsk) {
   const std::vector<RobotView> robots = {Robot(0, 1.05, 2.05, false), Robot(1, 3.05, 2.05, false)};
   NearestStrategy strategy;
   EXPECT_TRUE(strategy.Decide(world.Context(robots)).empty());
+}
+
+TEST(NearestStrategyTest, NearestFrontierGoalEqualsPickBestOverEveryPathCost) {
+  // NearestFrontierGoal grows the field only as far as its answer; the answer must be the one
+  // PickBest gives over the full path costs, from every start, with and without taken goals.
+  const auto world = testing::ManyDoorRoom();
+  const GridGeometry& g = world.map.geometry();
+  int compared = 0;
+  for (int y = 0; y < g.height(); y += 3) {
+    for (int x = 0; x < g.width(); x += 3) {
+      const Point2 p = g.CenterOf({x, y});
+      if (!OnTraversableFreeCell(world, p)) continue;
+      for (bool with_busy : {false, true}) {
+        RobotView busy = Robot(1, p.x, p.y, /*needs_goal=*/false);
+        busy.goal = Point2{g.width_m() / 2, g.height_m() / 2};
+        std::vector<RobotView> robots = {Robot(0, p.x, p.y)};
+        if (with_busy) robots.push_back(busy);
+        const DecisionContext context = world.Context(robots);
+        const ExplorationSnapshot snapshot = MakeExplorationSnapshot(context);
+        const TakenGoals taken(context);
+        const size_t n = snapshot.candidates.size();
+        std::vector<double> score(n);
+        std::vector<char> eligible(n), is_taken(n);
+        const ExplorationSnapshot fresh = MakeExplorationSnapshot(context);
+        for (size_t i = 0; i < n; ++i) {
+          const FrontierCandidate& c = snapshot.candidates[i];
+          const double cost = fresh.robots[0].PathCost(c.goal_cell);
+          eligible[i] = std::isfinite(cost);
+          score[i] = -cost;
+          is_taken[i] = taken.IsTaken(RobotId(0), c.goal, &snapshot.frontiers[c.frontier_index], g);
+        }
+        const auto best = PickBest(score, eligible, is_taken);
+        const auto goal = NearestFrontierGoal(snapshot, snapshot.robots[0], taken, g);
+        ASSERT_EQ(best.has_value(), goal.has_value());
+        if (best) {
+          EXPECT_EQ(snapshot.candidates[*best].goal, *goal);
+          ++compared;
+        }
+      }
+    }
+  }
+  EXPECT_GT(compared, 10);
 }
 
 }  // namespace
