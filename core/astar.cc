@@ -310,12 +310,13 @@ DistanceField ComputeDistanceField(const Costmap& costmap, Cell source,
   return field;
 }
 
-// The state of one lazy search: per cell its g [m] and a stamp saying, for the current
-// generation, whether the cell is reachable (found by the flood fill), open or closed.
+// The state of one lazy search: per cell its g [m], a stamp saying whether the cell is open or
+// closed in the current generation, and one saying whether the flood fill reached it.
 struct LazyDistanceField::Search {
   struct Node {
     double g = 0.0;      // [m], valid once open
-    uint32_t stamp = 0;  // 3 * generation: reachable, + 1: open, + 2: closed
+    uint32_t stamp = 0;  // 2 * generation: open, + 1: closed
+    uint32_t fill = 0;   // generation: reached by the flood fill
   };
   std::vector<Node> node;
   uint32_t generation = 0;
@@ -323,6 +324,11 @@ struct LazyDistanceField::Search {
   std::vector<int32_t> fill;  // the flood fill's queue
   GridGeometry geometry;
   std::optional<MoveModel> moves;
+  std::array<float, 256> weight{};
+  const uint8_t* cost = nullptr;
+  int64_t source = -1;   // row-major; -1 when the source is blocked
+  bool filled = false;   // the flood fill ran
+  bool drained = false;  // the search settled every reachable cell
 
   // A pool of searches per thread: a field's buffers go back to it when the field dies.
   static std::vector<std::unique_ptr<Search>>& Pool() {
@@ -348,24 +354,46 @@ struct LazyDistanceField::Search {
       node.assign(static_cast<size_t>(n), Node{});
       generation = 0;
     }
-    if (generation >= std::numeric_limits<uint32_t>::max() / 3 - 1) {
+    if (generation >= std::numeric_limits<uint32_t>::max() / 2 - 1) {
       std::fill(node.begin(), node.end(), Node{});
       generation = 0;
     }
     ++generation;
   }
-  bool Reachable(int64_t i) const { return node[i].stamp >= 3 * generation; }
-  bool Closed(int64_t i) const { return node[i].stamp == 3 * generation + 2; }
-  double G(int64_t i) const { return node[i].stamp >= 3 * generation + 1 ? node[i].g : kInfinity; }
+  bool Closed(int64_t i) const { return node[i].stamp == 2 * generation + 1; }
+  double G(int64_t i) const { return node[i].stamp >= 2 * generation ? node[i].g : kInfinity; }
 
-  // Settles the next cell, as one iteration of ComputeDistanceField's loop; false when none
-  // is left.
+  // The cells the search can settle: the source's component of enterable cells, 4-connected
+  // (a diagonal move needs both orthogonal cells it passes, so it joins no other component).
+  void Fill() {
+    filled = true;
+    if (source < 0) return;
+    fill.clear();
+    node[source].fill = generation;
+    fill.push_back(static_cast<int32_t>(source));
+    grid_search::FloodFill(geometry.size(), fill, [&](int32_t, int32_t j) {
+      if (node[j].fill == generation || weight[cost[j]] < 0.0f) return false;
+      node[j].fill = generation;
+      return true;
+    });
+  }
+  // Whether in-grid cell "i" has a finite cost: from the flood fill, or once the search is
+  // drained from the search itself; else the flood fill runs first.
+  bool Reachable(int64_t i) {
+    if (source < 0) return false;
+    if (drained) return Closed(i);
+    if (!filled) Fill();
+    return node[i].fill == generation;
+  }
+
+  // Settles the next cell, as one iteration of ComputeDistanceField's loop; false (and
+  // "drained") when none is left.
   bool SettleNext() {
     const int width = geometry.width();
     while (!open.Empty()) {
       const int64_t i = open.Pop().index;
       if (Closed(i)) continue;
-      node[i].stamp = 3 * generation + 2;
+      node[i].stamp = 2 * generation + 1;
       const double g_here = node[i].g;
       const int x = static_cast<int>(i % width);
       const int y = static_cast<int>(i / width);
@@ -374,12 +402,27 @@ struct LazyDistanceField::Search {
             if (Closed(next)) return;
             const double g_next = g_here + step;
             if (g_next >= G(next)) return;
-            node[next] = {g_next, 3 * generation + 1};
+            node[next].g = g_next;
+            node[next].stamp = 2 * generation;
             open.Push({Key(g_next), 0.0f, static_cast<int32_t>(next)});
           });
       return true;
     }
+    drained = true;
     return false;
+  }
+  // Settles cells while the next one's key is below "bound_key".
+  void GrowTo(int64_t bound_key) {
+    while (!open.Empty()) {
+      const OpenEntry top = open.Top();
+      if (Closed(top.index)) {
+        open.Pop();
+        continue;
+      }
+      if (top.key >= bound_key) return;
+      SettleNext();
+    }
+    drained = true;
   }
 };
 
@@ -406,22 +449,19 @@ LazyDistanceField::LazyDistanceField(const Costmap& costmap, Cell source,
   s.Begin(geometry.cell_count());
   s.moves.emplace(costmap, options);
   s.open.Begin(Key(s.moves->min_step()), Key(s.moves->max_step()));
-  s.fill.clear();
-  if (!costmap.IsTraversable(source, options.allow_unknown)) return;
-  // The cells the search can settle: the source's component of enterable cells, 4-connected
-  // (a diagonal move needs both orthogonal cells it passes, so it joins no other component).
-  const std::array<float, 256> weight = grid_search::StepWeights(options);
-  const uint8_t* cost = costmap.data().data();
-  const int64_t source_index = geometry.IndexOf(source);
-  s.node[source_index].stamp = 3 * s.generation;
-  s.fill.push_back(static_cast<int32_t>(source_index));
-  grid_search::FloodFill(geometry.size(), s.fill, [&](int32_t, int32_t j) {
-    if (s.Reachable(j) || weight[cost[j]] < 0.0f) return false;
-    s.node[j].stamp = 3 * s.generation;
-    return true;
-  });
-  s.node[source_index] = {0.0, 3 * s.generation + 1};
-  s.open.Push({0, 0.0f, static_cast<int32_t>(source_index)});
+  s.weight = grid_search::StepWeights(options);
+  s.cost = costmap.data().data();
+  s.filled = false;
+  s.drained = false;
+  s.source = -1;
+  if (!costmap.IsTraversable(source, options.allow_unknown)) {
+    s.drained = true;
+    return;
+  }
+  s.source = geometry.IndexOf(source);
+  s.node[s.source].g = 0.0;
+  s.node[s.source].stamp = 2 * s.generation;
+  s.open.Push({0, 0.0f, static_cast<int32_t>(s.source)});
 }
 
 bool LazyDistanceField::Reachable(Cell c) const {
@@ -430,33 +470,28 @@ bool LazyDistanceField::Reachable(Cell c) const {
 }
 
 float LazyDistanceField::Cost(Cell c) const {
-  if (!Reachable(c)) return std::numeric_limits<float>::infinity();
+  constexpr float kUnreachable = std::numeric_limits<float>::infinity();
+  if (!search_ || !search_->geometry.Contains(c)) return kUnreachable;
   Search& s = *search_;
   const int64_t i = s.geometry.IndexOf(c);
+  // Without the flood fill, an unreachable cell drains the search (as ComputeDistanceField).
+  if (s.filled && !s.Reachable(i)) return kUnreachable;
   while (!s.Closed(i)) {
-    [[maybe_unused]] const bool settled = s.SettleNext();
-    assert(settled);
+    if (!s.SettleNext()) return kUnreachable;
   }
   return static_cast<float>(s.node[i].g);
 }
 
 void LazyDistanceField::GrowTo(double bound) const {
-  if (!search_) return;
-  Search& s = *search_;
-  const int64_t bound_key = Key(bound);
-  while (!s.open.Empty()) {
-    const OpenEntry top = s.open.Top();
-    if (s.Closed(top.index)) {
-      s.open.Pop();
-      continue;
-    }
-    if (top.key >= bound_key) return;
-    s.SettleNext();
-  }
+  if (search_) search_->GrowTo(Key(bound));
+}
+
+void LazyDistanceField::Complete() const {
+  if (search_) search_->GrowTo(std::numeric_limits<int64_t>::max());
 }
 
 std::optional<float> LazyDistanceField::SettledCost(Cell c) const {
-  if (!Reachable(c)) return std::nullopt;
+  if (!search_ || !search_->geometry.Contains(c)) return std::nullopt;
   const int64_t i = search_->geometry.IndexOf(c);
   if (!search_->Closed(i)) return std::nullopt;
   return static_cast<float>(search_->node[i].g);
@@ -466,7 +501,8 @@ bool LazyDistanceField::exhausted() const {
   if (!search_) return true;
   Search& s = *search_;
   while (!s.open.Empty() && s.Closed(s.open.Top().index)) s.open.Pop();  // stale entries
-  return s.open.Empty();
+  if (s.open.Empty()) s.drained = true;
+  return s.drained;
 }
 
 }  // namespace vorex

@@ -54,15 +54,17 @@ struct DistanceField {
 };
 DistanceField ComputeDistanceField(const Costmap& costmap, Cell source, const PlanOptions& options);
 
-// ComputeDistanceField's search, run only as far as it is read. The cells connected to the
-// source (those with a finite cost) are found up front by a flood fill, so Reachable() never
-// runs the search; Cost() resumes the same Dijkstra, in the same order, until the cell asked
-// for is settled, so every cost equals ComputeDistanceField(costmap, source, options).At(c)
-// bit for bit, whatever was read before. "options.deadline" is ignored (the search is never
-// cut short). "costmap" must outlive the field and stay unchanged. Logically const but not
-// thread-safe: Cost() and GrowTo() extend the search, so one field is read by one thread at a
-// time. Its buffers are recycled through a per-thread pool, so a field costs the cells its
-// search touches, not fresh memory for the whole grid.
+// ComputeDistanceField's search, run only as far as it is read. Cost() resumes the same
+// Dijkstra, in the same order, until the cell asked for is settled, so every cost equals
+// ComputeDistanceField(costmap, source, options).At(c) bit for bit, whatever was read before.
+// Reachable() answers from a flood fill of the source's component (run once, at the first
+// call, unless the search has settled everything by then), so it never runs the search; once
+// the flood fill ran, Cost() of an unreachable cell returns at once, before it a cell that is
+// unreachable drains the search, as ComputeDistanceField does. "options.deadline" is ignored
+// (the search is never cut short). "costmap" must outlive the field and stay unchanged.
+// Logically const but not thread-safe: reads extend the search, so one field is read by one
+// thread at a time. Its buffers are recycled through a per-thread pool, so a field costs the
+// cells its search touches, not fresh memory for the whole grid.
 class LazyDistanceField {
  public:
   LazyDistanceField();  // no source: every cell unreachable
@@ -73,13 +75,15 @@ class LazyDistanceField {
 
   // False for a default-constructed field.
   bool has_source() const { return search_ != nullptr; }
-  // "c" is in the grid and has a finite cost. O(1).
+  // "c" is in the grid and has a finite cost. O(1) after the first call.
   bool Reachable(Cell c) const;
   // Path cost [m] from the source to "c" as ComputeDistanceField gives it; +infinity when
   // unreachable or outside the grid.
   float Cost(Cell c) const;
   // Settles every cell whose cost is below "bound" [m] (in the search's key order, to 1e-9 m).
   void GrowTo(double bound) const;
+  // Settles every reachable cell: ComputeDistanceField's whole work, and no flood fill after.
+  void Complete() const;
   // The cost of "c" when the search has already settled it, nullopt otherwise (never grows).
   std::optional<float> SettledCost(Cell c) const;
   // The search has settled every reachable cell.

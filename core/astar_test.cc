@@ -355,6 +355,32 @@ TEST(LazyDistanceFieldTest, ReachableDoesNotGrowTheSearchAndGrowToSettlesBelowTh
   EXPECT_EQ(field.Cost({39, 39}), full.At({39, 39}));
 }
 
+TEST(LazyDistanceFieldTest, AnUnreachableCellReadFirstOrACompleteFieldAgreeWithTheFullField) {
+  const Costmap costmap = RandomCostmap(31, 23, 5);
+  const DistanceField full = ComputeDistanceField(costmap, {15, 11}, {});
+  Cell unreachable{-1, -1};
+  for (int64_t i = 0; i < costmap.geometry().cell_count(); ++i) {
+    if (!full.Reachable(costmap.geometry().CellAt(i))) unreachable = costmap.geometry().CellAt(i);
+  }
+  ASSERT_TRUE(costmap.geometry().Contains(unreachable));
+  // Before any Reachable(): the read drains the search, then every answer comes from it.
+  const LazyDistanceField drained(costmap, {15, 11}, {});
+  EXPECT_TRUE(std::isinf(drained.Cost(unreachable)));
+  EXPECT_TRUE(drained.exhausted());
+  const LazyDistanceField complete(costmap, {15, 11}, {});
+  complete.Complete();
+  EXPECT_TRUE(complete.exhausted());
+  for (int64_t i = 0; i < costmap.geometry().cell_count(); ++i) {
+    const Cell c = costmap.geometry().CellAt(i);
+    for (const LazyDistanceField* field : {&drained, &complete}) {
+      EXPECT_EQ(field->Reachable(c), full.Reachable(c));
+      const float a = full.At(c), b = field->Cost(c);
+      EXPECT_TRUE(a == b || (std::isinf(a) && std::isinf(b)));
+      EXPECT_EQ(field->SettledCost(c).has_value(), full.Reachable(c));
+    }
+  }
+}
+
 TEST(LazyDistanceFieldTest, FromABlockedSourceOrWithoutOneEveryCellIsUnreachable) {
   const Costmap costmap = Draw({"#...", "...."});
   const LazyDistanceField blocked(costmap, {0, 0}, {});

@@ -30,7 +30,9 @@ bool CostStrategy::Blacklisted(Point2 p, double resolution) const {
 }
 
 std::vector<GoalDecision> CostStrategy::Decide(const DecisionContext& context) {
-  const ExplorationSnapshot snapshot = MakeExplorationSnapshot(context);
+  SnapshotOptions options;
+  options.complete_fields = false;  // reads reachability only
+  const ExplorationSnapshot snapshot = MakeExplorationSnapshot(context, options);
   const GridGeometry& geometry = context.map.geometry();
   const double res = geometry.resolution();
   const int64_t known_cells = context.map.CountKnown();

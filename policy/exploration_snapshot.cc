@@ -106,6 +106,7 @@ ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
       starts.push_back(*robot.start);
       if (options.fields_for_all_robots || view.needs_goal) {
         robot.field = LazyDistanceField(context.costmap, *robot.start, ExplorationPlanOptions());
+        if (options.complete_fields) robot.field.Complete();
       }
     }
     snapshot.robots.push_back(std::move(robot));

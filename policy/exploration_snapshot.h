@@ -46,6 +46,9 @@ struct SnapshotOptions {
   FrontierOptions frontier;
   double start_snap_radius = 0.5;      // [m]
   bool fields_for_all_robots = false;  // false: fields only for robots with needs_goal
+  // true: every field is grown completely when made (a strategy that reads every candidate's
+  // cost); false: fields grow only as far as they are read (the answers are the same).
+  bool complete_fields = true;
   // A frontier whose goal lies this close to a target that failed earlier in the episode
   // (DecisionContext::failed_targets) is no candidate [m].
   double failed_target_radius = 0.5;

@@ -5,7 +5,9 @@
 namespace vorex {
 
 std::vector<GoalDecision> NearestStrategy::Decide(const DecisionContext& context) {
-  const ExplorationSnapshot snapshot = MakeExplorationSnapshot(context);
+  SnapshotOptions options;
+  options.complete_fields = false;  // reads the costs of a few candidates only
+  const ExplorationSnapshot snapshot = MakeExplorationSnapshot(context, options);
   TakenGoals taken(context);
   std::vector<GoalDecision> decisions;
   for (size_t r = 0; r < context.robots.size(); ++r) {

@@ -121,7 +121,9 @@ TEST(NearestStrategyTest, NearestFrontierGoalEqualsPickBestOverEveryPathCost) {
         std::vector<RobotView> robots = {Robot(0, p.x, p.y)};
         if (with_busy) robots.push_back(busy);
         const DecisionContext context = world.Context(robots);
-        const ExplorationSnapshot snapshot = MakeExplorationSnapshot(context);
+        SnapshotOptions lazy;
+        lazy.complete_fields = false;
+        const ExplorationSnapshot snapshot = MakeExplorationSnapshot(context, lazy);
         const TakenGoals taken(context);
         const size_t n = snapshot.candidates.size();
         std::vector<double> score(n);
