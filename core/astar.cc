@@ -310,15 +310,15 @@ DistanceField ComputeDistanceField(const Costmap& costmap, Cell source,
   return field;
 }
 
-// The state of one lazy search: per cell its g [m], a stamp saying whether the cell is open or
-// closed in the current generation, and one saying whether the flood fill reached it.
+// The state of one lazy search: per cell its g [m] and a stamp saying whether the cell is open
+// or closed in the current generation, and a mark saying whether the flood fill reached it.
 struct LazyDistanceField::Search {
   struct Node {
     double g = 0.0;      // [m], valid once open
     uint32_t stamp = 0;  // 2 * generation: open, + 1: closed
-    uint32_t fill = 0;   // generation: reached by the flood fill
   };
   std::vector<Node> node;
+  std::vector<uint32_t> filled_in;  // per cell, generation: reached by the flood fill
   uint32_t generation = 0;
   BucketQueue open;
   std::vector<int32_t> fill;  // the flood fill's queue
@@ -352,10 +352,12 @@ struct LazyDistanceField::Search {
   void Begin(int64_t n) {
     if (static_cast<int64_t>(node.size()) < n) {
       node.assign(static_cast<size_t>(n), Node{});
+      filled_in.assign(static_cast<size_t>(n), 0);
       generation = 0;
     }
     if (generation >= std::numeric_limits<uint32_t>::max() / 2 - 1) {
       std::fill(node.begin(), node.end(), Node{});
+      std::fill(filled_in.begin(), filled_in.end(), 0);
       generation = 0;
     }
     ++generation;
@@ -365,17 +367,30 @@ struct LazyDistanceField::Search {
 
   // The cells the search can settle: the source's component of enterable cells, 4-connected
   // (a diagonal move needs both orthogonal cells it passes, so it joins no other component).
+  // A plain breadth-first fill over a compact per-cell mark (the set, not the order, matters).
   void Fill() {
     filled = true;
     if (source < 0) return;
+    const int width = geometry.width(), height = geometry.height();
+    uint32_t* const mark = filled_in.data();
+    const uint32_t g = generation;
     fill.clear();
-    node[source].fill = generation;
+    mark[source] = g;
     fill.push_back(static_cast<int32_t>(source));
-    grid_search::FloodFill(geometry.size(), fill, [&](int32_t, int32_t j) {
-      if (node[j].fill == generation || weight[cost[j]] < 0.0f) return false;
-      node[j].fill = generation;
-      return true;
-    });
+    const auto visit = [&](int32_t j) {
+      if (mark[j] != g && weight[cost[j]] >= 0.0f) {
+        mark[j] = g;
+        fill.push_back(j);
+      }
+    };
+    for (size_t head = 0; head < fill.size(); ++head) {
+      const int32_t i = fill[head];
+      const int x = i % width, y = i / width;
+      if (x + 1 < width) visit(i + 1);
+      if (y + 1 < height) visit(i + width);
+      if (x > 0) visit(i - 1);
+      if (y > 0) visit(i - width);
+    }
   }
   // Whether in-grid cell "i" has a finite cost: from the flood fill, or once the search is
   // drained from the search itself; else the flood fill runs first.
@@ -383,7 +398,7 @@ struct LazyDistanceField::Search {
     if (source < 0) return false;
     if (drained) return Closed(i);
     if (!filled) Fill();
-    return node[i].fill == generation;
+    return filled_in[i] == generation;
   }
 
   // Settles the next cell, as one iteration of ComputeDistanceField's loop; false (and
