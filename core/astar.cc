@@ -343,7 +343,7 @@ struct LazyDistanceField::Search {
     return s;
   }
   static void Give(std::unique_ptr<Search> s) {
-    constexpr size_t kMaxPooled = 256;
+    constexpr size_t kMaxPooled = 8;
     s->moves.reset();
     if (Pool().size() < kMaxPooled) Pool().push_back(std::move(s));
   }
@@ -447,6 +447,8 @@ LazyDistanceField& LazyDistanceField::operator=(LazyDistanceField&& other) noexc
   if (this != &other) {
     if (search_) Search::Give(std::move(search_));
     search_ = std::move(other.search_);
+    complete_ = std::move(other.complete_);
+    other.complete_.reset();
   }
   return *this;
 }
@@ -480,12 +482,14 @@ LazyDistanceField::LazyDistanceField(const Costmap& costmap, Cell source,
 }
 
 bool LazyDistanceField::Reachable(Cell c) const {
+  if (complete_) return complete_->Reachable(c);
   return search_ && search_->geometry.Contains(c) &&
          search_->Reachable(search_->geometry.IndexOf(c));
 }
 
 float LazyDistanceField::Cost(Cell c) const {
   constexpr float kUnreachable = std::numeric_limits<float>::infinity();
+  if (complete_) return complete_->geometry.Contains(c) ? complete_->At(c) : kUnreachable;
   if (!search_ || !search_->geometry.Contains(c)) return kUnreachable;
   Search& s = *search_;
   const int64_t i = s.geometry.IndexOf(c);
@@ -502,10 +506,25 @@ void LazyDistanceField::GrowTo(double bound) const {
 }
 
 void LazyDistanceField::Complete() const {
-  if (search_) search_->GrowTo(std::numeric_limits<int64_t>::max());
+  if (!search_) return;
+  Search& s = *search_;
+  s.GrowTo(std::numeric_limits<int64_t>::max());
+  DistanceField field;
+  field.geometry = s.geometry;
+  field.cost.assign(static_cast<size_t>(s.geometry.cell_count()),
+                    std::numeric_limits<float>::infinity());
+  for (int64_t i = 0; i < s.geometry.cell_count(); ++i) {
+    if (s.Closed(i)) field.cost[i] = static_cast<float>(s.node[i].g);
+  }
+  complete_ = std::move(field);
+  Search::Give(std::move(search_));
 }
 
 std::optional<float> LazyDistanceField::SettledCost(Cell c) const {
+  if (complete_) {
+    if (!complete_->Reachable(c)) return std::nullopt;
+    return complete_->At(c);
+  }
   if (!search_ || !search_->geometry.Contains(c)) return std::nullopt;
   const int64_t i = search_->geometry.IndexOf(c);
   if (!search_->Closed(i)) return std::nullopt;

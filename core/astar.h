@@ -74,7 +74,7 @@ class LazyDistanceField {
   ~LazyDistanceField();
 
   // False for a default-constructed field.
-  bool has_source() const { return search_ != nullptr; }
+  bool has_source() const { return search_ != nullptr || complete_.has_value(); }
   // "c" is in the grid and has a finite cost. O(1) after the first call.
   bool Reachable(Cell c) const;
   // Path cost [m] from the source to "c" as ComputeDistanceField gives it; +infinity when
@@ -82,7 +82,8 @@ class LazyDistanceField {
   float Cost(Cell c) const;
   // Settles every cell whose cost is below "bound" [m] (in the search's key order, to 1e-9 m).
   void GrowTo(double bound) const;
-  // Settles every reachable cell: ComputeDistanceField's whole work, and no flood fill after.
+  // Settles every reachable cell (ComputeDistanceField's whole work, and no flood fill after),
+  // then keeps only the costs, 4 bytes per cell, and returns the search's buffers to the pool.
   void Complete() const;
   // The cost of "c" when the search has already settled it, nullopt otherwise (never grows).
   std::optional<float> SettledCost(Cell c) const;
@@ -91,7 +92,8 @@ class LazyDistanceField {
 
  private:
   struct Search;
-  std::unique_ptr<Search> search_;
+  mutable std::unique_ptr<Search> search_;         // null once complete
+  mutable std::optional<DistanceField> complete_;  // set by Complete()
 };
 
 }  // namespace vorex
