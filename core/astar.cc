@@ -141,14 +141,23 @@ class BucketQueue {
   // The entry that expands first. Not empty.
   OpenEntry Pop() {
     assert(size_ > 0);
-    --size_;
     if (heap_mode_) {
+      --size_;
       std::vector<OpenEntry>& h = buckets_[0];
       std::pop_heap(h.begin(), h.end(), ExpandsLater);
       const OpenEntry e = h.back();
       h.pop_back();
       return e;
     }
+    const OpenEntry e = Top();
+    ++head_;
+    --size_;
+    return e;
+  }
+  // The entry Pop() would return, left in the queue. Not empty.
+  OpenEntry Top() {
+    assert(size_ > 0);
+    if (heap_mode_) return buckets_[0].front();
     for (;;) {
       std::vector<OpenEntry>& b = buckets_[static_cast<size_t>(current_) % buckets_.size()];
       if (!sorted_) {
@@ -157,7 +166,7 @@ class BucketQueue {
         sorted_ = true;
         head_ = 0;
       }
-      if (head_ < b.size()) return b[head_++];
+      if (head_ < b.size()) return b[head_];
       b.clear();
       ++current_;
       sorted_ = false;
@@ -299,6 +308,235 @@ DistanceField ComputeDistanceField(const Costmap& costmap, Cell source,
         });
   }
   return field;
+}
+
+// The state of one lazy search: per cell its g [m] and a stamp saying whether the cell is open
+// or closed in the current generation, and a mark saying whether the flood fill reached it.
+struct LazyDistanceField::Search {
+  struct Node {
+    double g = 0.0;      // [m], valid once open
+    uint32_t stamp = 0;  // 2 * generation: open, + 1: closed
+  };
+  std::vector<Node> node;
+  std::vector<uint32_t> filled_in;  // per cell, generation: reached by the flood fill
+  uint32_t generation = 0;
+  BucketQueue open;
+  std::vector<int32_t> fill;  // the flood fill's queue
+  GridGeometry geometry;
+  std::optional<MoveModel> moves;
+  std::array<float, 256> weight{};
+  const uint8_t* cost = nullptr;
+  int64_t source = -1;   // row-major; -1 when the source is blocked
+  bool filled = false;   // the flood fill ran
+  bool drained = false;  // the search settled every reachable cell
+
+  // A pool of searches per thread: a field's buffers go back to it when the field dies.
+  static std::vector<std::unique_ptr<Search>>& Pool() {
+    thread_local std::vector<std::unique_ptr<Search>> pool;
+    return pool;
+  }
+  static std::unique_ptr<Search> Take() {
+    std::vector<std::unique_ptr<Search>>& pool = Pool();
+    if (pool.empty()) return std::make_unique<Search>();
+    std::unique_ptr<Search> s = std::move(pool.back());
+    pool.pop_back();
+    return s;
+  }
+  static void Give(std::unique_ptr<Search> s) {
+    constexpr size_t kMaxPooled = 8;
+    s->moves.reset();
+    if (Pool().size() < kMaxPooled) Pool().push_back(std::move(s));
+  }
+
+  // Every cell becomes unknown to this generation.
+  void Begin(int64_t n) {
+    if (static_cast<int64_t>(node.size()) < n) {
+      node.assign(static_cast<size_t>(n), Node{});
+      filled_in.assign(static_cast<size_t>(n), 0);
+      generation = 0;
+    }
+    if (generation >= std::numeric_limits<uint32_t>::max() / 2 - 1) {
+      std::fill(node.begin(), node.end(), Node{});
+      std::fill(filled_in.begin(), filled_in.end(), 0);
+      generation = 0;
+    }
+    ++generation;
+  }
+  bool Closed(int64_t i) const { return node[i].stamp == 2 * generation + 1; }
+  double G(int64_t i) const { return node[i].stamp >= 2 * generation ? node[i].g : kInfinity; }
+
+  // The cells the search can settle: the source's component of enterable cells, 4-connected
+  // (a diagonal move needs both orthogonal cells it passes, so it joins no other component).
+  // A plain breadth-first fill over a compact per-cell mark (the set, not the order, matters).
+  void Fill() {
+    filled = true;
+    if (source < 0) return;
+    const int width = geometry.width(), height = geometry.height();
+    uint32_t* const mark = filled_in.data();
+    const uint32_t g = generation;
+    fill.clear();
+    mark[source] = g;
+    fill.push_back(static_cast<int32_t>(source));
+    const auto visit = [&](int32_t j) {
+      if (mark[j] != g && weight[cost[j]] >= 0.0f) {
+        mark[j] = g;
+        fill.push_back(j);
+      }
+    };
+    for (size_t head = 0; head < fill.size(); ++head) {
+      const int32_t i = fill[head];
+      const int x = i % width, y = i / width;
+      if (x + 1 < width) visit(i + 1);
+      if (y + 1 < height) visit(i + width);
+      if (x > 0) visit(i - 1);
+      if (y > 0) visit(i - width);
+    }
+  }
+  // Whether in-grid cell "i" has a finite cost: from the flood fill, or once the search is
+  // drained from the search itself; else the flood fill runs first.
+  bool Reachable(int64_t i) {
+    if (source < 0) return false;
+    if (drained) return Closed(i);
+    if (!filled) Fill();
+    return filled_in[i] == generation;
+  }
+
+  // Settles the next cell, as one iteration of ComputeDistanceField's loop; false (and
+  // "drained") when none is left.
+  bool SettleNext() {
+    const int width = geometry.width();
+    while (!open.Empty()) {
+      const int64_t i = open.Pop().index;
+      if (Closed(i)) continue;
+      node[i].stamp = 2 * generation + 1;
+      const double g_here = node[i].g;
+      const int x = static_cast<int>(i % width);
+      const int y = static_cast<int>(i / width);
+      moves->ForEachMove(
+          x, y, i, [&](int64_t next, int, double step) __attribute__((always_inline)) {
+            if (Closed(next)) return;
+            const double g_next = g_here + step;
+            if (g_next >= G(next)) return;
+            node[next].g = g_next;
+            node[next].stamp = 2 * generation;
+            open.Push({Key(g_next), 0.0f, static_cast<int32_t>(next)});
+          });
+      return true;
+    }
+    drained = true;
+    return false;
+  }
+  // Settles cells while the next one's key is below "bound_key".
+  void GrowTo(int64_t bound_key) {
+    while (!open.Empty()) {
+      const OpenEntry top = open.Top();
+      if (Closed(top.index)) {
+        open.Pop();
+        continue;
+      }
+      if (top.key >= bound_key) return;
+      SettleNext();
+    }
+    drained = true;
+  }
+};
+
+LazyDistanceField::LazyDistanceField() = default;
+LazyDistanceField::LazyDistanceField(LazyDistanceField&&) noexcept = default;
+LazyDistanceField& LazyDistanceField::operator=(LazyDistanceField&& other) noexcept {
+  if (this != &other) {
+    if (search_) Search::Give(std::move(search_));
+    search_ = std::move(other.search_);
+    complete_ = std::move(other.complete_);
+    other.complete_.reset();
+  }
+  return *this;
+}
+LazyDistanceField::~LazyDistanceField() {
+  if (search_) Search::Give(std::move(search_));
+}
+
+LazyDistanceField::LazyDistanceField(const Costmap& costmap, Cell source,
+                                     const PlanOptions& options) {
+  const GridGeometry& geometry = costmap.geometry();
+  assert(geometry.cell_count() <= std::numeric_limits<int32_t>::max());
+  search_ = Search::Take();
+  Search& s = *search_;
+  s.geometry = geometry;
+  s.Begin(geometry.cell_count());
+  s.moves.emplace(costmap, options);
+  s.open.Begin(Key(s.moves->min_step()), Key(s.moves->max_step()));
+  s.weight = grid_search::StepWeights(options);
+  s.cost = costmap.data().data();
+  s.filled = false;
+  s.drained = false;
+  s.source = -1;
+  if (!costmap.IsTraversable(source, options.allow_unknown)) {
+    s.drained = true;
+    return;
+  }
+  s.source = geometry.IndexOf(source);
+  s.node[s.source].g = 0.0;
+  s.node[s.source].stamp = 2 * s.generation;
+  s.open.Push({0, 0.0f, static_cast<int32_t>(s.source)});
+}
+
+bool LazyDistanceField::Reachable(Cell c) const {
+  if (complete_) return complete_->Reachable(c);
+  return search_ && search_->geometry.Contains(c) &&
+         search_->Reachable(search_->geometry.IndexOf(c));
+}
+
+float LazyDistanceField::Cost(Cell c) const {
+  constexpr float kUnreachable = std::numeric_limits<float>::infinity();
+  if (complete_) return complete_->geometry.Contains(c) ? complete_->At(c) : kUnreachable;
+  if (!search_ || !search_->geometry.Contains(c)) return kUnreachable;
+  Search& s = *search_;
+  const int64_t i = s.geometry.IndexOf(c);
+  // Without the flood fill, an unreachable cell drains the search (as ComputeDistanceField).
+  if (s.filled && !s.Reachable(i)) return kUnreachable;
+  while (!s.Closed(i)) {
+    if (!s.SettleNext()) return kUnreachable;
+  }
+  return static_cast<float>(s.node[i].g);
+}
+
+void LazyDistanceField::GrowTo(double bound) const {
+  if (search_) search_->GrowTo(Key(bound));
+}
+
+void LazyDistanceField::Complete() const {
+  if (!search_) return;
+  Search& s = *search_;
+  s.GrowTo(std::numeric_limits<int64_t>::max());
+  DistanceField field;
+  field.geometry = s.geometry;
+  field.cost.assign(static_cast<size_t>(s.geometry.cell_count()),
+                    std::numeric_limits<float>::infinity());
+  for (int64_t i = 0; i < s.geometry.cell_count(); ++i) {
+    if (s.Closed(i)) field.cost[i] = static_cast<float>(s.node[i].g);
+  }
+  complete_ = std::move(field);
+  Search::Give(std::move(search_));
+}
+
+std::optional<float> LazyDistanceField::SettledCost(Cell c) const {
+  if (complete_) {
+    if (!complete_->Reachable(c)) return std::nullopt;
+    return complete_->At(c);
+  }
+  if (!search_ || !search_->geometry.Contains(c)) return std::nullopt;
+  const int64_t i = search_->geometry.IndexOf(c);
+  if (!search_->Closed(i)) return std::nullopt;
+  return static_cast<float>(search_->node[i].g);
+}
+
+bool LazyDistanceField::exhausted() const {
+  if (!search_) return true;
+  Search& s = *search_;
+  while (!s.open.Empty() && s.Closed(s.open.Top().index)) s.open.Pop();  // stale entries
+  if (s.open.Empty()) s.drained = true;
+  return s.drained;
 }
 
 }  // namespace vorex

@@ -2,6 +2,8 @@
 // Grid path planning on a costmap: A* (8-connected, octile heuristic) and a Dijkstra distance
 // field for "distance from here to everywhere".
 
+#include <memory>
+#include <optional>
 #include <vector>
 
 #include "core/costmap.h"
@@ -51,5 +53,47 @@ struct DistanceField {
   bool Reachable(Cell c) const;
 };
 DistanceField ComputeDistanceField(const Costmap& costmap, Cell source, const PlanOptions& options);
+
+// ComputeDistanceField's search, run only as far as it is read. Cost() resumes the same
+// Dijkstra, in the same order, until the cell asked for is settled, so every cost equals
+// ComputeDistanceField(costmap, source, options).At(c) bit for bit, whatever was read before.
+// Reachable() answers from a flood fill of the source's component (run once, at the first
+// call, unless the search has settled everything by then), so it never runs the search; once
+// the flood fill ran, Cost() of an unreachable cell returns at once, before it a cell that is
+// unreachable drains the search, as ComputeDistanceField does. "options.deadline" is ignored
+// (the search is never cut short). "costmap" must outlive the field and stay unchanged.
+// Logically const but not thread-safe: reads extend the search, so one field is read by one
+// thread at a time. Its buffers are recycled through a per-thread pool, so a field costs the
+// cells its search touches, not fresh memory for the whole grid.
+class LazyDistanceField {
+ public:
+  LazyDistanceField();  // no source: every cell unreachable
+  LazyDistanceField(const Costmap& costmap, Cell source, const PlanOptions& options);
+  LazyDistanceField(LazyDistanceField&&) noexcept;
+  LazyDistanceField& operator=(LazyDistanceField&&) noexcept;
+  ~LazyDistanceField();
+
+  // False for a default-constructed field.
+  bool has_source() const { return search_ != nullptr || complete_.has_value(); }
+  // "c" is in the grid and has a finite cost. O(1) after the first call.
+  bool Reachable(Cell c) const;
+  // Path cost [m] from the source to "c" as ComputeDistanceField gives it; +infinity when
+  // unreachable or outside the grid.
+  float Cost(Cell c) const;
+  // Settles every cell whose cost is below "bound" [m] (in the search's key order, to 1e-9 m).
+  void GrowTo(double bound) const;
+  // Settles every reachable cell (ComputeDistanceField's whole work, and no flood fill after),
+  // then keeps only the costs, 4 bytes per cell, and returns the search's buffers to the pool.
+  void Complete() const;
+  // The cost of "c" when the search has already settled it, nullopt otherwise (never grows).
+  std::optional<float> SettledCost(Cell c) const;
+  // The search has settled every reachable cell.
+  bool exhausted() const;
+
+ private:
+  struct Search;
+  mutable std::unique_ptr<Search> search_;         // null once complete
+  mutable std::optional<DistanceField> complete_;  // set by Complete()
+};
 
 }  // namespace vorex

@@ -30,18 +30,25 @@ struct RobotField {
   // The traversable known-free cell the field grows from: the robot's own cell, or the nearest
   // such cell within SnapshotOptions::start_snap_radius; nullopt when there is none.
   std::optional<Cell> start;
-  DistanceField field;  // empty (no cells) unless computed
+  // Grown only as far as it is read (see LazyDistanceField: one thread at a time); no source
+  // unless computed.
+  LazyDistanceField field;
 
-  bool computed() const { return !field.cost.empty(); }
+  bool computed() const { return field.has_source(); }
   // Path cost [m] from the robot to "c"; +infinity when unreachable, outside the grid, or when
-  // the field was not computed.
+  // the field was not computed. Grows the field as far as "c".
   double PathCost(Cell c) const;
+  // std::isfinite(PathCost(c)), without growing the field.
+  bool Reachable(Cell c) const { return field.Reachable(c); }
 };
 
 struct SnapshotOptions {
   FrontierOptions frontier;
   double start_snap_radius = 0.5;      // [m]
   bool fields_for_all_robots = false;  // false: fields only for robots with needs_goal
+  // true: every field is grown completely when made (a strategy that reads every candidate's
+  // cost); false: fields grow only as far as they are read (the answers are the same).
+  bool complete_fields = true;
   // A frontier whose goal lies this close to a target that failed earlier in the episode
   // (DecisionContext::failed_targets) is no candidate [m].
   double failed_target_radius = 0.5;
