@@ -21,15 +21,24 @@ target_link_libraries(vorex_daemon PUBLIC
   vorex_server vorex_wire vorex_storage spdlog::spdlog Boost::headers
   Threads::Threads yaml-cpp)
 
+# The live view (server/foxglove_ws.h): the Foxglove WebSocket protocol with Boost.Beast (header
+# only), publishing the MCAP export's ROS 2 messages (web_export/ros2_messages.h). Its own target,
+# so that the hub knows only the LiveView interface.
+add_library(vorex_live_view foxglove_ws.cc)
+target_include_directories(vorex_live_view PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_live_view PUBLIC vorex_daemon vorex_mcap
+  PRIVATE nlohmann_json::nlohmann_json)
+
 add_executable(vorexd vorexd_main.cc)
 # vorex_learned (torch) is linked into the executable only, so that the hub's unit tests (and
 # the ASan build, which builds them) stay free of libtorch.
-target_link_libraries(vorexd PRIVATE vorex_daemon vorex_dds_transport vorex_learned CLI11::CLI11
-  nlohmann_json::nlohmann_json)
+target_link_libraries(vorexd PRIVATE vorex_daemon vorex_live_view vorex_dds_transport vorex_learned
+  CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(vorexd PRIVATE VOREX_HAVE_DDS=1 VOREX_HAVE_LEARNED=1)
 
 vorex_add_test(coordinator_test coordinator_test.cc vorex_server)
 vorex_add_test(decision_hub_test decision_hub_test.cc vorex_daemon)
+vorex_add_test(foxglove_ws_test foxglove_ws_test.cc vorex_live_view nlohmann_json::nlohmann_json)
 
 # The DDS transport (server/dds_transport.h): DDS robots as FleetHub sessions.
 add_library(vorex_dds_transport dds_transport.cc)

@@ -429,6 +429,7 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   session.sink->Send(reply);
   spdlog::info("robot {} \"{}\" joined episode {} ({})", robot, h.robot_name, EpisodeLabel(episode),
                session.sink->Describe());
+  if (live_view_) live_view_->OnRobotJoined(robot, h.robot_name);
   if (map_listener_) {
     map_listener_(episode.coordinator->merged_map().ToOccupancyGrid(), episode.last_stamp_s);
   }
@@ -497,6 +498,10 @@ void DecisionHub::OnObservation(SessionId id, Session& session,
   EpisodeRobot* robot = RobotOf(session, observation.robot_id(), "observation.robot_id");
   wire::Decoded<wire::ObservationInfo> info = wire::FromWire(observation, robot->beams);
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
+  if (live_view_) {
+    const wire::ObservationInfo& seen = info.value();
+    live_view_->OnPose(seen.robot, seen.stamp_s, seen.pose, seen.scan);
+  }
   Episode& episode = *episode_;
   wire::ObservationInfo obs = std::move(info).value();
   if (config_.schedule == HubSchedule::kAsync) {
@@ -725,6 +730,7 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
                          record.pose,
                          reply.target,
                          goal.cell};
+    if (live_view_) live_view_->OnDecision(reply.robot, stamp_s, goal.target, goal.cell);
     Deliver(robot, {std::move(decision), std::move(goal)});
   }
 
@@ -748,6 +754,14 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
       });
     }
     if (map_listener_) map_listener_(map, stamp_s);
+  }
+  if (live_view_) {
+    // The map only if the view asks for it (a viewer subscribes).
+    std::optional<OccupancyGrid> grid;
+    live_view_->OnRound(stamp_s, coordinator.step(), [&]() -> const OccupancyGrid& {
+      if (!grid) grid = coordinator.merged_map().ToOccupancyGrid();
+      return *grid;
+    });
   }
 }
 
@@ -805,6 +819,7 @@ void DecisionHub::RobotLeaves(RobotId robot, const char* why) {
   it->second.queued_bytes = 0;
   std::erase_if(episode.pending, [robot](const PendingEvent& e) { return e.robot == robot; });
   episode.coordinator->Leave(robot);
+  if (live_view_) live_view_->OnRobotLeft(robot);
   spdlog::info("robot {} \"{}\" left the fleet: {}", robot, it->second.name, why);
   if (robot_count() == 0) {
     EndEpisode(/*interrupted=*/false);
@@ -856,6 +871,17 @@ void DecisionHub::EndEpisode(bool interrupted) {
                });
   }
   spdlog::info("episode {} ended after {} rounds", EpisodeLabel(episode), episode.rounds);
+  if (live_view_) {
+    const Coordinator& coordinator = *episode.coordinator;
+    std::optional<OccupancyGrid> grid;
+    live_view_->OnEpisodeEnded(
+        episode.last_stamp_s, coordinator.step(),
+        [&]() -> const OccupancyGrid& {
+          if (!grid) grid = coordinator.merged_map().ToOccupancyGrid();
+          return *grid;
+        },
+        episode.report ? std::optional<double>(episode.report->overlap()) : std::nullopt);
+  }
   episode_.reset();
   // The episode's map, strategy and queues are freed; give the pages back to the system.
   ::malloc_trim(0);

@@ -43,6 +43,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -104,6 +105,30 @@ struct HubConfig {
   int snapshot_every_steps = 0;
 };
 
+// An observer of the hub's episodes for live viewers (server/foxglove_ws.h). The hub calls it
+// on its thread, after acting on what it reports; it must not throw nor call the hub back, and
+// nothing it does changes a decision. Stamps are the robots' [s].
+class LiveView {
+ public:
+  virtual ~LiveView() = default;
+  // The merged map, made only when the view asks for it (valid during the call).
+  using MapSource = std::function<const OccupancyGrid&()>;
+  // A robot admitted to the open episode, and its leaving (Bye, lost, closed, episode end).
+  virtual void OnRobotJoined(RobotId robot, const std::string& name) = 0;
+  virtual void OnRobotLeft(RobotId robot) = 0;
+  // An observation, checked, as it arrives (before a sync round applies it).
+  virtual void OnPose(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) = 0;
+  // A decision as sent: the target (none: the robot got no target) and the robot's cell.
+  virtual void OnDecision(RobotId robot, double stamp_s, const std::optional<Pose2>& target,
+                          std::span<const Point2> cell) = 0;
+  // After every decision round: "step" as Coordinator::step.
+  virtual void OnRound(double stamp_s, int step, const MapSource& map) = 0;
+  // The episode ended: every robot still in it leaves with it; "overlap" as the fleet reported
+  // it, if it did.
+  virtual void OnEpisodeEnded(double stamp_s, int step, const MapSource& map,
+                              std::optional<double> overlap) = 0;
+};
+
 class DecisionHub final : public FleetHub {
  public:
   using Clock = std::function<std::chrono::steady_clock::time_point()>;
@@ -118,6 +143,8 @@ class DecisionHub final : public FleetHub {
   void Reject(SessionId session, wire::Error::Code code, const std::string& message) override;
   void Closed(SessionId session) override;
   void SetMapListener(MapListener listener) override;
+  // "view" (not owned; null: none) is told of every episode from now on (see LiveView).
+  void SetLiveView(LiveView* view) { live_view_ = view; }
 
   // Closes the sessions that have been silent too long (Error.TIMEOUT). Call every second or so.
   void CheckTimeouts();
@@ -247,6 +274,7 @@ class DecisionHub final : public FleetHub {
   std::optional<RunId> run_;
   Clock clock_;
   MapListener map_listener_;
+  LiveView* live_view_ = nullptr;
   std::map<SessionId, Session> sessions_;
   SessionId next_session_ = 1;
   std::optional<Episode> episode_;
