@@ -67,6 +67,13 @@ void ParseListen(const std::string& value, TcpServerConfig& config, const std::s
   config.port = static_cast<uint16_t>(port);
 }
 
+void ParseWsListen(const std::string& value, FoxgloveWsConfig& config, const std::string& what) {
+  TcpServerConfig address;
+  ParseListen(value, address, what);
+  config.host = address.host;
+  config.port = address.port;
+}
+
 HubSchedule ParseSchedule(const std::string& value, const std::string& what) {
   if (value == "sync") return HubSchedule::kSync;
   if (value == "async") return HubSchedule::kAsync;
@@ -87,7 +94,7 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
   if (root.IsNull()) return c;
   CheckKeys(root,
             {"listen", "db", "strategy", "policy", "token", "seed", "schedule", "dds", "limits",
-             "map", "log_level", "snapshot_every_steps", "storage"},
+             "map", "log_level", "snapshot_every_steps", "storage", "ws"},
             file);
   const auto at = [&](const std::string& key) { return file + ": " + key; };
   if (root["listen"])
@@ -117,6 +124,35 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
       if (c.dds_domain > 232) throw ConfigError(at("dds.domain") + ": must be 0-232");
     }
     if (dds["config"]) c.dds_config = Get<std::string>(dds["config"], at("dds.config"));
+  }
+  if (const YAML::Node ws = root["ws"]) {
+    CheckKeys(ws,
+              {"listen", "token", "max_viewers", "max_queued_bytes", "max_queued_per_subscription",
+               "map_interval_s"},
+              at("ws"));
+    FoxgloveWsConfig w;
+    if (!ws["listen"]) throw ConfigError(at("ws") + ": \"listen\" (HOST:PORT) is required");
+    ParseWsListen(Get<std::string>(ws["listen"], at("ws.listen")), w, at("ws.listen"));
+    if (ws["token"]) w.token = Get<std::string>(ws["token"], at("ws.token"));
+    if (ws["max_viewers"]) {
+      w.max_viewers =
+          static_cast<int>(WholeNumber(ws["max_viewers"], at("ws.max_viewers"), 1, 1024));
+    }
+    if (ws["max_queued_bytes"]) {
+      w.max_queued_bytes = static_cast<size_t>(
+          WholeNumber(ws["max_queued_bytes"], at("ws.max_queued_bytes"), 65536, int64_t{1} << 34));
+    }
+    if (ws["max_queued_per_subscription"]) {
+      w.max_queued_per_subscription = static_cast<int>(WholeNumber(
+          ws["max_queued_per_subscription"], at("ws.max_queued_per_subscription"), 1, 100000));
+    }
+    if (ws["map_interval_s"]) {
+      w.map_interval_s = Get<double>(ws["map_interval_s"], at("ws.map_interval_s"));
+      if (!(w.map_interval_s >= 0.0) || !std::isfinite(w.map_interval_s)) {
+        throw ConfigError(at("ws.map_interval_s") + ": must be >= 0");
+      }
+    }
+    c.ws = w;
   }
   if (const YAML::Node l = root["limits"]) {
     CheckKeys(l,

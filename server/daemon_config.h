@@ -10,6 +10,7 @@
 #include <string>
 
 #include "server/decision_hub.h"
+#include "server/foxglove_ws.h"
 #include "server/tcp_server.h"
 
 namespace vorex {
@@ -41,12 +42,16 @@ struct DaemonConfig {
   // Reliable scan readers (the vorex link's writers); false also matches ROS 2 SensorDataQoS.
   bool dds_reliable_scans = true;
   std::string log_level = "info";
+  // The live view (server/foxglove_ws.h): the ws: section, --ws-listen; none unless set.
+  std::optional<FoxgloveWsConfig> ws;
 };
 
 // Reads "path" over the defaults. Unknown keys and bad values throw ConfigError.
 DaemonConfig LoadDaemonConfig(const std::filesystem::path& path);
 // "HOST:PORT" ("[::1]:7411" for IPv6) into config.tcp; throws ConfigError naming "what".
 void ParseListen(const std::string& value, TcpServerConfig& config, const std::string& what);
+// "HOST:PORT" into config.host and config.port, as ParseListen; throws ConfigError naming "what".
+void ParseWsListen(const std::string& value, FoxgloveWsConfig& config, const std::string& what);
 // "sync" | "async"; throws ConfigError.
 HubSchedule ParseSchedule(const std::string& value, const std::string& what);
 

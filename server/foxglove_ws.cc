@@ -853,11 +853,7 @@ void Accept(const std::shared_ptr<FoxgloveWsServer::State>& state) {
 
 }  // namespace
 
-FoxgloveWsServer::FoxgloveWsServer(asio::io_context& io, FoxgloveWsConfig config, Clock clock)
-    : state_(std::make_shared<State>(io, std::move(config), std::move(clock))) {
-  State& s = *state_;
-  if (!s.clock) s.clock = [] { return std::chrono::steady_clock::now(); };
-  const FoxgloveWsConfig& c = s.config;
+void FoxgloveWsServer::Check(const FoxgloveWsConfig& c) {
   const std::string where = c.host + ":" + std::to_string(c.port);
   boost::system::error_code ec;
   const asio::ip::address address = asio::ip::make_address(c.host, ec);
@@ -884,6 +880,17 @@ FoxgloveWsServer::FoxgloveWsServer(asio::io_context& io, FoxgloveWsConfig config
   if (c.max_client_message_bytes < 1024) {
     throw FoxgloveWsConfigError("ws.max_client_message_bytes: must be >= 1024");
   }
+}
+
+FoxgloveWsServer::FoxgloveWsServer(asio::io_context& io, FoxgloveWsConfig config, Clock clock)
+    : state_(std::make_shared<State>(io, std::move(config), std::move(clock))) {
+  State& s = *state_;
+  if (!s.clock) s.clock = [] { return std::chrono::steady_clock::now(); };
+  const FoxgloveWsConfig& c = s.config;
+  Check(c);
+  const std::string where = c.host + ":" + std::to_string(c.port);
+  boost::system::error_code ec;
+  const asio::ip::address address = asio::ip::make_address(c.host, ec);
   s.session_id = std::to_string(WallNs() / 1'000'000);
   s.map_channel = s.AddChannel(std::string(ros2::kMapTopic), ros2::kOccupancyGridType);
   s.metrics_channel = s.AddChannel(std::string(ros2::kMetricsTopic), ros2::kExplorationMetricsType);

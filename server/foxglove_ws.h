@@ -90,6 +90,9 @@ class FoxgloveWsServer final : public LiveView {
  public:
   using Clock = std::function<std::chrono::steady_clock::time_point()>;
 
+  // Throws FoxgloveWsConfigError for a configuration the server refuses (what the constructor
+  // checks first), so that a daemon can refuse it before it starts anything.
+  static void Check(const FoxgloveWsConfig& config);
   // Binds and listens at once. Throws FoxgloveWsConfigError for a configuration it refuses,
   // std::runtime_error naming the address when it cannot listen. "clock" paces the map.
   FoxgloveWsServer(boost::asio::io_context& io, FoxgloveWsConfig config, Clock clock = {});

@@ -3,7 +3,8 @@
 // for goals; every episode, decision and metric goes to the SQLite database as it happens.
 //
 // stdout: one line "listening tcp://HOST:PORT" once the socket is bound (the port it bound,
-// when --listen asked for port 0), for scripts and tests. stderr: the log, one line per event.
+// when --listen asked for port 0), for scripts and tests; with the live view (--ws-listen) a
+// second line "listening ws://HOST:PORT" likewise. stderr: the log, one line per event.
 // Exit codes: 0 after SIGTERM/SIGINT and a clean shutdown, 2 for a bad flag or configuration,
 // 1 when the server cannot start (port taken, database unusable), or when at shutdown the
 // database still refuses what the server owes it (the log's last error line says what: the
@@ -28,6 +29,7 @@
 
 #include "server/daemon_config.h"
 #include "server/decision_hub.h"
+#include "server/foxglove_ws.h"
 #include "server/tcp_server.h"
 #include "sim/oracle_strategy.h"
 #include "storage/run_store.h"
@@ -46,6 +48,7 @@ namespace {
 struct Flags {
   std::string config;
   std::optional<std::string> listen, db, strategy, policy, token, schedule, log_level, dds_config;
+  std::optional<std::string> ws_listen, ws_token;
   std::optional<uint32_t> dds_domain;
   bool no_dds = false;
   bool dds_loopback = false;
@@ -110,12 +113,23 @@ int Serve(const DaemonConfig& config) {
   asio::io_context io(1);
   // Before the "listening" line: a SIGTERM sent as soon as the port is known is handled.
   asio::signal_set signals(io, SIGINT, SIGTERM);
+  std::unique_ptr<FoxgloveWsServer> ws;  // outlives the hub, which calls it
   DecisionHub hub(config.hub, &store, run);
   TcpServer tcp(io, hub, config.tcp);
   const auto endpoint = tcp.endpoint();
   const std::string host = endpoint.address().is_v6() ? "[" + endpoint.address().to_string() + "]"
                                                       : endpoint.address().to_string();
   std::printf("listening tcp://%s:%u\n", host.c_str(), static_cast<unsigned>(endpoint.port()));
+  if (config.ws) {
+    ws = std::make_unique<FoxgloveWsServer>(io, *config.ws);
+    hub.SetLiveView(ws.get());
+    const auto bound = ws->endpoint();
+    const std::string ws_host = bound.address().is_v6() ? "[" + bound.address().to_string() + "]"
+                                                        : bound.address().to_string();
+    std::printf("listening ws://%s:%u\n", ws_host.c_str(), static_cast<unsigned>(bound.port()));
+    spdlog::info("live view: ws://{}:{} (Foxglove WebSocket), {}", ws_host, bound.port(),
+                 config.ws->token.empty() ? "loopback viewers only" : "token required");
+  }
   std::fflush(stdout);
   spdlog::info("run {} in {}: strategy {}, {} schedule, {}", run.value, config.db,
                config.hub.strategy, config.hub.schedule == HubSchedule::kSync ? "sync" : "async",
@@ -155,7 +169,8 @@ int Serve(const DaemonConfig& config) {
   asio::steady_timer drain(io);
   std::chrono::steady_clock::time_point give_up;
   std::function<void()> wait_closed = [&] {
-    if (tcp.connection_count() == 0 || std::chrono::steady_clock::now() > give_up) {
+    if ((tcp.connection_count() == 0 && (!ws || ws->viewer_count() == 0)) ||
+        std::chrono::steady_clock::now() > give_up) {
       io.stop();
       return;
     }
@@ -166,6 +181,7 @@ int Serve(const DaemonConfig& config) {
     if (ec) return;
     spdlog::info("signal {}: shutting down", signal);
     tcp.StopAccepting();
+    if (ws) ws->Stop();
     ticker.cancel();
     hub.Shutdown("the server is shutting down");
     // Let the robots' last messages (Bye) go out: stop once every connection has closed, or
@@ -252,6 +268,12 @@ int main(int argc, char** argv) {
   app.add_option("--hello-timeout", f.hello_timeout_s,
                  "Seconds a new connection has to say hello (default 10)")
       ->check(CLI::PositiveNumber);
+  app.add_option("--ws-listen", f.ws_listen,
+                 "Serve the live view (Foxglove WebSocket) at HOST:PORT (port 0: any); off by "
+                 "default");
+  app.add_option("--ws-token", f.ws_token,
+                 "Token viewers must present (ws://HOST:PORT/?token=...); without one the live "
+                 "view binds and admits loopback only");
   app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error (default info)")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
   try {
@@ -279,6 +301,18 @@ int main(int argc, char** argv) {
     if (f.silence_timeout_s) config.hub.silence_timeout_s = *f.silence_timeout_s;
     if (f.hello_timeout_s) config.hub.hello_timeout_s = *f.hello_timeout_s;
     if (f.log_level) config.log_level = *f.log_level;
+    if (f.ws_listen) {
+      if (!config.ws) config.ws.emplace();
+      ParseWsListen(*f.ws_listen, *config.ws, "--ws-listen");
+    }
+    if (f.ws_token) {
+      if (!config.ws) throw ConfigError("--ws-token: there is no live view (--ws-listen)");
+      config.ws->token = *f.ws_token;
+    }
+    if (config.ws) FoxgloveWsServer::Check(*config.ws);
+  } catch (const FoxgloveWsConfigError& e) {
+    std::cerr << "vorexd: " << e.what() << "\n";
+    return 2;
   } catch (const ConfigError& e) {
     std::cerr << "vorexd: " << e.what() << "\n";
     return 2;
