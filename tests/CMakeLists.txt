@@ -43,3 +43,4 @@ gtest_discover_tests(learning_test DISCOVERY_TIMEOUT 120
 
 # Interoperability tests against independent readers (npm), label "interop".
 add_subdirectory(interop)
+add_subdirectory(interop_ws)

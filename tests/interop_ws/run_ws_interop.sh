@@ -1,0 +1,115 @@
+#!/usr/bin/env bash
+# The live view's interoperability test (ctest: ws_interop, label interop): a real vorexd with
+# --ws-listen 127.0.0.1:0, a real `vorex fleet` against it, and Foxglove's own WebSocket client
+# (@foxglove/ws-protocol over the `ws` package) watching: check_live.mjs subscribes to /map,
+# /vorex/metrics and the robots' poses and goals, decodes them against the advertised schemas
+# and checks their values. The fleet's result must equal `vorex sim`'s for the same episode (a
+# viewer changes no decision).
+#
+#   run_ws_interop.sh VOREXD VOREX SOURCE_DIR BINARY_DIR
+#
+# The ports are learned from vorexd's stdout ("listening tcp://..." then "listening ws://...").
+# The npm packages install with `npm ci` from SOURCE_DIR's package-lock.json into BINARY_DIR/npm,
+# once per lock file. When node or npm is missing, or the install fails (no registry), the test
+# is skipped (exit 77) unless VOREX_REQUIRE_INTEROP is set, when it fails.
+set -euo pipefail
+
+vorexd=$1
+vorex=$2
+src=$3
+bin=$4
+npm_dir=$bin/npm
+
+skip() {
+  if [[ -n ${VOREX_REQUIRE_INTEROP:-} ]]; then
+    echo "ws_interop: FAILED: $1 (VOREX_REQUIRE_INTEROP is set)" >&2
+    exit 1
+  fi
+  echo "ws_interop: SKIPPED: $1; set VOREX_REQUIRE_INTEROP=1 to make this a failure" >&2
+  exit 77
+}
+
+command -v node >/dev/null || skip "node is not installed (deploy/install-deps.sh)"
+command -v npm >/dev/null || skip "npm is not installed (deploy/install-deps.sh)"
+
+mkdir -p "$npm_dir"
+if ! cmp -s "$src/package-lock.json" "$npm_dir/.installed-lock" || [[ ! -d $npm_dir/node_modules ]]; then
+  cp "$src/package.json" "$src/package-lock.json" "$npm_dir/"
+  rm -f "$npm_dir/.installed-lock"
+  if ! (cd "$npm_dir" && timeout 300 npm ci --ignore-scripts --no-audit --no-fund \
+          --loglevel=error >npm-ci.log 2>&1); then
+    tail -5 "$npm_dir/npm-ci.log" >&2 || true
+    skip "npm ci of tests/interop_ws/package-lock.json failed (is the npm registry reachable?)"
+  fi
+  cp "$src/package-lock.json" "$npm_dir/.installed-lock"
+fi
+# ES modules resolve packages from the script's own folder: run it from beside node_modules.
+cp "$src/check_live.mjs" "$npm_dir/"
+
+work=$(mktemp -d "$bin/run.XXXXXX")
+daemon_pid=
+client_pid=
+cleanup() {
+  [[ -n $client_pid ]] && kill "$client_pid" 2>/dev/null || true
+  [[ -n $daemon_pid ]] && kill -KILL "$daemon_pid" 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+fail() {
+  echo "ws_interop: FAILED: $1" >&2
+  echo "--- vorexd log (last 30 lines):" >&2
+  tail -30 "$work/vorexd.log" >&2 || true
+  exit 1
+}
+
+strategy=nearest
+episode=(--world office --robots 2 --seed 3 --schedule sync)
+
+"$vorexd" --listen 127.0.0.1:0 --ws-listen 127.0.0.1:0 --no-dds --db "$work/vorex.db" \
+  --strategy "$strategy" >"$work/vorexd.out" 2>"$work/vorexd.log" &
+daemon_pid=$!
+for _ in $(seq 600); do
+  [[ $(wc -l <"$work/vorexd.out") -ge 2 ]] && break
+  kill -0 "$daemon_pid" 2>/dev/null || fail "vorexd exited at start"
+  sleep 0.1
+done
+tcp=$(grep -m1 -o 'tcp://127.0.0.1:[0-9]*' "$work/vorexd.out") || fail "no tcp:// line"
+ws=$(grep -m1 -o 'ws://127.0.0.1:[0-9]*' "$work/vorexd.out") || fail "no ws:// line"
+echo "ws_interop: vorexd at $tcp, live view at $ws"
+
+node "$npm_dir/check_live.mjs" "$ws" 2 "$work/ready" "$work/fleet.json" &
+client_pid=$!
+for _ in $(seq 300); do
+  [[ -e $work/ready ]] && break
+  kill -0 "$client_pid" 2>/dev/null || fail "the client exited before it was ready"
+  sleep 0.1
+done
+[[ -e $work/ready ]] || fail "the client did not subscribe within 30 s"
+
+"$vorex" fleet --server "$tcp" "${episode[@]}" --json >"$work/fleet.part" ||
+  fail "vorex fleet failed"
+mv "$work/fleet.part" "$work/fleet.json"
+status=0
+wait "$client_pid" || status=1
+client_pid=
+
+kill -TERM "$daemon_pid"
+daemon_status=0
+wait "$daemon_pid" || daemon_status=$?
+daemon_pid=
+[[ $daemon_status -eq 0 ]] || fail "vorexd exited with $daemon_status after SIGTERM"
+
+# A viewer changes no decision: the episode over the wire, watched, is the in-process one.
+"$vorex" sim --strategy "$strategy" "${episode[@]}" --json >"$work/sim.json" || fail "vorex sim failed"
+node -e '
+  const fs = require("fs");
+  const strip = (f) => { const j = JSON.parse(fs.readFileSync(f, "utf8").trim().split("\n").pop());
+                         delete j.wall_s; delete j.server; return j; };
+  const a = strip(process.argv[1]), b = strip(process.argv[2]);
+  const keys = [...new Set([...Object.keys(a), ...Object.keys(b)])].filter((k) =>
+    JSON.stringify(a[k]) !== JSON.stringify(b[k]));
+  if (keys.length > 0) { console.error("ws_interop: FAILED: fleet and sim differ in " + keys.join(", ")); process.exit(1); }
+  console.log("ws_interop: the watched fleet equals vorex sim (" + Object.keys(a).length + " fields)");
+' "$work/fleet.json" "$work/sim.json" || status=1
+exit $status
