@@ -1,6 +1,7 @@
 #include "server/foxglove_ws.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <boost/asio/connect.hpp>
 #include <boost/asio/executor_work_guard.hpp>
@@ -12,10 +13,13 @@
 #include <boost/beast/websocket.hpp>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <future>
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "server/daemon_config.h"
 #include "web_export/ros2_messages.h"
 
 namespace vorex {
@@ -567,6 +571,38 @@ TEST(FoxgloveWsTest, RefusesANonLoopbackBindWithoutAToken) {
   config.host = "127.0.0.1";
   config.max_viewers = 0;
   EXPECT_THROW(FoxgloveWsServer(io, config), FoxgloveWsConfigError);
+}
+
+TEST(FoxgloveWsTest, TheWsConfigurationSectionSetsTheLiveView) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("vorex-ws-config-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto load = [&](const std::string& yaml) {
+    const std::filesystem::path file = dir / "vorexd.yaml";
+    std::ofstream(file) << yaml;
+    return LoadDaemonConfig(file);
+  };
+  EXPECT_FALSE(load("db: x.db\n").ws) << "off unless set";
+  const DaemonConfig c = load(
+      "ws:\n  listen: 127.0.0.1:9001\n  token: t\n  max_viewers: 3\n"
+      "  max_queued_bytes: 100000\n  max_queued_per_subscription: 2\n  map_interval_s: 0.5\n");
+  ASSERT_TRUE(c.ws);
+  EXPECT_EQ(c.ws->host, "127.0.0.1");
+  EXPECT_EQ(c.ws->port, 9001);
+  EXPECT_EQ(c.ws->token, "t");
+  EXPECT_EQ(c.ws->max_viewers, 3);
+  EXPECT_EQ(c.ws->max_queued_bytes, 100000u);
+  EXPECT_EQ(c.ws->max_queued_per_subscription, 2);
+  EXPECT_EQ(c.ws->map_interval_s, 0.5);
+  EXPECT_THROW(load("ws:\n  token: t\n"), ConfigError) << "listen is required";
+  EXPECT_THROW(load("ws:\n  listen: 127.0.0.1:1\n  colour: red\n"), ConfigError);
+  EXPECT_THROW(load("ws:\n  listen: 127.0.0.1:99999\n"), ConfigError);
+  EXPECT_THROW(load("ws:\n  listen: 127.0.0.1:1\n  max_queued_bytes: 10\n"), ConfigError);
+  FoxgloveWsConfig from_flag;
+  ParseWsListen("[::1]:0", from_flag, "--ws-listen");
+  EXPECT_EQ(from_flag.host, "::1");
+  EXPECT_NO_THROW(FoxgloveWsServer::Check(from_flag));
+  std::filesystem::remove_all(dir);
 }
 
 TEST(FoxgloveWsTest, WithATokenEveryViewerMustPresentIt) {
