@@ -50,6 +50,7 @@ const received = new Map(); // topic -> [decoded message]
 const robotChannels = new Map(); // robot name -> Set of its channel ids still advertised
 const robotsSeen = new Set();
 const decodeErrors = [];
+const bytesOf = new Map(); // topic -> payload bytes received
 let ready = false;
 
 function subscribe(channel) {
@@ -119,6 +120,7 @@ client.on("message", ({ subscriptionId, timestamp, data }) => {
     }
     if (!received.has(channel.topic)) received.set(channel.topic, []);
     received.get(channel.topic).push({ message, timestamp });
+    bytesOf.set(channel.topic, (bytesOf.get(channel.topic) ?? 0) + bytes.byteLength);
   } catch (e) {
     decodeErrors.push(`${channel.topic}: ${e.message}`);
   }
@@ -225,6 +227,10 @@ if (metrics.length > 0 && existsSync(fleetFile)) {
   check(false, `no fleet result in ${fleetFile}`);
 }
 
+const total = [...bytesOf.values()].reduce((a, b) => a + b, 0);
+console.log(`check_live: ${[...received.values()].reduce((a, l) => a + l.length, 0)} messages, ` +
+            `${(total / 1000).toFixed(1)} kB of payload: ` +
+            [...bytesOf].map(([t, b]) => `${t} ${(b / 1000).toFixed(1)} kB`).join(", "));
 for (const f of failures) console.error(`check_live: FAILED: ${f}`);
 console.log(`${passed} passed, ${failures.length} failed`);
 process.exit(failures.length === 0 ? 0 : 1);

@@ -4,7 +4,7 @@
 # (@foxglove/ws-protocol over the `ws` package) watching: check_live.mjs subscribes to /map,
 # /vorex/metrics and the robots' poses and goals, decodes them against the advertised schemas
 # and checks their values. The fleet's result must equal `vorex sim`'s for the same episode (a
-# viewer changes no decision).
+# viewer changes no decision). A --ws-listen beyond loopback without a token must be refused.
 #
 #   run_ws_interop.sh VOREXD VOREX SOURCE_DIR BINARY_DIR
 #
@@ -62,6 +62,14 @@ fail() {
   tail -30 "$work/vorexd.log" >&2 || true
   exit 1
 }
+
+# Beyond loopback without a token: refused at start (exit 2), before anything is created.
+refused=0
+"$vorexd" --listen 127.0.0.1:0 --ws-listen 0.0.0.0:0 --no-dds --db "$work/refused.db" \
+  >/dev/null 2>"$work/refused.log" || refused=$?
+[[ $refused -eq 2 ]] || fail "--ws-listen 0.0.0.0:0 without a token: exit $refused, expected 2"
+grep -q "not a loopback address" "$work/refused.log" || fail "the refusal does not say why"
+[[ ! -e $work/refused.db ]] || fail "the refused daemon created its database"
 
 strategy=nearest
 episode=(--world office --robots 2 --seed 3 --schedule sync)
