@@ -43,6 +43,8 @@ constexpr double kPathTurnRad = 0.1;
 constexpr size_t kMaxPathPoses = 10000;
 // Nesting deeper than this in a client's JSON is refused before parsing.
 constexpr int kMaxJsonDepth = 32;
+// Connections in their HTTP upgrade at once; one more closes the oldest of them.
+constexpr int kMaxHandshakes = 32;
 
 // A robot stamp [s] as whole nanoseconds within builtin_interfaces/Time's range.
 uint64_t StampNs(double stamp_s) {
@@ -232,6 +234,7 @@ struct FoxgloveWsServer::State {
   bool map_wanted = true;  // a new /map subscriber waits for a fresh map: the next round sends it
   int64_t encoded = 0;
   int64_t dropped = 0;
+  uint64_t accepted = 0;  // connections accepted so far
   int64_t dropped_unlogged = 0;
   std::chrono::steady_clock::time_point last_drop_log{};
 
@@ -326,6 +329,9 @@ class FoxgloveWsServer::Viewer final : public std::enable_shared_from_this<Viewe
   size_t queued_bytes() const { return queued_bytes_; }
   // The handshake is done and the viewer takes messages.
   bool open() const { return open_ && !closing_ && !done_; }
+  // Still in its HTTP upgrade (neither open nor gone); "accepted" orders them.
+  bool handshaking() const { return !open_ && !done_; }
+  uint64_t accepted = 0;
 
   void Start() {
     parser_.emplace();
@@ -845,6 +851,21 @@ void Accept(const std::shared_ptr<FoxgloveWsServer::State>& state) {
     boost::system::error_code ignored;
     socket.set_option(tcp::no_delay(true), ignored);
     auto viewer = std::make_shared<FoxgloveWsServer::Viewer>(state, std::move(socket));
+    viewer->accepted = ++state->accepted;
+    // Room for the newcomer at the expense of the connection longest in its handshake: idle
+    // connections never keep a viewer out, nor take the daemon's descriptors.
+    std::shared_ptr<FoxgloveWsServer::Viewer> oldest;
+    int handshaking = 0;
+    for (const auto& v : state->viewers) {
+      if (!v->handshaking()) continue;
+      ++handshaking;
+      if (!oldest || v->accepted < oldest->accepted) oldest = v;
+    }
+    if (handshaking >= kMaxHandshakes && oldest) {
+      spdlog::debug("{}: closed: {} connections in their handshake", oldest->describe(),
+                    handshaking);
+      oldest->Finish();
+    }
     state->viewers.insert(viewer);
     viewer->Start();
     Accept(state);

@@ -32,16 +32,18 @@
 // query ("ws://host:port/?token=SECRET", what Foxglove Studio's connection dialog can carry) or
 // as "Authorization: Bearer SECRET"; a missing or wrong token is answered HTTP 401.
 //
-// Limits: "max_viewers" connections (one more is answered HTTP 503); per viewer at most
+// Limits: "max_viewers" connections (one more is answered HTTP 503), and 32 in their HTTP
+// upgrade at once (one more closes the one that has waited longest); per viewer at most
 // "max_queued_per_subscription" unsent messages per subscription and "max_queued_bytes" in
 // all: a viewer that reads slower than the fleet runs loses its oldest unsent messages of that
 // topic first, then the oldest of any topic, so it never holds the hub up and its memory stays
 // bounded (control messages are never dropped; a viewer whose unsent control messages alone
-// exceed the bound is disconnected). A client message over "max_client_message_bytes", one that
-// is not a JSON object with an "op", or a binary one (client publishing is not offered) closes
-// the connection (close code 1008, after a status message saying why). The HTTP request must
-// arrive within "handshake_timeout_s"; a viewer silent for "idle_timeout_s" (it is pinged
-// halfway) is dropped.
+// exceed the bound is disconnected). A client message over "max_client_message_bytes" closes
+// the connection (1009); one that is not a JSON object with a string "op", nests deeper than 32
+// levels, or is binary (client publishing is not offered) too (1008, after a status message
+// saying why); an op other than subscribe and unsubscribe gets a status warning. The HTTP
+// request must arrive within "handshake_timeout_s"; a viewer is pinged after half of
+// "idle_timeout_s" without a word from it, and dropped after all of it.
 //
 // Threading: everything, the LiveView calls included, runs on the io_context's thread (the
 // daemon's one thread). Not copyable.

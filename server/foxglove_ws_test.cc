@@ -709,6 +709,20 @@ TEST(FoxgloveWsTest, GarbageIsAnsweredOrClosedAndTheServerGoesOn) {
   EXPECT_EQ(after.Greeting().size(), 3u);
 }
 
+TEST(FoxgloveWsTest, IdleConnectionsNeverKeepAViewerOut) {
+  ServerThread s(Config());
+  asio::io_context io;
+  std::vector<tcp::socket> idle;
+  for (int i = 0; i < 40; ++i) {
+    idle.emplace_back(io);
+    idle.back().connect({asio::ip::make_address("127.0.0.1"), s.port()});
+  }
+  Client c(s.port());
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c.Greeting().size(), 3u);
+  EXPECT_LE(s.Run([&] { return s.server().viewer_count(); }), 33) << "32 handshakes at most";
+}
+
 TEST(FoxgloveWsTest, StopClosesEveryViewerWithGoingAway) {
   ServerThread s(Config());
   Client a(s.port());
