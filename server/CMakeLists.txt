@@ -39,6 +39,10 @@ target_compile_definitions(vorexd PRIVATE VOREX_HAVE_DDS=1 VOREX_HAVE_LEARNED=1)
 vorex_add_test(coordinator_test coordinator_test.cc vorex_server)
 vorex_add_test(decision_hub_test decision_hub_test.cc vorex_daemon)
 vorex_add_test(foxglove_ws_test foxglove_ws_test.cc vorex_live_view nlohmann_json::nlohmann_json)
+# GCC 12 at -O2 with the sanitizers warns falsely inside Boost 1.74 Beast's HTTP parser
+# (basic_parser::content_length_unchecked returning boost::none: "may be used uninitialized").
+set_source_files_properties(foxglove_ws.cc foxglove_ws_test.cc PROPERTIES
+  COMPILE_OPTIONS -Wno-maybe-uninitialized)
 
 # The DDS transport (server/dds_transport.h): DDS robots as FleetHub sessions.
 add_library(vorex_dds_transport dds_transport.cc)
