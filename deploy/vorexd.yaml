@@ -121,3 +121,13 @@ map:
   # refused with BAD_VALUE. "resolution" above must lie in it too.
   min_resolution: 0.001
   max_resolution: 10
+
+# The live view (Foxglove WebSocket, README "Live view"): off unless this section (or
+# --ws-listen) is given. Without a token it binds and admits loopback only.
+# ws:
+#   listen: 127.0.0.1:8765
+#   token: SECRET                        # viewers connect to ws://HOST:PORT/?token=SECRET
+#   max_viewers: 16
+#   map_interval_s: 1.0                  # [s] at most one /map per this much wall time
+#   max_queued_bytes: 33554432           # per viewer; older unsent messages are dropped
+#   max_queued_per_subscription: 16
