@@ -88,3 +88,12 @@ target_link_libraries(vorex_dds PUBLIC vorex_wire vorex_dds_types CycloneDDS::dd
 vorex_add_test(dds_convert_test dds/convert_test.cc vorex_dds)
 vorex_add_test(dds_participant_test dds/participant_test.cc vorex_dds)
 vorex_add_test(dds_ros2_msgs_test dds/ros2_msgs_test.cc)
+
+# The one topic table for everything that leaves the server as ROS 2 data (ros2_messages.h):
+# topic names, frames, ROS 2 type names, ros2msg schema texts and CDR encoders, used by the live
+# view (server/foxglove_ws) and the MCAP export (web_export/) alike. Depends on core/ only.
+add_library(vorex_ros2_messages ros2_messages.cc)
+target_include_directories(vorex_ros2_messages PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vorex_ros2_messages PUBLIC vorex_core)
+# Checks the CDR against Cyclone DDS's own serializer for the types proto/dds already has.
+vorex_add_test(ros2_messages_test ros2_messages_test.cc vorex_ros2_messages vorex_dds)

@@ -22,11 +22,11 @@ target_link_libraries(vorex_daemon PUBLIC
   Threads::Threads yaml-cpp)
 
 # The live view (server/foxglove_ws.h): the Foxglove WebSocket protocol with Boost.Beast (header
-# only), publishing the MCAP export's ROS 2 messages (web_export/ros2_messages.h). Its own target,
+# only), publishing the ROS 2 topics of proto/ros2_messages.h (the MCAP export's too). Its own target,
 # so that the hub knows only the LiveView interface.
 add_library(vorex_live_view foxglove_ws.cc)
 target_include_directories(vorex_live_view PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vorex_live_view PUBLIC vorex_daemon vorex_mcap
+target_link_libraries(vorex_live_view PUBLIC vorex_daemon vorex_ros2_messages
   PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(vorexd vorexd_main.cc)

@@ -17,7 +17,7 @@
 #include <set>
 #include <vector>
 
-#include "web_export/ros2_messages.h"
+#include "proto/ros2_messages.h"
 
 namespace vorex {
 

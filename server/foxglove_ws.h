@@ -3,7 +3,7 @@
 // "foxglove.websocket.v1"), so that Foxglove Studio, Lichtblick and PlotJuggler show a running
 // daemon's episode with no ROS installed. It is the hub's LiveView (server/decision_hub.h):
 // what the hub receives and decides is published on the topics of the MCAP export
-// (web_export/ros2_messages.h), with the same CDR payloads (encoding "cdr", schemaEncoding
+// (proto/ros2_messages.h), with the same CDR payloads (encoding "cdr", schemaEncoding
 // "ros2msg"):
 //
 //   /map               nav_msgs/msg/OccupancyGrid          after a round, at most every

@@ -20,7 +20,7 @@
 #include <thread>
 
 #include "server/daemon_config.h"
-#include "web_export/ros2_messages.h"
+#include "proto/ros2_messages.h"
 
 namespace vorex {
 namespace {

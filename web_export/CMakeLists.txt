@@ -7,24 +7,21 @@ target_link_libraries(vorex_web_export
   PUBLIC vorex_sim
   PRIVATE opencv::imgproc opencv::imgcodecs opencv::core)
 
-# The MCAP writer (from the MCAP specification) and the ROS 2 messages it holds (ros2msg texts,
-# CDR encoders). Debian's libzstd-dev and liblz4-dev ship pkg-config files (lz4 no CMake config).
+# The MCAP writer (from the MCAP specification); the ROS 2 messages it holds (topics, ros2msg
+# texts, CDR encoders) are proto/'s topic table (vorex_ros2_messages). Debian's libzstd-dev and liblz4-dev ship pkg-config files (lz4 no CMake config).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(VOREX_ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(VOREX_LZ4 REQUIRED IMPORTED_TARGET liblz4)
 add_library(vorex_mcap
   mcap_writer.cc
-  ros2_messages.cc
 )
 target_include_directories(vorex_mcap PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_mcap
-  PUBLIC vorex_core
+  PUBLIC vorex_core vorex_ros2_messages
   PRIVATE PkgConfig::VOREX_ZSTD PkgConfig::VOREX_LZ4)
 
 vorex_add_test(mcap_writer_test mcap_writer_test.cc vorex_mcap PkgConfig::VOREX_ZSTD
   PkgConfig::VOREX_LZ4)
-# Checks the CDR against Cyclone DDS's own serializer for the types proto/dds already has.
-vorex_add_test(ros2_messages_test ros2_messages_test.cc vorex_mcap vorex_dds)
 
 # The self-contained HTML report of a stored run (html_report.h): reads storage/, draws with
 # SVG and an inline script, embeds the map snapshots as PNG data: URIs.

@@ -7,7 +7,7 @@
 #include <span>
 #include <vector>
 
-#include "web_export/ros2_messages.h"
+#include "proto/ros2_messages.h"
 
 namespace vorex {
 namespace {

@@ -114,7 +114,7 @@ Fields MsgFields(const std::filesystem::path& path) {
 
 TEST(Ros2MsgsTest, EveryMsgFileDeclaresTheIdlStructsFieldsInOrder) {
   const std::map<std::string, Fields> idl = IdlStructs();
-  ASSERT_GE(idl.size(), 13u);
+  ASSERT_GE(idl.size(), 14u);
   int files = 0;
   for (const auto& entry :
        std::filesystem::directory_iterator(Dir() / "ros2" / "vorex_msgs" / "msg")) {
@@ -141,7 +141,7 @@ TEST(Ros2MsgsTest, ThePackageExplainsItselfWithoutFilesOutsideIt) {
           << entry.path().filename() << " refers to " << outside;
     }
   }
-  EXPECT_GE(files, 16);  // 13 .msg, CMakeLists.txt, package.xml, README.md
+  EXPECT_GE(files, 17);  // 14 .msg, CMakeLists.txt, package.xml, README.md
   const std::string readme = Read(package / "README.md");
   for (const char* term : {"seq", "observations_before", "await_discovery", "participant_guid",
                            "/vorex/hello", "REP-117"}) {

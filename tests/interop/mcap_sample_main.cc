@@ -33,7 +33,7 @@
 #include "sim/lidar.h"
 #include "sim/world.h"
 #include "web_export/mcap_writer.h"
-#include "web_export/ros2_messages.h"
+#include "proto/ros2_messages.h"
 
 namespace {
 

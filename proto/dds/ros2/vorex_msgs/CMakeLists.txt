@@ -6,6 +6,7 @@ project(vorex_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   msg/Point2.msg
   msg/LidarSpec.msg
@@ -20,7 +21,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   msg/Goal.msg
   msg/Error.msg
   msg/ServerBye.msg
-  DEPENDENCIES geometry_msgs
+  msg/ExplorationMetrics.msg
+  DEPENDENCIES geometry_msgs std_msgs
 )
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()

@@ -1,4 +1,4 @@
-#include "web_export/ros2_messages.h"
+#include "proto/ros2_messages.h"
 
 #include <bit>
 #include <cmath>

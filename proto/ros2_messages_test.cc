@@ -2,12 +2,15 @@
 // the layout of a hand-worked example, and for the types that proto/dds already has, the very
 // bytes Cyclone DDS serializes for the samples the DDS layer builds.
 
-#include "web_export/ros2_messages.h"
+#include "proto/ros2_messages.h"
 
 #include <dds/ddsi/ddsi_cdrstream.h>
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -15,6 +18,7 @@
 #include <vector>
 
 #include "proto/dds/convert.h"
+#include "proto/dds/vorex_msgs.h"
 
 namespace vorex::ros2 {
 namespace {
@@ -189,6 +193,46 @@ TEST(Ros2MessagesTest, LaserScanAndPoseAreTheCdrOfTheDdsLayersObservation) {
   const Quaternion ours_q = YawToQuaternion(2.0);
   EXPECT_NEAR(ours_q.z, q.z, 1e-15);
   EXPECT_NEAR(ours_q.w, q.w, 1e-15);
+}
+
+TEST(Ros2MessagesTest, ExplorationMetricsIsTheCdrOfTheIdlType) {
+  vorex_msgs_msg_dds__ExplorationMetrics_ sample{};
+  sample.header.stamp.sec = 7;
+  sample.header.stamp.nanosec = 250'000'000;
+  std::string frame = "map";
+  sample.header.frame_id = frame.data();
+  sample.step = 12;
+  sample.coverage = 0.625;
+  sample.overlap = 0.125;
+  EXPECT_EQ(Body(EncodeExplorationMetrics({TimeOfNs(7'250'000'000ull), "map"},
+                                          {.step = 12, .coverage = 0.625, .overlap = 0.125})),
+            CycloneCdr(sample, vorex_msgs_msg_dds__ExplorationMetrics__desc));
+}
+
+// The fields (type and name, comments dropped) of a .msg text, up to its first "===" line.
+std::vector<std::string> MsgFields(const std::string& text) {
+  std::vector<std::string> fields;
+  std::stringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (line.starts_with("===")) break;
+    line = line.substr(0, line.find('#'));
+    std::stringstream words(line);
+    std::string type, name;
+    if (words >> type >> name) fields.push_back(type + " " + name);
+  }
+  return fields;
+}
+
+TEST(Ros2MessagesTest, TheMetricsSchemaIsTheRos2PackagesMsg) {
+  const char* root = std::getenv("VOREX_SOURCE_DIR");
+  ASSERT_NE(root, nullptr) << "ctest sets VOREX_SOURCE_DIR";
+  std::ifstream file(std::filesystem::path(root) / "proto/dds/ros2/vorex_msgs/msg" /
+                     "ExplorationMetrics.msg");
+  ASSERT_TRUE(file) << "proto/dds/ros2/vorex_msgs/msg/ExplorationMetrics.msg";
+  const std::string msg((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  const std::vector<std::string> fields = MsgFields(msg);
+  EXPECT_EQ(fields.size(), 4u);
+  EXPECT_EQ(MsgFields(Ros2MsgDefinition(kExplorationMetricsType)), fields);
 }
 
 TEST(Ros2MessagesTest, PathPolygonAndTfNestTheirElements) {
