@@ -19,8 +19,8 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "server/daemon_config.h"
 #include "proto/ros2_messages.h"
+#include "server/daemon_config.h"
 
 namespace vorex {
 namespace {

@@ -28,12 +28,12 @@
 #include <vector>
 
 #include "core/voronoi.h"
+#include "proto/ros2_messages.h"
 #include "server/coordinator.h"
 #include "sim/episode_runner.h"
 #include "sim/lidar.h"
 #include "sim/world.h"
 #include "web_export/mcap_writer.h"
-#include "proto/ros2_messages.h"
 
 namespace {
 
