@@ -1,10 +1,21 @@
 #include "core/coverage.h"
 
+#include <algorithm>
 #include <cassert>
 
 #include "core/grid_search.h"
 
 namespace vorex {
+
+double KnownShare(const LogOddsMap& map) {
+  return static_cast<double>(map.CountKnown()) /
+         static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count()));
+}
+
+double ExploredFreeArea(const LogOddsMap& map) {
+  const double resolution = map.geometry().resolution();
+  return static_cast<double>(map.CountFree()) * resolution * resolution;
+}
 
 ExplorableArea::ExplorableArea(const OccupancyGrid& truth, std::span<const Point2> starts)
     : geometry_(truth.geometry()), mask_(static_cast<size_t>(geometry_.cell_count()), 0) {

@@ -6,9 +6,18 @@
 #include <span>
 #include <vector>
 
+#include "core/log_odds_map.h"
 #include "core/occupancy_grid.h"
 
 namespace vorex {
+
+// The known share of a map as the server sees it, the stored step metric `coverage`
+// (storage/SCHEMA.md): known cells / all cells of the map's grid (at least 1), in [0, 1]. Read
+// from the map's incremental count, never from a copy of the grid.
+double KnownShare(const LogOddsMap& map);
+// [m^2] The known free area of a map, the stored step metric `explored_m2`: the cells whose
+// value is kFree (0) times resolution^2.
+double ExploredFreeArea(const LogOddsMap& map);
 
 // The explorable area: the free cells of the ground truth that are 4-connected through free
 // cells to a robot's start position. Only the simulator and the evaluation see it.

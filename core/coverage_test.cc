@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "core/log_odds_map.h"
 #include "core/test_maps.h"
 
 namespace vorex {
@@ -134,6 +135,29 @@ TEST(OverlapTest, IsZeroWhenNothingIsExploredOrForOneRobot) {
   EXPECT_EQ(area.OverlapOf(none), 0.0);
   const std::vector<const OccupancyGrid*> one = {&truth};
   EXPECT_EQ(area.OverlapOf(one), 0.0);
+}
+
+TEST(KnownShareTest, IsKnownCellsOverAllCellsAndFreeAreaIsFreeCellsTimesCellArea) {
+  const GridGeometry geometry(0.1, {0.0, 0.0}, {20, 10});
+  LogOddsMap map(geometry);
+  EXPECT_EQ(KnownShare(map), 0.0);
+  EXPECT_EQ(ExploredFreeArea(map), 0.0);
+  LaserScan scan;
+  scan.range_min = 0.05;
+  scan.range_max = 1.0;
+  scan.ranges = {0.5f};
+  // Twice: clears cells (2..6, 5) to log-odds -0.8 (free), hits cell (7, 5) (occupied).
+  map.Integrate({0.25, 0.55, 0.0}, scan);
+  map.Integrate({0.25, 0.55, 0.0}, scan);
+  const OccupancyGrid grid = map.ToOccupancyGrid();
+  int64_t free = 0;
+  for (int8_t v : grid.data()) free += v == kFree ? 1 : 0;
+  ASSERT_EQ(grid.CountKnown(), 6);
+  ASSERT_EQ(free, 5);
+  EXPECT_EQ(KnownShare(map), 6.0 / 200.0);
+  EXPECT_EQ(ExploredFreeArea(map), static_cast<double>(free) * 0.1 * 0.1);
+  EXPECT_GT(ExploredFreeArea(map), 0.0);
+  EXPECT_EQ(KnownShare(LogOddsMap()), 0.0) << "an empty grid counts as one cell";
 }
 
 }  // namespace

@@ -32,6 +32,13 @@ int8_t ValueOfLogOdds(float log_odds) {
   return static_cast<int8_t>(std::lround(100.0 * p));
 }
 
+// True when ValueOfLogOdds(log_odds) == kFree; the exponential only inside the band.
+bool IsFreeLogOdds(float log_odds) {
+  if (log_odds < kFreeLogOdds) return true;
+  if (log_odds > kOccupiedLogOdds) return false;
+  return ValueOfLogOdds(log_odds) == kFree;
+}
+
 }  // namespace
 
 LogOddsMap::LogOddsMap(GridGeometry geometry, LogOddsParams params)
@@ -123,10 +130,14 @@ void LogOddsMap::Integrate(const Pose2& sensor_pose, const LaserScan& scan) {
   float* const log_odds = log_odds_.data();
   uint8_t* const observed = observed_.data();
   const float lo = params_.clamp_min, hi = params_.clamp_max;
-  // Adds "delta" to cell "index", clamped, and records the cell the first time it is touched.
+  // Adds "delta" to cell "index", clamped, records the cell the first time it is touched and
+  // keeps the count of free cells (an unknown cell is not free).
+  int64_t free_count = free_count_;
   const auto update = [&](int32_t index, float delta) {
     float& l = log_odds[index];
+    const bool was_free = observed[index] != 0 && IsFreeLogOdds(l);
     l = std::clamp(l + delta, lo, hi);
+    free_count += static_cast<int64_t>(IsFreeLogOdds(l)) - static_cast<int64_t>(was_free);
     if (observed[index] == 0) {
       observed[index] = 1;
       ++known_count_;
@@ -143,6 +154,7 @@ void LogOddsMap::Integrate(const Pose2& sensor_pose, const LaserScan& scan) {
     update(cells[last], beam.mark_end ? params_.hit : params_.miss);
     begin = beam.end;
   }
+  free_count_ = free_count;
 }
 
 int8_t LogOddsMap::ValueAt(Cell c) const {

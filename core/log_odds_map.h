@@ -42,6 +42,9 @@ class LogOddsMap {
   // after it, "grid" equals ToOccupancyGrid() wherever the two differed only inside "box".
   void RefreshOccupancyGrid(OccupancyGrid& grid, CellBox box) const;
   int64_t CountKnown() const { return known_count_; }
+  // The cells whose ValueAt is kFree (0), kept exactly as Integrate changes cells: equals the
+  // number of kFree cells of ToOccupancyGrid() at any time, without copying the map.
+  int64_t CountFree() const { return free_count_; }
 
   // When enabled, every cell that becomes known is recorded (row-major index) until taken, so
   // a caller can keep metrics incrementally instead of rescanning the grid.
@@ -54,6 +57,7 @@ class LogOddsMap {
   std::vector<float> log_odds_;
   std::vector<uint8_t> observed_;
   int64_t known_count_ = 0;
+  int64_t free_count_ = 0;
   bool track_newly_known_ = false;
   std::vector<int64_t> newly_known_;
 };

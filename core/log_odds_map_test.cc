@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <random>
 #include <set>
 #include <vector>
 
@@ -224,6 +225,50 @@ TEST(LogOddsMapTest, FullScanOnARealisticGridStaysInsideAndIsConsistent) {
   EXPECT_EQ(static_cast<int64_t>(taken.size()), map.CountKnown());
   EXPECT_EQ(map.ToOccupancyGrid().CountKnown(), map.CountKnown());
   EXPECT_GT(map.CountKnown(), 10000);
+}
+
+// Free and known cells of a grid, counted the slow way.
+std::pair<int64_t, int64_t> KnownAndFreeOf(const OccupancyGrid& grid) {
+  int64_t known = 0, free = 0;
+  for (int8_t v : grid.data()) {
+    known += v != kUnknown ? 1 : 0;
+    free += v == kFree ? 1 : 0;
+  }
+  return {known, free};
+}
+
+TEST(LogOddsMapTest, CountKnownAndCountFreeMatchTheGridAfterManyRandomScans) {
+  // Default parameters and small steps that leave many cells in the in-between band, so cells
+  // become free, stop being free (hit again) and become free again.
+  LogOddsParams small;
+  small.hit = 0.3f;
+  small.miss = -0.2f;
+  for (const LogOddsParams& params : {LogOddsParams{}, small}) {
+    LogOddsMap map(GridGeometry(0.1, {0.0, 0.0}, {60, 40}), params);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> x(-0.5, 6.5), y(-0.5, 4.5), yaw(-3.2, 3.2);
+    std::uniform_real_distribution<float> range(0.0f, 2.5f);
+    std::uniform_int_distribution<int> kind(0, 19);
+    int64_t free_seen_max = 0;
+    bool free_decreased = false;
+    for (int k = 0; k < 300; ++k) {
+      LaserScan scan = ScanOf({}, -std::numbers::pi, 2 * std::numbers::pi / 90);
+      scan.range_max = 2.0;
+      for (int i = 0; i < 90; ++i) {
+        const int c = kind(rng);
+        scan.ranges.push_back(c == 0 ? kNan : c == 1 ? kInf : range(rng));
+      }
+      const int64_t free_before = map.CountFree();
+      map.Integrate({x(rng), y(rng), yaw(rng)}, scan);
+      free_decreased = free_decreased || map.CountFree() < free_before;
+      free_seen_max = std::max(free_seen_max, map.CountFree());
+      const auto [known, free] = KnownAndFreeOf(map.ToOccupancyGrid());
+      ASSERT_EQ(map.CountKnown(), known) << "scan " << k;
+      ASSERT_EQ(map.CountFree(), free) << "scan " << k;
+    }
+    EXPECT_GT(free_seen_max, 100) << "the scans should free many cells";
+    EXPECT_TRUE(free_decreased) << "the scans should turn free cells back into non-free ones";
+  }
 }
 
 }  // namespace
