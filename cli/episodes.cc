@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "core/coverage.h"
 #include "core/voronoi.h"
 #include "server/coordinator.h"
 #include "sim/oracle_strategy.h"
@@ -46,7 +47,7 @@ class RecordingService final : public DecisionService {
   void NoteRound(const std::vector<GoalReply>& replies, double stamp_s) {
     std::vector<Point2> positions;
     for (RobotId id : active_) positions.push_back(coordinator_.robot_pose(id).position());
-    const OccupancyGrid map = coordinator_.merged_map().ToOccupancyGrid();
+    const LogOddsMap& map = coordinator_.merged_map();
     const std::vector<VoronoiCell> cells = EuclideanVoronoi(positions, BoundsOf(map.geometry()));
     const size_t first = coordinator_.decisions().size() - replies.size();
     for (size_t k = 0; k < replies.size(); ++k) {
@@ -57,16 +58,10 @@ class RecordingService final : public DecisionService {
       }
     }
     ++rounds_;
-    int64_t free_cells = 0;
-    for (int8_t v : map.data()) free_cells += v == 0 ? 1 : 0;
-    const double resolution = map.geometry().resolution();
     trace_.metrics.push_back(
-        {coordinator_.step(), stamp_s,
-         static_cast<double>(map.CountKnown()) /
-             static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count())),
-         static_cast<double>(free_cells) * resolution * resolution, std::nullopt});
+        {coordinator_.step(), stamp_s, KnownShare(map), ExploredFreeArea(map), std::nullopt});
     if (options_.snapshot_every_steps > 0 && rounds_ % options_.snapshot_every_steps == 0) {
-      trace_.snapshots.push_back({coordinator_.step(), map});
+      trace_.snapshots.push_back({coordinator_.step(), map.ToOccupancyGrid()});
     }
   }
 
@@ -154,8 +149,7 @@ void RecordEpisode(RunStore& store, int64_t run, int index, const EpisodeConfig&
   totals.status = StatusOf(result.end);
   totals.steps = result.steps;
   totals.time_s = result.time_s;
-  totals.coverage = static_cast<double>(merged.CountKnown()) /
-                    static_cast<double>(std::max<int64_t>(1, merged.geometry().cell_count()));
+  totals.coverage = KnownShare(coordinator.merged_map());
   totals.overlap = result.overlap;
   totals.path_m = result.path_m;
   totals.true_coverage = result.coverage;

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <stdexcept>
 
+#include "core/coverage.h"
 #include "core/voronoi.h"
 #include "proto/framing.h"
 
@@ -743,23 +744,24 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
   const bool snapshot =
       config_.snapshot_every_steps > 0 && episode.rounds % config_.snapshot_every_steps == 0;
   if (episode.stored || map_listener_) {
-    const OccupancyGrid map = coordinator.merged_map().ToOccupancyGrid();
+    // The grid is copied only for a stored snapshot or a map listener; the metrics read the
+    // map's counts.
+    std::optional<OccupancyGrid> map;
+    if ((episode.stored && snapshot) || map_listener_) {
+      map = coordinator.merged_map().ToOccupancyGrid();
+    }
     if (episode.stored) {
       StoreSafely("step metrics", [&] {
-        int64_t free_cells = 0;
-        for (int8_t v : map.data()) free_cells += v == 0 ? 1 : 0;
         StepMetrics m;
         m.step = coordinator.step();
         m.stamp_s = stamp_s;
-        m.coverage = static_cast<double>(map.CountKnown()) /
-                     static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count()));
-        m.explored_m2 = static_cast<double>(free_cells) * map.geometry().resolution() *
-                        map.geometry().resolution();
+        m.coverage = KnownShare(coordinator.merged_map());
+        m.explored_m2 = ExploredFreeArea(coordinator.merged_map());
         store_->RecordStepMetrics(*episode.stored, m);
-        if (snapshot) store_->SaveMapSnapshot(*episode.stored, coordinator.step(), map);
+        if (snapshot) store_->SaveMapSnapshot(*episode.stored, coordinator.step(), *map);
       });
     }
-    if (map_listener_) map_listener_(map, stamp_s);
+    if (map_listener_) map_listener_(*map, stamp_s);
   }
   if (live_view_) {
     // The map only if the view asks for it (a viewer subscribes).
@@ -852,8 +854,7 @@ void DecisionHub::EndEpisode(bool interrupted) {
     EpisodeTotals totals;
     totals.steps = step;
     totals.time_s = episode.last_stamp_s;
-    totals.coverage = static_cast<double>(map.CountKnown()) /
-                      static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count()));
+    totals.coverage = KnownShare(coordinator.merged_map());
     if (episode.report) {
       const wire::EpisodeReport& r = *episode.report;
       totals.status = StatusOfReport(r.end());
