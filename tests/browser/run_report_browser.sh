@@ -21,34 +21,13 @@ src=$4
 bin=$5
 npm_dir=$bin/npm
 
-skip() {
-  if [[ -n ${VOREX_REQUIRE_INTEROP:-} ]]; then
-    echo "report_browser: FAILED: $1 (VOREX_REQUIRE_INTEROP is set)" >&2
-    exit 1
-  fi
-  echo "report_browser: SKIPPED: $1; set VOREX_REQUIRE_INTEROP=1 to make this a failure" >&2
-  exit 77
-}
-
+test_name=report_browser
+# shellcheck source=../interop/npm_readers.sh
+source "$src/../interop/npm_readers.sh"
 chromium=${VOREX_CHROMIUM:-$(command -v chromium || true)}
 [[ -n $chromium && -x $chromium ]] || skip "chromium is not installed (deploy/install-deps.sh)"
-command -v node >/dev/null || skip "node is not installed (deploy/install-deps.sh)"
-command -v npm >/dev/null || skip "npm is not installed (deploy/install-deps.sh)"
 command -v sqlite3 >/dev/null || skip "sqlite3 is not installed (deploy/install-deps.sh)"
-
-mkdir -p "$npm_dir"
-if ! cmp -s "$src/package-lock.json" "$npm_dir/.installed-lock" || [[ ! -d $npm_dir/node_modules ]]; then
-  cp "$src/package.json" "$src/package-lock.json" "$npm_dir/"
-  rm -f "$npm_dir/.installed-lock"
-  if ! (cd "$npm_dir" && timeout 300 npm ci --ignore-scripts --no-audit --no-fund \
-          --loglevel=error >npm-ci.log 2>&1); then
-    tail -5 "$npm_dir/npm-ci.log" >&2 || true
-    skip "npm ci of tests/browser/package-lock.json failed (is the npm registry reachable?)"
-  fi
-  cp "$src/package-lock.json" "$npm_dir/.installed-lock"
-fi
-# ES modules resolve packages from the script's own folder: run it from beside node_modules.
-cp "$src/check_report.mjs" "$npm_dir/"
+install_readers "$src" "$npm_dir"
 
 work=$(mktemp -d "$bin/run.XXXXXX")
 daemon=

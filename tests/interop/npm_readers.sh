@@ -1,5 +1,6 @@
-# Sourced by the interop test scripts: the npm readers (package-lock.json of this folder)
-# installed once with `npm ci` into NPM_DIR, and the skip rule.
+# Sourced by every interop test script (tests/interop, tests/interop_ws, tests/browser): the npm
+# packages of a test's folder (its package-lock.json) installed once with `npm ci` into NPM_DIR,
+# and the skip rule.
 #
 #   test_name=NAME; source npm_readers.sh; install_readers SOURCE_DIR NPM_DIR
 #
@@ -31,7 +32,7 @@ install_readers() {
     if ! (cd "$npm_dir" && timeout 300 npm ci --ignore-scripts --no-audit --no-fund \
             --loglevel=error >npm-ci.log 2>&1); then
       tail -5 "$npm_dir/npm-ci.log" >&2 || true
-      skip "npm ci of tests/interop/package-lock.json failed (is the npm registry reachable?)"
+      skip "npm ci of $src/package-lock.json failed (is the npm registry reachable?)"
     fi
     cp "$src/package-lock.json" "$npm_dir/.installed-lock"
   fi

@@ -20,31 +20,10 @@ src=$3
 bin=$4
 npm_dir=$bin/npm
 
-skip() {
-  if [[ -n ${VOREX_REQUIRE_INTEROP:-} ]]; then
-    echo "ws_interop: FAILED: $1 (VOREX_REQUIRE_INTEROP is set)" >&2
-    exit 1
-  fi
-  echo "ws_interop: SKIPPED: $1; set VOREX_REQUIRE_INTEROP=1 to make this a failure" >&2
-  exit 77
-}
-
-command -v node >/dev/null || skip "node is not installed (deploy/install-deps.sh)"
-command -v npm >/dev/null || skip "npm is not installed (deploy/install-deps.sh)"
-
-mkdir -p "$npm_dir"
-if ! cmp -s "$src/package-lock.json" "$npm_dir/.installed-lock" || [[ ! -d $npm_dir/node_modules ]]; then
-  cp "$src/package.json" "$src/package-lock.json" "$npm_dir/"
-  rm -f "$npm_dir/.installed-lock"
-  if ! (cd "$npm_dir" && timeout 300 npm ci --ignore-scripts --no-audit --no-fund \
-          --loglevel=error >npm-ci.log 2>&1); then
-    tail -5 "$npm_dir/npm-ci.log" >&2 || true
-    skip "npm ci of tests/interop_ws/package-lock.json failed (is the npm registry reachable?)"
-  fi
-  cp "$src/package-lock.json" "$npm_dir/.installed-lock"
-fi
-# ES modules resolve packages from the script's own folder: run it from beside node_modules.
-cp "$src/check_live.mjs" "$npm_dir/"
+test_name=ws_interop
+# shellcheck source=../interop/npm_readers.sh
+source "$src/../interop/npm_readers.sh"
+install_readers "$src" "$npm_dir"
 
 work=$(mktemp -d "$bin/run.XXXXXX")
 daemon_pid=
