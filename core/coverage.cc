@@ -12,6 +12,11 @@ double KnownShare(const LogOddsMap& map) {
          static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count()));
 }
 
+double KnownShare(const OccupancyGrid& map) {
+  return static_cast<double>(map.CountKnown()) /
+         static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count()));
+}
+
 double ExploredFreeArea(const LogOddsMap& map) {
   const double resolution = map.geometry().resolution();
   return static_cast<double>(map.CountFree()) * resolution * resolution;

@@ -15,6 +15,9 @@ namespace vorex {
 // (storage/SCHEMA.md): known cells / all cells of the map's grid (at least 1), in [0, 1]. Read
 // from the map's incremental count, never from a copy of the grid.
 double KnownShare(const LogOddsMap& map);
+// The same share of a map's nav_msgs grid (its cells other than kUnknown), for callers that hold
+// the grid rather than the log-odds map (the live view's /vorex/metrics).
+double KnownShare(const OccupancyGrid& map);
 // [m^2] The known free area of a map, the stored step metric `explored_m2`: the cells whose
 // value is kFree (0) times resolution^2.
 double ExploredFreeArea(const LogOddsMap& map);

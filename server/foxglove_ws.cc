@@ -17,6 +17,7 @@
 #include <set>
 #include <vector>
 
+#include "core/coverage.h"
 #include "proto/ros2_messages.h"
 
 namespace vorex {
@@ -301,9 +302,7 @@ struct FoxgloveWsServer::State {
   Payload EncodeMetrics(double stamp_s, int step, const OccupancyGrid& map, double overlap) {
     ros2::ExplorationMetrics m;
     m.step = static_cast<uint32_t>(std::max(0, step));
-    // As the hub's step metrics count it: known cells of all the map's cells.
-    m.coverage = static_cast<double>(map.CountKnown()) /
-                 static_cast<double>(std::max<int64_t>(1, map.geometry().cell_count()));
+    m.coverage = KnownShare(map);  // the hub's stored step metric (core/coverage.h)
     m.overlap = overlap;
     return Encode(
         ros2::EncodeExplorationMetrics(HeaderAt(stamp_s, std::string(ros2::kMapFrame)), m));

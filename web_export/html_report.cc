@@ -42,19 +42,14 @@ std::string StrategyOf(const StoredRun& run, const StoredEpisode& episode) {
   return episode.strategy.empty() ? run.strategy : episode.strategy;
 }
 
-// Every map snapshot of "episode", by step (RunStore keeps no list of them: walks back from the
-// newest, each time asking for the newest before the last one found).
+// Every map snapshot of "episode", by step.
 std::vector<MapSnapshot> MapsOf(RunStore& store, EpisodeId episode) {
   std::vector<MapSnapshot> maps;
-  std::optional<MapSnapshot> snapshot = store.LoadMapSnapshot(episode);
-  while (snapshot) {
-    const int step = snapshot->step;
-    maps.push_back(std::move(*snapshot));
-    snapshot.reset();
-    if (step > std::numeric_limits<int>::min()) snapshot = store.LoadMapSnapshot(episode, step - 1);
-    if (snapshot && snapshot->step >= step) break;
+  for (int step : store.ListMapSnapshotSteps(episode)) {
+    if (std::optional<MapSnapshot> snapshot = store.LoadMapSnapshot(episode, step)) {
+      maps.push_back(std::move(*snapshot));
+    }
   }
-  std::reverse(maps.begin(), maps.end());
   return maps;
 }
 
