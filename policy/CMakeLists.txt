@@ -4,6 +4,7 @@ add_library(vorex_policy
   cost_strategy.cc
   exploration_snapshot.cc
   information_gain.cc
+  joint_planner.cc
   nearest_strategy.cc
   observation.cc
   reward.cc
@@ -20,6 +21,7 @@ vorex_add_test(action_transform_test action_transform_test.cc vorex_policy)
 vorex_add_test(candidates_test candidates_test.cc vorex_policy)
 vorex_add_test(cost_strategy_test cost_strategy_test.cc vorex_policy)
 vorex_add_test(exploration_snapshot_test exploration_snapshot_test.cc vorex_policy)
+vorex_add_test(joint_planner_test joint_planner_test.cc vorex_policy)
 vorex_add_test(nearest_strategy_test nearest_strategy_test.cc vorex_policy)
 vorex_add_test(observation_test observation_test.cc vorex_policy)
 vorex_add_test(reward_test reward_test.cc vorex_policy)

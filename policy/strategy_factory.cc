@@ -5,6 +5,7 @@
 #include <string>
 
 #include "policy/cost_strategy.h"
+#include "policy/joint_planner.h"
 #include "policy/nearest_strategy.h"
 #include "policy/rrt_strategy.h"
 #include "policy/strategy.h"
@@ -26,6 +27,7 @@ std::vector<Entry>& Registry() {
       {"utility", [](const StrategyOptions&) { return std::make_unique<UtilityStrategy>(); }},
       {"rrt", [](const StrategyOptions&) { return std::make_unique<RrtStrategy>(); }},
       {"voronoi", [](const StrategyOptions&) { return std::make_unique<VoronoiStrategy>(); }},
+      {"joint", [](const StrategyOptions&) { return std::make_unique<JointStrategy>(); }},
   };
   return registry;
 }
@@ -88,6 +90,10 @@ std::unique_ptr<Strategy> MakeStrategy(std::string_view name, const StrategyOpti
   const std::string_view base = name.substr(0, name.find(':'));
   if (base.size() < name.size() && (base == "utility" || base == "voronoi")) {
     return MakeWeighted(name);
+  }
+  if (base.size() < name.size() && base == kJointStrategyName) {
+    return std::make_unique<JointStrategy>(
+        ParseJointPlannerParams(name, kJointStrategyName, JointStrategy::DefaultParams()));
   }
   for (const Entry& e : Registry()) {
     if (e.name == name) return e.make(options);

@@ -9,7 +9,7 @@
 
 #include "core/astar.h"
 #include "policy/exploration_snapshot.h"
-#include "sim/box_counts.h"
+#include "core/box_counts.h"
 
 namespace vorex {
 namespace {
