@@ -612,7 +612,8 @@ JointPlanner::~JointPlanner() = default;
 void JointPlanner::Reset() { model_.reset(); }
 
 std::vector<DecisionRecord> JointPlanner::Plan(const OccupancyGrid& model_grid, bool same_model,
-                                               const DecisionContext& context, Deadline deadline) {
+                                               const DecisionContext& context, Deadline deadline,
+                                               std::span<const std::vector<Point2>> proposals) {
   // The joint search is one piece of work: a deadline is checked before it, not inside.
   if (deadline.Expired()) return CompleteOutOfTime(context, {});
   const GridGeometry& g = model_grid.geometry();
@@ -694,16 +695,35 @@ std::vector<DecisionRecord> JointPlanner::Plan(const OccupancyGrid& model_grid, 
     if (view.needs_goal) {
       // Its best options on its own, and first its best after the earlier asking robots'
       // greedy choices (the oracle's rule), so that the oracle's assignment is among them.
+      const size_t a = asking.size();
       asking.push_back(robots.size());
-      std::vector<Option> mine =
-          search.TopOptions(r.coarse, root, sequential_open, std::max(1, params_.root_options / 2));
-      if (!mine.empty()) model.Claim(mine[0].point, false, sequential_open);
-      for (const Option& o :
-           search.TopOptions(r.coarse, root, scoring_open, std::max(1, params_.root_options))) {
+      std::vector<Option> mine;
+      auto add = [&](const Option& o) {
         const bool known = std::any_of(mine.begin(), mine.end(), [&](const Option& m) {
           return Distance(m.point, o.point) < 1e-9;
         });
         if (!known) mine.push_back(o);
+      };
+      // The caller's proposals first, as options rated on the model.
+      if (a < proposals.size() && r.coarse >= 0) {
+        const std::vector<float>& field = model.Field(r.coarse);
+        for (const Point2 p : proposals[a]) {
+          const std::optional<Cell> c = g.CellOf(p);
+          if (!c) continue;
+          const int coarse = model.CoarseOf(*c);
+          if (field[coarse] == kUnreached) continue;
+          add(Option{p, coarse, model.TravelTime(field[coarse]), model.Gain(p, scoring_open)});
+        }
+      }
+      if (a >= proposals.size() || mine.empty() || params_.proposals_and_own_options) {
+        std::vector<Option> greedy = search.TopOptions(r.coarse, root, sequential_open,
+                                                       std::max(1, params_.root_options / 2));
+        if (!greedy.empty()) model.Claim(greedy[0].point, false, sequential_open);
+        for (const Option& o : greedy) add(o);
+        for (const Option& o :
+             search.TopOptions(r.coarse, root, scoring_open, std::max(1, params_.root_options))) {
+          add(o);
+        }
       }
       options.push_back(std::move(mine));
     }
@@ -721,10 +741,15 @@ std::vector<DecisionRecord> JointPlanner::Plan(const OccupancyGrid& model_grid, 
     ++assignments_simulated_;
     return search.Simulate(robots, assignment, rollout);
   };
+  const bool within_search_limit =
+      params_.max_search_robots == 0 ||
+      static_cast<int>(context.robots.size()) <= params_.max_search_robots;
   auto same = [](const std::optional<Option>& x, const std::optional<Option>& y) {
     return x && y && Distance(x->point, y->point) < 1e-9;
   };
-  if (asking.size() == 1 && options[0].size() > 1) {
+  if (!within_search_limit) {
+    // A large fleet: each robot's first option, its best after the earlier robots' choices.
+  } else if (asking.size() == 1 && options[0].size() > 1) {
     double best_value = -1.0;
     for (const Option& o : options[0]) {
       std::vector<std::optional<Option>> assignment = first;
@@ -755,7 +780,8 @@ std::vector<DecisionRecord> JointPlanner::Plan(const OccupancyGrid& model_grid, 
         }
       }
     }
-  } else if (asking.size() > 2) {
+  } else if (asking.size() > 2 && (params_.max_search_robots == 0 ||
+                                   static_cast<int>(asking.size()) <= params_.max_search_robots)) {
     // One robot at a time, the others held at their best so far.
     double best_value = simulate(best);
     for (size_t a = 0; a < asking.size(); ++a) {
@@ -798,6 +824,7 @@ JointPlannerParams JointStrategy::DefaultParams() {
   JointPlannerParams p;
   p.rollout_rounds = 0;
   p.known_targets_only = true;
+  p.max_search_robots = 8;
   return p;
 }
 

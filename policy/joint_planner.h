@@ -34,6 +34,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string_view>
 #include <vector>
 
@@ -72,6 +73,11 @@ struct JointPlannerParams {
   // the coordinator's target guard lets through); false: unknown cells next to known free
   // space too (the ground truth's planner, whose targets are not guarded).
   bool known_targets_only = false;
+  // With proposals (JointPlanner::Plan): the robot's own best options are added to them.
+  bool proposals_and_own_options = false;
+  // A fleet of more robots than this (asking or not): no simulated search, each asking robot
+  // takes its best option after the earlier robots' (the sequential greedy round); 0: no limit.
+  int max_search_robots = 0;
 };
 
 // The parameters of "NAME[:key=value...]" where NAME is "name" ("planner" or "joint"); keys:
@@ -98,8 +104,12 @@ class JointPlanner {
   // robots of this radius (its travel-cost fields stay cached: for a grid that does not
   // change, such as the truth); without it the model is rebuilt. A robot gets no target (nullopt)
   // when no reachable viewpoint reveals min_gain. Checks "deadline" once, before the search.
+  // "proposals", when given, holds one list of targets [m] per asking robot (in the order of
+  // context.robots): that robot's options are these (those the model reaches), and, with
+  // proposals_and_own_options or when none is reachable, its own best options as well.
   std::vector<DecisionRecord> Plan(const OccupancyGrid& model, bool same_model,
-                                   const DecisionContext& context, Deadline deadline);
+                                   const DecisionContext& context, Deadline deadline,
+                                   std::span<const std::vector<Point2>> proposals = {});
 
   // Decisions so far and the joint assignments they simulated (for tests and profiles).
   int64_t decisions() const { return decisions_; }
@@ -118,9 +128,11 @@ class JointPlanner {
 OccupancyGrid OptimisticModel(const OccupancyGrid& map);
 
 // `joint`: the joint round planner on the merged map (OptimisticModel), rebuilt at each
-// decision. Defaults differ from the planner oracle's in two places: no simulated rounds after
-// the decided one (rollout_rounds 0), which measured better on the belief than 2, and known
-// free targets only (known_targets_only), as the coordinator's target guard requires.
+// decision. Defaults differ from the planner oracle's in three places: no simulated rounds
+// after the decided one (rollout_rounds 0), which measured better on the belief than 2; known
+// free targets only (known_targets_only), as the coordinator's target guard requires; and no
+// simulated search in fleets of more than 8 robots (max_search_robots): every simulation plays
+// every robot's path, so a round's search costs robots^2 simulated paths.
 class JointStrategy final : public Strategy {
  public:
   static JointPlannerParams DefaultParams();

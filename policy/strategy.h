@@ -80,6 +80,9 @@ struct StrategyOptions {
   // A learned strategy's checkpoint file; empty: the checkpoint shipped for that strategy.
   // Classical strategies ignore it.
   std::string policy;
+  // What follows "NAME:" in the name asked for ("search=0" of "vrptr:search=0"); empty when
+  // none. Only strategies registered as taking parameters get it.
+  std::string parameters;
 };
 
 using StrategyMaker = std::function<std::unique_ptr<Strategy>(const StrategyOptions&)>;
@@ -88,13 +91,16 @@ using StrategyMaker = std::function<std::unique_ptr<Strategy>(const StrategyOpti
 // then every one added with RegisterStrategy, in the order added.
 std::vector<std::string> StrategyNames();
 // A new strategy by name. "utility" and "voronoi" also take their weights after the name,
-// e.g. "utility:w_gain=0.6:w_distance=0.2:w_overlap=0.1" (the others keep their defaults). Throws
+// e.g. "utility:w_gain=0.6:w_distance=0.2:w_overlap=0.1" (the others keep their defaults);
+// "joint" its planner's parameters ("joint:options=4", see policy/joint_planner.h); a
+// registered strategy that takes parameters gets them in StrategyOptions::parameters. Throws
 // std::invalid_argument naming the unknown strategy and listing the known ones; a maker may throw
 // std::runtime_error (e.g. a checkpoint that does not load).
 std::unique_ptr<Strategy> MakeStrategy(std::string_view name, const StrategyOptions& options = {});
 // Adds (or replaces) a strategy for MakeStrategy. Layers below policy/ cannot be linked from
 // here, so the learned strategies are added at start-up by the programs that link them (see
 // policy/learned/). Not thread-safe: call before any MakeStrategy from another thread.
-void RegisterStrategy(std::string name, StrategyMaker make);
+// With "takes_parameters", "NAME:..." reaches "make" with StrategyOptions::parameters set.
+void RegisterStrategy(std::string name, StrategyMaker make, bool takes_parameters = false);
 
 }  // namespace vorex

@@ -18,6 +18,7 @@ namespace {
 struct Entry {
   std::string name;
   StrategyMaker make;
+  bool takes_parameters = false;
 };
 
 std::vector<Entry>& Registry() {
@@ -97,6 +98,15 @@ std::unique_ptr<Strategy> MakeStrategy(std::string_view name, const StrategyOpti
   }
   for (const Entry& e : Registry()) {
     if (e.name == name) return e.make(options);
+    if (base.size() < name.size() && e.name == base) {
+      if (!e.takes_parameters) {
+        throw std::invalid_argument("strategy \"" + std::string(base) +
+                                    "\" takes no parameters: \"" + std::string(name) + "\"");
+      }
+      StrategyOptions with = options;
+      with.parameters = std::string(name.substr(base.size() + 1));
+      return e.make(with);
+    }
   }
   std::string known;
   for (const Entry& e : Registry()) {
@@ -106,14 +116,15 @@ std::unique_ptr<Strategy> MakeStrategy(std::string_view name, const StrategyOpti
   throw std::invalid_argument("unknown strategy \"" + std::string(name) + "\"; known: " + known);
 }
 
-void RegisterStrategy(std::string name, StrategyMaker make) {
+void RegisterStrategy(std::string name, StrategyMaker make, bool takes_parameters) {
   for (Entry& e : Registry()) {
     if (e.name == name) {
       e.make = std::move(make);
+      e.takes_parameters = takes_parameters;
       return;
     }
   }
-  Registry().push_back(Entry{std::move(name), std::move(make)});
+  Registry().push_back(Entry{std::move(name), std::move(make), takes_parameters});
 }
 
 }  // namespace vorex

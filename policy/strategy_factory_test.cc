@@ -3,6 +3,7 @@
 
 #include <iostream>
 #include <stdexcept>
+#include <string>
 
 #include "policy/strategy.h"
 #include "policy/test_worlds.h"
@@ -10,9 +11,9 @@
 namespace vorex {
 namespace {
 
-TEST(StrategyFactoryTest, ListsTheFiveClassicalStrategiesInOrder) {
+TEST(StrategyFactoryTest, ListsTheSixClassicalStrategiesInOrder) {
   EXPECT_EQ(StrategyNames(),
-            (std::vector<std::string>{"nearest", "cost", "utility", "rrt", "voronoi"}));
+            (std::vector<std::string>{"nearest", "cost", "utility", "rrt", "voronoi", "joint"}));
 }
 
 TEST(StrategyFactoryTest, MakesEveryListedStrategyUnderItsName) {
@@ -165,6 +166,28 @@ TEST_P(DecideAgainstADeadlineTest, ADeadlineThatNeverPassesChangesNothing) {
 INSTANTIATE_TEST_SUITE_P(AllStrategies, DecideAgainstADeadlineTest,
                          ::testing::ValuesIn(StrategyNames()),
                          [](const auto& info) { return info.param; });
+
+TEST(StrategyFactoryTest, ParametersReachOnlyAStrategyRegisteredToTakeThem) {
+  std::string seen = "unset";
+  RegisterStrategy(
+      "test-with-parameters",
+      [&seen](const StrategyOptions& options) {
+        seen = options.parameters;
+        return MakeStrategy("cost");
+      },
+      /*takes_parameters=*/true);
+  MakeStrategy("test-with-parameters:depth=2:width=3");
+  EXPECT_EQ(seen, "depth=2:width=3");
+  MakeStrategy("test-with-parameters");
+  EXPECT_EQ(seen, "");
+  try {
+    MakeStrategy("cost:depth=2");
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("takes no parameters"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cost:depth=2"), std::string::npos) << e.what();
+  }
+}
 
 TEST(CompleteOutOfTimeTest, FillsTheUndecidedAskingRobotsInIdOrder) {
   const auto world = ThickWallMaze();

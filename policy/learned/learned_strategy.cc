@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 #include <stdexcept>
+#include <string>
 
 #include "policy/learned/decision_step.h"
 #include "policy/learned/learned_strategies.h"
@@ -36,6 +37,27 @@ class LearnedStrategy final : public Strategy {
   std::string name_;
   learned::ActorRunner runner_;
 };
+
+// The proposals of "search=N" ("" : kServedSearchProposals). Throws std::invalid_argument
+// naming a bad parameter.
+int ParseVrptrSearch(const std::string& parameters) {
+  if (parameters.empty()) return kServedSearchProposals;
+  const std::string key = "search=";
+  const std::string value =
+      parameters.substr(0, key.size()) == key ? parameters.substr(key.size()) : std::string();
+  size_t used = 0;
+  int n = -1;
+  try {
+    n = std::stoi(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (value.empty() || used != value.size() || n < 0 || n > 32) {
+    throw std::invalid_argument("vrptr: expected search=N with N in [0, 32], got \"" + parameters +
+                                "\"");
+  }
+  return n;
+}
 
 }  // namespace
 
@@ -79,10 +101,16 @@ void RegisterLearnedStrategies() {
     threads_set = true;
     learned::ApplyThreads(1);
   }
-  RegisterStrategy("vrptr", [](const StrategyOptions& options) {
-    return LoadPointerStrategy(options.policy.empty() ? ShippedPolicyPath("vrptr")
-                                                      : options.policy);
-  });
+  // "vrptr" searches the round jointly with kServedSearchProposals proposals per robot;
+  // "vrptr:search=N" with N (0: the network's argmax alone, as trained).
+  RegisterStrategy(
+      "vrptr",
+      [](const StrategyOptions& options) {
+        return LoadPointerStrategy(
+            options.policy.empty() ? ShippedPolicyPath("vrptr") : options.policy,
+            ParseVrptrSearch(options.parameters));
+      },
+      /*takes_parameters=*/true);
   for (const std::string& name : LearnedStrategyNames()) {
     if (name == "vrptr") continue;
     RegisterStrategy(name, [name](const StrategyOptions& options) {

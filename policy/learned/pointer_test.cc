@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "policy/exploration_snapshot.h"
 #include "policy/learned/learned_strategies.h"
 #include "policy/learned/pointer_network.h"
 #include "policy/learned/pointer_trainer.h"
@@ -108,6 +109,40 @@ TEST(PointerPolicyTest, CheckpointsRoundTrip) {
   EXPECT_THROW(PointerTrainer::Load(actor.string()), std::runtime_error);  // actor only
   std::filesystem::remove(full);
   std::filesystem::remove(actor);
+}
+
+TEST(PointerPolicyTest, TheServedVrptrSearchesTheRoundJointlyAndSearchZeroIsTheArgmax) {
+  RegisterLearnedStrategies();
+  const auto world = testing::TwoDoorRoom();
+  // Both robots in the middle of the room: the joint round sends them through different doors.
+  const std::vector<RobotView> robots = {Robot(0, 3.05, 2.05), Robot(1, 3.05, 1.55)};
+  const DecisionContext context = world.Context(robots);
+  const auto served = MakeStrategy("vrptr")->Decide(context, Deadline::Never());
+  ASSERT_EQ(served.size(), 2u);
+  ASSERT_TRUE(served[0].target && served[1].target);
+  for (const DecisionRecord& d : served) {
+    EXPECT_TRUE(IsTargetCell(world.map, world.costmap, *world.map.geometry().CellOf(*d.target)));
+    EXPECT_EQ(d.cell.kind, CellKind::kGeodesic);
+  }
+  EXPECT_LT(std::min(served[0].target->x, served[1].target->x), 1.0);
+  EXPECT_GT(std::max(served[0].target->x, served[1].target->x), 5.0);
+  // search=0 is the checkpoint's argmax, exactly what LoadPointerStrategy gives by default.
+  const auto argmax = MakeStrategy("vrptr:search=0")->Decide(context, Deadline::Never());
+  const auto loaded =
+      LoadPointerStrategy(ShippedPolicyPath("vrptr"))->Decide(context, Deadline::Never());
+  ASSERT_EQ(argmax.size(), loaded.size());
+  for (size_t k = 0; k < argmax.size(); ++k) {
+    ASSERT_TRUE(argmax[k].target && loaded[k].target);
+    EXPECT_EQ(*argmax[k].target, *loaded[k].target);
+  }
+  for (const char* bad : {"vrptr:search=33", "vrptr:search=x", "vrptr:depth=2"}) {
+    try {
+      MakeStrategy(bad);
+      ADD_FAILURE() << bad << ": no error";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("search"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(PointerPolicyTest, ABadCheckpointIsRefusedNamingTheFile) {

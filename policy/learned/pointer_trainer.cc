@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -9,6 +10,7 @@
 #include <stdexcept>
 
 #include "core/coverage.h"
+#include "policy/joint_planner.h"
 #include "policy/learned/networks.h"
 #include "policy/learned/pointer_network.h"
 
@@ -96,9 +98,19 @@ class PointerStrategy final : public Strategy {
         choice_(choice),
         rng_(seed),
         privileged_(privileged),
-        record_(record) {
+        record_(record),
+        joint_([] {
+          JointPlannerParams p = JointStrategy::DefaultParams();
+          p.proposals_and_own_options = true;
+          return p;
+        }()) {
     actor_->eval();
   }
+
+  // With "proposals" > 0 (greedy choice only), each asking robot's "proposals" best slots by
+  // the network's logits join the joint round planner's own options (policy/joint_planner.h),
+  // which picks the round's assignment; 0: the network's argmax, as trained.
+  void SetSearch(int proposals) { search_ = proposals; }
 
   std::string_view Name() const override { return "vrptr"; }
   void Reset(uint64_t seed) override {
@@ -118,6 +130,7 @@ class PointerStrategy final : public Strategy {
     const double coverage = record_ && privileged_ ? privileged_->Coverage(context.map) : 0.0;
     const int64_t K = config_.max_candidates;
     std::vector<DecisionRecord> decisions;
+    std::vector<std::vector<Point2>> proposals;
     for (const size_t r : round.asking()) {
       if (deadline.Expired()) return CompleteOutOfTime(context, std::move(decisions));
       const RobotId id = context.robots[r].id;
@@ -160,6 +173,19 @@ class PointerStrategy final : public Strategy {
       }
       decision.target = obs.goals[static_cast<size_t>(slot)];
       decision.no_target = NoTargetReason::kNone;
+      if (search_ > 0 && static_cast<int>(context.robots.size()) <= kMaxSearchRobots) {
+        std::vector<int> order(static_cast<size_t>(obs.count));
+        for (int k = 0; k < obs.count; ++k) order[static_cast<size_t>(k)] = k;
+        std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+          return logits[static_cast<size_t>(a)] > logits[static_cast<size_t>(b)];
+        });
+        std::vector<Point2> mine;
+        for (int k = 0; k < std::min(search_, obs.count); ++k) {
+          mine.push_back(obs.goals[static_cast<size_t>(order[static_cast<size_t>(k)])]);
+        }
+        proposals.resize(decisions.size());
+        proposals.push_back(std::move(mine));
+      }
       round.Choose(r, *decision.target);
       decisions.push_back(decision);
       if (record_) {
@@ -178,6 +204,18 @@ class PointerStrategy final : public Strategy {
         sequences_[id].steps.push_back(std::move(step));
       }
     }
+    if (search_ > 0 && choice_ == Choice::kGreedy && !decisions.empty() &&
+        static_cast<int>(context.robots.size()) <= kMaxSearchRobots) {
+      proposals.resize(decisions.size());
+      model_ = OptimisticModel(context.map);
+      const std::vector<DecisionRecord> planned =
+          joint_.Plan(model_, /*same_model=*/false, context, deadline, proposals);
+      for (DecisionRecord& d : decisions) {
+        for (const DecisionRecord& p : planned) {
+          if (p.robot == d.robot && p.target && d.target) d.target = p.target;
+        }
+      }
+    }
     return decisions;
   }
 
@@ -193,6 +231,9 @@ class PointerStrategy final : public Strategy {
   std::map<RobotId, Tensor> hidden_;
   std::map<RobotId, double> last_known_;
   std::map<RobotId, Sequence> sequences_;
+  int search_ = 0;  // proposals per robot for the joint search (SetSearch); 0: none
+  JointPlanner joint_;
+  OccupancyGrid model_;
 };
 
 class RecordedEpisode final : public PointerEpisode {
@@ -668,12 +709,18 @@ std::vector<float> PointerTrainer::ActorParameters() const {
   return out;
 }
 
-std::unique_ptr<Strategy> LoadPointerStrategy(const std::string& path) {
+std::unique_ptr<Strategy> LoadPointerStrategy(const std::string& path, int search_proposals) {
+  if (search_proposals < 0 || search_proposals > 32) {
+    throw std::invalid_argument("vrptr: search must be an integer in [0, 32], got " +
+                                std::to_string(search_proposals));
+  }
   auto [config, archive] = OpenPointerCheckpoint(path);
   learned::PointerActor actor = MakePointerActor(config);
   ReadModule(archive, "actor", *actor, path);
-  return std::make_unique<PointerStrategy>(std::move(actor), config, Choice::kGreedy, 1, nullptr,
-                                           false);
+  auto strategy = std::make_unique<PointerStrategy>(std::move(actor), config, Choice::kGreedy, 1,
+                                                    nullptr, false);
+  strategy->SetSearch(search_proposals);
+  return strategy;
 }
 
 std::unique_ptr<Strategy> MakeUntrainedPointerStrategy(double prior_weight, uint64_t seed) {

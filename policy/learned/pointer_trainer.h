@@ -130,9 +130,19 @@ class PointerTrainer {
   std::unique_ptr<Impl> impl_;
 };
 
-// The greedy vrptr strategy of the actor checkpoint at "path" (SaveActor or Save). Throws
-// std::runtime_error naming the file when it is missing or not a vrptr checkpoint.
-std::unique_ptr<Strategy> LoadPointerStrategy(const std::string& path);
+// The proposals per asking robot that the served `vrptr` hands the joint round search, and the
+// largest fleet whose rounds it searches (a larger fleet takes the network's argmax).
+inline constexpr int kServedSearchProposals = 3;
+inline constexpr int kMaxSearchRobots = 8;
+
+// The greedy vrptr strategy of the actor checkpoint at "path" (SaveActor or Save). With
+// "search_proposals" > 0 it decides the rounds of fleets of at most kMaxSearchRobots by the
+// joint round planner (policy/joint_planner.h, on the merged map with unknown space taken as
+// free), whose options are its own best ones plus each robot's "search_proposals" best slots
+// by the network's logits; 0: the network's argmax, as trained. Throws std::runtime_error
+// naming the file when it is missing or not a vrptr checkpoint, std::invalid_argument for a
+// "search_proposals" outside [0, 32].
+std::unique_ptr<Strategy> LoadPointerStrategy(const std::string& path, int search_proposals = 0);
 // An untrained vrptr actor (the prior with weight "prior_weight" and a zero learned part),
 // greedy: for tests.
 std::unique_ptr<Strategy> MakeUntrainedPointerStrategy(double prior_weight, uint64_t seed = 1);
