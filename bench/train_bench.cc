@@ -102,10 +102,13 @@ void BM_PointerTrainingEpisodeHall(benchmark::State& state) {
 BENCHMARK(BM_PointerTrainingEpisodeHall)->Unit(benchmark::kMillisecond)->Iterations(10);
 
 // One vrptr decision round (every robot asks) for N robots in the hall: the truth known within
-// 6 m of each robot, unknown beyond, robots at random free places 0.6 m apart (seeded).
+// 6 m of each robot, unknown beyond, robots at random free places 0.6 m apart (seeded). The
+// second argument is the joint search's proposals per robot: kServedSearchProposals is what
+// vorexd serves as `vrptr` (fleets of up to kMaxSearchRobots), 0 the network's argmax alone.
 void BM_PointerDecision(benchmark::State& state) {
   SetThreads();
   const int robots = static_cast<int>(state.range(0));
+  const int search = static_cast<int>(state.range(1));
   const World world = MakeWorld("hall");
   const GridGeometry& g = world.geometry();
   std::mt19937_64 rng(11);
@@ -138,14 +141,21 @@ void BM_PointerDecision(benchmark::State& state) {
   }
   const Costmap costmap = InflateObstacles(map, InflationParams{});
   const DecisionContext context{map, costmap, views, 1, 0.0};
-  const auto strategy = LoadPointerStrategy(ShippedPolicyPath("vrptr"));
+  const auto strategy = LoadPointerStrategy(ShippedPolicyPath("vrptr"), search);
   for (auto _ : state) {
     strategy->Reset(1);
     benchmark::DoNotOptimize(strategy->Decide(context, Deadline::Never()));
   }
   state.counters["robots"] = robots;
+  state.counters["search"] = search;
 }
-BENCHMARK(BM_PointerDecision)->Arg(2)->Arg(16)->Arg(64)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PointerDecision)
+    ->Args({2, 0})
+    ->Args({2, kServedSearchProposals})
+    ->Args({8, kServedSearchProposals})
+    ->Args({16, 0})
+    ->Args({64, 0})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace vorex
