@@ -55,7 +55,12 @@ void AddEvalOptions(CLI::App& app, EvalOptions& o) {
                  "Comma-separated strategies; known: " + names +
                      ", and oracle (sees the ground truth: the limit, for evaluation only) and "
                      "planner[:options=N:rounds=N:...] (sees it too, and plans each round "
-                     "jointly with a lookahead; sim/planner_oracle.h)")
+                     "jointly with a lookahead; sim/planner_oracle.h). Parameters: "
+                     "utility|voronoi[:w_gain=X:w_distance=X:w_overlap=X], "
+                     "joint|planner[:options=N:rollout_options=N:rounds=N:target=X:"
+                     "path_spacing=X:coarse=X] (policy/joint_planner.h), vrptr[:search=N] "
+                     "(N proposals per robot for joint's round search, default 3; 0: the "
+                     "network's argmax alone)")
       ->capture_default_str();
   app.add_option("--seeds", o.seeds, "Episodes per world and strategy (seeds first-seed...)")
       ->check(CLI::PositiveNumber)

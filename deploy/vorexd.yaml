@@ -31,8 +31,10 @@ storage:
   # Also store every scan (table scans; about 160 kB per robot-minute, README "MCAP export").
   record_scans: false
 
-# The strategy choosing every goal: nearest, cost, utility, rrt, voronoi, or a learned one
-# (vrmatd3, rmatd3, matd3, mappo) when this build has them.
+# The strategy choosing every goal: nearest, cost, utility, rrt, voronoi, joint (the round
+# planned for the fleet together; fleets of up to 8 search), or a learned one (vrptr, which
+# searches its rounds as joint does; vrptr:search=0 for its argmax alone; vrmatd3, rmatd3,
+# matd3, mappo) when this build has them.
 strategy: cost
 
 # A learned strategy's checkpoint file; empty: the one shipped for that strategy.
