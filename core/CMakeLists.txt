@@ -3,6 +3,7 @@
 find_package(CGAL REQUIRED)
 add_library(vorex_core
   astar.cc
+  cell_grid.cc
   costmap.cc
   coverage.cc
   decision_record.cc
@@ -25,6 +26,7 @@ target_sources(vorex_core PRIVATE $<TARGET_OBJECTS:vorex_core_voronoi>)
 target_link_libraries(vorex_core PRIVATE gmp mpfr)
 
 vorex_add_test(astar_test astar_test.cc vorex_core)
+vorex_add_test(cell_grid_test cell_grid_test.cc vorex_core)
 vorex_add_test(costmap_test costmap_test.cc vorex_core opencv::imgproc opencv::core)
 vorex_add_test(coverage_test coverage_test.cc vorex_core)
 vorex_add_test(decision_record_test decision_record_test.cc vorex_core)

@@ -18,6 +18,9 @@ std::string GoalPoseTopic(std::string_view robot) {
   return "/" + std::string(robot) + "/goal_pose";
 }
 std::string CellTopic(std::string_view robot) { return "/" + std::string(robot) + "/cell"; }
+std::string CellGridTopic(std::string_view robot) {
+  return "/" + std::string(robot) + "/cell_grid";
+}
 std::string ScanTopic(std::string_view robot) { return "/" + std::string(robot) + "/scan"; }
 std::string BaseLinkFrame(std::string_view robot) { return std::string(robot) + "/base_link"; }
 

@@ -40,7 +40,9 @@ std::string PoseTopic(std::string_view robot);      // "/<robot>/pose"
 std::string PathTopic(std::string_view robot);      // "/<robot>/path"
 std::string GoalPoseTopic(std::string_view robot);  // "/<robot>/goal_pose"
 std::string CellTopic(std::string_view robot);      // "/<robot>/cell"
-std::string ScanTopic(std::string_view robot);      // "/<robot>/scan"
+// "/<robot>/cell_grid": a geodesic cell (map cells) as a nav_msgs/OccupancyGrid (core/cell_grid.h)
+std::string CellGridTopic(std::string_view robot);
+std::string ScanTopic(std::string_view robot);  // "/<robot>/scan"
 
 inline constexpr std::string_view kMapFrame = "map";
 std::string BaseLinkFrame(std::string_view robot);  // "<robot>/base_link"

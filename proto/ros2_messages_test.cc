@@ -110,6 +110,7 @@ TEST(Ros2MessagesTest, TopicsAndFramesFollowTheTopicTable) {
   EXPECT_EQ(PathTopic("r1"), "/r1/path");
   EXPECT_EQ(GoalPoseTopic("r1"), "/r1/goal_pose");
   EXPECT_EQ(CellTopic("r1"), "/r1/cell");
+  EXPECT_EQ(CellGridTopic("r1"), "/r1/cell_grid");
   EXPECT_EQ(ScanTopic("r1"), "/r1/scan");
   EXPECT_EQ(BaseLinkFrame("r1"), "r1/base_link");
 }

@@ -734,7 +734,9 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
     robot.open_decision.reset();
     NewDecision decision =
         ToNewDecision(episode.stored.value_or(EpisodeId{}), goal.step, stamp_s, record, geometry);
-    if (live_view_) live_view_->OnDecision(reply.robot, stamp_s, goal.target, goal.cell);
+    if (live_view_) {
+      live_view_->OnDecision(reply.robot, stamp_s, goal.target, record.cell, geometry);
+    }
     Deliver(robot, {std::move(decision), std::move(goal)});
   }
 

@@ -128,9 +128,10 @@ class LiveView {
   virtual void OnRobotLeft(RobotId robot) = 0;
   // An observation, checked, as it arrives (before a sync round applies it).
   virtual void OnPose(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) = 0;
-  // A decision as sent: the target (none: the robot got no target) and the robot's cell.
+  // A decision as sent: the target (none: the robot got no target) and the cell its strategy
+  // used, a geodesic one's runs in "cell_geometry" (the decision's merged map).
   virtual void OnDecision(RobotId robot, double stamp_s, const std::optional<Pose2>& target,
-                          std::span<const Point2> cell) = 0;
+                          const DecisionCell& cell, const GridGeometry& cell_geometry) = 0;
   // After every decision round: "step" as Coordinator::step.
   virtual void OnRound(double stamp_s, int step, const MapSource& map) = 0;
   // The episode ended: every robot still in it leaves with it; "overlap" as the fleet reported

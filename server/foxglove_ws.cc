@@ -17,6 +17,7 @@
 #include <set>
 #include <vector>
 
+#include "core/cell_grid.h"
 #include "core/coverage.h"
 #include "proto/ros2_messages.h"
 
@@ -207,13 +208,16 @@ struct FoxgloveWsServer::State {
   // A robot's channels and what a new subscriber is sent at once.
   struct Robot {
     std::string name;
-    uint32_t pose = 0, path = 0, goal = 0, cell = 0, scan = 0;
+    uint32_t pose = 0, path = 0, goal = 0, cell = 0, cell_grid = 0, scan = 0;
     std::optional<std::pair<double, Pose2>> last_pose;
     std::vector<std::pair<double, Pose2>> path_poses;  // decimated (kPathStepM, kPathTurnRad)
     struct Decision {
       double stamp_s = 0.0;
       std::optional<Pose2> target;
-      std::vector<Point2> cell;
+      std::vector<Point2> cell;  // a Euclidean cell's polygon [m]
+      // A geodesic cell's map cells (none: not geodesic, or no cell), of "cell_geometry".
+      std::vector<CellRun> cell_runs;
+      GridGeometry cell_geometry;
     };
     std::optional<Decision> last_decision;
   };
@@ -298,6 +302,13 @@ struct FoxgloveWsServer::State {
   Payload EncodeCell(const Robot::Decision& d) {
     return Encode(
         ros2::EncodePolygonStamped(HeaderAt(d.stamp_s, std::string(ros2::kMapFrame)), d.cell));
+  }
+  // nullptr when the decision's cell holds no map cell.
+  Payload EncodeCellGrid(const Robot::Decision& d) {
+    const std::optional<OccupancyGrid> grid = CellGridOf(d.cell_runs, d.cell_geometry);
+    if (!grid) return nullptr;
+    return Encode(
+        ros2::EncodeOccupancyGrid(HeaderAt(d.stamp_s, std::string(ros2::kMapFrame)), *grid));
   }
   Payload EncodeMetrics(double stamp_s, int step, const OccupancyGrid& map, double overlap) {
     ros2::ExplorationMetrics m;
@@ -806,6 +817,9 @@ Payload FoxgloveWsServer::State::Latest(uint32_t channel) {
       return r.last_decision && r.last_decision->target ? EncodeGoal(*r.last_decision) : nullptr;
     }
     if (channel == r.cell) return r.last_decision ? EncodeCell(*r.last_decision) : nullptr;
+    if (channel == r.cell_grid) {
+      return r.last_decision ? EncodeCellGrid(*r.last_decision) : nullptr;
+    }
   }
   return nullptr;  // scans and /tf only as they come
 }
@@ -814,7 +828,7 @@ void FoxgloveWsServer::State::RemoveRobot(RobotId robot) {
   const auto it = robots.find(robot);
   if (it == robots.end()) return;
   const Robot& r = it->second;
-  const std::vector<uint32_t> ids = {r.pose, r.path, r.goal, r.cell, r.scan};
+  const std::vector<uint32_t> ids = {r.pose, r.path, r.goal, r.cell, r.cell_grid, r.scan};
   robots.erase(it);
   Unadvertise(ids);
 }
@@ -972,8 +986,9 @@ void FoxgloveWsServer::OnRobotJoined(RobotId robot, const std::string& name) {
   r.path = s.AddChannel(ros2::PathTopic(name), ros2::kPathType);
   r.goal = s.AddChannel(ros2::GoalPoseTopic(name), ros2::kPoseStampedType);
   r.cell = s.AddChannel(ros2::CellTopic(name), ros2::kPolygonStampedType);
+  r.cell_grid = s.AddChannel(ros2::CellGridTopic(name), ros2::kOccupancyGridType);
   r.scan = s.AddChannel(ros2::ScanTopic(name), ros2::kLaserScanType);
-  const std::vector<uint32_t> ids = {r.pose, r.path, r.goal, r.cell, r.scan};
+  const std::vector<uint32_t> ids = {r.pose, r.path, r.goal, r.cell, r.cell_grid, r.scan};
   s.robots[robot] = std::move(r);
   s.Advertise(ids);
 }
@@ -1019,14 +1034,25 @@ void FoxgloveWsServer::OnPose(RobotId robot, double stamp_s, const Pose2& pose,
 }
 
 void FoxgloveWsServer::OnDecision(RobotId robot, double stamp_s, const std::optional<Pose2>& target,
-                                  std::span<const Point2> cell) {
+                                  const DecisionCell& cell, const GridGeometry& cell_geometry) {
   State& s = *state_;
   const auto it = s.robots.find(robot);
   if (it == s.robots.end()) return;
   State::Robot& r = it->second;
-  r.last_decision = State::Robot::Decision{stamp_s, target, {cell.begin(), cell.end()}};
+  State::Robot::Decision d;
+  d.stamp_s = stamp_s;
+  d.target = target;
+  if (cell.kind == CellKind::kEuclidean) d.cell = cell.polygon;
+  if (cell.kind == CellKind::kGeodesic) {
+    d.cell_runs = cell.runs;
+    d.cell_geometry = cell_geometry;
+  }
+  r.last_decision = std::move(d);
   if (target && s.Subscribed(r.goal)) s.Publish(r.goal, s.EncodeGoal(*r.last_decision));
   if (s.Subscribed(r.cell)) s.Publish(r.cell, s.EncodeCell(*r.last_decision));
+  if (!r.last_decision->cell_runs.empty() && s.Subscribed(r.cell_grid)) {
+    if (Payload grid = s.EncodeCellGrid(*r.last_decision)) s.Publish(r.cell_grid, grid);
+  }
   if (r.last_pose && s.Subscribed(r.path)) s.Publish(r.path, s.EncodePath(r));
 }
 

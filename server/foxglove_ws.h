@@ -14,7 +14,11 @@
 //   /<robot>/scan      sensor_msgs/msg/LaserScan           per observation
 //   /<robot>/path      nav_msgs/msg/Path                   at each of the robot's decisions
 //   /<robot>/goal_pose geometry_msgs/msg/PoseStamped       at each decision with a target
-//   /<robot>/cell      geometry_msgs/msg/PolygonStamped    at each decision
+//   /<robot>/cell      geometry_msgs/msg/PolygonStamped    at each decision: its Euclidean
+//                                                          cell, else an empty polygon
+//   /<robot>/cell_grid nav_msgs/msg/OccupancyGrid          at each decision with a geodesic cell
+//                                                          of at least one map cell: as the MCAP
+//                                                          export's (core/cell_grid.h)
 //
 // /map, /vorex/metrics and /tf are advertised from the start; a robot's channels when it joins
 // and unadvertised when it leaves. Header stamps are the robots' stamps [s] (as they sent them);
@@ -123,7 +127,7 @@ class FoxgloveWsServer final : public LiveView {
   void OnRobotLeft(RobotId robot) override;
   void OnPose(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) override;
   void OnDecision(RobotId robot, double stamp_s, const std::optional<Pose2>& target,
-                  std::span<const Point2> cell) override;
+                  const DecisionCell& cell, const GridGeometry& cell_geometry) override;
   void OnRound(double stamp_s, int step, const MapSource& map) override;
   void OnEpisodeEnded(double stamp_s, int step, const MapSource& map,
                       std::optional<double> overlap) override;

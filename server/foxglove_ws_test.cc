@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "core/cell_grid.h"
 #include "proto/ros2_messages.h"
 #include "server/daemon_config.h"
 
@@ -332,8 +333,9 @@ TEST(FoxgloveWsTest, RobotChannelsAreAdvertisedOnJoinAndUnadvertisedOnLeave) {
                        {"/alpha/path", "nav_msgs/msg/Path"},
                        {"/alpha/goal_pose", "geometry_msgs/msg/PoseStamped"},
                        {"/alpha/cell", "geometry_msgs/msg/PolygonStamped"},
+                       {"/alpha/cell_grid", "nav_msgs/msg/OccupancyGrid"},
                        {"/alpha/scan", "sensor_msgs/msg/LaserScan"}}));
-  EXPECT_EQ(s.Run([&] { return s.server().channel_count(); }), 8);
+  EXPECT_EQ(s.Run([&] { return s.server().channel_count(); }), 9);
   s.Run([&] { s.server().OnRobotLeft(RobotId(0)); });
   const json unadvertise = c.ReadOp("unadvertise");
   EXPECT_EQ(unadvertise["channelIds"].get<std::vector<uint32_t>>(), ids);
@@ -399,7 +401,9 @@ TEST(FoxgloveWsTest, NothingIsEncodedAndNoMapIsMadeWithoutASubscriber) {
       v.OnPose(RobotId(0), i * 0.1, {i * 0.1, 0.0, 0.0}, Scan(720, 3.0f));
     }
     const std::vector<Point2> cell = {{0, 0}, {1, 0}, {1, 1}};
-    v.OnDecision(RobotId(0), 10.0, Pose2{2.0, 0.0, 0.0}, cell);
+    v.OnDecision(RobotId(0), 10.0, Pose2{2.0, 0.0, 0.0}, DecisionCell::Euclidean(cell), {});
+    v.OnDecision(RobotId(0), 11.0, Pose2{2.0, 0.0, 0.0}, DecisionCell::Geodesic({{1, 1}}),
+                 GridGeometry(0.1, {0, 0}, {4, 4}));
     v.OnRound(10.0, 1, NoMap());
   });
   EXPECT_EQ(s.Run([&] { return s.server().encoded_messages(); }), 0);
@@ -412,7 +416,7 @@ TEST(FoxgloveWsTest, ANewSubscriberGetsTheLatestPosePathGoalAndCellAtOnce) {
     FoxgloveWsServer& v = s.server();
     v.OnRobotJoined(RobotId(0), "a");
     for (int i = 0; i <= 10; ++i) v.OnPose(RobotId(0), i * 0.5, {i * 0.2, 0.0, 0.0}, Scan(8, 1));
-    v.OnDecision(RobotId(0), 5.0, Pose2{3.0, 1.0, 0.25}, cell);
+    v.OnDecision(RobotId(0), 5.0, Pose2{3.0, 1.0, 0.25}, DecisionCell::Euclidean(cell), {});
   });
   Client c(s.port());
   const auto channels = c.Greeting();
@@ -441,6 +445,47 @@ TEST(FoxgloveWsTest, ANewSubscriberGetsTheLatestPosePathGoalAndCellAtOnce) {
                     ros2::PoseOf({i * 0.2, 0.0, 0.0})});
   }
   EXPECT_EQ(got["/a/path"], ros2::EncodePath({ros2::TimeOfNs(5'000'000'000ull), "map"}, path));
+}
+
+TEST(FoxgloveWsTest, AGeodesicCellIsPublishedAsAnOccupancyGridOfItsMapCells) {
+  ServerThread s(Config());
+  const GridGeometry map(0.5, {-1.0, -2.0}, {8, 6});
+  const DecisionCell first = DecisionCell::Geodesic({{2, 1}, {3, 1}, {5, 3}});
+  s.Run([&] {
+    s.server().OnRobotJoined(RobotId(0), "a");
+    s.server().OnDecision(RobotId(0), 5.0, Pose2{3.0, 1.0, 0.25}, first, map);
+  });
+  Client c(s.port());
+  const auto channels = c.Greeting();
+  // A late subscriber gets the last cell at once, as the MCAP export encodes it.
+  c.Subscribe(4, channels.at("/a/cell_grid")["id"]);
+  c.Subscribe(5, channels.at("/a/cell")["id"]);
+  std::map<uint32_t, std::vector<uint8_t>> got;
+  for (int i = 0; i < 2; ++i) {
+    const std::optional<Client::Data> d = c.ReadData();
+    ASSERT_TRUE(d);
+    got[d->subscription] = d->payload;
+  }
+  const ros2::Header at5{ros2::TimeOfNs(5'000'000'000ull), "map"};
+  EXPECT_EQ(got[4], ros2::EncodeOccupancyGrid(at5, *CellGridOf(first.runs, map)));
+  EXPECT_EQ(got[5], ros2::EncodePolygonStamped(at5, {}));  // no Euclidean cell
+  // A geodesic cell of no map cell sends no grid; the next one is sent as it is decided.
+  const DecisionCell next = DecisionCell::Geodesic({{7, 5}});
+  s.Run([&] {
+    s.server().OnDecision(RobotId(0), 6.0, std::nullopt, DecisionCell::Geodesic({}), map);
+    s.server().OnDecision(RobotId(0), 7.0, std::nullopt, next, map);
+  });
+  std::vector<std::pair<uint32_t, std::vector<uint8_t>>> later;
+  for (int i = 0; i < 3; ++i) {
+    const std::optional<Client::Data> d = c.ReadData();
+    ASSERT_TRUE(d);
+    later.emplace_back(d->subscription, d->payload);
+  }
+  const ros2::Header at7{ros2::TimeOfNs(7'000'000'000ull), "map"};
+  EXPECT_EQ(later[0].first, 5u);  // the empty polygon at 6 s
+  EXPECT_EQ(later[1].first, 5u);  // and at 7 s
+  EXPECT_EQ(later[2],
+            std::make_pair(4u, ros2::EncodeOccupancyGrid(at7, *CellGridOf(next.runs, map))));
 }
 
 TEST(FoxgloveWsTest, TheMapIsSentAtMostOncePerIntervalAndOnlyWhenSubscribed) {

@@ -125,7 +125,8 @@ ReportInput LoadReportInput(RunStore& store, RunId run) {
       r.name = robot.name;
       for (const StoredDecision& d : decisions) {
         if (d.robot_index != robot.index) continue;
-        r.decisions.push_back({d.step, d.stamp_s, d.pose, d.target, d.cell, d.outcome});
+        r.decisions.push_back({d.step, d.stamp_s, d.pose, d.target, d.cell, d.outcome, d.cell_kind,
+                               d.cell_runs, d.cell_geometry});
       }
       r.trajectory = TrajectoryOf(poses, robot, r.decisions);
       e.robots.push_back(std::move(r));
@@ -290,6 +291,19 @@ struct MapFrame {
   double y(Point2 p) const { return geometry.height() - geometry.GridPointOf(p).y; }
   std::string Xy(Point2 p) const { return Num(x(p)) + "," + Num(y(p)); }
 };
+
+// The SVG path data of "d"'s geodesic cell in "frame": one closed rectangle per row run of map
+// cells (of "d.cell_geometry", placed by their world corners); empty for no cells.
+std::string GeodesicCellPath(const MapFrame& frame, const ReportDecision& d) {
+  std::string path;
+  for (const CellRun& run : d.cell_runs) {
+    const Point2 lo = d.cell_geometry.CornerOf(Cell{run.x_begin, run.y});
+    const Point2 hi = d.cell_geometry.CornerOf(Cell{run.x_end, run.y + 1});
+    path += "M" + Num(frame.x(lo)) + "," + Num(frame.y(hi)) + "H" + Num(frame.x(hi)) + "V" +
+            Num(frame.y(lo)) + "H" + Num(frame.x(lo)) + "Z";
+  }
+  return path;
+}
 
 struct Stats {
   int n = 0;
@@ -581,6 +595,16 @@ void RenderReplay(std::ostringstream& out, const ReportEpisode& e, bool shown) {
   bool any_cell = false;
   for (size_t r = 0; r < e.robots.size(); ++r) {
     for (const ReportDecision& d : e.robots[r].decisions) {
+      if (d.cell_kind == CellKind::kGeodesic) {
+        // Filled, not outlined: a geodesic cell is a set of map cells, often apart (voronoi's
+        // and vrptr's candidate goal cells). One element per stored cell, even of no cells, so
+        // that the slider shows the last decision's.
+        any_cell = true;
+        out << "<path class=\"cell geodesic\" data-robot=\"" << r << "\" data-t=\""
+            << Num(d.stamp_s, 3) << "\" d=\"" << GeodesicCellPath(frame, d) << "\" fill=\""
+            << RobotColour(r) << "\" fill-opacity=\"0.45\" stroke=\"none\"/>\n";
+        continue;
+      }
       if (d.cell.size() < 3) continue;
       any_cell = true;
       std::string points;
@@ -680,7 +704,9 @@ void RenderReplay(std::ostringstream& out, const ReportEpisode& e, bool shown) {
   }
   out << "<br>square: start; dot: position at the slider's time; circle: goal, numbered in "
          "order (labels that would overlap are left off); faint line: the whole trajectory; "
-      << (any_cell ? "outline: the Voronoi cell of the robot's last decision so far."
+      << (any_cell ? "outline: the Euclidean Voronoi cell of the robot's last decision so far; "
+                     "filled cells: the map cells of its geodesic cell (path cost through the "
+                     "known map) as its strategy used it."
                    : "dashed outline: the Euclidean Voronoi cells of the robots' last poses "
                      "(computed for this picture: this run stored no cells).")
       << " Map: the merged map stored at step <span class=\"map-step\"></span> (" << e.maps.size()
@@ -735,7 +761,7 @@ constexpr const char* kScript = R"js(
     if (stepEl && current) stepEl.textContent = current.dataset.step;
     replay.querySelectorAll('g.goal').forEach(function (g) { show(g, Number(g.dataset.t) <= t); });
     var lastCell = {};
-    replay.querySelectorAll('polygon.cell').forEach(function (c) {
+    replay.querySelectorAll('.cell').forEach(function (c) {
       show(c, false);
       if (Number(c.dataset.t) <= t + 1e-9) lastCell[c.dataset.robot] = c;
     });

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/decision_record.h"
 #include "core/goal_status.h"
 #include "core/occupancy_grid.h"
 #include "core/pose.h"
@@ -35,8 +36,13 @@ struct ReportDecision {
   double stamp_s = 0.0;          // [s]
   Pose2 pose{};                  // where the robot was when decided, map frame
   std::optional<Point2> goal{};  // [m]; none: nothing left to explore
-  std::vector<Point2> cell{};    // its Voronoi cell polygon [m]; empty: not stored
+  std::vector<Point2> cell{};    // its Euclidean Voronoi cell polygon [m]; empty: none stored
   std::optional<GoalStatus> outcome{};
+  // Its geodesic cell (core/decision_record.h), when its strategy used one: "cell_runs" the map
+  // cells of "cell_geometry" (the decision's merged map; may be empty: no cell owned).
+  CellKind cell_kind = CellKind::kNone;
+  std::vector<CellRun> cell_runs{};
+  GridGeometry cell_geometry{};
 };
 
 struct ReportRobot {

@@ -106,6 +106,38 @@ TEST_F(HtmlReportTest, LoadsEveryEpisodeRobotDecisionMetricAndSnapshotOfTheRun) 
   EXPECT_DOUBLE_EQ(PathLengthOf(r1.trajectory), 1.0);
 }
 
+TEST_F(HtmlReportTest, AGeodesicCellIsDrawnAsItsMapCellsRowByRow) {
+  RunStore store(dir_ / "r.db");
+  const RunId run = store.CreateRun({"voronoi", "office", R"({"target_coverage":0.9})", "h"});
+  const EpisodeId e = store.BeginEpisode(run, 0, 7);
+  const GridGeometry g(0.1, {-1.0, -1.0}, {40, 30});
+  store.AddRobot(e, 0, "robot0", RobotSpec{});
+  NewDecision first{e, 0, 0, 0.0, Pose2{0.0, 0.0, 0.0}, Point2{0.5, 0.5}};
+  first.cell_kind = CellKind::kGeodesic;
+  first.cell_runs = {{5, 2, 4}, {7, 10, 11}};
+  first.cell_geometry = g;
+  store.RecordDecision(first);
+  NewDecision second{e, 0, 1, 10.0, Pose2{0.5, 0.5, 0.0}, Point2{1.0, 0.5}};
+  second.cell_kind = CellKind::kGeodesic;  // the robot owned no cell
+  second.cell_geometry = g;
+  store.RecordDecision(second);
+  store.SaveMapSnapshot(e, 0, OccupancyGrid(g, kUnknown));
+  store.EndEpisode(e, {EpisodeStatus::kSuccess, 2, 20.0, 0.6, 0.25, 6.0, 0.92});
+  store.FinishRun(run);
+  const ReportInput input = LoadReportInput(store, run);
+  ASSERT_EQ(input.episodes.at(0).robots.at(0).decisions.size(), 2u);
+  EXPECT_EQ(input.episodes[0].robots[0].decisions[0].cell_runs, first.cell_runs);
+  const std::string html = RenderHtmlReport(input);
+  // SVG units are map cells, y down from the top (row 29): row 5's cells 2 and 3 span x 2 to 4,
+  // y 24 to 25; row 7's cell 10 x 10 to 11, y 22 to 23.
+  EXPECT_THAT(html, HasSubstr("<path class=\"cell geodesic\" data-robot=\"0\" data-t=\"0.000\" "
+                              "d=\"M2.00,24.00H4.00V25.00H2.00ZM10.00,22.00H11.00V23.00H10.00Z\""));
+  // The decision of no cell still has its element, so that the slider hides the earlier one.
+  EXPECT_THAT(html, HasSubstr("<path class=\"cell geodesic\" data-robot=\"0\" data-t=\"10.000\" "
+                              "d=\"\""));
+  EXPECT_THAT(html, Not(HasSubstr("cell computed")));
+}
+
 TEST_F(HtmlReportTest, AnUnknownRunIsAStorageErrorNamingIt) {
   RunStore store(dir_ / "r.db");
   try {

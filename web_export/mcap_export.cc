@@ -7,6 +7,7 @@
 #include <span>
 #include <vector>
 
+#include "core/cell_grid.h"
 #include "proto/ros2_messages.h"
 
 namespace vorex {
@@ -124,6 +125,13 @@ McapExportSummary ExportEpisodeMcap(RunStore& store, EpisodeId episode_id,
                               HeaderAt(ns, std::string(ros2::kMapFrame)), d.cell);
                         }});
     }
+    if (d.cell_kind == CellKind::kGeodesic && CellGridOf(d.cell_runs, d.cell_geometry)) {
+      events.push_back({ns, ros2::CellGridTopic(d.robot_name), ros2::kOccupancyGridType, [ns, &d] {
+                          return ros2::EncodeOccupancyGrid(
+                              HeaderAt(ns, std::string(ros2::kMapFrame)),
+                              *CellGridOf(d.cell_runs, d.cell_geometry));
+                        }});
+    }
   }
 
   // Metrics, and the stamp of each step (for the map snapshots).
@@ -185,7 +193,7 @@ McapExportSummary ExportEpisodeMcap(RunStore& store, EpisodeId episode_id,
   for (const StoredRobot& r : robots) {
     for (const std::string& t :
          {ros2::PoseTopic(r.name), ros2::PathTopic(r.name), ros2::GoalPoseTopic(r.name),
-          ros2::CellTopic(r.name), ros2::ScanTopic(r.name)}) {
+          ros2::CellTopic(r.name), ros2::CellGridTopic(r.name), ros2::ScanTopic(r.name)}) {
       topic_order.push_back(t);
     }
   }

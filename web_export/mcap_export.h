@@ -13,7 +13,13 @@
 //                                                       robot's last pose
 //   /<robot>/goal_pose   geometry_msgs/msg/PoseStamped  each decision with a target, facing
 //                                                       away from the robot's pose
-//   /<robot>/cell        geometry_msgs/msg/PolygonStamped  each decision with a stored cell
+//   /<robot>/cell        geometry_msgs/msg/PolygonStamped  each decision with a stored
+//                                                       Euclidean cell
+//   /<robot>/cell_grid   nav_msgs/msg/OccupancyGrid     each decision with a stored geodesic
+//                                                       cell of at least one map cell: the
+//                                                       cell's bounding box at the map's
+//                                                       resolution, 100 on the robot's cells,
+//                                                       0 elsewhere (core/cell_grid.h)
 //   /<robot>/scan        sensor_msgs/msg/LaserScan      each stored scan, frame <robot>/base_link
 //   /tf                  tf2_msgs/msg/TFMessage         map -> <robot>/base_link at each scan
 //   /vorex/metrics       vorex_msgs/msg/ExplorationMetrics  each step's metrics (overlap NaN:

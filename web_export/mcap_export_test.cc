@@ -94,6 +94,31 @@ TEST_F(McapExportTest, AnEpisodeWithoutScansHasNoScanOrTfTopic) {
             (std::map<std::string, int64_t>{{"/robot0/pose", 1}, {"/robot0/path", 1}}));
 }
 
+TEST_F(McapExportTest, AGeodesicCellIsAnOccupancyGridOnTheCellGridTopic) {
+  RunStore store(dir_ / "r.db");
+  const RunId run = store.CreateRun({.strategy = "voronoi", .world = "hall"});
+  const EpisodeId episode = store.BeginEpisode(run, 0, 3);
+  store.AddRobot(episode, 0, "robot0", RobotSpec{});
+  const GridGeometry geometry(0.5, {-1, -1}, {4, 4});
+  NewDecision first{episode, 0, 1, 0.5, {0, 0, 0}, Point2{1, 1}};
+  first.cell_kind = CellKind::kGeodesic;
+  first.cell_runs = {{1, 0, 2}, {3, 2, 3}};
+  first.cell_geometry = geometry;
+  store.RecordDecision(first);
+  // A geodesic cell of no map cell (the robot owned no candidate) draws nothing.
+  NewDecision second{episode, 0, 2, 1.0, {0, 0, 0}, Point2{1, 0}};
+  second.cell_kind = CellKind::kGeodesic;
+  second.cell_geometry = geometry;
+  store.RecordDecision(second);
+  const McapExportSummary summary = ExportEpisodeMcap(store, episode, dir_ / "e.mcap");
+  EXPECT_EQ(summary.messages_by_topic,
+            (std::map<std::string, int64_t>{{"/robot0/goal_pose", 2}, {"/robot0/cell_grid", 1}}));
+  std::ifstream in(dir_ / "e.mcap", std::ios::binary);
+  const std::string bytes(std::istreambuf_iterator<char>(in), {});
+  EXPECT_THAT(bytes, HasSubstr("/robot0/cell_grid"));
+  EXPECT_THAT(bytes, HasSubstr("nav_msgs/msg/OccupancyGrid"));
+}
+
 TEST_F(McapExportTest, AnUnknownEpisodeOrAnUnwritableFileIsAnErrorNamingIt) {
   RunStore store(dir_ / "r.db");
   const EpisodeId episode = StoreEpisode(store);

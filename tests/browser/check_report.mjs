@@ -156,7 +156,7 @@ try {
     const counts = await evaluate(`(() => { const r = document.querySelector('.replay[data-episode="${e.index}"]');
         if (!r) return null;
         return { goals: r.querySelectorAll('g.goal').length, snapshots: r.querySelectorAll('image.snapshot').length,
-                 cells: r.querySelectorAll('polygon.cell:not(.computed)').length,
+                 cells: r.querySelectorAll('.cell:not(.computed)').length,
                  robots: r.querySelectorAll('circle.robot').length }; })()`);
     if (!counts) { failures.push(`no replay for episode ${e.index}`); continue; }
     check(counts.goals === e.goals, `replay ${e.index}: ${counts.goals} goals, the database has ${e.goals}`);
@@ -174,7 +174,7 @@ try {
       const snap = [...r.querySelectorAll('image.snapshot')].find(visible);
       return { robots: [...r.querySelectorAll('circle.robot')].map((c) => [Number(c.getAttribute('cx')), Number(c.getAttribute('cy'))]),
                goals: [...r.querySelectorAll('g.goal')].filter(visible).length,
-               cells: [...r.querySelectorAll('polygon.cell')].filter(visible).length,
+               cells: [...r.querySelectorAll('.cell')].filter(visible).length,
                step: snap ? Number(snap.dataset.step) : null,
                clock: r.querySelector('.clock').textContent }; })()`);
   const early = await atFraction(0.3);

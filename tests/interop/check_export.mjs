@@ -62,9 +62,14 @@ for (const r of robots) {
   want.set(`/${r}/pose`, "geometry_msgs/msg/PoseStamped");
   want.set(`/${r}/path`, "nav_msgs/msg/Path");
   want.set(`/${r}/goal_pose`, "geometry_msgs/msg/PoseStamped");
-  // Only a Euclidean cell is a polygon; a geodesic cell (cell_kind "geodesic") is not drawn.
+  // A Euclidean cell is a polygon; a geodesic cell (cell_kind "geodesic", map cells) an
+  // occupancy grid, when it holds any cell.
   if (db.decisions.some((d) => d.name === r && d.cell_kind === "euclidean")) {
     want.set(`/${r}/cell`, "geometry_msgs/msg/PolygonStamped");
+  }
+  if (db.decisions.some((d) => d.name === r && d.cell_kind === "geodesic" &&
+                               JSON.parse(d.cell).runs.length > 0)) {
+    want.set(`/${r}/cell_grid`, "nav_msgs/msg/OccupancyGrid");
   }
   if (db.scans.some((s) => s.name === r)) want.set(`/${r}/scan`, "sensor_msgs/msg/LaserScan");
 }
@@ -112,10 +117,36 @@ for (const r of robots) {
     const heading = Math.atan2(d.target_y - d.pose_y, d.target_x - d.pose_x);
     near(Math.cos(yaw - heading), 1, 1e-9, `/${r}/goal_pose[${i}] faces away from the robot`);
   });
-  // cost uses no cell: every record says so, and stores none.
+  // cost uses no cell: every record says so, and stores none; voronoi decides in geodesic cells.
   const mine = db.decisions.filter((d) => d.name === r);
-  check(mine.length > 0 && mine.every((d) => d.cell_kind === "none" && d.cell === null),
-        `${r}'s decisions store cell_kind none and no cell`);
+  const kind = db.run[0].strategy === "voronoi" ? "geodesic" : "none";
+  check(mine.length > 0 && mine.every((d) => d.cell_kind === kind && (d.cell === null) === (kind === "none")),
+        `${r}'s decisions store cell_kind ${kind} and ${kind === "none" ? "no" : "a"} cell`);
+  // Each geodesic cell of any map cell: a grid over the runs' bounding box, 100 on them, 0 elsewhere.
+  const grids = mine.filter((d) => d.cell_kind === "geodesic" && JSON.parse(d.cell).runs.length > 0);
+  const gotGrids = messages(`/${r}/cell_grid`);
+  same(gotGrids.length, grids.length, `/${r}/cell_grid count`);
+  grids.forEach((d, i) => {
+    if (!gotGrids[i]) return;
+    const what = `/${r}/cell_grid[${i}]`;
+    stamped(gotGrids[i], d.stamp_s, "map", what);
+    const c = JSON.parse(d.cell);
+    const x0 = Math.min(...c.runs.map(([, b]) => b)), x1 = Math.max(...c.runs.map(([, , e]) => e));
+    const y0 = Math.min(...c.runs.map(([y]) => y)), y1 = Math.max(...c.runs.map(([y]) => y)) + 1;
+    const info = gotGrids[i].decoded.info;
+    same(info.resolution, f32(c.resolution), `${what} resolution`);
+    same(info.width, x1 - x0, `${what} width`);
+    same(info.height, y1 - y0, `${what} height`);
+    near(info.origin.position.x, c.origin[0] + x0 * c.resolution, 1e-9, `${what} origin x`);
+    near(info.origin.position.y, c.origin[1] + y0 * c.resolution, 1e-9, `${what} origin y`);
+    const want = new Array((x1 - x0) * (y1 - y0)).fill(0);
+    for (const [y, b, e] of c.runs) {
+      for (let x = b; x < e; ++x) want[(y - y0) * (x1 - x0) + (x - x0)] = 100;
+    }
+    const data = Array.from(gotGrids[i].decoded.data);
+    same(data.length, want.length, `${what} cells`);
+    check(data.every((v, k) => v === want[k]), `${what} cells are the stored runs`);
+  });
   const cells = mine.filter((d) => d.cell_kind === "euclidean");
   const gotCells = messages(`/${r}/cell`);
   same(gotCells.length, cells.length, `/${r}/cell count`);

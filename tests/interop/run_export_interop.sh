@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The `vorex export --mcap` interoperability test (ctest: export_interop, label interop): two
-# simulated episodes recorded with `vorex sim --db` (one with --record-scans), exported with
+# The `vorex export --mcap` interoperability test (ctest: export_interop, label interop): three
+# simulated episodes recorded with `vorex sim --db` (one with --record-scans, one of `voronoi`,
+# whose geodesic cells are /<robot>/cell_grid), exported with
 # `vorex export`, read and validated by the npm readers Foxglove uses and their values checked
 # against the database (check_export.mjs; the expected values are dumped with the sqlite3 shell,
 # not by vorex).
@@ -28,6 +29,8 @@ db=$work/r.db
 episode_flags=(--world office --seed 3 --max-steps 8 --snapshot-every 2)
 "$vorex" sim "${episode_flags[@]}" --db "$db" >/dev/null                 # run 1
 "$vorex" sim "${episode_flags[@]}" --record-scans --db "$db" >/dev/null  # run 2
+# run 3: voronoi decides in geodesic cells (/<robot>/cell_grid)
+"$vorex" sim "${episode_flags[@]}" --strategy voronoi --db "$db" >/dev/null
 
 # One query's rows as a JSON array ("[]" for none: the shell prints nothing then).
 rows() {
@@ -37,12 +40,14 @@ rows() {
 }
 
 status=0
-for run in 1 2; do
+for run in 1 2 3; do
   e=$(sqlite3 -readonly "$db" "SELECT id FROM episodes WHERE run_id = $run AND episode_index = 0")
   mcap=$work/run$run.mcap
   "$vorex" export "$run" --db "$db" --mcap "$mcap"
   {
-    echo '{"episode":'
+    echo '{"run":'
+    rows "SELECT strategy FROM runs WHERE id = $run"
+    echo ',"episode":'
     rows "SELECT steps, time_s, coverage, overlap FROM episodes WHERE id = $e"
     echo ',"robots":'
     rows "SELECT name FROM robots WHERE episode_id = $e ORDER BY robot_index"
