@@ -296,6 +296,68 @@ double CellPathLength(const std::vector<Cell>& cells, double resolution) {
 
 }  // namespace
 
+namespace {
+
+// Connected's per-thread marks: cell i belongs to fill k (0, 1) of the current call when
+// mark[i] == base + k; older calls' marks are below "base", so nothing is cleared between calls.
+struct ConnectedMarks {
+  std::vector<uint32_t> mark;
+  uint32_t base = 1;
+
+  // Starts a call on a grid of "n" cells; returns the call's base.
+  uint32_t Begin(size_t n) {
+    if (mark.size() < n || base > std::numeric_limits<uint32_t>::max() - 4) {
+      mark.assign(std::max(mark.size(), n), 0);
+      base = 1;
+    } else {
+      base += 2;
+    }
+    return base;
+  }
+};
+
+}  // namespace
+
+bool Connected(const Costmap& costmap, Cell start, Cell goal, const PlanOptions& options) {
+  const GridGeometry& geometry = costmap.geometry();
+  if (!geometry.Contains(start) || !geometry.Contains(goal)) return false;
+  const std::array<float, 256> weight = grid_search::StepWeights(options);
+  const uint8_t* cost = costmap.data().data();
+  const auto enterable = [&](int64_t i) { return weight[cost[i]] >= 0.0f; };
+  const int64_t s = geometry.IndexOf(start);
+  const int64_t t = geometry.IndexOf(goal);
+  if (!enterable(s) || !enterable(t)) return false;
+  if (s == t) return true;
+  thread_local ConnectedMarks marks;
+  const uint32_t base = marks.Begin(static_cast<size_t>(geometry.cell_count()));
+  uint32_t* mark = marks.mark.data();
+  std::array<std::vector<int64_t>, 2> queue = {std::vector<int64_t>{s}, std::vector<int64_t>{t}};
+  std::array<size_t, 2> head = {0, 0};
+  mark[s] = base;
+  mark[t] = base + 1;
+  const int w = geometry.width();
+  const int h = geometry.height();
+  for (;;) {
+    for (int side = 0; side < 2; ++side) {
+      std::vector<int64_t>& q = queue[side];
+      if (head[side] == q.size()) return false;  // its component is filled, the other not met
+      const int64_t i = q[head[side]++];
+      const int x = static_cast<int>(i % w);
+      const int y = static_cast<int>(i / w);
+      for (const grid_search::Offset d : grid_search::kFourNeighbours) {
+        const int nx = x + d.dx;
+        const int ny = y + d.dy;
+        if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+        const int64_t j = int64_t{ny} * w + nx;
+        if (mark[j] == base + 1 - side) return true;
+        if (mark[j] == base + side || !enterable(j)) continue;
+        mark[j] = base + static_cast<uint32_t>(side);
+        q.push_back(j);
+      }
+    }
+  }
+}
+
 PlanResult PlanPath(const Costmap& costmap, Cell start, Cell goal, const PlanOptions& options) {
   PlanResult result;
   if (!costmap.IsTraversable(start, options.allow_unknown)) {

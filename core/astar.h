@@ -42,6 +42,16 @@ struct PlanResult {
 // expansions). start == goal is kFound with the one cell.
 PlanResult PlanPath(const Costmap& costmap, Cell start, Cell goal, const PlanOptions& options);
 
+// Whether PlanPath(costmap, start, goal, options) finds a path (kFound, "options.deadline"
+// ignored), without planning one: both cells in the grid and traversable, and in one
+// 4-connected component of the traversable cells (which is what PlanPath's moves reach: a
+// diagonal needs both orthogonal cells it passes). Two breadth-first fills, from "start" and from
+// "goal", take turns one cell at a time until they meet or one has filled its whole component,
+// so a reachable goal at distance d [cells] costs about d^2 cells touched, an unreachable one at
+// most twice the smaller component. Thread-safe; each thread keeps one mark per grid cell of
+// the largest grid it searched (reused without clearing).
+bool Connected(const Costmap& costmap, Cell start, Cell goal, const PlanOptions& options);
+
 // Path cost [m] (as PlanPath weighs it, Dijkstra over the same moves) from "source" to every
 // cell; +infinity where unreachable. A blocked source gives a field of +infinity. When
 // "options.deadline" passes the search stops: cells not yet settled stay +infinity and

@@ -144,6 +144,40 @@ TEST(PlanPathTest, GivesThePlainHeapAStarsPathAndCostOnRandomMaps) {
   EXPECT_GT(found, 20);  // the comparison covers long paths, not only blocked ends
 }
 
+TEST(PlanPathTest, ConnectedSaysWhetherPlanPathFindsAPath) {
+  int found = 0, not_found = 0;
+  for (uint64_t seed = 1; seed <= 12; ++seed) {
+    const Costmap costmap = RandomCostmap(seed, 50 + static_cast<int>(seed), 40);
+    std::mt19937_64 rng(seed + 300);
+    // Cells outside the grid too.
+    std::uniform_int_distribution<int> x(-2, costmap.geometry().width() + 1);
+    std::uniform_int_distribution<int> y(-2, costmap.geometry().height() + 1);
+    for (int trial = 0; trial < 40; ++trial) {
+      PlanOptions options;
+      options.allow_unknown = trial % 2 == 0;
+      const Cell start{x(rng), y(rng)};
+      const Cell goal = trial % 10 == 0 ? start : Cell{x(rng), y(rng)};
+      const bool want = PlanPath(costmap, start, goal, options).status == PlanStatus::kFound;
+      EXPECT_EQ(Connected(costmap, start, goal, options), want) << seed << " " << trial;
+      EXPECT_EQ(Connected(costmap, goal, start, options), want) << seed << " " << trial;
+      (want ? found : not_found) += 1;
+    }
+  }
+  // Both answers are covered, not only blocked ends.
+  EXPECT_GT(found, 50);
+  EXPECT_GT(not_found, 50);
+  // On one grid and then a larger one, the marks of earlier calls mislead no later call.
+  const Costmap small = RandomCostmap(5, 30, 20);
+  const Costmap large = RandomCostmap(6, 80, 60);
+  for (const Costmap* c : {&small, &large, &small}) {
+    for (int k = 0; k < 20; ++k) {
+      const Cell a{k % c->geometry().width(), (3 * k) % c->geometry().height()};
+      const Cell b{(7 * k + 3) % c->geometry().width(), (k + 5) % c->geometry().height()};
+      EXPECT_EQ(Connected(*c, a, b, {}), PlanPath(*c, a, b, {}).status == PlanStatus::kFound);
+    }
+  }
+}
+
 TEST(PlanPathTest, GivesThePlainHeapAStarsPathOnAnOpenGridFullOfTies) {
   const GridGeometry geometry(0.03, {0.0, 0.0}, {150, 120});
   const Costmap costmap(geometry, std::vector<uint8_t>(geometry.cell_count(), Costmap::kFree));

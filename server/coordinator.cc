@@ -58,8 +58,8 @@ TargetRejection Coordinator::Check(const Pose2& pose, Point2 target) const {
   if (!cell || !IsTargetCell(map_, costmap_, *cell)) return TargetRejection::kNotKnownFree;
   const std::optional<Cell> start =
       NearestTraversableCell(map_, costmap_, pose.position(), SnapshotOptions{}.start_snap_radius);
-  if (!start ||
-      PlanPath(costmap_, *start, *cell, ExplorationPlanOptions()).status != PlanStatus::kFound) {
+  // The answer PlanPath would give, by two fills that meet (core/astar.h), not a search.
+  if (!start || !Connected(costmap_, *start, *cell, ExplorationPlanOptions())) {
     return TargetRejection::kUnreachable;
   }
   return TargetRejection::kNone;
