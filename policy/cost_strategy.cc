@@ -32,7 +32,7 @@ bool CostStrategy::Blacklisted(Point2 p, double resolution) const {
 std::vector<DecisionRecord> CostStrategy::Decide(const DecisionContext& context,
                                                  Deadline deadline) {
   SnapshotOptions options;
-  options.complete_fields = false;  // reads reachability only
+  options.reachability_only = true;  // reads no path cost
   const ExplorationSnapshot snapshot = MakeExplorationSnapshot(context, options);
   const GridGeometry& geometry = context.map.geometry();
   const double res = geometry.resolution();

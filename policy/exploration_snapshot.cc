@@ -118,6 +118,11 @@ ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
   }
   for (const size_t r : with_field) {
     RobotField& robot = snapshot.robots[r];
+    if (options.reachability_only) {
+      robot.components = snapshot.components.get();
+      robot.component = snapshot.components->ComponentOf(*robot.start);
+      continue;
+    }
     robot.field = LazyDistanceField(context.costmap, *robot.start, plan, snapshot.components.get());
   }
   snapshot.frontiers = FindFrontiers(context.map, context.costmap, starts, options.frontier);
@@ -145,7 +150,7 @@ ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
   }
   // Completed only now: the candidates above read reachability alone (the components), and
   // without a candidate nothing is worth a whole field.
-  if (options.complete_fields && !snapshot.candidates.empty()) {
+  if (options.complete_fields && !options.reachability_only && !snapshot.candidates.empty()) {
     ThreadPool::Shared().ParallelFor(
         with_field.size(), [&](size_t k) { snapshot.robots[with_field[k]].field.Complete(); });
   }

@@ -34,13 +34,25 @@ struct RobotField {
   // Grown only as far as it is read (see LazyDistanceField: one thread at a time); no source
   // unless computed.
   LazyDistanceField field;
+  // SnapshotOptions::reachability_only: the label of the start's component in "components"
+  // (ExplorationSnapshot::components) for a robot that would have had a field, else 0.
+  const TraversableComponents* components = nullptr;
+  uint32_t component = 0;
 
   bool computed() const { return field.has_source(); }
   // Path cost [m] from the robot to "c"; +infinity when unreachable, outside the grid, or when
-  // the field was not computed. Grows the field as far as "c".
+  // the field was not computed (always, with SnapshotOptions::reachability_only). Grows the
+  // field as far as "c".
   double PathCost(Cell c) const;
-  // std::isfinite(PathCost(c)), without growing the field.
-  bool Reachable(Cell c) const { return field.Reachable(c); }
+  // std::isfinite(PathCost(c)) of the field, without growing it; with
+  // SnapshotOptions::reachability_only what the field would have answered (the same
+  // component), without one.
+  bool Reachable(Cell c) const {
+    if (component != 0) {
+      return components->geometry().Contains(c) && components->ComponentOf(c) == component;
+    }
+    return field.Reachable(c);
+  }
 };
 
 struct SnapshotOptions {
@@ -51,6 +63,10 @@ struct SnapshotOptions {
   // parallel, once the candidates are known, unless there is none (the fields then stay lazy);
   // false: fields grow only as far as they are read. The answers are the same either way.
   bool complete_fields = true;
+  // true: no robot gets a distance field (none is allocated or grown); RobotField::Reachable
+  // answers from the components as the field would have, PathCost is +infinity, computed() is
+  // false. For a strategy that reads reachability alone (cost); "complete_fields" is ignored.
+  bool reachability_only = false;
   // A frontier whose goal lies this close to a target that failed earlier in the episode
   // (DecisionContext::failed_targets) is no candidate [m].
   double failed_target_radius = 0.5;

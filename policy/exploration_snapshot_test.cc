@@ -52,6 +52,42 @@ TEST(ExplorationSnapshotTest, CompleteFieldsGrownOnThePoolEqualTheFullFields) {
   }
 }
 
+TEST(ExplorationSnapshotTest, AReachabilityOnlySnapshotAnswersAsTheFieldsWithoutAny) {
+  const auto world = testing::ManyDoorRoom();
+  const GridGeometry& g = world.map.geometry();
+  int reachable = 0, unreachable = 0;
+  for (uint64_t seed : {1u, 2u, 3u}) {
+    std::vector<RobotView> robots = RandomFleet(world, 9, seed);
+    for (size_t r = 0; r < robots.size(); r += 3) robots[r].needs_goal = false;  // no field
+    const DecisionContext context = world.Context(robots);
+    SnapshotOptions options;
+    options.reachability_only = true;
+    const ExplorationSnapshot only = MakeExplorationSnapshot(context, options);
+    const ExplorationSnapshot fields = MakeExplorationSnapshot(context);
+    ASSERT_EQ(only.candidates.size(), fields.candidates.size());
+    for (size_t i = 0; i < only.candidates.size(); ++i) {
+      EXPECT_EQ(only.candidates[i].goal_cell, fields.candidates[i].goal_cell);
+      EXPECT_EQ(only.candidates[i].frontier_index, fields.candidates[i].frontier_index);
+    }
+    for (size_t r = 0; r < robots.size(); ++r) {
+      const RobotField& a = only.robots[r];
+      const RobotField& b = fields.robots[r];
+      EXPECT_FALSE(a.computed());
+      EXPECT_EQ(a.component != 0, b.computed()) << "seed " << seed << " robot " << r;
+      for (int y = -1; y <= g.height(); ++y) {
+        for (int x = -1; x <= g.width(); ++x) {
+          const Cell c{x, y};
+          ASSERT_EQ(a.Reachable(c), b.Reachable(c)) << "seed " << seed << " cell " << x << "," << y;
+          EXPECT_EQ(a.PathCost(c), INFINITY);
+          (b.Reachable(c) ? reachable : unreachable) += 1;
+        }
+      }
+    }
+  }
+  EXPECT_GT(reachable, 1000);
+  EXPECT_GT(unreachable, 1000);
+}
+
 TEST(ExplorationSnapshotTest, NearestGoalsFromPregrownLazyFieldsEqualThoseFromCompleteFields) {
   // The first NearestFrontierGoal grows every lazy field in parallel; robot after robot, with
   // each goal taken in turn (as NearestStrategy decides), the goals must be those that complete
