@@ -9,6 +9,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <string_view>
 #include <vector>
 
@@ -77,6 +78,10 @@ std::vector<DecisionRecord> CompleteOutOfTime(const DecisionContext& context,
 
 // What a strategy may be built with beyond its name.
 struct StrategyOptions {
+  StrategyOptions() = default;
+  explicit StrategyOptions(std::string policy_file, std::string name_parameters = {})
+      : policy(std::move(policy_file)), parameters(std::move(name_parameters)) {}
+
   // A learned strategy's checkpoint file; empty: the checkpoint shipped for that strategy.
   // Classical strategies ignore it.
   std::string policy;
