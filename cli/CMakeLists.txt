@@ -16,6 +16,7 @@ target_include_directories(vorex_paired_stats PUBLIC ${PROJECT_SOURCE_DIR})
 vorex_add_test(paired_stats_test paired_stats_test.cc vorex_paired_stats)
 
 add_executable(vorex
+  ctl_command.cc
   episode_flags.cc
   episodes.cc
   eval_command.cc

@@ -123,6 +123,33 @@ struct FleetOptions {
 void AddFleetOptions(CLI::App& app, FleetOptions& options);
 int RunFleet(const FleetOptions& options);
 
+// `vorex ctl`: an operator's command to a running vorexd (cli/ctl_command.cc).
+struct CtlOptions {
+  enum class Verb {
+    kNone,
+    kStatus,
+    kWatch,
+    kPause,
+    kResume,
+    kStop,
+    kHome,
+    kRetire,
+    kRestore,
+    kTarget
+  };
+  std::string server = "tcp://127.0.0.1:7411";
+  std::string token;  // the operator token (vorexd --operator-token)
+  bool json = false;
+  double timeout_s = 10.0;  // [s] per answer
+  Verb verb = Verb::kNone;
+  std::string robot;         // retire, restore
+  double target = 0.0;       // target
+  std::optional<int> count;  // watch: stop after this many events
+};
+// Declares `ctl`'s flags and its subcommands on "ctl".
+void AddCtlCommands(CLI::App& ctl, CtlOptions& options);
+int RunCtl(const CtlOptions& options);
+
 // Shared by the commands: the episode config of "flags" with "seed"; the world of a --world
 // value, or UsageError naming the flag; a check that a strategy name is known.
 struct EpisodeConfig;

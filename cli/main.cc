@@ -57,6 +57,12 @@ int main(int argc, char** argv) {
       "export", "Write a stored episode as files to look at (MCAP for Foxglove or Lichtblick)");
   vorex::AddExportOptions(*export_cmd, export_options);
 
+  vorex::CtlOptions ctl;
+  CLI::App* ctl_cmd = app.add_subcommand("ctl",
+                                         "Operate a running vorexd (status, watch, pause, "
+                                         "resume, stop, home, retire, restore, target)");
+  vorex::AddCtlCommands(*ctl_cmd, ctl);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -78,6 +84,7 @@ int main(int argc, char** argv) {
     if (*runs_show) return vorex::RunRunsShow(runs);
     if (*runs_prune) return vorex::RunRunsPrune(runs);
     if (*export_cmd) return vorex::RunExport(export_options);
+    if (*ctl_cmd) return vorex::RunCtl(ctl);
   } catch (const vorex::UsageError& e) {
     std::fprintf(stderr, "vorex: %s\n", e.what());
     return 2;

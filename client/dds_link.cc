@@ -73,6 +73,10 @@ class DdsLink : public RobotLink {
       case wire::ClientMessage::kBye:
         Write(bye_writer_, dds::ToDds(message.bye(), robot_, NextOrder()).msg);
         break;
+      case wire::ClientMessage::kOperatorHello:
+      case wire::ClientMessage::kCommand:
+      case wire::ClientMessage::kStatusRequest:
+        throw LinkError(describe_ + ": operator messages are not carried by a robot's DDS link");
       case wire::ClientMessage::MESSAGE_NOT_SET:
         // An empty envelope has no DDS form (each vorex type is its own topic).
         throw LinkError(describe_ + ": an empty ClientMessage cannot be sent over DDS");

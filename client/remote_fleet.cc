@@ -1,6 +1,7 @@
 #include "client/remote_fleet.h"
 
 #include <stdexcept>
+#include <thread>
 
 namespace vorex {
 
@@ -45,11 +46,27 @@ void RemoteFleet::Observe(RobotId robot, double stamp_s, const Pose2& pose, cons
 
 std::vector<GoalReply> RemoteFleet::RequestGoals(std::span<const RobotId> robots, double stamp_s) {
   for (RobotId id : robots) Client(id).SendGoalRequest(stamp_s);
+  std::vector<wire::GoalInfo> goals(robots.size());
+  std::vector<size_t> waiting(robots.size());
+  for (size_t k = 0; k < waiting.size(); ++k) waiting[k] = k;
+  for (;;) {
+    for (size_t k : waiting) goals[k] = Client(robots[k]).AwaitGoal();
+    // An operator paused the episode: the robots wait (the simulated clock stands still) and
+    // ask again together, so that a sync round can form once it is resumed.
+    std::vector<size_t> paused;
+    for (size_t k : waiting) {
+      if (!goals[k].target && goals[k].no_target == NoTargetReason::kPaused) paused.push_back(k);
+    }
+    if (paused.empty()) break;
+    std::this_thread::sleep_for(options_.paused_poll);
+    for (size_t k : paused) Client(robots[k]).SendGoalRequest(stamp_s);
+    waiting = std::move(paused);
+  }
   std::vector<GoalReply> replies;
-  for (RobotId id : robots) {
-    const wire::GoalInfo goal = Client(id).AwaitGoal();
+  for (size_t k = 0; k < robots.size(); ++k) {
+    const wire::GoalInfo& goal = goals[k];
     GoalReply reply;
-    reply.robot = id;
+    reply.robot = robots[k];
     reply.step = goal.step;
     if (goal.target) reply.target = goal.target->position();
     reply.no_target = goal.no_target;

@@ -25,6 +25,9 @@ struct RemoteFleetOptions {
   std::optional<GridGeometry> map_hint;  // the world's extent (Hello.map_hint)
   uint64_t episode_seed = 0;             // Hello.episode_seed
   std::chrono::milliseconds timeout{60000};  // per answer
+  // While an operator has the episode paused (Goal without target, reason PAUSED), the robots
+  // ask again after this pause, all together, until they are given something else.
+  std::chrono::milliseconds paused_poll{200};
   // Each robot's session log (RobotClient::SetLog); default: nowhere.
   std::function<void(const std::string&)> log;
 };
@@ -38,7 +41,8 @@ class RemoteFleet final : public DecisionService {
   RobotId Register(const RobotHello& hello) override;
   void Observe(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) override;
   // Sends every robot's request first, then collects the goals: the server's sync round
-  // needs all of them before it answers any.
+  // needs all of them before it answers any. Goals without target for PAUSED are not
+  // returned: those robots ask again (RemoteFleetOptions::paused_poll) until resumed.
   std::vector<GoalReply> RequestGoals(std::span<const RobotId> robots, double stamp_s) override;
   void ReportOutcome(RobotId robot, GoalStatus status, double stamp_s) override;
   void Leave(RobotId robot) override;

@@ -76,7 +76,13 @@ wire::GoalInfo RobotClient::AwaitGoal() {
   if (!reply.has_goal()) throw LinkError(link_->Describe() + ": expected a goal");
   wire::Decoded<wire::GoalInfo> goal = wire::FromWire(reply.goal());
   if (!goal.ok()) throw LinkError(link_->Describe() + ": bad goal: " + goal.error().ToString());
-  if (log_ && !goal.value().target) {
+  // An operator's pause or retirement is polled: said once, not at every poll.
+  const NoTargetReason reason =
+      goal.value().target ? NoTargetReason::kNone : goal.value().no_target;
+  const bool polled = reason == NoTargetReason::kPaused || reason == NoTargetReason::kOutOfService;
+  const bool repeated = polled && reason == last_no_target_;
+  last_no_target_ = reason;
+  if (log_ && !goal.value().target && !repeated) {
     log_("robot " + ToString(goal.value().robot) + ": goal step " +
          std::to_string(goal.value().step) +
          " has no target: " + std::string(ToString(goal.value().no_target)));

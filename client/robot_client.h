@@ -52,7 +52,8 @@ class RobotClient {
 
   // Where the session logs what a robot operator wants to see (one line each, no newline):
   // every Goal without a target, with its reason ("robot 3: goal step 12 has no target:
-  // no_frontier"). Default: nowhere.
+  // no_frontier"), except a PAUSED or OUT_OF_SERVICE one that repeats the Goal before it (an
+  // operator's pause is polled). Default: nowhere.
   void SetLog(std::function<void(const std::string&)> log) { log_ = std::move(log); }
 
   RobotId robot_id() const { return robot_id_; }
@@ -74,6 +75,7 @@ class RobotClient {
   wire::WelcomeInfo welcome_;
   double last_request_stamp_s_ = 0.0;  // what AwaitGoal sends again on STORAGE_UNAVAILABLE
   std::function<void(const std::string&)> log_;
+  NoTargetReason last_no_target_ = NoTargetReason::kNone;  // of the last Goal received
 };
 
 }  // namespace vorex

@@ -42,6 +42,10 @@ policy: ""
 # machine (loopback) are admitted.
 token: ""
 
+# The operators' secret (`vorex ctl --token`, OperatorHello.operator_token; --operator-token).
+# Empty: only operators on this machine (loopback) are admitted.
+operator_token: ""
+
 # The strategy's seed for an episode whose fleet states none (Hello.episode_seed = 0).
 seed: 0
 

@@ -77,9 +77,10 @@ std::optional<FieldError> CheckRobotName(const std::string& name, std::string_vi
 
 std::optional<FieldError> CheckProtocolVersion(uint32_t version, std::string_view field) {
   if (version == 0) return Missing(std::string(field));
-  if (version != kProtocolVersion) {
+  if (version < kMinProtocolVersion || version > kProtocolVersion) {
     return FieldError{std::string(field), "version " + std::to_string(version) +
                                               " is not supported (this side speaks " +
+                                              std::to_string(kMinProtocolVersion) + " to " +
                                               std::to_string(kProtocolVersion) + ")"};
   }
   return std::nullopt;

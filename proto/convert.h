@@ -31,8 +31,11 @@
 
 namespace vorex::wire {
 
-// The protocol version this code speaks (Hello.protocol_version, Welcome.protocol_version).
-inline constexpr uint32_t kProtocolVersion = 1;
+// The protocol version this code speaks (Hello.protocol_version, Welcome.protocol_version),
+// and the oldest it still accepts from a robot: version 2 added the operator's messages only,
+// so a robot's Hello may say 1 or 2 and its Welcome says the same. An OperatorHello must say 2.
+inline constexpr uint32_t kProtocolVersion = 2;
+inline constexpr uint32_t kMinProtocolVersion = 1;
 
 // Limits a decoded message must respect beyond its types' own invariants.
 inline constexpr uint32_t kMaxBeams = 65536;               // LidarSpec.beams
@@ -128,8 +131,8 @@ struct OutcomeInfo {
 };
 
 Hello ToWire(const HelloInfo& hello);
-// Rejects a protocol_version other than kProtocolVersion, a bad robot name, a bad spec and a
-// missing or non-finite start pose.
+// Rejects a protocol_version outside [kMinProtocolVersion, kProtocolVersion], a bad robot name, a
+// bad spec and a missing or non-finite start pose.
 Decoded<HelloInfo> FromWire(const Hello& hello);
 
 Welcome ToWire(const WelcomeInfo& welcome);

@@ -102,6 +102,16 @@ TEST(ConvertTest, HelloWithABadMapHintNamesIt) {
   EXPECT_EQ(out.error().field.rfind("hello.map_hint", 0), 0u) << out.error().ToString();
 }
 
+TEST(ConvertTest, HelloOfEitherVersionIsAccepted) {
+  // Version 2 added the operator's messages only: a version-1 robot's Hello is as good.
+  for (const uint32_t version : {kMinProtocolVersion, kProtocolVersion}) {
+    Hello hello = ToWire(HelloInfo{version, "", "robot0", SampleSpec(), {}, 0, {}, 0});
+    const Decoded<HelloInfo> out = FromWire(hello);
+    ASSERT_TRUE(out.ok()) << out.error().ToString();
+    EXPECT_EQ(out.value().protocol_version, version);
+  }
+}
+
 TEST(ConvertTest, DefaultSpecRoundTrips) {
   const Decoded<vorex::RobotSpec> out = FromWire(ToWire(vorex::RobotSpec()), "spec");
   ASSERT_TRUE(out.ok()) << out.error().ToString();
@@ -247,7 +257,7 @@ struct HelloCase {
 TEST(ConvertValidationTest, HelloNamesTheBadField) {
   const std::vector<HelloCase> cases = {
       {"no version", [](Hello& h) { h.set_protocol_version(0); }, "hello.protocol_version"},
-      {"later version", [](Hello& h) { h.set_protocol_version(2); }, "hello.protocol_version"},
+      {"later version", [](Hello& h) { h.set_protocol_version(3); }, "hello.protocol_version"},
       {"no name", [](Hello& h) { h.clear_robot_name(); }, "hello.robot_name"},
       {"name with space", [](Hello& h) { h.set_robot_name("robot 0"); }, "hello.robot_name"},
       {"name with digit first", [](Hello& h) { h.set_robot_name("0robot"); }, "hello.robot_name"},

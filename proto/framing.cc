@@ -170,7 +170,8 @@ Error::Code ErrorCodeFor(MessageStatus status) {
 }
 
 bool ClosesConnection(Error::Code code) {
-  return code != Error::RATE_LIMITED && code != Error::STORAGE_UNAVAILABLE;
+  return code != Error::RATE_LIMITED && code != Error::STORAGE_UNAVAILABLE &&
+         code != Error::BAD_COMMAND;
 }
 
 ServerMessage MakeError(Error::Code code, std::string message) {

@@ -304,10 +304,11 @@ TEST(ErrorCodeTest, MapsEveryFailureToItsCode) {
   EXPECT_EQ(ErrorCodeFor(MessageStatus::kUnknownMessage), Error::UNKNOWN_MESSAGE);
 }
 
-TEST(ErrorCodeTest, OnlyRateLimitingAndStorageUnavailableKeepTheConnection) {
+TEST(ErrorCodeTest, OnlyRateLimitingStorageUnavailableAndBadCommandKeepTheConnection) {
   for (int code = Error::Code_MIN; code <= Error::Code_MAX; ++code) {
     EXPECT_EQ(ClosesConnection(static_cast<Error::Code>(code)),
-              code != Error::RATE_LIMITED && code != Error::STORAGE_UNAVAILABLE)
+              code != Error::RATE_LIMITED && code != Error::STORAGE_UNAVAILABLE &&
+                  code != Error::BAD_COMMAND)
         << Error::Code_Name(code);
   }
 }

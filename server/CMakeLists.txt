@@ -14,6 +14,7 @@ target_link_libraries(vorex_server PUBLIC vorex_core vorex_policy vorex_client)
 add_library(vorex_daemon
   daemon_config.cc
   decision_hub.cc
+  operator_commands.cc
   tcp_server.cc
 )
 target_include_directories(vorex_daemon PUBLIC ${PROJECT_SOURCE_DIR})
@@ -38,6 +39,7 @@ target_compile_definitions(vorexd PRIVATE VOREX_HAVE_DDS=1 VOREX_HAVE_LEARNED=1)
 
 vorex_add_test(coordinator_test coordinator_test.cc vorex_server)
 vorex_add_test(decision_hub_test decision_hub_test.cc vorex_daemon)
+vorex_add_test(operator_commands_test operator_commands_test.cc vorex_daemon)
 vorex_add_test(foxglove_ws_test foxglove_ws_test.cc vorex_live_view nlohmann_json::nlohmann_json)
 # GCC 12 at -O2 with the sanitizers warns falsely inside Boost 1.74 Beast's HTTP parser
 # (basic_parser::content_length_unchecked returning boost::none: "may be used uninitialized").

@@ -266,6 +266,12 @@ void Coordinator::ReportOutcome(RobotId id, GoalStatus status, double stamp_s) {
   robot.goal.reset();
 }
 
+void Coordinator::SetInService(RobotId id, bool in_service) {
+  Robot& robot = Get(id);
+  robot.active = in_service;
+  if (!in_service) robot.goal.reset();
+}
+
 void Coordinator::Leave(RobotId id) {
   Robot& robot = Get(id);
   robot.active = false;

@@ -113,6 +113,16 @@ class Coordinator final : public DecisionService {
   void ReportOutcome(RobotId robot, GoalStatus status, double stamp_s) override;
   void Leave(RobotId robot) override;
 
+  // Takes a registered robot out of service (false) or back (true): out of service, it is left
+  // out of every later decision's views (so of the Voronoi partition: its cell goes to the
+  // others) and its goal is forgotten, as Leave does; back in service it is decided for again
+  // from the next RequestGoals. Its observations still merge. Throws std::out_of_range for an
+  // unknown id. Never call it for a robot that left.
+  void SetInService(RobotId robot, bool in_service);
+  // The target coverage of CoordinatorConfig::done_known_share from now on (nullopt: none).
+  void SetDoneKnownShare(std::optional<double> share) { config_.done_known_share = share; }
+  std::optional<double> done_known_share() const { return config_.done_known_share; }
+
   const LogOddsMap& merged_map() const { return merged_; }
   // Every answered decision, in the order answered.
   const std::vector<AnsweredDecision>& decisions() const { return decisions_; }

@@ -256,6 +256,48 @@ TEST(CoordinatorTest, ARobotThatLeftIsNoLongerConsidered) {
   EXPECT_TRUE(replies[0].target.has_value());
 }
 
+TEST(CoordinatorTest, ARobotOutOfServiceIsLeftOutOfTheDecisionsUntilRestored) {
+  std::vector<RobotId> seen;  // the robots the strategy's last decision saw
+  class Recording final : public Strategy {
+   public:
+    explicit Recording(std::vector<RobotId>& seen) : seen_(seen) {}
+    std::string_view Name() const override { return "recording"; }
+    void Reset(uint64_t) override {}
+    std::vector<DecisionRecord> Decide(const DecisionContext& context, Deadline) override {
+      seen_.clear();
+      for (const RobotView& view : context.robots) seen_.push_back(view.id);
+      return {};
+    }
+
+   private:
+    std::vector<RobotId>& seen_;
+  };
+  Coordinator c(Config(), std::make_unique<Recording>(seen));
+  const RobotId ra = c.Register({"a", {}, {2.5, 2.5, 0.0}});
+  const RobotId rb = c.Register({"b", {}, {2.0, 1.5, 0.0}});
+  const std::vector<RobotId> ids = {ra};
+  c.SetInService(rb, false);
+  c.RequestGoals(ids, 1.0);
+  EXPECT_EQ(seen, std::vector<RobotId>{ra});
+  c.SetInService(rb, true);
+  c.RequestGoals(ids, 2.0);
+  EXPECT_EQ(seen, (std::vector<RobotId>{ra, rb}));
+  EXPECT_THROW(c.SetInService(RobotId(9), false), std::out_of_range);
+}
+
+TEST(CoordinatorTest, ATargetCoverageSetLaterAnswersDone) {
+  Coordinator c(Config());
+  const Pose2 pose{2.5, 2.5, 0.0};
+  const RobotId id = c.Register({"robot0", {}, pose});
+  c.Observe(id, 0.0, pose, RoomScan(pose));
+  const std::vector<RobotId> ids = {id};
+  EXPECT_TRUE(c.RequestGoals(ids, 0.5)[0].target.has_value());
+  c.SetDoneKnownShare(0.0);
+  const auto replies = c.RequestGoals(ids, 1.0);
+  EXPECT_FALSE(replies[0].target.has_value());
+  EXPECT_EQ(replies[0].no_target, NoTargetReason::kDone);
+}
+
 // Every no-target reason the coordinator gives, each in its situation.
 
 TEST(CoordinatorTest, AnswersDoneOnceTheMapReachedTheTargetCoverage) {

@@ -92,10 +92,11 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
     throw ConfigError(file + ": not YAML: " + e.what());
   }
   if (root.IsNull()) return c;
-  CheckKeys(root,
-            {"listen", "db", "strategy", "policy", "token", "seed", "schedule", "dds", "limits",
-             "map", "log_level", "snapshot_every_steps", "decision_budget_ms", "storage", "ws"},
-            file);
+  CheckKeys(
+      root,
+      {"listen", "db", "strategy", "policy", "token", "operator_token", "seed", "schedule", "dds",
+       "limits", "map", "log_level", "snapshot_every_steps", "decision_budget_ms", "storage", "ws"},
+      file);
   const auto at = [&](const std::string& key) { return file + ": " + key; };
   if (root["listen"])
     ParseListen(Get<std::string>(root["listen"], at("listen")), c.tcp, at("listen"));
@@ -103,6 +104,9 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
   if (root["strategy"]) c.hub.strategy = Get<std::string>(root["strategy"], at("strategy"));
   if (root["policy"]) c.hub.policy = Get<std::string>(root["policy"], at("policy"));
   if (root["token"]) c.hub.fleet_token = Get<std::string>(root["token"], at("token"));
+  if (root["operator_token"]) {
+    c.hub.operator_token = Get<std::string>(root["operator_token"], at("operator_token"));
+  }
   if (root["seed"]) c.hub.seed = Get<uint64_t>(root["seed"], at("seed"));
   if (root["schedule"]) {
     c.hub.schedule =

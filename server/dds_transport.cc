@@ -745,6 +745,12 @@ struct DdsTransport::Impl {
       case wire::ServerMessage::kBye:
         WriteSample(server_bye_writer, dds::ToDds(message.bye(), to), "bye to " + to.robot);
         break;
+      case wire::ServerMessage::kOperatorWelcome:
+      case wire::ServerMessage::kCommandAck:
+      case wire::ServerMessage::kStatus:
+      case wire::ServerMessage::kEvent:
+        // Operator messages: a DDS robot session never says OperatorHello, so the hub sends
+        // it none of these.
       case wire::ServerMessage::MESSAGE_NOT_SET:
         --session.out_seq;  // nothing to send
         break;

@@ -302,6 +302,10 @@ void DecisionHub::Receive(SessionId id, const wire::ClientMessage& message) {
   Session& session = it->second;
   if (session.closing) return;
   session.last_heard = clock_();
+  if (session.robot && episode_) {
+    const auto robot = episode_->robots.find(*session.robot);
+    if (robot != episode_->robots.end()) robot->second.last_heard = session.last_heard;
+  }
   try {
     switch (message.message_case()) {
       case wire::ClientMessage::kHello:
@@ -318,6 +322,15 @@ void DecisionHub::Receive(SessionId id, const wire::ClientMessage& message) {
         break;
       case wire::ClientMessage::kReport:
         OnReport(session, message.report());
+        break;
+      case wire::ClientMessage::kOperatorHello:
+        OnOperatorHello(session, message.operator_hello());
+        break;
+      case wire::ClientMessage::kCommand:
+        OnCommand(session, message.command());
+        break;
+      case wire::ClientMessage::kStatusRequest:
+        OnStatusRequest(session, message.status_request());
         break;
       case wire::ClientMessage::kBye: {
         spdlog::info("session {} says bye: {}", id, message.bye().reason());
@@ -340,6 +353,9 @@ void DecisionHub::Receive(SessionId id, const wire::ClientMessage& message) {
 
 void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hello) {
   if (session.robot) throw HubError(Error::ALREADY_REGISTERED, "this session already said hello");
+  if (session.is_operator) {
+    throw HubError(Error::ALREADY_REGISTERED, "this session is an operator's (operator_hello)");
+  }
   if (RefusedByAuthBackoff(session)) return;
   const wire::Decoded<wire::HelloInfo> info = wire::FromWire(hello);
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
@@ -410,6 +426,8 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   er.name = h.robot_name;
   er.beams = h.spec.lidar.beams;
   er.spec = h.spec;
+  er.start_pose = h.start_pose;
+  er.last_heard = session.last_heard;
   // Stored now if the database takes it, else before its first decision (Deliver).
   er.stored =
       StoreSafely("add robot " + ToString(robot) + " to episode " + EpisodeLabel(episode),
@@ -424,12 +442,22 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   welcome.max_frame_bytes = config_.max_frame_bytes;
   welcome.silence_timeout_s = config_.silence_timeout_s;
   welcome.strategy = std::string(episode.coordinator->strategy_name());
+  // A version-1 robot is answered in version 1: the robot's messages are the same in both.
+  welcome.protocol_version = h.protocol_version;
   wire::ServerMessage reply;
   *reply.mutable_welcome() = wire::ToWire(welcome);
   session.sink->Send(reply);
   spdlog::info("robot {} \"{}\" joined episode {} ({})", robot, h.robot_name, EpisodeLabel(episode),
                session.sink->Describe());
   if (live_view_) live_view_->OnRobotJoined(robot, h.robot_name);
+  if (HasWatchers()) {
+    wire::FleetEvent event;
+    event.set_kind(wire::FleetEvent::ROBOT_JOINED);
+    event.set_robot_id(static_cast<uint32_t>(robot.value));
+    event.set_robot_name(h.robot_name);
+    event.set_detail(session.sink->Describe());
+    Emit(std::move(event));
+  }
   if (map_listener_) {
     map_listener_(episode.coordinator->merged_map().ToOccupancyGrid(), episode.last_stamp_s);
   }
@@ -480,6 +508,12 @@ void DecisionHub::StartEpisode(const wire::HelloInfo& hello) {
   spdlog::info("episode {} started: strategy {}, seed {}, map {}x{} cells at {} m",
                EpisodeLabel(*episode_), config_.strategy, cc.seed, cc.map_geometry.size().width,
                cc.map_geometry.size().height, cc.map_geometry.resolution());
+  if (HasWatchers()) {
+    wire::FleetEvent event;
+    event.set_kind(wire::FleetEvent::EPISODE_STARTED);
+    event.set_detail("strategy " + config_.strategy + ", seed " + std::to_string(cc.seed));
+    Emit(std::move(event));
+  }
 }
 
 DecisionHub::EpisodeRobot* DecisionHub::RobotOf(Session& session, uint32_t quoted_id,
@@ -528,7 +562,7 @@ void DecisionHub::OnObservation(SessionId id, Session& session,
         std::to_string(config_.max_queued_bytes_per_robot) +
         "; ask for goals (the round waits for every robot) or send fewer scans";
     session.robot.reset();
-    RobotLeaves(who, "too many queued observations");
+    RobotLeaves(who, "too many queued observations", /*dropped=*/true);
     Fail(id, Error::QUEUE_FULL, message);
     ::malloc_trim(0);
     return;
@@ -556,6 +590,18 @@ void DecisionHub::OnOutcome(Session& session, const wire::GoalOutcome& outcome) 
         "the outcome of decision " + std::to_string(decision.value),
         [this, decision, status, stamp] { store_->SetDecisionOutcome(decision, status, stamp); });
     robot->open_decision.reset();
+  }
+  robot->current_goal.reset();
+  if (robot->home == EpisodeRobot::Home::kDriving && o.status == GoalStatus::kReached) {
+    robot->home = EpisodeRobot::Home::kHome;
+  }
+  if (HasWatchers()) {
+    wire::FleetEvent event;
+    event.set_kind(wire::FleetEvent::GOAL_ENDED);
+    event.set_robot_id(static_cast<uint32_t>(o.robot.value));
+    event.set_robot_name(robot->name);
+    event.set_outcome(wire::ToWire(o.status));
+    Emit(std::move(event));
   }
   Episode& episode = *episode_;
   if (config_.schedule == HubSchedule::kAsync) {
@@ -619,6 +665,8 @@ void DecisionHub::OnGoalRequest(Session& session, const wire::GoalRequest& reque
   if (robot->pending_request) {
     throw HubError(Error::BAD_VALUE, "goal_request: the robot's previous request is unanswered");
   }
+  // Paused, stopped, returning home or out of service: answered here, not by the strategy.
+  if (AnswerForOperator(*session.robot, *robot, info.value().stamp_s)) return;
   robot->pending_request = info.value().stamp_s;
   if (config_.schedule == HubSchedule::kAsync) {
     Decide({*session.robot}, info.value().stamp_s);
@@ -666,10 +714,12 @@ void DecisionHub::ApplyPending() {
 void DecisionHub::TryRound() {
   if (!episode_) return;
   Episode& episode = *episode_;
+  // No strategy round while an operator holds the episode (AnswerForOperator answers).
+  if (episode.paused || episode.stopped || episode.homing) return;
   std::vector<RobotId> asking;
   double stamp = -INFINITY;
   for (const auto& [id, r] : episode.robots) {
-    if (!r.active) continue;
+    if (!r.active || !r.in_service) continue;
     if (!r.pending_request) return;  // the round waits for everyone
     asking.push_back(id);
     stamp = std::max(stamp, *r.pending_request);
@@ -735,6 +785,18 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
     NewDecision decision =
         ToNewDecision(episode.stored.value_or(EpisodeId{}), goal.step, stamp_s, record, geometry);
     if (live_view_) live_view_->OnDecision(reply.robot, stamp_s, goal.target, goal.cell);
+    robot.current_goal = goal.target;
+    robot.last_no_target = goal.no_target;
+    if (HasWatchers()) {
+      wire::FleetEvent event;
+      event.set_kind(wire::FleetEvent::GOAL_GIVEN);
+      event.set_robot_id(static_cast<uint32_t>(reply.robot.value));
+      event.set_robot_name(robot.name);
+      event.set_step(static_cast<uint32_t>(goal.step));
+      if (goal.target) *event.mutable_goal() = wire::ToWire(*goal.target);
+      event.set_no_target_reason(wire::ToWire(goal.no_target));
+      Emit(std::move(event));
+    }
     Deliver(robot, {std::move(decision), std::move(goal)});
   }
 
@@ -767,6 +829,13 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
       if (!grid) grid = coordinator.merged_map().ToOccupancyGrid();
       return *grid;
     });
+  }
+  if (HasWatchers()) {
+    wire::FleetEvent event;
+    event.set_kind(wire::FleetEvent::COVERAGE);
+    event.set_step(static_cast<uint32_t>(coordinator.step()));
+    event.set_known_share(KnownShare(coordinator.merged_map()));
+    Emit(std::move(event));
   }
   FlushObservations(episode);  // last: a refused write fails nothing else of the round
 }
@@ -822,7 +891,7 @@ void DecisionHub::Deliver(EpisodeRobot& robot, EpisodeRobot::Unsent goal) {
   if (session != sessions_.end()) session->second.sink->Send(message);
 }
 
-void DecisionHub::RobotLeaves(RobotId robot, const char* why) {
+void DecisionHub::RobotLeaves(RobotId robot, const char* why, bool dropped) {
   Episode& episode = *episode_;
   const auto it = episode.robots.find(robot);
   if (it == episode.robots.end() || !it->second.active) return;
@@ -833,6 +902,14 @@ void DecisionHub::RobotLeaves(RobotId robot, const char* why) {
   episode.coordinator->Leave(robot);
   if (live_view_) live_view_->OnRobotLeft(robot);
   spdlog::info("robot {} \"{}\" left the fleet: {}", robot, it->second.name, why);
+  if (HasWatchers()) {
+    wire::FleetEvent event;
+    event.set_kind(dropped ? wire::FleetEvent::ROBOT_DROPPED : wire::FleetEvent::ROBOT_LEFT);
+    event.set_robot_id(static_cast<uint32_t>(robot.value));
+    event.set_robot_name(it->second.name);
+    event.set_detail(why);
+    Emit(std::move(event));
+  }
   if (robot_count() == 0) {
     EndEpisode(/*interrupted=*/false);
     return;
@@ -841,30 +918,43 @@ void DecisionHub::RobotLeaves(RobotId robot, const char* why) {
   if (config_.schedule == HubSchedule::kSync) TryRound();
 }
 
+EpisodeTotals DecisionHub::TotalsOf(const Episode& episode) const {
+  const Coordinator& coordinator = *episode.coordinator;
+  EpisodeTotals totals;
+  totals.steps = coordinator.step();
+  totals.time_s = episode.last_stamp_s;
+  totals.coverage = KnownShare(coordinator.merged_map());
+  if (episode.report) {
+    const wire::EpisodeReport& r = *episode.report;
+    totals.status = StatusOfReport(r.end());
+    totals.steps = static_cast<int>(r.steps());
+    totals.time_s = r.time_s();
+    totals.overlap = r.overlap();
+    totals.path_m = r.path_m();
+    totals.true_coverage = r.true_coverage();
+  } else {
+    const bool nothing_left = std::all_of(episode.robots.begin(), episode.robots.end(),
+                                          [](const auto& r) { return r.second.last_goal_empty; });
+    totals.status = nothing_left ? EpisodeStatus::kNoFrontier : EpisodeStatus::kInterrupted;
+  }
+  return totals;
+}
+
 void DecisionHub::EndEpisode(bool interrupted) {
   Episode& episode = *episode_;
   FlushObservations(episode);
-  if (episode.stored) {
+  const EpisodeTotals totals = TotalsOf(episode);
+  if (episode.stored && episode.stopped) {
+    // Its end was stored at the stop (StoreEnd); only the final map is left to store.
+    StoreOrOwe("the final map of episode " + EpisodeLabel(episode),
+               [this, id = *episode.stored, step = episode.coordinator->step(),
+                map = episode.coordinator->merged_map().ToOccupancyGrid()] {
+                 store_->SaveMapSnapshot(id, step, map);
+               });
+  } else if (episode.stored) {
     const Coordinator& coordinator = *episode.coordinator;
     OccupancyGrid map = coordinator.merged_map().ToOccupancyGrid();
     const int step = coordinator.step();
-    EpisodeTotals totals;
-    totals.steps = step;
-    totals.time_s = episode.last_stamp_s;
-    totals.coverage = KnownShare(coordinator.merged_map());
-    if (episode.report) {
-      const wire::EpisodeReport& r = *episode.report;
-      totals.status = StatusOfReport(r.end());
-      totals.steps = static_cast<int>(r.steps());
-      totals.time_s = r.time_s();
-      totals.overlap = r.overlap();
-      totals.path_m = r.path_m();
-      totals.true_coverage = r.true_coverage();
-    } else {
-      const bool nothing_left = std::all_of(episode.robots.begin(), episode.robots.end(),
-                                            [](const auto& r) { return r.second.last_goal_empty; });
-      totals.status = nothing_left ? EpisodeStatus::kNoFrontier : EpisodeStatus::kInterrupted;
-    }
     // Kept to retry when the database refuses it now (see StoreOrOwe).
     StoreOrOwe("the end of episode " + EpisodeLabel(episode),
                [this, id = *episode.stored, step, map = std::move(map), totals, interrupted] {
@@ -883,6 +973,15 @@ void DecisionHub::EndEpisode(bool interrupted) {
                });
   }
   spdlog::info("episode {} ended after {} rounds", EpisodeLabel(episode), episode.rounds);
+  if (!episode.stopped && HasWatchers()) {  // (a stopped one's end was told at the stop)
+    wire::FleetEvent event;
+    event.set_kind(wire::FleetEvent::EPISODE_ENDED);
+    event.set_step(static_cast<uint32_t>(episode.coordinator->step()));
+    event.set_known_share(KnownShare(episode.coordinator->merged_map()));
+    event.set_end_reason(
+        std::string(ToString(interrupted ? EpisodeStatus::kInterrupted : totals.status)));
+    Emit(std::move(event));
+  }
   if (live_view_) {
     const Coordinator& coordinator = *episode.coordinator;
     std::optional<OccupancyGrid> grid;
@@ -915,7 +1014,7 @@ void DecisionHub::CheckTimeouts() {
   std::vector<std::pair<SessionId, std::string>> expired;
   for (const auto& [id, s] : sessions_) {
     if (s.closing) continue;
-    if (!s.robot && Seconds(now - s.opened) > config_.hello_timeout_s) {
+    if (!s.robot && !s.is_operator && Seconds(now - s.opened) > config_.hello_timeout_s) {
       expired.emplace_back(id, "no hello within " + std::to_string(config_.hello_timeout_s) + " s");
     } else if (s.robot && Seconds(now - s.last_heard) > config_.silence_timeout_s &&
                !(episode_ && episode_->robots.count(*s.robot) &&
@@ -935,7 +1034,7 @@ void DecisionHub::CheckTimeouts() {
     // go on without it.
     it = sessions_.find(id);
     if (it != sessions_.end()) it->second.robot.reset();
-    if (robot && episode_) RobotLeaves(*robot, "lost (silent)");
+    if (robot && episode_) RobotLeaves(*robot, "lost (silent)", /*dropped=*/true);
   }
 }
 

@@ -35,6 +35,17 @@
 // map_hint resolution, a beam count that fits an Observation in the frame limit, and a
 // back-off for peers whose authentication failed.
 //
+// Operators (protocol version 2, server/operator_commands.cc): a session that says
+// OperatorHello instead of Hello is an operator: admitted with HubConfig::operator_token (or,
+// without one, from loopback only), never a robot, never dropped for silence. It may pause,
+// resume and stop the open episode, send its robots home, take a robot out of service and back
+// and set the target coverage (OperatorCommand, answered CommandAck or Error BAD_COMMAND), ask
+// for a FleetStatus, and watch the FleetEvent stream. While paused, stopped, returning home or
+// out of service, a robot's GoalRequest is answered at once by a Goal without target (PAUSED,
+// STOPPED, RETURNED_HOME, OUT_OF_SERVICE; step 0, not stored: nothing was decided) or by its
+// start pose (a stored decision); such a robot never holds a sync round up. Nothing an
+// operator does changes a decision of an episode it does not touch.
+//
 // Threading: one thread (see server/fleet_hub.h). Time: wall-clock, from "clock".
 
 #include <chrono>
@@ -74,6 +85,9 @@ struct HubConfig {
   HubSchedule schedule = HubSchedule::kSync;
   // The fleet's shared secret. Empty: only loopback peers are admitted (with any token).
   std::string fleet_token;
+  // The operators' secret (vorexd --operator-token, key operator_token). Empty: only loopback
+  // operators are admitted (with any token).
+  std::string operator_token;
   int max_robots = 64;  // per episode
   // The merged map of an episode whose first robot proposes none, and the most cells a
   // proposed map may have.
@@ -185,6 +199,8 @@ class DecisionHub final : public FleetHub {
     double request_tokens = 0.0;
     std::chrono::steady_clock::time_point tokens_at;
     bool closing = false;
+    bool is_operator = false;  // said OperatorHello (version 2)
+    bool watching = false;     // an operator that asked for the FleetEvent stream
   };
   struct PendingEvent {
     double stamp_s = 0.0;
@@ -212,6 +228,14 @@ class DecisionHub final : public FleetHub {
       wire::GoalInfo goal;
     };
     std::optional<Unsent> unsent;
+    // Operator state (server/operator_commands.cc).
+    Pose2 start_pose;        // its Hello.start_pose: "home"
+    bool in_service = true;  // false: retired by an operator
+    enum class Home { kNotAsked, kDriving, kHome } home = Home::kNotAsked;
+    int home_attempts = 0;              // home goals given since the return home began
+    std::optional<Pose2> current_goal;  // its last Goal's target, until its outcome
+    NoTargetReason last_no_target = NoTargetReason::kNone;
+    std::chrono::steady_clock::time_point last_heard;  // for FleetStatus
   };
   struct Episode {
     std::unique_ptr<Coordinator> coordinator;
@@ -227,6 +251,10 @@ class DecisionHub final : public FleetHub {
     std::chrono::steady_clock::time_point started_at;
     int index = 0;                     // 0, 1, 2... within the run
     ObservationRecorder observations;  // poses and scans not yet stored (HubConfig::recording)
+    // Operator state (server/operator_commands.cc).
+    bool paused = false;
+    bool stopped = false;  // its end is stored (as "stopped") already
+    bool homing = false;   // a return home is under way
   };
   struct OwedWrite {
     std::string what;
@@ -243,13 +271,35 @@ class DecisionHub final : public FleetHub {
   void OnGoalRequest(Session& session, const wire::GoalRequest& request);
   void OnOutcome(Session& session, const wire::GoalOutcome& outcome);
   void OnReport(Session& session, const wire::EpisodeReport& report);
+  // Operators (server/operator_commands.cc).
+  void OnOperatorHello(Session& session, const wire::OperatorHello& hello);
+  void OnCommand(Session& session, const wire::OperatorCommand& command);
+  void OnStatusRequest(Session& session, const wire::StatusRequest& request);
+  // Carries out "command" on the open episode; the CommandAck's text. Throws HubError
+  // (BAD_COMMAND) naming the bad input.
+  std::string Execute(const wire::OperatorCommand& command);
+  // The answer an operator's state gives "robot"'s goal request instead of the strategy's
+  // (sent, true), or false when the strategy is to decide.
+  bool AnswerForOperator(RobotId id, EpisodeRobot& robot, double stamp_s);
+  // Answers "robot"'s unanswered request, if any, with a Goal without target for "reason".
+  void AnswerPendingWith(RobotId id, EpisodeRobot& robot, NoTargetReason reason);
+  void SendNoTarget(RobotId id, EpisodeRobot& robot, NoTargetReason reason);
+  // Sends "event" to every watching operator (stamped, with the episode's id).
+  void Emit(wire::FleetEvent event);
+  bool HasWatchers() const;
+  wire::FleetStatus Status() const;
+  // Stores the end of the open episode as "status" now (StoreOrOwe), with its current totals.
+  void StoreEnd(EpisodeStatus status);
   // Fails "session" with "code": Error sent, and closed unless the code keeps it open.
   void Fail(SessionId id, wire::Error::Code code, const std::string& message);
   // The robot of "session" (which must be registered), checking the id the peer quoted.
   EpisodeRobot* RobotOf(Session& session, uint32_t quoted_id, const char* field);
   void StartEpisode(const wire::HelloInfo& hello);
-  void RobotLeaves(RobotId robot, const char* why);
+  // "dropped": the server dropped it (silence, queue full), as the operators' events say.
+  void RobotLeaves(RobotId robot, const char* why, bool dropped = false);
   void EndEpisode(bool interrupted);
+  // The totals the episode would be stored with if it ended now (its fleet's report, if any).
+  EpisodeTotals TotalsOf(const Episode& episode) const;
   void ApplyPending();
   void TryRound();
   void Decide(const std::vector<RobotId>& robots, double stamp_s);

@@ -69,7 +69,7 @@ class TcpServer::Connection final : public SessionSink,
 
   void Send(const wire::ServerMessage& message) override {
     if (done_) return;
-    if (message.has_welcome()) admitted_ = true;
+    if (message.has_welcome() || message.has_operator_welcome()) admitted_ = true;
     std::string frame = wire::EncodeFrame(message);
     queued_bytes_ += frame.size();
     if (queued_bytes_ > state_->config.max_write_queue_bytes) {

@@ -48,6 +48,7 @@ namespace {
 struct Flags {
   std::string config;
   std::optional<std::string> listen, db, strategy, policy, token, schedule, log_level, dds_config;
+  std::optional<std::string> operator_token;
   std::optional<std::string> ws_listen, ws_token;
   std::optional<uint32_t> dds_domain;
   bool no_dds = false;
@@ -258,6 +259,9 @@ int main(int argc, char** argv) {
                  "Checkpoint of a learned strategy (default: the shipped one)");
   app.add_option("--token", f.token,
                  "Fleet token robots must present; without one only loopback clients are admitted");
+  app.add_option("--operator-token", f.operator_token,
+                 "Token operators (vorex ctl) must present; without one only loopback operators "
+                 "are admitted (config key operator_token)");
   app.add_option("--schedule", f.schedule, "sync (decision rounds, default) or async")
       ->check(CLI::IsMember({"sync", "async"}));
   app.add_option("--dds-domain", f.dds_domain, "DDS domain id (default 0)")
@@ -313,6 +317,7 @@ int main(int argc, char** argv) {
     if (f.strategy) config.hub.strategy = *f.strategy;
     if (f.policy) config.hub.policy = *f.policy;
     if (f.token) config.hub.fleet_token = *f.token;
+    if (f.operator_token) config.hub.operator_token = *f.operator_token;
     if (f.schedule) config.hub.schedule = ParseSchedule(*f.schedule, "--schedule");
     if (f.dds_domain) config.dds_domain = *f.dds_domain;
     if (f.dds_config) config.dds_config = *f.dds_config;

@@ -27,7 +27,7 @@ constexpr std::array<std::pair<RunStatus, std::string_view>, 3> kRunStatusNames 
     {RunStatus::kInterrupted, "interrupted"},
 }};
 
-constexpr std::array<std::pair<EpisodeStatus, std::string_view>, 7> kEpisodeStatusNames = {{
+constexpr std::array<std::pair<EpisodeStatus, std::string_view>, 8> kEpisodeStatusNames = {{
     {EpisodeStatus::kRunning, "running"},
     {EpisodeStatus::kSuccess, "success"},
     {EpisodeStatus::kStepCap, "step_cap"},
@@ -35,6 +35,7 @@ constexpr std::array<std::pair<EpisodeStatus, std::string_view>, 7> kEpisodeStat
     {EpisodeStatus::kNoFrontier, "no_frontier"},
     {EpisodeStatus::kInterrupted, "interrupted"},
     {EpisodeStatus::kStalled, "stalled"},
+    {EpisodeStatus::kStopped, "stopped"},
 }};
 
 template <typename Enum, size_t N>

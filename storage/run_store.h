@@ -62,6 +62,7 @@ enum class EpisodeStatus {
   kNoFrontier,   // nothing left to explore before the target coverage
   kInterrupted,  // the process ended (or was killed) while the episode ran
   kStalled,      // the fleet made no progress for too long (a fleet's EpisodeReport STALLED)
+  kStopped,      // an operator stopped it (vorexd's operator API; schema version 5)
 };
 // The names stored in the database: "running", "finished", "step_cap", "stalled", ...
 std::string_view ToString(RunStatus status);

@@ -229,11 +229,42 @@ UPDATE decisions SET cell_kind = 'euclidean' WHERE cell IS NOT NULL;
 UPDATE decisions SET no_target_reason = 'no_frontier' WHERE target_x IS NULL;
 )sql";
 
+// Version 5: episodes may end "stopped" (an operator stopped them, issue 12). The CHECK
+// constraint cannot be altered, so the table is rebuilt as in version 2, its columns (those of
+// version 3 included) kept as they are.
+constexpr std::string_view kSchemaV5 = R"sql(
+CREATE TABLE episodes_v5 (
+  id             INTEGER PRIMARY KEY,
+  run_id         INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  episode_index  INTEGER NOT NULL CHECK (episode_index >= 0),
+  seed           INTEGER NOT NULL,
+  started_at     TEXT NOT NULL,
+  ended_at       TEXT,
+  status         TEXT NOT NULL DEFAULT 'running'
+                 CHECK (status IN ('running', 'success', 'step_cap', 'time_cap', 'no_frontier',
+                                   'interrupted', 'stalled', 'stopped')),
+  steps          INTEGER,
+  time_s         REAL,
+  coverage       REAL,
+  overlap        REAL,
+  path_m         REAL,
+  true_coverage  REAL,
+  strategy       TEXT,
+  world          TEXT,
+  UNIQUE (run_id, episode_index)
+);
+INSERT INTO episodes_v5 (id, run_id, episode_index, seed, started_at, ended_at, status, steps,
+                         time_s, coverage, overlap, path_m, true_coverage, strategy, world)
+SELECT id, run_id, episode_index, seed, started_at, ended_at, status, steps, time_s, coverage,
+       overlap, path_m, true_coverage, strategy, world
+FROM episodes;
+DROP TABLE episodes;
+ALTER TABLE episodes_v5 RENAME TO episodes;
+)sql";
+
 constexpr std::array kMigrations = {
-    Migration{1, kSchemaV1},
-    Migration{2, kSchemaV2},
-    Migration{3, kSchemaV3},
-    Migration{4, kSchemaV4},
+    Migration{1, kSchemaV1}, Migration{2, kSchemaV2}, Migration{3, kSchemaV3},
+    Migration{4, kSchemaV4}, Migration{5, kSchemaV5},
 };
 
 // Foreign key enforcement off for the lifetime of this object (it cannot change inside a

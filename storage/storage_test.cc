@@ -712,7 +712,7 @@ INSERT INTO decisions (id, episode_id, robot_id, step, stamp_s, pose_x, pose_y, 
   }
   RunStore store(path);
   Database& db = store.database();
-  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), 4);
+  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), LatestSchemaVersion());
   EXPECT_EQ(db.QueryText("PRAGMA integrity_check"), "ok");
   EXPECT_FALSE(db.Prepare("PRAGMA foreign_key_check").Step());
   // What the old rows were: vorexd's Euclidean cells, and no target for want of a frontier.
@@ -981,6 +981,48 @@ TEST_F(StorageTest, AnEpisodeCanEndStalled) {
   EXPECT_EQ(ParseEpisodeStatus("stalled"), EpisodeStatus::kStalled);
   EXPECT_EQ(ParseEpisodeStatus("no_frontier"), EpisodeStatus::kNoFrontier);
   EXPECT_EQ(ParseEpisodeStatus("stuck"), std::nullopt);
+}
+
+TEST_F(StorageTest, AnEpisodeCanEndStopped) {
+  RunStore store(Path("v.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  store.EndEpisode(f.episode, {.status = EpisodeStatus::kStopped, .steps = 3, .coverage = 0.2});
+  EXPECT_EQ(store.GetEpisode(f.episode)->status, EpisodeStatus::kStopped);
+  EXPECT_EQ(store.database().QueryText("SELECT status FROM episodes"), "stopped");
+  EXPECT_EQ(ParseEpisodeStatus("stopped"), EpisodeStatus::kStopped);
+}
+
+TEST_F(StorageTest, MigratesASchema4DatabaseToVersion5KeepingItsEpisodes) {
+  const fs::path path = Path("v4.db");
+  {
+    Database db(path);
+    EnsureSchema(db, VorexMigrations().first(4));
+    ASSERT_EQ(db.QueryInt("PRAGMA user_version"), 4);
+    db.Execute(R"sql(
+INSERT INTO runs VALUES (1, '2025-01-01T00:00:00.000Z', NULL, 'cost', 'office', '{}', 'lab',
+                         'running');
+INSERT INTO episodes (id, run_id, episode_index, seed, started_at, ended_at, status, steps,
+                      strategy, world)
+  VALUES (1, 1, 0, 5, '2025-01-01T00:00:01.000Z', '2025-01-01T00:00:09.000Z', 'stalled', 7,
+          'voronoi', 'hall'),
+         (2, 1, 1, 6, '2025-01-01T00:00:10.000Z', NULL, 'running', NULL, NULL, NULL);
+INSERT INTO robots VALUES (1, 1, 0, 'robot0', '{}');
+)sql");
+  }
+  RunStore store(path);
+  Database& db = store.database();
+  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), 5);
+  EXPECT_EQ(db.QueryText("PRAGMA integrity_check"), "ok");
+  EXPECT_FALSE(db.Prepare("PRAGMA foreign_key_check").Step());
+  const std::optional<StoredEpisode> first = store.GetEpisode(EpisodeId{1});
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->status, EpisodeStatus::kStalled);
+  EXPECT_EQ(first->steps, 7);
+  EXPECT_EQ(first->strategy, "voronoi");
+  EXPECT_EQ(first->world, "hall");
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM robots WHERE episode_id = 1"), 1);
+  store.EndEpisode(EpisodeId{2}, {.status = EpisodeStatus::kStopped, .steps = 1});
+  EXPECT_EQ(store.GetEpisode(EpisodeId{2})->status, EpisodeStatus::kStopped);
 }
 
 TEST_F(StorageTest, ForeignKeysAreEnforced) {

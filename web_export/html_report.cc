@@ -239,6 +239,8 @@ std::string_view EndReason(EpisodeStatus status) {
       return "interrupted";
     case EpisodeStatus::kStalled:
       return "stalled";
+    case EpisodeStatus::kStopped:
+      return "stopped by an operator";
     case EpisodeStatus::kRunning:
       return "running";
   }

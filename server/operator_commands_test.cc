@@ -1,0 +1,413 @@
+// The hub's operator side (server/operator_commands.cc) against fake sessions: every command,
+// its answer, its effect on the robots' goals and its event.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <deque>
+#include <filesystem>
+#include <random>
+
+#include "proto/framing.h"
+#include "server/decision_hub.h"
+
+namespace vorex {
+namespace {
+
+using wire::Error;
+
+class FakeSink final : public SessionSink {
+ public:
+  explicit FakeSink(bool loopback = true) : loopback_(loopback) {}
+  void Send(const wire::ServerMessage& message) override { sent.push_back(message); }
+  void Close() override { closed = true; }
+  bool IsLoopback() const override { return loopback_; }
+  std::string Describe() const override { return "fake:1"; }
+
+  wire::ServerMessage Take() {
+    EXPECT_FALSE(sent.empty());
+    if (sent.empty()) return {};
+    wire::ServerMessage m = sent.front();
+    sent.pop_front();
+    return m;
+  }
+  // The kinds of the events received so far, taken.
+  std::vector<wire::FleetEvent::Kind> TakeEvents() {
+    std::vector<wire::FleetEvent::Kind> kinds;
+    std::deque<wire::ServerMessage> rest;
+    for (const auto& m : sent) {
+      if (m.has_event()) {
+        kinds.push_back(m.event().kind());
+      } else {
+        rest.push_back(m);
+      }
+    }
+    sent = rest;
+    return kinds;
+  }
+  std::deque<wire::ServerMessage> sent;
+  bool closed = false;
+
+ private:
+  bool loopback_;
+};
+
+LaserScan Scan(float range) {
+  const RobotSpec spec;
+  LaserScan scan;
+  scan.angle_min = spec.lidar.angle_min;
+  scan.angle_increment = spec.lidar.angle_increment();
+  scan.range_min = spec.lidar.range_min;
+  scan.range_max = spec.lidar.range_max;
+  scan.ranges.assign(static_cast<size_t>(spec.lidar.beams), range);
+  return scan;
+}
+
+wire::ClientMessage Hello(const std::string& name, Pose2 start = {0.0, 0.0, 0.0},
+                          uint32_t version = wire::kProtocolVersion) {
+  wire::HelloInfo h;
+  h.protocol_version = version;
+  h.robot_name = name;
+  h.start_pose = start;
+  h.map_hint = GridGeometry(0.1, {-8.0, -8.0}, {160, 160});
+  wire::ClientMessage m;
+  *m.mutable_hello() = wire::ToWire(h);
+  return m;
+}
+
+// Every beam reads its maximum range: free space all around, frontiers at its edge.
+const float kOpen = static_cast<float>(RobotSpec().lidar.range_max);
+
+wire::ClientMessage Observation(int robot, double stamp, Pose2 pose) {
+  wire::ClientMessage m;
+  *m.mutable_observation() =
+      wire::ToWire(wire::ObservationInfo{RobotId(robot), stamp, pose, Scan(kOpen)});
+  return m;
+}
+
+wire::ClientMessage Request(int robot, double stamp) {
+  wire::ClientMessage m;
+  *m.mutable_goal_request() = wire::ToWire(wire::GoalRequestInfo{RobotId(robot), stamp});
+  return m;
+}
+
+wire::ClientMessage Outcome(int robot, GoalStatus status, double stamp) {
+  wire::ClientMessage m;
+  *m.mutable_goal_outcome() = wire::ToWire(wire::OutcomeInfo{RobotId(robot), status, stamp});
+  return m;
+}
+
+wire::ClientMessage OperatorHello(const std::string& token = "", bool watch = true) {
+  wire::ClientMessage m;
+  m.mutable_operator_hello()->set_protocol_version(wire::kProtocolVersion);
+  m.mutable_operator_hello()->set_operator_token(token);
+  m.mutable_operator_hello()->set_watch(watch);
+  return m;
+}
+
+wire::ClientMessage Command(wire::OperatorCommand::Action action, const std::string& robot = "",
+                            double coverage = 0.0, uint64_t id = 7) {
+  wire::ClientMessage m;
+  m.mutable_command()->set_request_id(id);
+  m.mutable_command()->set_action(action);
+  m.mutable_command()->set_robot(robot);
+  m.mutable_command()->set_target_coverage(coverage);
+  return m;
+}
+
+HubConfig Config() {
+  HubConfig c;
+  c.strategy = "nearest";
+  return c;
+}
+
+// A hub with two robots "a" (session sa, id 0) and "b" (sb, id 1) that have each sent a scan,
+// and a watching operator "op".
+struct Fleet {
+  explicit Fleet(HubConfig config = Config(), RunStore* store = nullptr,
+                 std::optional<RunId> run = std::nullopt)
+      : hub(std::move(config), store, run) {
+    sa = hub.Open(a);
+    sb = hub.Open(b);
+    so = hub.Open(op);
+    hub.Receive(so, OperatorHello());
+    EXPECT_TRUE(op->Take().has_operator_welcome());
+    hub.Receive(sa, Hello("a", {0.0, 0.0, 0.0}));
+    hub.Receive(sb, Hello("b", {1.0, 0.0, 0.0}));
+    EXPECT_TRUE(a->Take().has_welcome());
+    EXPECT_TRUE(b->Take().has_welcome());
+    hub.Receive(sa, Observation(0, 0.0, {0.0, 0.0, 0.0}));
+    hub.Receive(sb, Observation(1, 0.0, {1.0, 0.0, 0.0}));
+    op->TakeEvents();  // the episode's start and the robots' joining
+  }
+  // Sends "command" and returns the answer (a CommandAck or an Error), the events dropped.
+  wire::ServerMessage Do(const wire::ClientMessage& command) {
+    hub.Receive(so, command);
+    op->TakeEvents();
+    return op->Take();
+  }
+  DecisionHub hub;
+  std::shared_ptr<FakeSink> a = std::make_shared<FakeSink>();
+  std::shared_ptr<FakeSink> b = std::make_shared<FakeSink>();
+  std::shared_ptr<FakeSink> op = std::make_shared<FakeSink>();
+  SessionId sa = 0, sb = 0, so = 0;
+};
+
+TEST(OperatorTest, WithoutAnOperatorTokenOnlyLoopbackOperatorsAreAdmitted) {
+  DecisionHub hub(Config(), nullptr, std::nullopt);
+  auto remote = std::make_shared<FakeSink>(/*loopback=*/false);
+  hub.Receive(hub.Open(remote), OperatorHello());
+  const wire::ServerMessage refused = remote->Take();
+  ASSERT_TRUE(refused.has_error());
+  EXPECT_EQ(refused.error().code(), Error::BAD_TOKEN);
+  EXPECT_TRUE(remote->closed);
+  auto local = std::make_shared<FakeSink>();
+  hub.Receive(hub.Open(local), OperatorHello("anything"));
+  EXPECT_TRUE(local->Take().has_operator_welcome());
+}
+
+TEST(OperatorTest, TheOperatorTokenIsCheckedAndIsNotTheFleetToken) {
+  HubConfig c = Config();
+  c.fleet_token = "fleet";
+  c.operator_token = "boss";
+  DecisionHub hub(c, nullptr, std::nullopt);
+  auto wrong = std::make_shared<FakeSink>();
+  hub.Receive(hub.Open(wrong), OperatorHello("fleet"));
+  const wire::ServerMessage refused = wrong->Take();
+  ASSERT_TRUE(refused.has_error());
+  EXPECT_EQ(refused.error().code(), Error::BAD_TOKEN);
+  EXPECT_NE(refused.error().message().find("operator_hello.operator_token"), std::string::npos);
+  EXPECT_TRUE(wrong->closed);
+  auto right = std::make_shared<FakeSink>(/*loopback=*/false);
+  hub.Receive(hub.Open(right), OperatorHello("boss"));
+  EXPECT_TRUE(right->Take().has_operator_welcome());
+}
+
+TEST(OperatorTest, AVersionOneRobotIsWelcomedInVersionOneAndAnOperatorNeedsVersionTwo) {
+  DecisionHub hub(Config(), nullptr, std::nullopt);
+  auto robot = std::make_shared<FakeSink>();
+  hub.Receive(hub.Open(robot), Hello("old", {0.0, 0.0, 0.0}, 1));
+  const wire::ServerMessage welcome = robot->Take();
+  ASSERT_TRUE(welcome.has_welcome());
+  EXPECT_EQ(welcome.welcome().protocol_version(), 1u);
+  auto op = std::make_shared<FakeSink>();
+  wire::ClientMessage hello = OperatorHello();
+  hello.mutable_operator_hello()->set_protocol_version(1);
+  hub.Receive(hub.Open(op), hello);
+  const wire::ServerMessage refused = op->Take();
+  ASSERT_TRUE(refused.has_error());
+  EXPECT_EQ(refused.error().code(), Error::BAD_VALUE);
+  EXPECT_NE(refused.error().message().find("operator_hello.protocol_version"), std::string::npos);
+}
+
+TEST(OperatorTest, ARobotSessionCannotCommandAndAnOperatorCannotActAsARobot) {
+  Fleet f;
+  f.hub.Receive(f.sa, Command(wire::OperatorCommand::PAUSE));
+  EXPECT_EQ(f.a->Take().error().code(), Error::NOT_REGISTERED);
+  f.hub.Receive(f.so, Request(0, 1.0));
+  EXPECT_EQ(f.op->Take().error().code(), Error::NOT_REGISTERED);
+}
+
+TEST(OperatorTest, PauseAnswersPausedUntilResumedThenTheRoundGoesOn) {
+  Fleet f;
+  f.hub.Receive(f.sa, Request(0, 1.0));
+  EXPECT_TRUE(f.a->sent.empty()) << "the round waits for b";
+  f.hub.Receive(f.so, Command(wire::OperatorCommand::PAUSE));
+  EXPECT_EQ(f.op->TakeEvents(),
+            (std::vector{wire::FleetEvent::PAUSED, wire::FleetEvent::GOAL_GIVEN}));
+  const wire::ServerMessage ack = f.op->Take();
+  ASSERT_TRUE(ack.has_command_ack()) << ack.DebugString();
+  EXPECT_EQ(ack.command_ack().request_id(), 7u);
+  const wire::ServerMessage paused = f.a->Take();
+  ASSERT_TRUE(paused.has_goal());
+  EXPECT_FALSE(paused.goal().has_target());
+  EXPECT_EQ(paused.goal().no_target_reason(), wire::Goal::PAUSED);
+  EXPECT_EQ(paused.goal().step(), 0u) << "nothing was decided";
+  f.hub.Receive(f.sb, Request(1, 1.0));
+  EXPECT_EQ(f.b->Take().goal().no_target_reason(), wire::Goal::PAUSED);
+  ASSERT_TRUE(f.Do(Command(wire::OperatorCommand::RESUME)).has_command_ack());
+  f.hub.Receive(f.sa, Request(0, 1.2));
+  EXPECT_TRUE(f.a->sent.empty()) << "a sync round again: it waits for b";
+  f.hub.Receive(f.sb, Request(1, 1.2));
+  const wire::ServerMessage ga = f.a->Take();
+  ASSERT_TRUE(ga.has_goal());
+  EXPECT_EQ(ga.goal().step(), 1u) << "the first decision round, after the pause";
+  EXPECT_TRUE(f.b->Take().has_goal());
+  const auto events = f.op->TakeEvents();
+  EXPECT_EQ(std::count(events.begin(), events.end(), wire::FleetEvent::GOAL_GIVEN), 2);
+  EXPECT_EQ(events.back(), wire::FleetEvent::COVERAGE);
+}
+
+TEST(OperatorTest, ReturnHomeSendsEachRobotToItsStartPoseThenSaysReturnedHome) {
+  Fleet f;
+  f.hub.Receive(f.sa, Observation(0, 0.5, {2.0, 1.0, 0.0}));
+  ASSERT_TRUE(f.Do(Command(wire::OperatorCommand::RETURN_HOME)).has_command_ack());
+  f.hub.Receive(f.sa, Request(0, 1.0));
+  const wire::ServerMessage home = f.a->Take();
+  ASSERT_TRUE(home.has_goal());
+  ASSERT_TRUE(home.goal().has_target()) << "its start pose";
+  EXPECT_EQ(home.goal().target().x(), 0.0);
+  EXPECT_EQ(home.goal().target().y(), 0.0);
+  EXPECT_EQ(home.goal().step(), 1u);
+  // b is at its start pose already.
+  f.hub.Receive(f.sb, Request(1, 1.0));
+  EXPECT_EQ(f.b->Take().goal().no_target_reason(), wire::Goal::RETURNED_HOME);
+  f.hub.Receive(f.sa, Observation(0, 2.0, {0.1, 0.0, 0.0}));
+  f.hub.Receive(f.sa, Outcome(0, GoalStatus::kReached, 2.0));
+  f.hub.Receive(f.sa, Request(0, 2.1));
+  const wire::ServerMessage done = f.a->Take();
+  EXPECT_FALSE(done.goal().has_target());
+  EXPECT_EQ(done.goal().no_target_reason(), wire::Goal::RETURNED_HOME);
+}
+
+TEST(OperatorTest, ARetiredRobotGetsOutOfServiceAndTheRoundGoesOnWithoutIt) {
+  Fleet f;
+  f.hub.Receive(f.sa, Request(0, 1.0));
+  const wire::ServerMessage ack = f.Do(Command(wire::OperatorCommand::RETIRE, "b"));
+  ASSERT_TRUE(ack.has_command_ack()) << ack.DebugString();
+  // a's round waited for b only: it goes on at once.
+  const wire::ServerMessage ga = f.a->Take();
+  ASSERT_TRUE(ga.has_goal());
+  EXPECT_EQ(ga.goal().step(), 1u);
+  f.hub.Receive(f.sb, Request(1, 1.0));
+  const wire::ServerMessage gb = f.b->Take();
+  EXPECT_FALSE(gb.goal().has_target());
+  EXPECT_EQ(gb.goal().no_target_reason(), wire::Goal::OUT_OF_SERVICE);
+  // Back in service by id: the next round waits for it again.
+  ASSERT_TRUE(f.Do(Command(wire::OperatorCommand::RESTORE, "1")).has_command_ack());
+  f.hub.Receive(f.sa, Outcome(0, GoalStatus::kReached, 1.5));
+  f.hub.Receive(f.sa, Request(0, 2.0));
+  EXPECT_TRUE(f.a->sent.empty()) << "the round waits for b, back in service";
+  f.hub.Receive(f.sb, Request(1, 2.0));
+  EXPECT_TRUE(f.a->Take().has_goal());
+  EXPECT_EQ(f.b->Take().goal().step(), 1u) << "b's first decided goal";
+}
+
+TEST(OperatorTest, ATargetCoverageMakesTheRobotsDone) {
+  Fleet f;
+  ASSERT_TRUE(
+      f.Do(Command(wire::OperatorCommand::SET_TARGET_COVERAGE, "", 1e-6)).has_command_ack());
+  f.hub.Receive(f.sa, Request(0, 1.0));
+  f.hub.Receive(f.sb, Request(1, 1.0));
+  EXPECT_EQ(f.a->Take().goal().no_target_reason(), wire::Goal::DONE);
+  EXPECT_EQ(f.b->Take().goal().no_target_reason(), wire::Goal::DONE);
+}
+
+TEST(OperatorTest, ABadCommandIsAnsweredWithOneErrorNamingItAndTheSessionStays) {
+  Fleet f;
+  const auto refused = [&](const wire::ClientMessage& command, const std::string& names) {
+    const wire::ServerMessage m = f.Do(command);
+    ASSERT_TRUE(m.has_error()) << m.DebugString();
+    EXPECT_EQ(m.error().code(), Error::BAD_COMMAND);
+    EXPECT_EQ(m.error().request_id(), 7u);
+    EXPECT_NE(m.error().message().find(names), std::string::npos) << m.error().message();
+    EXPECT_FALSE(f.op->closed);
+  };
+  refused(Command(wire::OperatorCommand::RETIRE, "nobody"), "command.robot: no robot \"nobody\"");
+  refused(Command(wire::OperatorCommand::RETIRE), "command.robot: missing");
+  refused(Command(wire::OperatorCommand::SET_TARGET_COVERAGE, "", 1.5), "command.target_coverage");
+  refused(Command(wire::OperatorCommand::SET_TARGET_COVERAGE, "", 0.0), "command.target_coverage");
+  refused(Command(wire::OperatorCommand::ACTION_UNSPECIFIED), "command.action");
+  // Still served.
+  EXPECT_TRUE(f.Do(Command(wire::OperatorCommand::PAUSE)).has_command_ack());
+}
+
+TEST(OperatorTest, ACommandWithoutAnEpisodeSaysSo) {
+  DecisionHub hub(Config(), nullptr, std::nullopt);
+  auto op = std::make_shared<FakeSink>();
+  const SessionId so = hub.Open(op);
+  hub.Receive(so, OperatorHello());
+  op->Take();
+  hub.Receive(so, Command(wire::OperatorCommand::PAUSE));
+  const wire::ServerMessage m = op->Take();
+  ASSERT_TRUE(m.has_error());
+  EXPECT_NE(m.error().message().find("no episode is open"), std::string::npos);
+  wire::ClientMessage status;
+  status.mutable_status_request()->set_request_id(3);
+  hub.Receive(so, status);
+  const wire::ServerMessage s = op->Take();
+  ASSERT_TRUE(s.has_status());
+  EXPECT_EQ(s.status().state(), wire::FleetStatus::NO_EPISODE);
+  EXPECT_EQ(s.status().request_id(), 3u);
+}
+
+TEST(OperatorTest, TheStatusListsEveryRobotWithPoseStateAndGoal) {
+  Fleet f;
+  f.hub.Receive(f.sa, Request(0, 1.0));
+  f.hub.Receive(f.sb, Request(1, 1.0));
+  f.a->Take();
+  f.hub.Receive(f.sb, Outcome(1, GoalStatus::kBlocked, 1.5));
+  f.hub.Receive(f.sb, Request(1, 2.0));  // waits for a
+  ASSERT_TRUE(f.Do(Command(wire::OperatorCommand::RETIRE, "a")).has_command_ack());
+  wire::ClientMessage request;
+  request.mutable_status_request()->set_request_id(9);
+  f.hub.Receive(f.so, request);
+  f.op->TakeEvents();
+  const wire::ServerMessage m = f.op->Take();
+  ASSERT_TRUE(m.has_status());
+  const wire::FleetStatus& s = m.status();
+  EXPECT_EQ(s.state(), wire::FleetStatus::RUNNING);
+  EXPECT_EQ(s.operators(), 1u);
+  EXPECT_GT(s.known_share(), 0.0);
+  ASSERT_EQ(s.robots_size(), 2);
+  EXPECT_EQ(s.robots(0).name(), "a");
+  EXPECT_EQ(s.robots(0).state(), wire::RobotStatus::OUT_OF_SERVICE);
+  EXPECT_EQ(s.robots(1).name(), "b");
+  EXPECT_EQ(s.robots(1).pose().x(), 1.0);
+  EXPECT_EQ(s.robots(1).goals(), 2u);
+  // The round went on without a: b was answered (its target, or why there is none).
+  EXPECT_NE(s.robots(1).state(), wire::RobotStatus::WAITING) << s.DebugString();
+  EXPECT_EQ(s.robots(1).has_goal(), s.robots(1).state() == wire::RobotStatus::DRIVING);
+}
+
+class TempDb {
+ public:
+  TempDb() {
+    std::random_device rd;
+    dir_ = std::filesystem::temp_directory_path() /
+           ("vorex-operator-" + std::to_string(::getpid()) + "-" + std::to_string(rd()));
+    std::filesystem::create_directories(dir_);
+  }
+  ~TempDb() {
+    std::error_code ignored;
+    std::filesystem::remove_all(dir_, ignored);
+  }
+  std::filesystem::path file() const { return dir_ / "hub.db"; }
+
+ private:
+  std::filesystem::path dir_;
+};
+
+TEST(OperatorTest, StopTellsTheRobotsAndStoresTheEpisodeAsStopped) {
+  TempDb dir;
+  RunStore store(dir.file());
+  const RunId run = store.CreateRun({"nearest", "test", "{}", ""});
+  std::optional<EpisodeId> episode;
+  {
+    Fleet f(Config(), &store, run);
+    episode = store.GetRun(run)->episodes.at(0).id;
+    f.hub.Receive(f.sa, Request(0, 1.0));
+    f.hub.Receive(f.so, Command(wire::OperatorCommand::STOP));
+    EXPECT_EQ(f.op->TakeEvents(),
+              (std::vector{wire::FleetEvent::STOPPED, wire::FleetEvent::EPISODE_ENDED,
+                           wire::FleetEvent::GOAL_GIVEN}));
+    ASSERT_TRUE(f.op->Take().has_command_ack());
+    EXPECT_EQ(f.a->Take().goal().no_target_reason(), wire::Goal::STOPPED);
+    EXPECT_EQ(store.GetEpisode(*episode)->status, EpisodeStatus::kStopped) << "stored at once";
+    f.hub.Receive(f.sb, Request(1, 1.0));
+    EXPECT_EQ(f.b->Take().goal().no_target_reason(), wire::Goal::STOPPED);
+    const wire::ServerMessage again = f.Do(Command(wire::OperatorCommand::PAUSE));
+    ASSERT_TRUE(again.has_error());
+    EXPECT_NE(again.error().message().find("was stopped"), std::string::npos);
+    wire::ClientMessage bye;
+    bye.mutable_bye()->set_reason("done");
+    f.hub.Receive(f.sa, bye);
+    f.hub.Receive(f.sb, bye);
+    EXPECT_EQ(f.hub.robot_count(), 0);
+  }
+  EXPECT_EQ(store.GetEpisode(*episode)->status, EpisodeStatus::kStopped)
+      << "the robots leaving does not overwrite it";
+}
+
+}  // namespace
+}  // namespace vorex
