@@ -598,6 +598,7 @@ void DecisionHub::OnOutcome(Session& session, const wire::GoalOutcome& outcome) 
   if (HasWatchers()) {
     wire::FleetEvent event;
     event.set_kind(wire::FleetEvent::GOAL_ENDED);
+    event.set_stamp_s(o.stamp_s);
     event.set_robot_id(static_cast<uint32_t>(o.robot.value));
     event.set_robot_name(robot->name);
     event.set_outcome(wire::ToWire(o.status));

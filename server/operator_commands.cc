@@ -61,7 +61,8 @@ bool DecisionHub::HasWatchers() const {
 
 void DecisionHub::Emit(wire::FleetEvent event) {
   if (episode_) {
-    event.set_stamp_s(episode_->last_stamp_s);
+    // The robot's own stamp where the event has one (a goal's outcome), else the episode's latest.
+    if (event.stamp_s() == 0.0) event.set_stamp_s(episode_->last_stamp_s);
     if (episode_->stored) event.set_episode_id(static_cast<uint64_t>(episode_->stored->value));
   }
   wire::ServerMessage message;

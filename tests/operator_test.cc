@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <deque>
+#include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -343,7 +344,12 @@ std::string Ctl(const Daemon& d, const std::string& args) {
 
 TEST(OperatorProcessTest, AWrongOperatorTokenIsRefusedAndTheFleetTokenIsNoOperatorToken) {
   TempDir dir("operator-token");
-  Daemon d(dir.path(), {"--token", "fleet", "--operator-token", "boss"});
+  // Three refusals in a row would start the authentication back-off (proto/README.md, Limits),
+  // which would refuse the right token too: this test makes three, so it allows more.
+  const std::filesystem::path config = dir.path() / "vorexd.yaml";
+  std::ofstream(config) << "limits:\n  auth_failures_before_backoff: 10\n";
+  Daemon d(dir.path(),
+           {"--config", config.string(), "--token", "fleet", "--operator-token", "boss"});
   {
     Operator wrong(d, false, "fleet");
     ASSERT_TRUE(wrong.first().has_error());
