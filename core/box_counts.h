@@ -1,6 +1,7 @@
 #pragma once
 // Counts of set cells over axis-aligned boxes of a grid in O(1) per box: a summed-area table
-// of a 0/1 mask (used by the ground-truth strategies and the joint planner to bound what a viewpoint can reveal).
+// of a 0/1 mask (used by the ground-truth strategies and the joint planner to bound what a
+// viewpoint can reveal).
 
 #include <algorithm>
 #include <cstddef>

@@ -8,8 +8,8 @@
 #include <optional>
 
 #include "core/astar.h"
-#include "policy/exploration_snapshot.h"
 #include "core/box_counts.h"
+#include "policy/exploration_snapshot.h"
 
 namespace vorex {
 namespace {
