@@ -124,6 +124,9 @@ TEST(DdsConvertTest, EveryFieldOfEveryMessageCrossesDds) {
   s.mutable_goal()->set_cell_kind(wire::Goal::GEODESIC);
   check(s, FromDds(ToDds(s.goal(), to).msg));
   FillEveryField(s.mutable_error());
+  // request_id answers an operator's command, and operators speak TCP only: DDS's Error_ stays
+  // version 1's type and does not carry it.
+  s.mutable_error()->clear_request_id();
   check(s, FromDds(ToDds(s.error(), to).msg));
   FillEveryField(s.mutable_bye());
   check(s, FromDds(ToDds(s.bye(), to).msg));
