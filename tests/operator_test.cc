@@ -404,7 +404,9 @@ TEST(OperatorProcessTest, CtlPausesAndResumesARunningSimulatedFleet) {
   ASSERT_TRUE(pauser.first().has_operator_welcome());
   // The watch, as a process of its own, connected before the fleet.
   std::string watch_out;
-  std::thread watch([&] { watch_out = RunCommand(Ctl(d, "watch --json --count 6")).first; });
+  // It watches until the daemon stops (below), so that it sees every event of the episode
+  // whatever the machine's load makes of their order.
+  std::thread watch([&] { watch_out = RunCommand(Ctl(d, "watch --json")).first; });
   for (int tries = 0; tries < 500; ++tries) {
     const auto [out, code] = RunCommand(Ctl(d, "status --json"));
     ASSERT_EQ(code, 0) << out;
@@ -459,21 +461,24 @@ TEST(OperatorProcessTest, CtlPausesAndResumesARunningSimulatedFleet) {
             std::string::npos)
       << resumed;
   fleet.join();
+  EXPECT_EQ(d.Stop(), 0);
   watch.join();
   ASSERT_EQ(fleet_code, 0) << fleet_out;
   const nlohmann::json result = nlohmann::json::parse(fleet_out.substr(0, fleet_out.find('\n')));
   EXPECT_TRUE(result["success"].get<bool>()) << "resumed, the episode reached its target";
-  // The watch saw the episode begin and pause: one JSON event per line.
+  // The watch saw the episode begin, pause and resume: one JSON event per line.
   std::istringstream lines(watch_out);
   std::string line;
   std::vector<std::string> kinds;
   while (std::getline(lines, line)) {
     if (!line.empty() && line[0] == '{') kinds.push_back(nlohmann::json::parse(line)["kind"]);
   }
-  ASSERT_EQ(kinds.size(), 6u) << watch_out;
+  ASSERT_GE(kinds.size(), 6u) << watch_out;
   EXPECT_EQ(kinds[0], "EPISODE_STARTED") << watch_out;
   EXPECT_NE(std::find(kinds.begin(), kinds.end(), "ROBOT_JOINED"), kinds.end()) << watch_out;
-  EXPECT_NE(std::find(kinds.begin(), kinds.end(), "PAUSED"), kinds.end()) << watch_out;
+  const auto paused_at = std::find(kinds.begin(), kinds.end(), "PAUSED");
+  ASSERT_NE(paused_at, kinds.end()) << watch_out;
+  EXPECT_NE(std::find(paused_at, kinds.end(), "RESUMED"), kinds.end()) << watch_out;
 }
 
 }  // namespace
