@@ -824,7 +824,7 @@ JointPlannerParams JointStrategy::DefaultParams() {
   JointPlannerParams p;
   p.rollout_rounds = 0;
   p.known_targets_only = true;
-  p.max_search_robots = 8;
+  p.max_search_robots = kJointMaxSearchRobots;
   return p;
 }
 

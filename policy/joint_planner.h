@@ -48,6 +48,8 @@ class Model;  // a model grid's inflated free space, travel-cost fields, rays (j
 }  // namespace planner_detail
 
 inline constexpr std::string_view kJointStrategyName = "joint";
+// The largest fleet whose rounds `joint` (and the served vrptr) search by simulation.
+inline constexpr int kJointMaxSearchRobots = 8;
 
 struct JointPlannerParams {
   double sensor_range = 5.0;        // [m], the LiDAR's range
@@ -95,7 +97,6 @@ class JointPlanner {
   JointPlanner(const JointPlanner&) = delete;  // its model refers to its params
   JointPlanner& operator=(const JointPlanner&) = delete;
 
-  const JointPlannerParams& params() const { return params_; }
   // Drops the model and its caches.
   void Reset();
   // The records of the asking robots of "context" planned on "model" (the geometry of

@@ -131,6 +131,8 @@ class PointerStrategy final : public Strategy {
     const int64_t K = config_.max_candidates;
     std::vector<DecisionRecord> decisions;
     std::vector<std::vector<Point2>> proposals;
+    const bool search = search_ > 0 && choice_ == Choice::kGreedy &&
+                        static_cast<int>(context.robots.size()) <= kMaxSearchRobots;
     for (const size_t r : round.asking()) {
       if (deadline.Expired()) return CompleteOutOfTime(context, std::move(decisions));
       const RobotId id = context.robots[r].id;
@@ -173,7 +175,7 @@ class PointerStrategy final : public Strategy {
       }
       decision.target = obs.goals[static_cast<size_t>(slot)];
       decision.no_target = NoTargetReason::kNone;
-      if (search_ > 0 && static_cast<int>(context.robots.size()) <= kMaxSearchRobots) {
+      if (search) {
         std::vector<int> order(static_cast<size_t>(obs.count));
         for (int k = 0; k < obs.count; ++k) order[static_cast<size_t>(k)] = k;
         std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
@@ -204,8 +206,7 @@ class PointerStrategy final : public Strategy {
         sequences_[id].steps.push_back(std::move(step));
       }
     }
-    if (search_ > 0 && choice_ == Choice::kGreedy && !decisions.empty() &&
-        static_cast<int>(context.robots.size()) <= kMaxSearchRobots) {
+    if (search && !decisions.empty()) {
       proposals.resize(decisions.size());
       model_ = OptimisticModel(context.map);
       const std::vector<DecisionRecord> planned =

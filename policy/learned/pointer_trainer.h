@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "policy/candidates.h"
+#include "policy/joint_planner.h"
 #include "policy/privileged_view.h"
 #include "policy/strategy.h"
 
@@ -133,7 +134,7 @@ class PointerTrainer {
 // The proposals per asking robot that the served `vrptr` hands the joint round search, and the
 // largest fleet whose rounds it searches (a larger fleet takes the network's argmax).
 inline constexpr int kServedSearchProposals = 3;
-inline constexpr int kMaxSearchRobots = 8;
+inline constexpr int kMaxSearchRobots = kJointMaxSearchRobots;
 
 // The greedy vrptr strategy of the actor checkpoint at "path" (SaveActor or Save). With
 // "search_proposals" > 0 it decides the rounds of fleets of at most kMaxSearchRobots by the
