@@ -58,7 +58,8 @@ void AddEvalOptions(CLI::App& app, EvalOptions& o) {
                      "jointly with a lookahead; sim/planner_oracle.h). Parameters: "
                      "utility|voronoi[:w_gain=X:w_distance=X:w_overlap=X], "
                      "joint|planner[:options=N:rollout_options=N:rounds=N:target=X:"
-                     "path_spacing=X:coarse=X] (policy/joint_planner.h), vrptr[:search=N] "
+                     "path_spacing=X:coarse=X:overhead=S:depth=M] (policy/joint_planner.h), "
+                     "vrptr[:search=N] "
                      "(N proposals per robot for joint's round search, default 3; 0: the "
                      "network's argmax alone)")
       ->capture_default_str();

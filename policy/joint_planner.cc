@@ -56,6 +56,7 @@ struct RayTable {
     int dx;
     int dy;
     double area;
+    double r;  // [m] from the ray's origin to its first sample in this cell
   };
   std::vector<size_t> begin;  // per ray, into "steps"; one more at the end
   std::vector<Step> steps;
@@ -75,7 +76,7 @@ struct RayTable {
         if (steps.size() > begin.back() && steps.back().dx == dx && steps.back().dy == dy) {
           steps.back().area += area;
         } else {
-          steps.push_back({dx, dy, area});
+          steps.push_back({dx, dy, area, r});
         }
       }
     }
@@ -141,10 +142,19 @@ JointPlannerParams ParseJointPlannerParams(std::string_view spec, std::string_vi
     } else if (key == "coarse") {
       if (!(v > 0.0 && v <= 1.0)) throw std::invalid_argument(who + ": coarse must be in (0, 1]");
       p.coarse_size = v;
+    } else if (key == "overhead") {
+      if (!(v >= 0.0)) throw std::invalid_argument(who + ": overhead must be >= 0");
+      p.goal_overhead_s = v;
+    } else if (key == "free_path") {
+      if (!(v >= 0.0)) throw std::invalid_argument(who + ": free_path must be >= 0");
+      p.free_path_depth = v;
+    } else if (key == "depth") {
+      if (!(v >= 0.0)) throw std::invalid_argument(who + ": depth must be >= 0");
+      p.unknown_depth = v;
     } else {
       throw std::invalid_argument(who + ": unknown parameter \"" + std::string(key) +
                                   "\" (known: options, rollout_options, rounds, target, "
-                                  "path_spacing, coarse)");
+                                  "path_spacing, coarse, overhead, depth, free_path)");
     }
   }
   return p;
@@ -160,10 +170,15 @@ class planner_detail::Model {
         p_(params),
         g_(grid.geometry()),
         radius_(radius),
+        unknown_depth_(p_.unknown_depth),
         explorable_(grid, positions),
         gain_rays_(g_, p_.gain_rays, 0.5 * g_.resolution(), p_.sensor_range),
         claim_rays_(g_, p_.claim_rays, 0.0, p_.sensor_range),
         path_rays_(g_, p_.path_claim_rays, 0.0, p_.sensor_range) {
+    if (p_.free_path_depth > 0.0) {
+      bin_depths_ = MeanFreePaths();
+      for (double& d : bin_depths_) d *= p_.free_path_depth;
+    }
     InflationParams inflation;
     inflation.robot_radius = radius + p_.safety_margin;
     model_costmap_ = InflateObstacles(grid, inflation);
@@ -353,19 +368,27 @@ class planner_detail::Model {
 
  private:
   // Calls "visit(index, area)" for every cell of "table"'s rays from "from" up to the first
-  // obstacle or the grid's edge.
+  // obstacle, the grid's edge, or unknown_depth past the ray's first kModelUnknown cell.
   template <typename Visit>
   void Trace(const RayTable& table, Point2 from, Visit visit) const {
     const Cell c = g_.UnboundedCellOf(from);
     const int w = g_.width(), h = g_.height();
     const std::vector<int8_t>& cells = grid_.data();
     for (size_t k = 0; k + 1 < table.begin.size(); ++k) {
+      const double depth = DepthOf(table, k);
+      const bool limited = std::isfinite(depth);
+      double entered = -1.0;  // [m] where the ray met its first unknown cell
       for (size_t j = table.begin[k]; j < table.begin[k + 1]; ++j) {
         const RayTable::Step& step = table.steps[j];
         const int x = c.x + step.dx, y = c.y + step.dy;
         if (x < 0 || y < 0 || x >= w || y >= h) break;
         const int64_t i = static_cast<int64_t>(y) * w + x;
-        if (cells[static_cast<size_t>(i)] == kOccupied) break;
+        const int8_t v = cells[static_cast<size_t>(i)];
+        if (v == kOccupied) break;
+        if (limited && v == kModelUnknown) {
+          if (entered < 0.0) entered = step.r;
+          if (step.r - entered > depth) break;
+        }
         visit(i, step.area);
       }
     }
@@ -375,10 +398,62 @@ class planner_detail::Model {
     return x >= 0 && y >= 0 && x < cw_ && y < ch_ && rep_[y * cw_ + x] >= 0;
   }
 
+  // Rays of the mean free path estimate, and its direction bins (a direction and its opposite
+  // share one: a corridor is as open both ways).
+  static constexpr int kFreePathRays = 36;
+  static constexpr int kFreePathBins = kFreePathRays / 2;
+
+  // Per direction bin, the mean free path [m] of rays through the model's known free cells
+  // (free_path_depth), infinity where no ray met a wall.
+  std::vector<double> MeanFreePaths() const {
+    const std::vector<int8_t>& cells = grid_.data();
+    const int w = g_.width(), h = g_.height();
+    const int spacing = std::max(1, g_.RoundCells(1.0));
+    const RayTable rays(g_, kFreePathRays, 0.0, p_.sensor_range);
+    std::vector<int64_t> walls(kFreePathBins, 0);
+    std::vector<double> metres(kFreePathBins, 0.0);
+    for (int y = spacing / 2; y < h; y += spacing) {
+      for (int x = spacing / 2; x < w; x += spacing) {
+        if (cells[static_cast<size_t>(y) * w + x] != kFree) continue;
+        for (size_t k = 0; k + 1 < rays.begin.size(); ++k) {
+          double travelled = p_.sensor_range;
+          const size_t bin = k % kFreePathBins;
+          for (size_t j = rays.begin[k]; j < rays.begin[k + 1]; ++j) {
+            const RayTable::Step& step = rays.steps[j];
+            const int sx = x + step.dx, sy = y + step.dy;
+            const int8_t v = sx < 0 || sy < 0 || sx >= w || sy >= h
+                                 ? kModelUnknown
+                                 : cells[static_cast<size_t>(sy) * w + sx];
+            if (v == kFree) continue;
+            travelled = step.r;
+            walls[bin] += v == kOccupied;
+            break;
+          }
+          metres[bin] += travelled;
+        }
+      }
+    }
+    std::vector<double> paths(kFreePathBins, kInfinity);
+    for (int b = 0; b < kFreePathBins; ++b) {
+      if (walls[b] > 0) paths[b] = metres[b] / static_cast<double>(walls[b]);
+    }
+    return paths;
+  }
+
+  // The unknown depth [m] of ray "k" of "table".
+  double DepthOf(const RayTable& table, size_t k) const {
+    if (bin_depths_.empty()) return unknown_depth_;
+    const size_t rays = table.begin.size() - 1;
+    const size_t bin = (k * kFreePathRays + rays / 2) / rays % kFreePathBins;
+    return bin_depths_[bin];
+  }
+
   const OccupancyGrid& grid_;
   const JointPlannerParams& p_;
   GridGeometry g_;
   double radius_;
+  double unknown_depth_;
+  std::vector<double> bin_depths_;  // per free path direction bin (free_path_depth); empty: none
   ExplorableArea explorable_;
   RayTable gain_rays_;
   RayTable claim_rays_;
@@ -816,6 +891,7 @@ OccupancyGrid OptimisticModel(const OccupancyGrid& map) {
   const std::vector<int8_t>& in = map.data();
   for (size_t i = 0; i < in.size(); ++i) {
     if (in[i] >= OccupancyGrid::kObstacleThreshold) out[i] = kOccupied;
+    if (in[i] < 0) out[i] = kModelUnknown;
   }
   return model;
 }

@@ -33,6 +33,7 @@
 // reached. Deterministic and seedless.
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string_view>
@@ -66,11 +67,22 @@ struct JointPlannerParams {
   double min_goal_distance = 0.5;   // [m], no candidate closer to the robot than this
   double min_gain = 0.5;            // [m^2], a viewpoint revealing less is worth no trip
   double option_separation = 1.0;   // [m], the options of a robot lie at least this far apart
-  int root_options = 6;             // viewpoints per asking robot considered jointly, >= 1
-  int rollout_options = 4;          // viewpoints per robot in a simulated round, >= 1
-  int rollout_rounds = 2;           // simulated rounds after the decided one, >= 0
-  double target_coverage = 0.9;     // (0, 1], the episode's target
-  int field_cache = 256;            // travel-cost fields kept between decisions, >= 1
+  // [m] a ray sees into the model's unknown cells (kModelUnknown) from where it first enters
+  // them; infinity: as far as free cells (the ground truth has none). A finite depth makes the
+  // optimistic model expect walls in unknown space it has not seen.
+  double unknown_depth = std::numeric_limits<double>::infinity();
+  // > 0: a ray's unknown depth is this many times the mean free path of the model's known cells
+  // in its direction (the metres a ray through known free space travels, on average, before it
+  // meets a wall; 36 rays from known free cells 1 m apart, those leaving the known part or the
+  // range censored; a direction and its opposite pooled; 18 bins), measured when the model is
+  // built: an unknown part of a building is taken to be as open, each way, as the known part.
+  // 0: unknown_depth as given.
+  double free_path_depth = 0.0;
+  int root_options = 6;          // viewpoints per asking robot considered jointly, >= 1
+  int rollout_options = 4;       // viewpoints per robot in a simulated round, >= 1
+  int rollout_rounds = 2;        // simulated rounds after the decided one, >= 0
+  double target_coverage = 0.9;  // (0, 1], the episode's target
+  int field_cache = 256;         // travel-cost fields kept between decisions, >= 1
   // true: the decided round's candidates are only cells IsTargetCell accepts (known free, what
   // the coordinator's target guard lets through); false: unknown cells next to known free
   // space too (the ground truth's planner, whose targets are not guarded).
@@ -84,8 +96,9 @@ struct JointPlannerParams {
 
 // The parameters of "NAME[:key=value...]" where NAME is "name" ("planner" or "joint"); keys:
 // options (root_options), rollout_options, rounds (rollout_rounds), target (target_coverage),
-// path_spacing (path_sense_spacing), coarse (coarse_size). Starts from "defaults". Throws
-// std::invalid_argument naming the bad key or value.
+// path_spacing (path_sense_spacing), coarse (coarse_size), overhead (goal_overhead_s, [s]),
+// depth (unknown_depth, [m], >= 0), free_path (free_path_depth, >= 0). Starts from "defaults".
+// Throws std::invalid_argument naming the bad key or value.
 JointPlannerParams ParseJointPlannerParams(std::string_view spec, std::string_view name,
                                            JointPlannerParams defaults = {});
 
@@ -123,9 +136,13 @@ class JointPlanner {
   int64_t assignments_simulated_ = 0;
 };
 
+// The value of an unknown cell of the merged map in the model grid: free (every value but
+// kOccupied is), and marked so that unknown_depth can apply to it.
+inline constexpr int8_t kModelUnknown = 1;
+
 // The model grid `joint` plans on: kOccupied where "map" is occupied (value above the
-// free threshold, OccupancyGrid::IsFree false and not unknown), kFree everywhere else, unknown
-// space included.
+// free threshold, OccupancyGrid::IsFree false and not unknown), kModelUnknown where it is
+// unknown, kFree everywhere else.
 OccupancyGrid OptimisticModel(const OccupancyGrid& map);
 
 // `joint`: the joint round planner on the merged map (OptimisticModel), rebuilt at each

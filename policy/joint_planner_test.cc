@@ -17,13 +17,14 @@ namespace {
 using testing::Robot;
 using testing::TwoDoorRoom;
 
-TEST(OptimisticModelTest, TakesUnknownAsFreeAndKeepsObstacles) {
+TEST(OptimisticModelTest, TakesUnknownAsFreeMarkedAndKeepsObstacles) {
   OccupancyGrid map = testing::UnknownGrid(4, 1);
   map.Set({1, 0}, kFree);
   map.Set({2, 0}, 64);  // free, below the obstacle threshold
   map.Set({3, 0}, OccupancyGrid::kObstacleThreshold);
   const OccupancyGrid model = OptimisticModel(map);
-  EXPECT_EQ(model.At({0, 0}), kFree);
+  EXPECT_EQ(model.At({0, 0}), kModelUnknown);
+  EXPECT_TRUE(model.IsFree({0, 0}));
   EXPECT_EQ(model.At({1, 0}), kFree);
   EXPECT_EQ(model.At({2, 0}), kFree);
   EXPECT_EQ(model.At({3, 0}), kOccupied);
@@ -89,6 +90,57 @@ TEST(JointStrategyTest, IsMadeByNameWithParametersAndNamesABadOne) {
     EXPECT_NE(std::string(e.what()).find("joint"), std::string::npos) << e.what();
   }
   EXPECT_THROW(MakeStrategy("joint:options=0"), std::invalid_argument);
+}
+
+TEST(JointStrategyTest, SeesNoUnknownCellAtDepthZeroAndAsFarAsFreeWithoutALimit) {
+  // Beyond the doors lies only unknown space: a model that sees no depth into it expects
+  // nothing there, so nothing is worth a trip; without a limit both doors are.
+  const auto world = TwoDoorRoom();
+  const std::vector<RobotView> robots = {Robot(0, 1.05, 2.05)};
+  JointStrategy blind(
+      ParseJointPlannerParams("joint:depth=0", "joint", JointStrategy::DefaultParams()));
+  const auto none = blind.Decide(world.Context(robots), Deadline::Never());
+  ASSERT_EQ(none.size(), 1u);
+  EXPECT_FALSE(none[0].target);
+  EXPECT_EQ(none[0].no_target, NoTargetReason::kNoFrontier);
+  JointStrategy deep(
+      ParseJointPlannerParams("joint:depth=100", "joint", JointStrategy::DefaultParams()));
+  JointStrategy unlimited;
+  const auto a = deep.Decide(world.Context(robots), Deadline::Never());
+  const auto b = unlimited.Decide(world.Context(robots), Deadline::Never());
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(b.size(), 1u);
+  ASSERT_TRUE(a[0].target && b[0].target);
+  EXPECT_EQ(*a[0].target, *b[0].target);
+}
+
+TEST(JointStrategyTest, AFreePathDepthScalesWithTheKnownPartsFreePath) {
+  // The room's walls are met in every direction from some of its cells, so every direction
+  // has a finite free path of a few metres: scaled far up (1000 x) it sees as deep as no
+  // limit; scaled to nothing (1e-6 x) it sees no unknown cell, as depth 0 does.
+  const auto world = TwoDoorRoom();
+  const std::vector<RobotView> robots = {Robot(0, 1.05, 2.05)};
+  JointStrategy far(
+      ParseJointPlannerParams("joint:free_path=1000", "joint", JointStrategy::DefaultParams()));
+  JointStrategy unlimited;
+  const auto a = far.Decide(world.Context(robots), Deadline::Never());
+  const auto b = unlimited.Decide(world.Context(robots), Deadline::Never());
+  ASSERT_TRUE(a[0].target && b[0].target);
+  EXPECT_EQ(*a[0].target, *b[0].target);
+  JointStrategy near(
+      ParseJointPlannerParams("joint:free_path=0.000001", "joint", JointStrategy::DefaultParams()));
+  EXPECT_FALSE(near.Decide(world.Context(robots), Deadline::Never())[0].target);
+}
+
+TEST(JointPlannerParamsTest, ReadTheModelsKeysAndRefuseNegativeValues) {
+  const JointPlannerParams p =
+      ParseJointPlannerParams("joint:depth=2.5:free_path=1.5:overhead=3", "joint");
+  EXPECT_DOUBLE_EQ(p.unknown_depth, 2.5);
+  EXPECT_DOUBLE_EQ(p.free_path_depth, 1.5);
+  EXPECT_DOUBLE_EQ(p.goal_overhead_s, 3.0);
+  EXPECT_THROW(ParseJointPlannerParams("joint:depth=-1", "joint"), std::invalid_argument);
+  EXPECT_THROW(ParseJointPlannerParams("joint:free_path=-1", "joint"), std::invalid_argument);
+  EXPECT_THROW(ParseJointPlannerParams("joint:overhead=-1", "joint"), std::invalid_argument);
 }
 
 TEST(JointPlannerParamsTest, StartFromTheGivenDefaults) {

@@ -1,8 +1,10 @@
 // The learned strategies for inference: the shared actor of a checkpoint, acting greedily.
 
 #include <cstdlib>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include "policy/learned/decision_step.h"
 #include "policy/learned/learned_strategies.h"
@@ -38,25 +40,50 @@ class LearnedStrategy final : public Strategy {
   learned::ActorRunner runner_;
 };
 
-// The proposals of "search=N" ("" : kServedSearchProposals). Throws std::invalid_argument
-// naming a bad parameter.
-int ParseVrptrSearch(const std::string& parameters) {
-  if (parameters.empty()) return kServedSearchProposals;
-  const std::string key = "search=";
-  const std::string value =
-      parameters.substr(0, key.size()) == key ? parameters.substr(key.size()) : std::string();
-  size_t used = 0;
-  int n = -1;
-  try {
-    n = std::stoi(value, &used);
-  } catch (const std::exception&) {
-    used = 0;
+// "search=N" (proposals per robot; kServedSearchProposals when not given) and the round
+// search's parameters (joint's keys, ParseJointPlannerParams) of "vrptr:PARAMETERS". Throws
+// std::invalid_argument naming a bad parameter.
+struct VrptrParameters {
+  int search = kServedSearchProposals;
+  std::optional<JointPlannerParams> joint;  // none: the served defaults
+};
+VrptrParameters ParseVrptrParameters(const std::string& parameters) {
+  VrptrParameters out;
+  std::string rest;  // the joint planner's keys
+  std::string_view items = parameters;
+  while (!items.empty()) {
+    const size_t next = items.find(':');
+    const std::string item(items.substr(0, next));
+    items = next == std::string_view::npos ? "" : items.substr(next + 1);
+    const std::string key = "search=";
+    if (item.substr(0, key.size()) != key) {
+      rest += ":" + item;
+      continue;
+    }
+    const std::string value = item.substr(key.size());
+    size_t used = 0;
+    int n = -1;
+    try {
+      n = std::stoi(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (value.empty() || used != value.size() || n < 0 || n > 32) {
+      throw std::invalid_argument("vrptr: expected search=N with N in [0, 32], got \"" + item +
+                                  "\"");
+    }
+    out.search = n;
   }
-  if (value.empty() || used != value.size() || n < 0 || n > 32) {
-    throw std::invalid_argument("vrptr: expected search=N with N in [0, 32], got \"" + parameters +
-                                "\"");
+  if (!rest.empty()) {
+    JointPlannerParams served = JointStrategy::DefaultParams();
+    served.proposals_and_own_options = true;
+    try {
+      out.joint = ParseJointPlannerParams("vrptr" + rest, "vrptr", served);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string(e.what()) + "; and search=N");
+    }
   }
-  return n;
+  return out;
 }
 
 }  // namespace
@@ -102,13 +129,15 @@ void RegisterLearnedStrategies() {
     learned::ApplyThreads(1);
   }
   // "vrptr" searches the round jointly with kServedSearchProposals proposals per robot;
-  // "vrptr:search=N" with N (0: the network's argmax alone, as trained).
+  // "vrptr:search=N" with N (0: the network's argmax alone, as trained); joint's keys
+  // ("vrptr:depth=2") set the search's parameters.
   RegisterStrategy(
       "vrptr",
       [](const StrategyOptions& options) {
+        const VrptrParameters parameters = ParseVrptrParameters(options.parameters);
         return LoadPointerStrategy(
-            options.policy.empty() ? ShippedPolicyPath("vrptr") : options.policy,
-            ParseVrptrSearch(options.parameters));
+            options.policy.empty() ? ShippedPolicyPath("vrptr") : options.policy, parameters.search,
+            parameters.joint);
       },
       /*takes_parameters=*/true);
   for (const std::string& name : LearnedStrategyNames()) {

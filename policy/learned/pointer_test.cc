@@ -135,7 +135,14 @@ TEST(PointerPolicyTest, TheServedVrptrSearchesTheRoundJointlyAndSearchZeroIsTheA
     ASSERT_TRUE(argmax[k].target && loaded[k].target);
     EXPECT_EQ(*argmax[k].target, *loaded[k].target);
   }
-  for (const char* bad : {"vrptr:search=33", "vrptr:search=x", "vrptr:depth=2"}) {
+  // The round search's keys (joint's) follow search=N: a depth far past the range is no limit.
+  const auto deep = MakeStrategy("vrptr:search=3:depth=100")->Decide(context, Deadline::Never());
+  ASSERT_EQ(deep.size(), served.size());
+  for (size_t k = 0; k < deep.size(); ++k) {
+    ASSERT_TRUE(deep[k].target);
+    EXPECT_EQ(*deep[k].target, *served[k].target);
+  }
+  for (const char* bad : {"vrptr:search=33", "vrptr:search=x", "vrptr:bogus=2", "vrptr:depth=-1"}) {
     try {
       MakeStrategy(bad);
       ADD_FAILURE() << bad << ": no error";

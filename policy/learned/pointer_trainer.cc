@@ -92,19 +92,23 @@ enum class Choice { kGreedy, kSample, kUtility, kVoronoi };
 class PointerStrategy final : public Strategy {
  public:
   PointerStrategy(learned::PointerActor actor, const PointerConfig& config, Choice choice,
-                  uint64_t seed, const PrivilegedView* privileged, bool record)
+                  uint64_t seed, const PrivilegedView* privileged, bool record,
+                  JointPlannerParams search = ServedSearchParams())
       : actor_(std::move(actor)),
         config_(config),
         choice_(choice),
         rng_(seed),
         privileged_(privileged),
         record_(record),
-        joint_([] {
-          JointPlannerParams p = JointStrategy::DefaultParams();
-          p.proposals_and_own_options = true;
-          return p;
-        }()) {
+        joint_(search) {
     actor_->eval();
+  }
+
+  // The served search's parameters: joint's, its own options beside the proposals.
+  static JointPlannerParams ServedSearchParams() {
+    JointPlannerParams p = JointStrategy::DefaultParams();
+    p.proposals_and_own_options = true;
+    return p;
   }
 
   // With "proposals" > 0 (greedy choice only), each asking robot's "proposals" best slots by
@@ -710,7 +714,8 @@ std::vector<float> PointerTrainer::ActorParameters() const {
   return out;
 }
 
-std::unique_ptr<Strategy> LoadPointerStrategy(const std::string& path, int search_proposals) {
+std::unique_ptr<Strategy> LoadPointerStrategy(const std::string& path, int search_proposals,
+                                              std::optional<JointPlannerParams> search) {
   if (search_proposals < 0 || search_proposals > 32) {
     throw std::invalid_argument("vrptr: search must be an integer in [0, 32], got " +
                                 std::to_string(search_proposals));
@@ -718,8 +723,9 @@ std::unique_ptr<Strategy> LoadPointerStrategy(const std::string& path, int searc
   auto [config, archive] = OpenPointerCheckpoint(path);
   learned::PointerActor actor = MakePointerActor(config);
   ReadModule(archive, "actor", *actor, path);
-  auto strategy = std::make_unique<PointerStrategy>(std::move(actor), config, Choice::kGreedy, 1,
-                                                    nullptr, false);
+  auto strategy = std::make_unique<PointerStrategy>(
+      std::move(actor), config, Choice::kGreedy, 1, nullptr, false,
+      search ? *search : PointerStrategy::ServedSearchParams());
   strategy->SetSearch(search_proposals);
   return strategy;
 }

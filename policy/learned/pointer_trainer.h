@@ -23,6 +23,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -142,8 +143,10 @@ inline constexpr int kMaxSearchRobots = kJointMaxSearchRobots;
 // free), whose options are its own best ones plus each robot's "search_proposals" best slots
 // by the network's logits; 0: the network's argmax, as trained. Throws std::runtime_error
 // naming the file when it is missing or not a vrptr checkpoint, std::invalid_argument for a
-// "search_proposals" outside [0, 32].
-std::unique_ptr<Strategy> LoadPointerStrategy(const std::string& path, int search_proposals = 0);
+// "search_proposals" outside [0, 32]. "search" holds the round search's parameters
+// (JointStrategy::DefaultParams() with proposals_and_own_options set when not given).
+std::unique_ptr<Strategy> LoadPointerStrategy(const std::string& path, int search_proposals = 0,
+                                              std::optional<JointPlannerParams> search = {});
 // An untrained vrptr actor (the prior with weight "prior_weight" and a zero learned part),
 // greedy: for tests.
 std::unique_ptr<Strategy> MakeUntrainedPointerStrategy(double prior_weight, uint64_t seed = 1);
