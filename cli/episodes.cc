@@ -95,6 +95,12 @@ EpisodeStatus StatusOf(EpisodeEnd end) {
       return EpisodeStatus::kNoFrontier;
     case EpisodeEnd::kStalled:
       return EpisodeStatus::kStalled;
+    case EpisodeEnd::kDone:  // the service's target coverage (SCHEMA.md: success)
+      return EpisodeStatus::kSuccess;
+    case EpisodeEnd::kStopped:
+      return EpisodeStatus::kStopped;
+    case EpisodeEnd::kReturnedHome:
+      return EpisodeStatus::kReturnedHome;
   }
   return EpisodeStatus::kNoFrontier;
 }

@@ -27,6 +27,12 @@ wire::EpisodeReport::End ToWire(EpisodeEnd end) {
       return wire::EpisodeReport::NO_FRONTIER;
     case EpisodeEnd::kStalled:
       return wire::EpisodeReport::STALLED;
+    case EpisodeEnd::kDone:
+      return wire::EpisodeReport::DONE;
+    case EpisodeEnd::kStopped:
+      return wire::EpisodeReport::STOPPED;
+    case EpisodeEnd::kReturnedHome:
+      return wire::EpisodeReport::RETURNED_HOME;
   }
   return wire::EpisodeReport::NO_FRONTIER;
 }

@@ -41,6 +41,12 @@ EpisodeStatus StatusOfReport(wire::EpisodeReport::End end) {
       return EpisodeStatus::kTimeCap;
     case wire::EpisodeReport::STALLED:
       return EpisodeStatus::kStalled;
+    case wire::EpisodeReport::STOPPED:
+      return EpisodeStatus::kStopped;
+    case wire::EpisodeReport::RETURNED_HOME:
+      return EpisodeStatus::kReturnedHome;
+    case wire::EpisodeReport::DONE:  // the server's own target coverage: success
+      return EpisodeStatus::kSuccess;
     default:  // NO_FRONTIER
       return EpisodeStatus::kNoFrontier;
   }
@@ -927,17 +933,38 @@ EpisodeTotals DecisionHub::TotalsOf(const Episode& episode) const {
   totals.steps = coordinator.step();
   totals.time_s = episode.last_stamp_s;
   totals.coverage = KnownShare(coordinator.merged_map());
+  // What the server itself answered last: the reason every robot's last Goal had no target
+  // for, where they agree on one that ends an episode.
+  const auto all = [&](auto pred) {
+    return std::all_of(episode.robots.begin(), episode.robots.end(),
+                       [&](const auto& r) { return pred(r.second); });
+  };
+  const auto any_reason = [&](NoTargetReason reason) {
+    return std::any_of(episode.robots.begin(), episode.robots.end(),
+                       [&](const auto& r) { return r.second.last_no_target == reason; });
+  };
+  // A return home ends the episode as what began it: an operator's "home" (returned_home), or
+  // the end of exploration that --return-home followed (success, no_frontier).
+  const EpisodeStatus home_status = episode.home_cause.value_or(EpisodeStatus::kReturnedHome);
   if (episode.report) {
     const wire::EpisodeReport& r = *episode.report;
     totals.status = StatusOfReport(r.end());
+    if (r.end() == wire::EpisodeReport::RETURNED_HOME) totals.status = home_status;
     totals.steps = static_cast<int>(r.steps());
     totals.time_s = r.time_s();
     totals.overlap = r.overlap();
     totals.path_m = r.path_m();
     totals.true_coverage = r.true_coverage();
+  } else if (episode.homing && any_reason(NoTargetReason::kReturnedHome) &&
+             all([](const EpisodeRobot& r) {
+               return r.last_no_target == NoTargetReason::kReturnedHome ||
+                      r.last_no_target == NoTargetReason::kNoFrontier;
+             })) {
+    totals.status = home_status;
+  } else if (all([](const EpisodeRobot& r) { return r.last_no_target == NoTargetReason::kDone; })) {
+    totals.status = EpisodeStatus::kSuccess;
   } else {
-    const bool nothing_left = std::all_of(episode.robots.begin(), episode.robots.end(),
-                                          [](const auto& r) { return r.second.last_goal_empty; });
+    const bool nothing_left = all([](const EpisodeRobot& r) { return r.last_goal_empty; });
     totals.status = nothing_left ? EpisodeStatus::kNoFrontier : EpisodeStatus::kInterrupted;
   }
   return totals;
@@ -948,11 +975,18 @@ void DecisionHub::EndEpisode(bool interrupted) {
   FlushObservations(episode);
   const EpisodeTotals totals = TotalsOf(episode);
   if (episode.stored && episode.stopped) {
-    // Its end was stored at the stop (StoreEnd); only the final map is left to store.
+    // Its end was stored at the stop (StoreEnd); the final map is left to store, and the
+    // fleet's own totals if it reported them (still stopped: that is why it ended).
+    EpisodeTotals reported = totals;
+    reported.status = EpisodeStatus::kStopped;
     StoreOrOwe("the final map of episode " + EpisodeLabel(episode),
                [this, id = *episode.stored, step = episode.coordinator->step(),
-                map = episode.coordinator->merged_map().ToOccupancyGrid()] {
+                map = episode.coordinator->merged_map().ToOccupancyGrid(), reported,
+                has_report = episode.report.has_value()] {
+                 Transaction transaction(store_->database());
                  store_->SaveMapSnapshot(id, step, map);
+                 if (has_report) store_->AmendStoppedEpisode(id, reported);
+                 transaction.Commit();
                });
   } else if (episode.stored) {
     const Coordinator& coordinator = *episode.coordinator;

@@ -256,6 +256,9 @@ class DecisionHub final : public FleetHub {
     bool paused = false;
     bool stopped = false;  // its end is stored (as "stopped") already
     bool homing = false;   // a return home is under way
+    // What began the return home: unset, an operator's "home" (stored returned_home); else
+    // the end of exploration --return-home followed (success, no_frontier).
+    std::optional<EpisodeStatus> home_cause;
   };
   struct OwedWrite {
     std::string what;
@@ -284,7 +287,13 @@ class DecisionHub final : public FleetHub {
   bool AnswerForOperator(RobotId id, EpisodeRobot& robot, double stamp_s);
   // Answers "robot"'s unanswered request, if any, with a Goal without target for "reason".
   void AnswerPendingWith(RobotId id, EpisodeRobot& robot, NoTargetReason reason);
-  void SendNoTarget(RobotId id, EpisodeRobot& robot, NoTargetReason reason);
+  // Answers "robot"'s request of "stamp_s" [s] with a Goal without target for "reason" (step
+  // 0: no round decided it). A change of the robot's reason is stored as a decision row (step
+  // 0, no target, the reason) and told as GOAL_GIVEN; a repeated poll is neither.
+  void SendNoTarget(RobotId id, EpisodeRobot& robot, NoTargetReason reason, double stamp_s);
+  // Stores "robot"'s answer without target for "reason" (step 0) when the episode and the
+  // robot are stored; a refused write is logged, not owed.
+  void StoreNoTarget(RobotId id, const EpisodeRobot& robot, NoTargetReason reason, double stamp_s);
   // Sends "event" to every watching operator (stamped, with the episode's id).
   void Emit(wire::FleetEvent event);
   bool HasWatchers() const;

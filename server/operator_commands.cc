@@ -193,6 +193,15 @@ std::string DecisionHub::Execute(const wire::OperatorCommand& command) {
     }
     case Action::STOP: {
       if (episode.stopped) return label + " is stopped already";
+      // Every robot's answer from now on is "stopped": stored once each, before the end (a
+      // stored episode takes no more decisions).
+      for (RobotId id : present) {
+        const EpisodeRobot& r = episode.robots.at(id);
+        if (r.last_no_target != NoTargetReason::kStopped) {
+          StoreNoTarget(id, r, NoTargetReason::kStopped,
+                        r.pending_request.value_or(episode.last_stamp_s));
+        }
+      }
       StoreEnd(EpisodeStatus::kStopped);
       episode.stopped = true;
       episode.paused = false;
@@ -275,11 +284,16 @@ std::string DecisionHub::Execute(const wire::OperatorCommand& command) {
   throw BadCommand("command.action: unknown value " + std::to_string(static_cast<int>(action)));
 }
 
-void DecisionHub::SendNoTarget(RobotId id, EpisodeRobot& robot, NoTargetReason reason) {
+void DecisionHub::SendNoTarget(RobotId id, EpisodeRobot& robot, NoTargetReason reason,
+                               double stamp_s) {
   robot.pending_request.reset();
   robot.current_goal.reset();
   const bool changed = robot.last_no_target != reason;
   robot.last_no_target = reason;
+  Episode& episode = *episode_;
+  episode.last_stamp_s = std::max(episode.last_stamp_s, stamp_s);
+  // (A stopped episode's answers were stored at the stop, before its end.)
+  if (changed && !episode.stopped) StoreNoTarget(id, robot, reason, stamp_s);
   wire::GoalInfo goal;
   goal.robot = id;
   goal.step = 0;  // no decision was made
@@ -299,8 +313,26 @@ void DecisionHub::SendNoTarget(RobotId id, EpisodeRobot& robot, NoTargetReason r
   session->second.sink->Send(message);
 }
 
+void DecisionHub::StoreNoTarget(RobotId id, const EpisodeRobot& robot, NoTargetReason reason,
+                                double stamp_s) {
+  const Episode& episode = *episode_;
+  if (!episode.stored || !robot.stored) return;
+  // Not owed: a refused write loses this row, never the answer (a pause must work on a locked
+  // database too).
+  NewDecision row;
+  row.episode = *episode.stored;
+  row.robot_index = id.value;
+  row.step = 0;
+  row.stamp_s = stamp_s;
+  row.pose = episode.coordinator->robot_pose(id);
+  row.no_target = reason;
+  StoreSafely("record the " + std::string(ToString(reason)) + " answer of robot " + ToString(id) +
+                  " of episode " + EpisodeLabel(episode),
+              [&] { store_->RecordDecision(row); });
+}
+
 void DecisionHub::AnswerPendingWith(RobotId id, EpisodeRobot& robot, NoTargetReason reason) {
-  if (robot.pending_request) SendNoTarget(id, robot, reason);
+  if (robot.pending_request) SendNoTarget(id, robot, reason, *robot.pending_request);
 }
 
 bool DecisionHub::AnswerForOperator(RobotId id, EpisodeRobot& robot, double stamp_s) {
@@ -311,16 +343,16 @@ bool DecisionHub::AnswerForOperator(RobotId id, EpisodeRobot& robot, double stam
     if (config_.schedule == HubSchedule::kSync) ApplyPending();
   };
   if (episode.stopped) {
-    SendNoTarget(id, robot, NoTargetReason::kStopped);
+    SendNoTarget(id, robot, NoTargetReason::kStopped, stamp_s);
     return true;
   }
   if (episode.paused) {
     apply_pending();
-    SendNoTarget(id, robot, NoTargetReason::kPaused);
+    SendNoTarget(id, robot, NoTargetReason::kPaused, stamp_s);
     return true;
   }
   if (!robot.in_service) {
-    SendNoTarget(id, robot, NoTargetReason::kOutOfService);
+    SendNoTarget(id, robot, NoTargetReason::kOutOfService, stamp_s);
     return true;
   }
   if (!episode.homing) return false;
@@ -331,13 +363,13 @@ bool DecisionHub::AnswerForOperator(RobotId id, EpisodeRobot& robot, double stam
     robot.home = EpisodeRobot::Home::kHome;
   }
   if (robot.home == EpisodeRobot::Home::kHome) {
-    SendNoTarget(id, robot, NoTargetReason::kReturnedHome);
+    SendNoTarget(id, robot, NoTargetReason::kReturnedHome, stamp_s);
     return true;
   }
   if (robot.home_attempts >= kMaxHomeAttempts) {
     spdlog::warn("robot {} \"{}\" did not get home in {} tries; no target for it", id.value,
                  robot.name, kMaxHomeAttempts);
-    SendNoTarget(id, robot, NoTargetReason::kNoFrontier);
+    SendNoTarget(id, robot, NoTargetReason::kNoFrontier, stamp_s);
     return true;
   }
   ++robot.home_attempts;

@@ -409,5 +409,104 @@ TEST(OperatorTest, StopTellsTheRobotsAndStoresTheEpisodeAsStopped) {
       << "the robots leaving does not overwrite it";
 }
 
+// The reasons of the answers without target in the stored decisions, in order.
+std::vector<std::string> StoredReasons(RunStore& store, EpisodeId episode, int robot) {
+  std::vector<std::string> out;
+  for (const StoredDecision& d : store.ListDecisions(episode)) {
+    if (d.robot_index == robot && !d.target) out.emplace_back(ToString(d.no_target));
+  }
+  return out;
+}
+
+TEST(OperatorTest, EveryAnswerWithoutTargetIsStoredWithItsReasonOncePerChange) {
+  TempDb dir;
+  RunStore store(dir.file());
+  const RunId run = store.CreateRun({"nearest", "test", "{}", ""});
+  Fleet f(Config(), &store, run);
+  const EpisodeId episode = store.GetRun(run)->episodes.at(0).id;
+  ASSERT_TRUE(f.Do(Command(wire::OperatorCommand::PAUSE)).has_command_ack());
+  for (double t : {1.0, 1.2, 1.4}) {  // polled three times, stored once
+    f.hub.Receive(f.sa, Request(0, t));
+    EXPECT_EQ(f.a->Take().goal().no_target_reason(), wire::Goal::PAUSED);
+  }
+  ASSERT_TRUE(f.Do(Command(wire::OperatorCommand::RETIRE, "a")).has_command_ack());
+  ASSERT_TRUE(f.Do(Command(wire::OperatorCommand::RESUME)).has_command_ack());
+  f.hub.Receive(f.sa, Request(0, 1.6));
+  EXPECT_EQ(f.a->Take().goal().no_target_reason(), wire::Goal::OUT_OF_SERVICE);
+  EXPECT_EQ(StoredReasons(store, episode, 0),
+            (std::vector<std::string>{"paused", "out_of_service"}));
+  const std::vector<StoredDecision> rows = store.ListDecisions(episode);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].step, 0) << "no decision round made it";
+  EXPECT_EQ(rows[0].stamp_s, 1.0);
+  EXPECT_EQ(rows[1].stamp_s, 1.6);
+  // b is decided for alone (a is out of service): a stored decision with its target.
+  f.hub.Receive(f.sb, Request(1, 1.7));
+  EXPECT_TRUE(f.b->Take().goal().has_target());
+  // Stopped: one row for every robot, written before the episode's end (a stored episode
+  // takes no more rows); their later requests add nothing.
+  ASSERT_TRUE(f.Do(Command(wire::OperatorCommand::STOP)).has_command_ack());
+  f.hub.Receive(f.sb, Request(1, 1.8));
+  EXPECT_EQ(f.b->Take().goal().no_target_reason(), wire::Goal::STOPPED);
+  f.hub.Receive(f.sa, Request(0, 1.8));
+  EXPECT_EQ(f.a->Take().goal().no_target_reason(), wire::Goal::STOPPED);
+  f.hub.Receive(f.sa, Request(0, 1.9));
+  EXPECT_EQ(f.a->Take().goal().no_target_reason(), wire::Goal::STOPPED);
+  EXPECT_EQ(StoredReasons(store, episode, 0),
+            (std::vector<std::string>{"paused", "out_of_service", "stopped"}));
+  EXPECT_EQ(StoredReasons(store, episode, 1), (std::vector<std::string>{"stopped"}));
+  EXPECT_EQ(f.hub.storage_failures(), 0);
+}
+
+TEST(OperatorTest, AnEpisodeEndedByAReturnHomeIsStoredAsReturnedHome) {
+  TempDb dir;
+  RunStore store(dir.file());
+  const RunId run = store.CreateRun({"nearest", "test", "{}", ""});
+  std::optional<EpisodeId> episode;
+  {
+    Fleet f(Config(), &store, run);
+    episode = store.GetRun(run)->episodes.at(0).id;
+    // Both are at their start poses: home at once.
+    ASSERT_TRUE(f.Do(Command(wire::OperatorCommand::RETURN_HOME)).has_command_ack());
+    f.hub.Receive(f.sa, Request(0, 1.0));
+    f.hub.Receive(f.sb, Request(1, 1.0));
+    EXPECT_EQ(f.a->Take().goal().no_target_reason(), wire::Goal::RETURNED_HOME);
+    EXPECT_EQ(f.b->Take().goal().no_target_reason(), wire::Goal::RETURNED_HOME);
+    wire::ClientMessage bye;
+    bye.mutable_bye()->set_reason("home");
+    f.hub.Receive(f.sa, bye);
+    f.hub.Receive(f.sb, bye);
+  }
+  EXPECT_EQ(store.GetEpisode(*episode)->status, EpisodeStatus::kReturnedHome);
+  EXPECT_EQ(StoredReasons(store, *episode, 0), (std::vector<std::string>{"returned_home"}));
+}
+
+TEST(OperatorTest, AFleetsReportOfTheServersReasonIsStoredAsThatReason) {
+  const auto stored_as = [](wire::EpisodeReport::End end) {
+    TempDb dir;
+    RunStore store(dir.file());
+    const RunId run = store.CreateRun({"nearest", "test", "{}", ""});
+    std::optional<EpisodeId> episode;
+    {
+      Fleet f(Config(), &store, run);
+      episode = store.GetRun(run)->episodes.at(0).id;
+      wire::ClientMessage report;
+      report.mutable_report()->set_robot_id(0);
+      report.mutable_report()->set_end(end);
+      f.hub.Receive(f.sa, report);
+      EXPECT_TRUE(f.a->sent.empty()) << "accepted";
+      wire::ClientMessage bye;
+      bye.mutable_bye()->set_reason("done");
+      f.hub.Receive(f.sa, bye);
+      f.hub.Receive(f.sb, bye);
+    }
+    return store.GetEpisode(*episode)->status;
+  };
+  EXPECT_EQ(stored_as(wire::EpisodeReport::STOPPED), EpisodeStatus::kStopped);
+  EXPECT_EQ(stored_as(wire::EpisodeReport::RETURNED_HOME), EpisodeStatus::kReturnedHome);
+  EXPECT_EQ(stored_as(wire::EpisodeReport::DONE), EpisodeStatus::kSuccess);
+  EXPECT_EQ(stored_as(wire::EpisodeReport::STALLED), EpisodeStatus::kStalled);
+}
+
 }  // namespace
 }  // namespace vorex

@@ -27,6 +27,12 @@ std::string_view ToString(EpisodeEnd end) {
       return "no_frontier";
     case EpisodeEnd::kStalled:
       return "stalled";
+    case EpisodeEnd::kDone:
+      return "done";
+    case EpisodeEnd::kStopped:
+      return "stopped";
+    case EpisodeEnd::kReturnedHome:
+      return "returned_home";
   }
   return "unknown";
 }
@@ -48,8 +54,32 @@ struct SimRobot {
   bool has_goal = false;  // a goal is in progress
   bool idle = false;      // the service had nothing for it (sync: this round)
   RobotTrack track;
-  int targets = 0;  // goals with a target it was given
+  int targets = 0;                                   // goals with a target it was given
+  NoTargetReason no_target = NoTargetReason::kNone;  // of its last answer
 };
+
+// How an episode ends when no robot got a target: the service's own reason when every robot
+// was answered the same one of the reasons that end an episode (stopped wins over the rest:
+// once stopped, nothing follows), no_frontier otherwise.
+EpisodeEnd EndWithoutTargets(std::span<const SimRobot> robots) {
+  const auto all = [&](auto pred) { return std::all_of(robots.begin(), robots.end(), pred); };
+  const auto any = [&](NoTargetReason reason) {
+    return std::any_of(robots.begin(), robots.end(),
+                       [&](const SimRobot& r) { return r.no_target == reason; });
+  };
+  if (any(NoTargetReason::kStopped)) return EpisodeEnd::kStopped;
+  // A robot that could not get home is answered no_frontier beside the others' returned_home.
+  if (any(NoTargetReason::kReturnedHome) && all([](const SimRobot& r) {
+        return r.no_target == NoTargetReason::kReturnedHome ||
+               r.no_target == NoTargetReason::kNoFrontier;
+      })) {
+    return EpisodeEnd::kReturnedHome;
+  }
+  if (all([](const SimRobot& r) { return r.no_target == NoTargetReason::kDone; })) {
+    return EpisodeEnd::kDone;
+  }
+  return EpisodeEnd::kNoFrontier;
+}
 
 // Coverage and overlap kept incrementally from the cells each robot's map newly knows.
 class MetricTracker {
@@ -202,6 +232,7 @@ int Episode::Assign(const std::vector<size_t>& which) {
       r.has_goal = false;
       r.idle = true;
     }
+    r.no_target = replies[k].no_target;
   }
   return given;
 }
@@ -273,7 +304,7 @@ EpisodeResult Episode::Run() {
       const bool anyone_busy =
           std::any_of(robots_.begin(), robots_.end(), [](const SimRobot& r) { return r.has_goal; });
       if (!anyone_busy) {
-        end = EpisodeEnd::kNoFrontier;
+        end = EndWithoutTargets(robots_);
         break;
       }
     }

@@ -25,6 +25,11 @@ enum class EpisodeEnd {
   kTimeCap,     // the simulated-time cap was reached
   kNoFrontier,  // the service had no goal left for any robot before the target was reached
   kStalled,     // max_stalled_rounds decision rounds in a row explored nothing new
+  // The service ended it (every robot was answered no target for this reason, a remote
+  // server's operator or target coverage; NoTargetReason):
+  kDone,          // the service's own target coverage was reached ("done")
+  kStopped,       // an operator stopped the episode ("stopped")
+  kReturnedHome,  // every robot is home after a return home ("returned_home")
 };
 std::string_view ToString(EpisodeEnd end);
 std::string_view ToString(Schedule schedule);

@@ -27,7 +27,7 @@ constexpr std::array<std::pair<RunStatus, std::string_view>, 3> kRunStatusNames 
     {RunStatus::kInterrupted, "interrupted"},
 }};
 
-constexpr std::array<std::pair<EpisodeStatus, std::string_view>, 8> kEpisodeStatusNames = {{
+constexpr std::array<std::pair<EpisodeStatus, std::string_view>, 9> kEpisodeStatusNames = {{
     {EpisodeStatus::kRunning, "running"},
     {EpisodeStatus::kSuccess, "success"},
     {EpisodeStatus::kStepCap, "step_cap"},
@@ -36,6 +36,7 @@ constexpr std::array<std::pair<EpisodeStatus, std::string_view>, 8> kEpisodeStat
     {EpisodeStatus::kInterrupted, "interrupted"},
     {EpisodeStatus::kStalled, "stalled"},
     {EpisodeStatus::kStopped, "stopped"},
+    {EpisodeStatus::kReturnedHome, "returned_home"},
 }};
 
 template <typename Enum, size_t N>
@@ -583,6 +584,25 @@ WHERE id = ?1 AND status = 'running'
       .Run();
   if (db_.Changes() != 1) {
     throw StorageError("episode " + std::to_string(episode.value) + " is not running (or unknown)");
+  }
+  transaction.Commit();
+}
+
+void RunStore::AmendStoppedEpisode(EpisodeId episode, const EpisodeTotals& totals) {
+  Transaction transaction(db_);
+  db_.Prepare(R"sql(
+UPDATE episodes SET steps = ?2, time_s = ?3, overlap = ?4, path_m = ?5, true_coverage = ?6
+WHERE id = ?1 AND status = 'stopped'
+)sql")
+      .BindInt(1, episode.value)
+      .BindInt(2, totals.steps)
+      .BindDouble(3, totals.time_s)
+      .BindDouble(4, totals.overlap)
+      .BindDouble(5, totals.path_m)
+      .BindOptionalDouble(6, totals.true_coverage)
+      .Run();
+  if (db_.Changes() != 1) {
+    throw StorageError("episode " + std::to_string(episode.value) + " is not stopped (or unknown)");
   }
   transaction.Commit();
 }

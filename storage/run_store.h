@@ -56,13 +56,14 @@ using CheckpointId = StoredId<struct CheckpointIdTag>;
 enum class RunStatus { kRunning, kFinished, kInterrupted };
 enum class EpisodeStatus {
   kRunning,
-  kSuccess,      // the target coverage was reached
-  kStepCap,      // the step cap was reached first
-  kTimeCap,      // the time cap was reached first
-  kNoFrontier,   // nothing left to explore before the target coverage
-  kInterrupted,  // the process ended (or was killed) while the episode ran
-  kStalled,      // the fleet made no progress for too long (a fleet's EpisodeReport STALLED)
-  kStopped,      // an operator stopped it (vorexd's operator API; schema version 5)
+  kSuccess,       // the target coverage was reached
+  kStepCap,       // the step cap was reached first
+  kTimeCap,       // the time cap was reached first
+  kNoFrontier,    // nothing left to explore before the target coverage
+  kInterrupted,   // the process ended (or was killed) while the episode ran
+  kStalled,       // the fleet made no progress for too long (a fleet's EpisodeReport STALLED)
+  kStopped,       // an operator stopped it (vorexd's operator API; schema version 5)
+  kReturnedHome,  // an operator's return home ended it: every robot is home (schema 6)
 };
 // The names stored in the database: "running", "finished", "step_cap", "stalled", ...
 std::string_view ToString(RunStatus status);
@@ -332,6 +333,10 @@ class RunStore {
   // Ends a running episode. Throws StorageError if it is not running or "totals" says
   // kRunning.
   void EndEpisode(EpisodeId episode, const EpisodeTotals& totals);
+  // A stopped episode's fleet reported its totals after the stop: its steps, time, overlap,
+  // path and true coverage become "totals"' (its status, end time and coverage stay). Throws
+  // StorageError if the episode is not stopped.
+  void AmendStoppedEpisode(EpisodeId episode, const EpisodeTotals& totals);
   std::optional<StoredEpisode> GetEpisode(EpisodeId episode);
   // Ends a running episode as interrupted (its fleet left without finishing it), its totals
   // taken from its last step metrics as MarkInterrupted does. Throws StorageError if it is not

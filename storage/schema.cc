@@ -262,9 +262,41 @@ DROP TABLE episodes;
 ALTER TABLE episodes_v5 RENAME TO episodes;
 )sql";
 
+// Version 6: episodes may end "returned_home" (an operator's return home brought every robot
+// back before exploration was over, issue 12). Rebuilt as in version 5, its columns kept.
+constexpr std::string_view kSchemaV6 = R"sql(
+CREATE TABLE episodes_v6 (
+  id             INTEGER PRIMARY KEY,
+  run_id         INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  episode_index  INTEGER NOT NULL CHECK (episode_index >= 0),
+  seed           INTEGER NOT NULL,
+  started_at     TEXT NOT NULL,
+  ended_at       TEXT,
+  status         TEXT NOT NULL DEFAULT 'running'
+                 CHECK (status IN ('running', 'success', 'step_cap', 'time_cap', 'no_frontier',
+                                   'interrupted', 'stalled', 'stopped', 'returned_home')),
+  steps          INTEGER,
+  time_s         REAL,
+  coverage       REAL,
+  overlap        REAL,
+  path_m         REAL,
+  true_coverage  REAL,
+  strategy       TEXT,
+  world          TEXT,
+  UNIQUE (run_id, episode_index)
+);
+INSERT INTO episodes_v6 (id, run_id, episode_index, seed, started_at, ended_at, status, steps,
+                         time_s, coverage, overlap, path_m, true_coverage, strategy, world)
+SELECT id, run_id, episode_index, seed, started_at, ended_at, status, steps, time_s, coverage,
+       overlap, path_m, true_coverage, strategy, world
+FROM episodes;
+DROP TABLE episodes;
+ALTER TABLE episodes_v6 RENAME TO episodes;
+)sql";
+
 constexpr std::array kMigrations = {
     Migration{1, kSchemaV1}, Migration{2, kSchemaV2}, Migration{3, kSchemaV3},
-    Migration{4, kSchemaV4}, Migration{5, kSchemaV5},
+    Migration{4, kSchemaV4}, Migration{5, kSchemaV5}, Migration{6, kSchemaV6},
 };
 
 // Foreign key enforcement off for the lifetime of this object (it cannot change inside a

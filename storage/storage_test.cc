@@ -990,6 +990,17 @@ TEST_F(StorageTest, AnEpisodeCanEndStopped) {
   EXPECT_EQ(store.GetEpisode(f.episode)->status, EpisodeStatus::kStopped);
   EXPECT_EQ(store.database().QueryText("SELECT status FROM episodes"), "stopped");
   EXPECT_EQ(ParseEpisodeStatus("stopped"), EpisodeStatus::kStopped);
+  store.AmendStoppedEpisode(
+      f.episode,
+      {.status = EpisodeStatus::kStopped, .steps = 4, .path_m = 12.5, .true_coverage = 0.25});
+  const StoredEpisode amended = *store.GetEpisode(f.episode);
+  EXPECT_EQ(amended.status, EpisodeStatus::kStopped);
+  EXPECT_EQ(amended.steps, 4);
+  EXPECT_EQ(amended.true_coverage, 0.25);
+  EXPECT_EQ(amended.coverage, 0.2) << "the server's own coverage at the stop stays";
+  const Fixture running = MakeRunningEpisode(store);
+  EXPECT_THROW(store.AmendStoppedEpisode(running.episode, {.status = EpisodeStatus::kStopped}),
+               StorageError);
 }
 
 TEST_F(StorageTest, MigratesASchema4DatabaseToVersion5KeepingItsEpisodes) {
@@ -1011,7 +1022,7 @@ INSERT INTO robots VALUES (1, 1, 0, 'robot0', '{}');
   }
   RunStore store(path);
   Database& db = store.database();
-  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), 5);
+  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), LatestSchemaVersion());
   EXPECT_EQ(db.QueryText("PRAGMA integrity_check"), "ok");
   EXPECT_FALSE(db.Prepare("PRAGMA foreign_key_check").Step());
   const std::optional<StoredEpisode> first = store.GetEpisode(EpisodeId{1});
@@ -1023,6 +1034,37 @@ INSERT INTO robots VALUES (1, 1, 0, 'robot0', '{}');
   EXPECT_EQ(db.QueryInt("SELECT count(*) FROM robots WHERE episode_id = 1"), 1);
   store.EndEpisode(EpisodeId{2}, {.status = EpisodeStatus::kStopped, .steps = 1});
   EXPECT_EQ(store.GetEpisode(EpisodeId{2})->status, EpisodeStatus::kStopped);
+}
+
+TEST_F(StorageTest, MigratesASchema5DatabaseToVersion6WhereEpisodesMayEndReturnedHome) {
+  const fs::path path = Path("v5.db");
+  {
+    Database db(path);
+    EnsureSchema(db, VorexMigrations().first(5));
+    ASSERT_EQ(db.QueryInt("PRAGMA user_version"), 5);
+    db.Execute(R"sql(
+INSERT INTO runs VALUES (1, '2025-01-01T00:00:00.000Z', NULL, 'cost', 'office', '{}', 'lab',
+                         'running');
+INSERT INTO episodes (id, run_id, episode_index, seed, started_at, ended_at, status, steps)
+  VALUES (1, 1, 0, 5, '2025-01-01T00:00:01.000Z', '2025-01-01T00:00:09.000Z', 'stopped', 4),
+         (2, 1, 1, 6, '2025-01-01T00:00:10.000Z', NULL, 'running', NULL);
+INSERT INTO robots VALUES (1, 1, 0, 'robot0', '{}');
+)sql");
+    EXPECT_THROW(db.Execute("UPDATE episodes SET status = 'returned_home' WHERE id = 2"),
+                 StorageError);
+  }
+  RunStore store(path);
+  Database& db = store.database();
+  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), 6);
+  EXPECT_EQ(db.QueryText("PRAGMA integrity_check"), "ok");
+  EXPECT_FALSE(db.Prepare("PRAGMA foreign_key_check").Step());
+  EXPECT_EQ(store.GetEpisode(EpisodeId{1})->status, EpisodeStatus::kStopped);
+  EXPECT_EQ(store.GetEpisode(EpisodeId{1})->steps, 4);
+  EXPECT_EQ(db.QueryInt("SELECT count(*) FROM robots WHERE episode_id = 1"), 1);
+  store.EndEpisode(EpisodeId{2}, {.status = EpisodeStatus::kReturnedHome, .steps = 2});
+  EXPECT_EQ(store.GetEpisode(EpisodeId{2})->status, EpisodeStatus::kReturnedHome);
+  EXPECT_EQ(db.QueryText("SELECT status FROM episodes WHERE id = 2"), "returned_home");
+  EXPECT_EQ(ParseEpisodeStatus("returned_home"), EpisodeStatus::kReturnedHome);
 }
 
 TEST_F(StorageTest, ForeignKeysAreEnforced) {

@@ -178,6 +178,63 @@ TEST(EpisodeTest, AStrategyThatExploresNothingIsStoppedAndSaysSo) {
   EXPECT_LT(r.time_s, 60.0);
 }
 
+// The coordinator's answers for "rounds" rounds, then no target for every robot, robot k's
+// reason being reasons[k]: a server that ends the episode for a reason of its own.
+class EndingService final : public DecisionService {
+ public:
+  EndingService(Coordinator& inner, int rounds, std::vector<NoTargetReason> reasons)
+      : inner_(inner), rounds_(rounds), reasons_(std::move(reasons)) {}
+  RobotId Register(const RobotHello& hello) override { return inner_.Register(hello); }
+  void Observe(RobotId robot, double stamp_s, const Pose2& pose, const LaserScan& scan) override {
+    inner_.Observe(robot, stamp_s, pose, scan);
+  }
+  std::vector<GoalReply> RequestGoals(std::span<const RobotId> robots, double stamp_s) override {
+    if (rounds_-- > 0) return inner_.RequestGoals(robots, stamp_s);
+    std::vector<GoalReply> replies;
+    for (RobotId id : robots) {
+      replies.push_back({id, 0, std::nullopt, reasons_.at(static_cast<size_t>(id.value))});
+    }
+    return replies;
+  }
+  void ReportOutcome(RobotId robot, GoalStatus status, double stamp_s) override {
+    inner_.ReportOutcome(robot, status, stamp_s);
+  }
+  void Leave(RobotId robot) override { inner_.Leave(robot); }
+
+ private:
+  Coordinator& inner_;
+  int rounds_;
+  std::vector<NoTargetReason> reasons_;
+};
+
+TEST(EpisodeTest, AnEpisodeTheServiceEndsEndsWithTheServicesReason) {
+  const World world = MakeWorld("office");
+  EpisodeConfig config;
+  config.seed = 3;
+  const auto end_with = [&](std::vector<NoTargetReason> reasons) {
+    CoordinatorConfig cc;
+    cc.map_geometry = world.geometry();
+    cc.strategy = "nearest";
+    cc.seed = config.seed;
+    Coordinator coordinator(cc);
+    EndingService service(coordinator, 2, std::move(reasons));
+    const EpisodeResult r = RunEpisode(world, config, service);
+    EXPECT_LE(r.steps, 2);
+    EXPECT_FALSE(r.success);
+    return r.end;
+  };
+  using R = NoTargetReason;
+  EXPECT_EQ(end_with({R::kStopped, R::kStopped}), EpisodeEnd::kStopped);
+  EXPECT_EQ(end_with({R::kStopped, R::kNoFrontier}), EpisodeEnd::kStopped);
+  EXPECT_EQ(end_with({R::kReturnedHome, R::kReturnedHome}), EpisodeEnd::kReturnedHome);
+  EXPECT_EQ(end_with({R::kReturnedHome, R::kNoFrontier}), EpisodeEnd::kReturnedHome)
+      << "a robot that could not get home is answered no_frontier";
+  EXPECT_EQ(end_with({R::kDone, R::kDone}), EpisodeEnd::kDone);
+  EXPECT_EQ(end_with({R::kDone, R::kNoFrontier}), EpisodeEnd::kNoFrontier);
+  EXPECT_EQ(end_with({R::kNoFrontier, R::kNoFrontier}), EpisodeEnd::kNoFrontier);
+  EXPECT_EQ(ToString(EpisodeEnd::kReturnedHome), "returned_home");
+}
+
 class EveryStrategyTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EveryStrategyTest, ExploresTheCorridorWorld) {

@@ -266,12 +266,20 @@ TEST(OperatorProcessTest, EachCommandOverTcpWithItsEventAndItsEffect) {
   const std::optional<StoredEpisode> stored = store.GetEpisode(*episode);
   ASSERT_TRUE(stored);
   EXPECT_EQ(stored->status, EpisodeStatus::kStopped);
-  // The home goal is a stored decision like the strategy's: alpha's steps 1 to 4.
+  // The home goal is a stored decision like the strategy's: alpha's steps 1 to 4. The
+  // operator's answers without target are stored too, step 0, once per change of reason.
   int alpha = 0;
+  std::vector<std::string> reasons[2];
   for (const StoredDecision& decision : store.ListDecisions(*episode)) {
-    alpha += decision.robot_index == 0 ? 1 : 0;
+    if (decision.step > 0) alpha += decision.robot_index == 0 ? 1 : 0;
+    if (decision.step == 0) {
+      ASSERT_FALSE(decision.target);
+      reasons[decision.robot_index].emplace_back(ToString(decision.no_target));
+    }
   }
   EXPECT_EQ(alpha, 4);
+  EXPECT_EQ(reasons[0], (std::vector<std::string>{"paused", "returned_home", "stopped"}));
+  EXPECT_EQ(reasons[1], (std::vector<std::string>{"out_of_service", "stopped"}));
 }
 
 // What a robot is answered over a scripted episode, as serialized Goals.
@@ -479,6 +487,53 @@ TEST(OperatorProcessTest, CtlPausesAndResumesARunningSimulatedFleet) {
   const auto paused_at = std::find(kinds.begin(), kinds.end(), "PAUSED");
   ASSERT_NE(paused_at, kinds.end()) << watch_out;
   EXPECT_NE(std::find(paused_at, kinds.end(), "RESUMED"), kinds.end()) << watch_out;
+}
+
+// A simulated fleet that an operator stops ends its episode as "stopped" (the server's reason,
+// not no_frontier), and the episode is stored as stopped with the fleet's own totals.
+TEST(OperatorProcessTest, AStoppedSimulatedFleetReportsTheServersReason) {
+  TempDir dir("operator-stop-fleet");
+  std::optional<EpisodeId> episode;
+  std::string fleet_out;
+  int fleet_code = -1;
+  {
+    Daemon d(dir.path(), {"--strategy", "nearest"});
+    Operator op(d, /*watch=*/true);
+    ASSERT_TRUE(op.first().has_operator_welcome());
+    std::thread fleet([&] {
+      std::tie(fleet_out, fleet_code) =
+          RunCommand(std::string(VOREX_CLI) + " fleet --server " + d.url() +
+                     " --world hall --robots 2 --seed 7 --json 2>/dev/null");
+    });
+    struct Joiner {
+      std::thread& t;
+      ~Joiner() {
+        if (t.joinable()) t.join();
+      }
+    } joiner{fleet};
+    // Stopped after its first decision round, whatever the machine's speed.
+    const wire::FleetEvent started = op.NextEvent();
+    ASSERT_EQ(started.kind(), wire::FleetEvent::EPISODE_STARTED);
+    while (op.NextEvent(/*coverage=*/true).kind() != wire::FleetEvent::COVERAGE) {
+    }
+    ASSERT_TRUE(op.Do(wire::OperatorCommand::STOP).has_command_ack());
+    fleet.join();
+    EXPECT_EQ(d.Stop(), 0);
+    wire::FleetEvent event = op.NextEvent();
+    while (event.kind() != wire::FleetEvent::EPISODE_ENDED) event = op.NextEvent();
+    EXPECT_EQ(event.end_reason(), "stopped");
+    episode = EpisodeId{static_cast<int64_t>(event.episode_id())};
+  }
+  ASSERT_EQ(fleet_code, 0) << fleet_out;
+  const nlohmann::json result = nlohmann::json::parse(fleet_out.substr(0, fleet_out.find('\n')));
+  EXPECT_EQ(result["end"], "stopped") << fleet_out;
+  EXPECT_FALSE(result["success"].get<bool>());
+  RunStore store(dir.path() / "vorex.db", RunStoreOptions{.read_only = true});
+  const std::optional<StoredEpisode> stored = store.GetEpisode(*episode);
+  ASSERT_TRUE(stored);
+  EXPECT_EQ(stored->status, EpisodeStatus::kStopped);
+  ASSERT_TRUE(stored->true_coverage) << "the fleet's report is stored with the stop";
+  EXPECT_DOUBLE_EQ(*stored->true_coverage, result["coverage"].get<double>());
 }
 
 }  // namespace

@@ -242,6 +242,8 @@ std::string_view EndReason(EpisodeStatus status) {
       return "stalled";
     case EpisodeStatus::kStopped:
       return "stopped by an operator";
+    case EpisodeStatus::kReturnedHome:
+      return "returned home (an operator's return home)";
     case EpisodeStatus::kRunning:
       return "running";
   }
