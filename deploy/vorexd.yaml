@@ -65,6 +65,18 @@ schedule: sync
 # sensible budget for a real fleet.
 decision_budget_ms: 0
 
+# End every episode with the robots sent home (flag --return-home): once a decision round has
+# no target for any robot (done at the target coverage below, or no reachable frontier left),
+# each robot's next goal is its start pose (a stored decision), then a Goal without target,
+# reason returned_home (say Bye). The episode is stored with the reason exploration ended.
+return_home: false
+
+# Every episode's target coverage, a known share of the merged map in (0, 1] (flag
+# --target-coverage): once the merged map reaches it, every robot is answered done (reason
+# done). Unset: none, the fleet ends its episodes. `vorex ctl target X` changes the open
+# episode's.
+# target_coverage: 0.9
+
 # Store a merged-map snapshot every this many rounds (and always at the end of an episode);
 # 0: only at the end.
 snapshot_every_steps: 0

@@ -92,11 +92,11 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
     throw ConfigError(file + ": not YAML: " + e.what());
   }
   if (root.IsNull()) return c;
-  CheckKeys(
-      root,
-      {"listen", "db", "strategy", "policy", "token", "operator_token", "seed", "schedule", "dds",
-       "limits", "map", "log_level", "snapshot_every_steps", "decision_budget_ms", "storage", "ws"},
-      file);
+  CheckKeys(root,
+            {"listen", "db", "strategy", "policy", "token", "operator_token", "seed", "schedule",
+             "dds", "limits", "map", "log_level", "snapshot_every_steps", "decision_budget_ms",
+             "storage", "ws", "return_home", "target_coverage"},
+            file);
   const auto at = [&](const std::string& key) { return file + ": " + key; };
   if (root["listen"])
     ParseListen(Get<std::string>(root["listen"], at("listen")), c.tcp, at("listen"));
@@ -119,6 +119,15 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
   if (root["decision_budget_ms"]) {
     c.hub.decision_budget = std::chrono::milliseconds(
         WholeNumber(root["decision_budget_ms"], at("decision_budget_ms"), 0, 3'600'000));
+  }
+  if (root["return_home"]) c.hub.return_home = Get<bool>(root["return_home"], at("return_home"));
+  if (root["target_coverage"]) {
+    const double x = Get<double>(root["target_coverage"], at("target_coverage"));
+    if (!(x > 0.0 && x <= 1.0)) {
+      throw ConfigError(at("target_coverage") + ": " + std::to_string(x) +
+                        " is not a coverage in (0, 1] (0.9 is 90 %)");
+    }
+    c.hub.target_coverage = x;
   }
   if (const YAML::Node dds = root["dds"]) {
     CheckKeys(dds, {"enabled", "domain", "config", "loopback", "reliable_scans"}, at("dds"));

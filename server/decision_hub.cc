@@ -485,6 +485,7 @@ void DecisionHub::StartEpisode(const wire::HelloInfo& hello) {
   cc.policy = config_.policy;
   cc.seed = hello.episode_seed != 0 ? hello.episode_seed : config_.seed;
   cc.decision_budget = config_.decision_budget;
+  cc.done_known_share = config_.target_coverage;
   Episode episode;
   episode.fleet_size = hello.fleet_size;
   episode.started_at = clock_();
@@ -755,6 +756,30 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
   const std::vector<GoalReply> replies = coordinator.RequestGoals(robots, stamp_s);
   ++episode.rounds;
   episode.last_stamp_s = std::max(episode.last_stamp_s, stamp_s);
+  if (config_.return_home && !episode.homing) {
+    // --return-home: a round that leaves the whole fleet without a target (done, or no
+    // reachable frontier for anyone) ends exploration; the robots are answered their home
+    // goals instead (these answers without target are neither sent nor stored).
+    const auto ends = [](const GoalReply& r) {
+      return !r.target &&
+             (r.no_target == NoTargetReason::kDone || r.no_target == NoTargetReason::kNoFrontier);
+    };
+    bool over = std::all_of(replies.begin(), replies.end(), ends);
+    for (const auto& [id, r] : episode.robots) {  // (async: the robots not in this round)
+      const bool in_round = std::find(robots.begin(), robots.end(), id) != robots.end();
+      if (r.active && r.in_service && !in_round && !r.last_goal_empty) over = false;
+    }
+    if (over) {
+      const bool done = std::all_of(replies.begin(), replies.end(), [](const GoalReply& r) {
+        return r.no_target == NoTargetReason::kDone;
+      });
+      const EpisodeStatus cause = done ? EpisodeStatus::kSuccess : EpisodeStatus::kNoFrontier;
+      spdlog::info("episode {}: exploration ended in round {} ({}); the robots return home",
+                   EpisodeLabel(episode), episode.rounds, ToString(cause));
+      BeginReturnHome(cause);
+      return;
+    }
+  }
   const WriteBatch batch(*this);
 
   if (coordinator.out_of_time_rounds() > episode.out_of_time_rounds) {

@@ -127,6 +127,16 @@ struct HubConfig {
   // vorexd --decision-budget-ms, key decision_budget_ms); zero: none, decisions never depend on
   // time. Robots a round leaves undecided get a Goal without target, reason out_of_time.
   std::chrono::nanoseconds decision_budget{0};
+  // Every episode's target coverage as a known share of the merged map (vorexd
+  // --target-coverage, key target_coverage; CoordinatorConfig::done_known_share): once reached,
+  // every robot is answered done. Unset: none (the fleet ends its episodes). An operator's
+  // SET_TARGET_COVERAGE changes the open episode's.
+  std::optional<double> target_coverage;
+  // vorexd --return-home (key return_home): when a sync round answers every robot no target
+  // (done, or no reachable frontier for any of them), the robots are sent home instead, as by
+  // an operator's RETURN_HOME: each robot's next goal is its start pose, then returned_home.
+  // The episode is stored with the reason exploration ended (success, no_frontier).
+  bool return_home = false;
 };
 
 // An observer of the hub's episodes for live viewers (server/foxglove_ws.h). The hub calls it
@@ -282,6 +292,9 @@ class DecisionHub final : public FleetHub {
   // Carries out "command" on the open episode; the CommandAck's text. Throws HubError
   // (BAD_COMMAND) naming the bad input.
   std::string Execute(const wire::OperatorCommand& command);
+  // Begins the open episode's return home ("cause": unset, an operator's; else the end of
+  // exploration --return-home follows) and answers the robots waiting for a goal.
+  void BeginReturnHome(std::optional<EpisodeStatus> cause);
   // The answer an operator's state gives "robot"'s goal request instead of the strategy's
   // (sent, true), or false when the strategy is to decide.
   bool AnswerForOperator(RobotId id, EpisodeRobot& robot, double stamp_s);

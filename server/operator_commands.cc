@@ -219,20 +219,7 @@ std::string DecisionHub::Execute(const wire::OperatorCommand& command) {
     }
     case Action::RETURN_HOME: {
       if (episode.homing) return label + " is returning home already";
-      episode.homing = true;
-      episode.paused = false;
-      for (auto& [id, r] : episode.robots) {
-        r.home = EpisodeRobot::Home::kNotAsked;
-        r.home_attempts = 0;
-      }
-      Emit(event_of(wire::FleetEvent::RETURNING_HOME));
-      for (RobotId id : present) {
-        EpisodeRobot& r = episode.robots.at(id);
-        if (!r.pending_request) continue;
-        const double stamp = *r.pending_request;
-        r.pending_request.reset();
-        AnswerForOperator(id, r, stamp);
-      }
+      BeginReturnHome(std::nullopt);
       return label + " returning home";
     }
     case Action::RETIRE:
@@ -282,6 +269,33 @@ std::string DecisionHub::Execute(const wire::OperatorCommand& command) {
       break;
   }
   throw BadCommand("command.action: unknown value " + std::to_string(static_cast<int>(action)));
+}
+
+void DecisionHub::BeginReturnHome(std::optional<EpisodeStatus> cause) {
+  Episode& episode = *episode_;
+  episode.homing = true;
+  episode.home_cause = cause;
+  episode.paused = false;
+  for (auto& [id, r] : episode.robots) {
+    r.home = EpisodeRobot::Home::kNotAsked;
+    r.home_attempts = 0;
+  }
+  wire::FleetEvent event;
+  event.set_kind(wire::FleetEvent::RETURNING_HOME);
+  if (cause) {
+    event.set_detail("exploration ended (" + std::string(ToString(*cause)) + "): --return-home");
+  }
+  Emit(std::move(event));
+  std::vector<RobotId> waiting;
+  for (const auto& [id, r] : episode.robots) {
+    if (r.active && r.pending_request) waiting.push_back(id);
+  }
+  for (RobotId id : waiting) {
+    EpisodeRobot& r = episode.robots.at(id);
+    const double stamp = *r.pending_request;
+    r.pending_request.reset();
+    AnswerForOperator(id, r, stamp);
+  }
 }
 
 void DecisionHub::SendNoTarget(RobotId id, EpisodeRobot& robot, NoTargetReason reason,

@@ -508,5 +508,60 @@ TEST(OperatorTest, AFleetsReportOfTheServersReasonIsStoredAsThatReason) {
   EXPECT_EQ(stored_as(wire::EpisodeReport::STALLED), EpisodeStatus::kStalled);
 }
 
+TEST(OperatorTest, ReturnHomeAtTheEndSendsTheRobotsHomeWhenExplorationIsDone) {
+  TempDb dir;
+  RunStore store(dir.file());
+  const RunId run = store.CreateRun({"nearest", "test", "{}", ""});
+  HubConfig config = Config();
+  config.return_home = true;
+  config.target_coverage = 1e-6;  // done at the first round
+  std::optional<EpisodeId> episode;
+  {
+    Fleet f(config, &store, run);
+    episode = store.GetRun(run)->episodes.at(0).id;
+    // a has moved away from its start pose; b is still at its own.
+    f.hub.Receive(f.sa, Observation(0, 0.5, {2.0, 1.0, 0.0}));
+    f.hub.Receive(f.sa, Request(0, 1.0));
+    f.hub.Receive(f.sb, Request(1, 1.0));
+    const auto events = f.op->TakeEvents();
+    EXPECT_NE(std::find(events.begin(), events.end(), wire::FleetEvent::RETURNING_HOME),
+              events.end());
+    const wire::ServerMessage home = f.a->Take();
+    ASSERT_TRUE(home.goal().has_target()) << "its start pose, not done: " << home.DebugString();
+    EXPECT_EQ(home.goal().target().x(), 0.0);
+    EXPECT_EQ(home.goal().target().y(), 0.0);
+    EXPECT_EQ(home.goal().step(), 1u);
+    EXPECT_EQ(f.b->Take().goal().no_target_reason(), wire::Goal::RETURNED_HOME);
+    f.hub.Receive(f.sa, Observation(0, 2.0, {0.1, 0.0, 0.0}));
+    f.hub.Receive(f.sa, Outcome(0, GoalStatus::kReached, 2.0));
+    f.hub.Receive(f.sa, Request(0, 2.1));
+    EXPECT_EQ(f.a->Take().goal().no_target_reason(), wire::Goal::RETURNED_HOME);
+    wire::ClientMessage bye;
+    bye.mutable_bye()->set_reason("home");
+    f.hub.Receive(f.sa, bye);
+    f.hub.Receive(f.sb, bye);
+  }
+  EXPECT_EQ(store.GetEpisode(*episode)->status, EpisodeStatus::kSuccess)
+      << "stored as what ended exploration: the target coverage";
+  const std::vector<StoredDecision> rows = store.ListDecisions(*episode);
+  ASSERT_FALSE(rows.empty());
+  EXPECT_EQ(rows.front().robot_index, 0);
+  ASSERT_TRUE(rows.front().target) << "the home goal is a stored decision";
+  EXPECT_EQ(rows.front().target->x, 0.0);
+  for (const StoredDecision& d : rows) {
+    EXPECT_NE(d.no_target, NoTargetReason::kDone) << "the round's done answers were not sent";
+  }
+}
+
+TEST(OperatorTest, WithoutReturnHomeATargetCoverageEndsInDone) {
+  HubConfig config = Config();
+  config.target_coverage = 1e-6;
+  Fleet f(config);
+  f.hub.Receive(f.sa, Request(0, 1.0));
+  f.hub.Receive(f.sb, Request(1, 1.0));
+  EXPECT_EQ(f.a->Take().goal().no_target_reason(), wire::Goal::DONE);
+  EXPECT_EQ(f.b->Take().goal().no_target_reason(), wire::Goal::DONE);
+}
+
 }  // namespace
 }  // namespace vorex

@@ -59,6 +59,8 @@ struct Flags {
   std::optional<double> pose_interval_s;
   std::optional<int64_t> decision_budget_ms;
   bool record_scans = false;
+  bool return_home = false;
+  std::optional<double> target_coverage;
 };
 
 // The database could not be opened for this daemon (owned by another process, corrupt, not a
@@ -101,6 +103,9 @@ int Serve(const DaemonConfig& config) {
       {"decision_budget_ms",
        std::chrono::duration_cast<std::chrono::milliseconds>(config.hub.decision_budget).count()},
       {"silence_timeout_s", config.hub.silence_timeout_s},
+      {"return_home", config.hub.return_home},
+      {"target_coverage", config.hub.target_coverage ? nlohmann::json(*config.hub.target_coverage)
+                                                     : nlohmann::json(nullptr)},
       {"listen", config.tcp.host + ":" + std::to_string(config.tcp.port)},
       {"dds", config.dds_enabled ? nlohmann::json(config.dds_domain) : nlohmann::json(nullptr)}};
   const RunId run = store.CreateRun({config.hub.strategy, "fleet", run_config.dump(), ""});
@@ -279,6 +284,15 @@ int main(int argc, char** argv) {
                  "target (reason out_of_time). 0: none, the default (decisions never depend on "
                  "time)")
       ->check(CLI::Range(int64_t{0}, int64_t{3'600'000}));
+  app.add_flag("--return-home", f.return_home,
+               "End every episode with the robots sent to their start poses: once a round has "
+               "no target for any robot (done, or no frontier left), each robot's next goal is "
+               "its start pose (config key return_home)");
+  app.add_option("--target-coverage", f.target_coverage,
+                 "Every episode's target coverage, a known share of the merged map in (0, 1]: "
+                 "once reached, every robot is answered done (config key target_coverage; "
+                 "default none, the fleet ends its episodes)")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--max-robots", f.max_robots, "Robots per episode (default 64)")
       ->check(CLI::Range(1, 1024));
   app.add_option("--silence-timeout", f.silence_timeout_s,
@@ -325,6 +339,13 @@ int main(int argc, char** argv) {
     if (f.dds_loopback) config.dds_loopback = true;
     if (f.dds_best_effort_scans) config.dds_reliable_scans = false;
     if (f.max_robots) config.hub.max_robots = *f.max_robots;
+    if (f.return_home) config.hub.return_home = true;
+    if (f.target_coverage) {
+      if (*f.target_coverage <= 0.0) {
+        throw ConfigError("--target-coverage: 0 is not a coverage in (0, 1] (0.9 is 90 %)");
+      }
+      config.hub.target_coverage = *f.target_coverage;
+    }
     if (f.decision_budget_ms) {
       config.hub.decision_budget = std::chrono::milliseconds(*f.decision_budget_ms);
     }

@@ -9,6 +9,7 @@
 #include <deque>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -534,6 +535,47 @@ TEST(OperatorProcessTest, AStoppedSimulatedFleetReportsTheServersReason) {
   EXPECT_EQ(stored->status, EpisodeStatus::kStopped);
   ASSERT_TRUE(stored->true_coverage) << "the fleet's report is stored with the stop";
   EXPECT_DOUBLE_EQ(*stored->true_coverage, result["coverage"].get<double>());
+}
+
+// vorexd --return-home: once the server's target coverage is reached, every robot of a
+// simulated fleet is sent to its start pose; the fleet ends its episode as returned_home, and
+// the episode is stored as what ended exploration (success), every robot's last goal its home.
+TEST(OperatorProcessTest, ReturnHomeEndsEveryEpisodeWithTheRobotsAtTheirStartPoses) {
+  TempDir dir("operator-return-home");
+  std::string fleet_out;
+  int fleet_code = -1;
+  {
+    Daemon d(dir.path(), {"--strategy", "nearest", "--return-home", "--target-coverage", "0.2"});
+    // The fleet's own target is never reached: the server ends the episode.
+    std::tie(fleet_out, fleet_code) =
+        RunCommand(std::string(VOREX_CLI) + " fleet --server " + d.url() +
+                   " --world hall --robots 2 --seed 7 --target-coverage 1 --json 2>/dev/null");
+    EXPECT_EQ(d.Stop(), 0);
+  }
+  ASSERT_EQ(fleet_code, 0) << fleet_out;
+  const nlohmann::json result = nlohmann::json::parse(fleet_out.substr(0, fleet_out.find('\n')));
+  EXPECT_EQ(result["end"], "returned_home") << fleet_out;
+  RunStore store(dir.path() / "vorex.db", RunStoreOptions{.read_only = true});
+  const EpisodeId episode{static_cast<int64_t>(result["server"]["episode"].get<uint64_t>())};
+  const std::optional<StoredEpisode> stored = store.GetEpisode(episode);
+  ASSERT_TRUE(stored);
+  EXPECT_EQ(stored->status, EpisodeStatus::kSuccess);
+  // Each robot's first decision was made at its start pose; its last goal with a target is
+  // that pose, and its last answer says it is home.
+  std::map<int, std::vector<StoredDecision>> by_robot;
+  for (const StoredDecision& d : store.ListDecisions(episode)) by_robot[d.robot_index].push_back(d);
+  ASSERT_EQ(by_robot.size(), 2u);
+  for (const auto& [robot, rows] : by_robot) {
+    const Pose2 start = rows.front().pose;
+    std::optional<Point2> last_target;
+    for (const StoredDecision& d : rows) {
+      if (d.target) last_target = d.target;
+    }
+    ASSERT_TRUE(last_target) << "robot " << robot;
+    EXPECT_NEAR(last_target->x, start.x, 1e-9) << "robot " << robot;
+    EXPECT_NEAR(last_target->y, start.y, 1e-9) << "robot " << robot;
+    EXPECT_EQ(rows.back().no_target, NoTargetReason::kReturnedHome) << "robot " << robot;
+  }
 }
 
 }  // namespace
