@@ -13,6 +13,7 @@
 #include <variant>
 #include <vector>
 
+#include "proto/convert.h"
 #include "proto/dds/convert.h"
 #include "proto/dds/participant.h"
 
@@ -34,11 +35,20 @@ struct Outgoing {
 
 // Shared between the DDS thread, the sinks and the map listener (which run on the hub's
 // thread, possibly after the transport is gone).
+// What the hub sends an operator's session: an event for rt/vorex/events, or the answer to a
+// command for rt/vorex/command_answer (addressed to "to", with "request_id").
+struct OperatorOutgoing {
+  std::optional<Guid> to;  // unset: the events' session
+  uint64_t request_id = 0;
+  wire::ServerMessage message;
+};
+
 struct Mailbox {
   std::mutex mutex;
   bool stopped = false;
   dds_entity_t wakeup = 0;  // guard condition of the DDS thread's waitset
   std::deque<Outgoing> outgoing;
+  std::deque<OperatorOutgoing> operator_outgoing;
   std::optional<dds::Sample<dds::OccupancyGridMsg>> map;  // the latest map not yet written
 
   void Wake() {  // with "mutex" held
@@ -83,6 +93,46 @@ class Sink : public SessionSink {
   uint64_t session_;
   std::string robot_;
   bool loopback_;
+  std::string peer_address_;
+};
+
+// The hub-side session of an operator on DDS: the events' session (watching, to unset), or
+// one command's (to: its sender), which lives for that command only.
+class OperatorSink : public SessionSink {
+ public:
+  OperatorSink(std::weak_ptr<Mailbox> mailbox, std::optional<Guid> to, uint64_t request_id,
+               bool loopback, std::string describe, std::string peer_address)
+      : mailbox_(std::move(mailbox)),
+        to_(to),
+        request_id_(request_id),
+        loopback_(loopback),
+        describe_(std::move(describe)),
+        peer_address_(std::move(peer_address)) {}
+
+  void Send(const wire::ServerMessage& message) override {
+    // The events' session forwards events; a command's session its answer (the welcome to its
+    // hello is no answer; a refused hello's error is).
+    const bool forward = to_ ? message.has_command_ack() || message.has_error()
+                             : message.has_event() || message.has_error();
+    if (!forward) return;
+    std::shared_ptr<Mailbox> mailbox = mailbox_.lock();
+    if (!mailbox) return;
+    std::lock_guard lock(mailbox->mutex);
+    if (mailbox->stopped) return;
+    mailbox->operator_outgoing.push_back({to_, request_id_, message});
+    mailbox->Wake();
+  }
+  void Close() override {}
+  bool IsLoopback() const override { return loopback_; }
+  std::string Describe() const override { return describe_; }
+  std::string PeerAddress() const override { return "dds " + peer_address_; }
+
+ private:
+  std::weak_ptr<Mailbox> mailbox_;
+  std::optional<Guid> to_;
+  uint64_t request_id_;
+  bool loopback_;
+  std::string describe_;
   std::string peer_address_;
 };
 
@@ -165,6 +215,11 @@ struct DdsTransport::Impl {
     server_bye_writer =
         writer(vorex_msgs_msg_dds__ServerBye__desc, dds::kServerByeTopic, session_qos.get());
     map_writer = writer(nav_msgs_msg_dds__OccupancyGrid__desc, dds::kMapTopic, dds::MapQos().get());
+    command_reader = reader(vorex_msgs_msg_dds__OperatorCommand__desc, dds::kCommandTopic);
+    answer_writer = writer(vorex_msgs_msg_dds__CommandAnswer__desc, dds::kCommandAnswerTopic,
+                           session_qos.get());
+    events_writer =
+        writer(vorex_msgs_msg_dds__FleetEvent__desc, dds::kEventsTopic, dds::EventsQos().get());
     participants_reader =
         dds::Check(dds_create_reader(p, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
                    "DCPSParticipant reader");
@@ -173,7 +228,7 @@ struct DdsTransport::Impl {
     mailbox->wakeup = dds::Check(dds_create_guardcondition(p), "dds_create_guardcondition");
     dds::Check(dds_waitset_attach(waitset, mailbox->wakeup, 0), "dds_waitset_attach");
     for (dds_entity_t r : {hello_reader, request_reader, outcome_reader, report_reader, bye_reader,
-                           participants_reader}) {
+                           participants_reader, command_reader}) {
       Watch(r);
     }
 
@@ -190,6 +245,20 @@ struct DdsTransport::Impl {
         m->Wake();
       });
     });
+    // The events' session: one watching operator of the hub's own, whose events go out on
+    // rt/vorex/events (with the daemon's operator token, or from "loopback" without one).
+    this->post([&hub = this->hub, events = events_session,
+                sink = std::make_shared<OperatorSink>(weak, std::nullopt, 0, true,
+                                                      "dds rt/vorex/events", "rt/vorex/events"),
+                token = this->options.operator_token] {
+      events->id = hub.Open(sink);
+      wire::ClientMessage hello;
+      hello.mutable_operator_hello()->set_protocol_version(wire::kProtocolVersion);
+      hello.mutable_operator_hello()->set_operator_token(token);
+      hello.mutable_operator_hello()->set_client_name("dds rt/vorex/events");
+      hello.mutable_operator_hello()->set_watch(true);
+      hub.Receive(*events->id, hello);
+    });
     thread = std::thread([this] { Run(); });
   }
 
@@ -205,6 +274,9 @@ struct DdsTransport::Impl {
       mailbox->stopped = true;
     }
     for (auto& [serial, session] : sessions) PostClosed(*session);
+    post([&hub = hub, events = events_session] {
+      if (events->id) hub.Closed(*events->id);
+    });
     post([&hub = hub] { hub.SetMapListener({}); });
     // participant's destructor deletes every entity, then the domain if it is the last.
   }
@@ -238,6 +310,7 @@ struct DdsTransport::Impl {
       TakeHellos();
       TakeSessionMessages();
       TakeObservations();
+      TakeCommands();
       TakeParticipants();
       CheckIncompatibleQos();
       DrainMailbox();
@@ -294,7 +367,8 @@ struct DdsTransport::Impl {
                                  {request_reader, dds::kGoalRequestTopic},
                                  {outcome_reader, dds::kGoalOutcomeTopic},
                                  {report_reader, dds::kEpisodeReportTopic},
-                                 {bye_reader, dds::kByeTopic}}) {
+                                 {bye_reader, dds::kByeTopic},
+                                 {command_reader, dds::kCommandTopic}}) {
       if (const std::optional<dds::IncompatibleQos> bad = dds::TakeIncompatibleQos(reader)) {
         Log(std::string(topic) + ": a writer's QoS is incompatible with the server's reader (" +
             bad->policy + "; the server reads it reliable, volatile, keep all)");
@@ -368,6 +442,36 @@ struct DdsTransport::Impl {
             if (!robot_topics.contains(key.first)) MakeRobotTopics(*session);
           }
           Deliver(*session, dds::FromDds(m), {m.seq, 0});
+        });
+  }
+
+  // Each command is a session of its own on the hub: opened, said hello with the command's
+  // token, commanded, closed, in one posted function (so nothing else runs in between). Its
+  // answer goes to the sender's participant.
+  void TakeCommands() {
+    dds::TakeAll<dds::OperatorCommandMsg>(
+        command_reader, [&](const dds::OperatorCommandMsg& m, const dds_sample_info_t& info) {
+          if (!info.valid_data) return;
+          const std::optional<Guid> guid = Sender(command_reader, info);
+          if (!guid) return;
+          dds::OperatorCommandInfo command = dds::FromDds(m);
+          const bool loopback = options.peers_are_loopback || participant.builtin_loopback() ||
+                                OnThisHost(participant.PeerHostOf(*guid));
+          auto sink = std::make_shared<OperatorSink>(
+              mailbox, *guid, command.command.request_id(), loopback,
+              "dds operator \"" + command.client_name + "\"", participant.PeerAddressOf(*guid));
+          post([&hub = hub, sink, command = std::move(command)] {
+            const SessionId id = hub.Open(sink);
+            wire::ClientMessage hello;
+            hello.mutable_operator_hello()->set_protocol_version(wire::kProtocolVersion);
+            hello.mutable_operator_hello()->set_operator_token(command.token);
+            hello.mutable_operator_hello()->set_client_name(command.client_name);
+            hub.Receive(id, hello);
+            wire::ClientMessage message;
+            *message.mutable_command() = command.command;
+            hub.Receive(id, message);  // ignored when the hello was refused
+            hub.Closed(id);
+          });
         });
   }
 
@@ -646,6 +750,23 @@ struct DdsTransport::Impl {
       }
     }
     if (map) WriteSample(map_writer, *map, "map");
+    std::deque<OperatorOutgoing> operator_outgoing;
+    {
+      std::lock_guard lock(mailbox->mutex);
+      operator_outgoing.swap(mailbox->operator_outgoing);
+    }
+    for (const OperatorOutgoing& o : operator_outgoing) {
+      if (!o.to) {
+        if (o.message.has_event()) {
+          WriteSample(events_writer, dds::ToDds(o.message.event()), "an event");
+        } else {  // the events' session was refused (the daemon's own operator token?)
+          Log("rt/vorex/events: the hub refused the events' session: " +
+              o.message.error().message());
+        }
+        continue;
+      }
+      WriteSample(answer_writer, dds::ToDds(o.message, o.request_id, *o.to), "a command's answer");
+    }
     std::set<uint64_t> touched;
     for (Outgoing& o : outgoing) {
       auto it = sessions.find(o.session);
@@ -769,6 +890,8 @@ struct DdsTransport::Impl {
                bye_reader = 0, participants_reader = 0;
   dds_entity_t welcome_writer = 0, goal_writer = 0, error_writer = 0, server_bye_writer = 0,
                map_writer = 0;
+  dds_entity_t command_reader = 0, answer_writer = 0, events_writer = 0;
+  std::shared_ptr<HubSide> events_session = std::make_shared<HubSide>();
   dds_entity_t waitset = 0;
 
   // DDS thread only.

@@ -24,6 +24,11 @@
 // - scans and poses are observations only once the hub has welcomed the robot (a ROS 2 driver
 //   streams regardless of any session);
 // - the map given to the hub's MapListener goes out on rt/map (transient local);
+// - operators (protocol version 2): a sample on rt/vorex/command is one command, carried out as
+//   a hub operator session of its own (OperatorHello with the sample's token, then the
+//   command, then closed) whose CommandAck or Error goes out on rt/vorex/command_answer to the
+//   sender's participant; one watching operator session of the transport's own publishes every
+//   FleetEvent on rt/vorex/events (reliable, keep last 100);
 // - a robot whose participant disappears (deleted, or its lease expired) is FleetHub::Closed;
 //   after SessionSink::Close its later samples are ignored until it says Hello again.
 //
@@ -80,6 +85,9 @@ struct DdsTransportOptions {
   // (a robot's participant gone, a message handed on after hold_timeout, a failed write), on
   // the transport's own thread. Empty: not logged.
   std::function<void(const std::string& line)> log;
+  // The daemon's operator token (HubConfig::operator_token): the transport's own watching
+  // operator session, whose events it publishes on rt/vorex/events, says hello with it.
+  std::string operator_token;
 };
 
 class DdsTransport {

@@ -154,6 +154,7 @@ int Serve(const DaemonConfig& config) {
     options.cyclone_config = config.dds_config;
     options.peers_are_loopback = config.dds_loopback;
     options.reliable_scans = config.dds_reliable_scans;
+    options.operator_token = config.hub.operator_token;
     options.log = [](const std::string& line) { spdlog::warn("{}", line); };
     dds = std::make_unique<DdsTransport>(
         hub, config.dds_domain, options,

@@ -50,3 +50,7 @@ gtest_discover_tests(learning_test DISCOVERY_TIMEOUT 120
 add_subdirectory(interop)
 add_subdirectory(browser)
 add_subdirectory(interop_ws)
+vorex_add_integration_test(vorexd_dds_operator_test vorexd_dds_operator_test.cc vorex_connect
+  vorex_dds vorex_wire)
+add_dependencies(vorexd_dds_operator_test vorexd)
+target_compile_definitions(vorexd_dds_operator_test PRIVATE VOREXD="$<TARGET_FILE:vorexd>")

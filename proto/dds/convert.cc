@@ -498,4 +498,106 @@ std::optional<OccupancyGrid> FromDds(const OccupancyGridMsg& m) {
   return OccupancyGrid(geometry, std::move(data));
 }
 
+QosPtr EventsQos() {
+  QosPtr qos = SessionQos();
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kEventsDepth);
+  return qos;
+}
+
+Sample<OperatorCommandMsg> ToDds(const wire::OperatorCommand& command, std::string_view token,
+                                 std::string_view client_name) {
+  Sample<OperatorCommandMsg> s(vorex_msgs_msg_dds__OperatorCommand__desc);
+  s.msg.operator_token = Dup(token);
+  s.msg.client_name = Dup(client_name);
+  s.msg.request_id = command.request_id();
+  s.msg.action = static_cast<uint32_t>(command.action());
+  s.msg.robot = Dup(command.robot());
+  s.msg.target_coverage = command.target_coverage();
+  return s;
+}
+
+OperatorCommandInfo FromDds(const OperatorCommandMsg& m) {
+  OperatorCommandInfo info;
+  info.command.set_request_id(m.request_id);
+  // Any value goes on; the hub refuses one it does not know, naming it.
+  info.command.set_action(static_cast<wire::OperatorCommand::Action>(static_cast<int>(m.action)));
+  info.command.set_robot(Str(m.robot));
+  info.command.set_target_coverage(m.target_coverage);
+  info.token = Str(m.operator_token);
+  info.client_name = Str(m.client_name);
+  return info;
+}
+
+Sample<CommandAnswerMsg> ToDds(const wire::ServerMessage& answer, uint64_t request_id,
+                               const Guid& to) {
+  Sample<CommandAnswerMsg> s(vorex_msgs_msg_dds__CommandAnswer__desc);
+  std::memcpy(s.msg.participant_guid, to.data(), to.size());
+  s.msg.request_id = request_id;
+  if (answer.has_error()) {
+    s.msg.error_code = static_cast<uint32_t>(answer.error().code());
+    s.msg.message = Dup(answer.error().message());
+  } else {
+    s.msg.error_code = 0;
+    s.msg.message = Dup(answer.command_ack().message());
+  }
+  return s;
+}
+
+wire::ServerMessage FromDds(const CommandAnswerMsg& m) {
+  wire::ServerMessage out;
+  if (m.error_code == 0) {
+    out.mutable_command_ack()->set_request_id(m.request_id);
+    out.mutable_command_ack()->set_message(Str(m.message));
+  } else {
+    out.mutable_error()->set_code(static_cast<wire::Error::Code>(static_cast<int>(m.error_code)));
+    out.mutable_error()->set_message(Str(m.message));
+    out.mutable_error()->set_request_id(m.request_id);
+  }
+  return out;
+}
+
+bool AddressedTo(const CommandAnswerMsg& answer, const Guid& participant) {
+  return std::memcmp(answer.participant_guid, participant.data(), participant.size()) == 0;
+}
+
+Sample<FleetEventMsg> ToDds(const wire::FleetEvent& e) {
+  Sample<FleetEventMsg> s(vorex_msgs_msg_dds__FleetEvent__desc);
+  s.msg.kind = static_cast<uint32_t>(e.kind());
+  s.msg.stamp_s = e.stamp_s();
+  s.msg.episode_id = e.episode_id();
+  s.msg.robot_id = e.robot_id();
+  s.msg.robot_name = Dup(e.robot_name());
+  s.msg.step = e.step();
+  s.msg.has_goal = e.has_goal();
+  if (e.has_goal()) s.msg.goal = {e.goal().x(), e.goal().y(), e.goal().yaw()};
+  s.msg.no_target_reason = static_cast<uint32_t>(e.no_target_reason());
+  s.msg.outcome = static_cast<uint32_t>(e.outcome());
+  s.msg.end_reason = Dup(e.end_reason());
+  s.msg.known_share = e.known_share();
+  s.msg.detail = Dup(e.detail());
+  return s;
+}
+
+wire::FleetEvent FromDds(const FleetEventMsg& m) {
+  wire::FleetEvent e;
+  e.set_kind(static_cast<wire::FleetEvent::Kind>(static_cast<int>(m.kind)));
+  e.set_stamp_s(m.stamp_s);
+  e.set_episode_id(m.episode_id);
+  e.set_robot_id(m.robot_id);
+  e.set_robot_name(Str(m.robot_name));
+  e.set_step(m.step);
+  if (m.has_goal) {
+    e.mutable_goal()->set_x(m.goal.x);
+    e.mutable_goal()->set_y(m.goal.y);
+    e.mutable_goal()->set_yaw(m.goal.theta);
+  }
+  e.set_no_target_reason(
+      static_cast<wire::Goal::NoTargetReason>(static_cast<int>(m.no_target_reason)));
+  e.set_outcome(static_cast<wire::GoalOutcome::Status>(static_cast<int>(m.outcome)));
+  e.set_end_reason(Str(m.end_reason));
+  e.set_known_share(m.known_share);
+  e.set_detail(Str(m.detail));
+  return e;
+}
+
 }  // namespace vorex::dds

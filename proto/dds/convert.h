@@ -169,4 +169,41 @@ Sample<OccupancyGridMsg> ToDds(const OccupancyGrid& map, double stamp_s);
 // and data disagree or its resolution is not positive.
 std::optional<OccupancyGrid> FromDds(const OccupancyGridMsg& map);
 
+// ---------------------------------------------------------------------------------------
+// The operator's side (protocol version 2) on DDS: commands on rt/vorex/command, their
+// answers on rt/vorex/command_answer, the events on rt/vorex/events.
+
+inline constexpr const char* kCommandTopic = "rt/vorex/command";
+inline constexpr const char* kCommandAnswerTopic = "rt/vorex/command_answer";
+inline constexpr const char* kEventsTopic = "rt/vorex/events";
+// Events: reliable, volatile, keep last kEventsDepth (what `ros2 topic echo` matches with its
+// default QoS).
+inline constexpr int kEventsDepth = 100;
+QosPtr EventsQos();
+
+using OperatorCommandMsg = vorex_msgs_msg_dds__OperatorCommand_;
+using CommandAnswerMsg = vorex_msgs_msg_dds__CommandAnswer_;
+using FleetEventMsg = vorex_msgs_msg_dds__FleetEvent_;
+
+Sample<OperatorCommandMsg> ToDds(const wire::OperatorCommand& command, std::string_view token,
+                                 std::string_view client_name);
+// The command, and the token and client name it carries.
+struct OperatorCommandInfo {
+  wire::OperatorCommand command;
+  std::string token;
+  std::string client_name;
+};
+OperatorCommandInfo FromDds(const OperatorCommandMsg& command);
+
+// A CommandAck or an Error (the answer to one command) for the operator "to".
+Sample<CommandAnswerMsg> ToDds(const wire::ServerMessage& answer, uint64_t request_id,
+                               const Guid& to);
+// The answer as the ServerMessage it stands for (a command_ack, or an error with request_id).
+wire::ServerMessage FromDds(const CommandAnswerMsg& answer);
+// Whether the answer is addressed to "participant".
+bool AddressedTo(const CommandAnswerMsg& answer, const Guid& participant);
+
+Sample<FleetEventMsg> ToDds(const wire::FleetEvent& event);
+wire::FleetEvent FromDds(const FleetEventMsg& event);
+
 }  // namespace vorex::dds

@@ -383,5 +383,54 @@ TEST(DdsConvertTest, MapIsAnOccupancyGridInFrameMap) {
   EXPECT_EQ(back->geometry().resolution(), 0.25);
 }
 
+TEST(DdsConvertTest, TheOperatorsMessagesCrossDdsFieldForField) {
+  using google::protobuf::util::MessageDifferencer;
+  wire::OperatorCommand command;
+  command.set_request_id(0xFFFFFFFFFFFFull);
+  command.set_action(wire::OperatorCommand::SET_TARGET_COVERAGE);
+  command.set_robot("robot7");
+  command.set_target_coverage(0.875);
+  const OperatorCommandInfo back = FromDds(ToDds(command, "boss", "ros2").msg);
+  EXPECT_TRUE(MessageDifferencer::Equals(back.command, command)) << back.command.DebugString();
+  EXPECT_EQ(back.token, "boss");
+  EXPECT_EQ(back.client_name, "ros2");
+
+  wire::FleetEvent event;
+  event.set_kind(wire::FleetEvent::GOAL_GIVEN);
+  event.set_stamp_s(12.5);
+  event.set_episode_id(42);
+  event.set_robot_id(3);
+  event.set_robot_name("robot3");
+  event.set_step(9);
+  event.mutable_goal()->set_x(1.25);
+  event.mutable_goal()->set_y(-2.5);
+  event.mutable_goal()->set_yaw(0.5);
+  event.set_no_target_reason(wire::Goal::RETURNED_HOME);
+  event.set_outcome(wire::GoalOutcome::BLOCKED);
+  event.set_end_reason("returned_home");
+  event.set_known_share(0.625);
+  event.set_detail("home");
+  const wire::FleetEvent event_back = FromDds(ToDds(event).msg);
+  EXPECT_TRUE(MessageDifferencer::Equals(event_back, event)) << event_back.DebugString();
+  event.clear_goal();
+  EXPECT_FALSE(FromDds(ToDds(event).msg).has_goal());
+
+  const Guid to{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+  wire::ServerMessage ack;
+  ack.mutable_command_ack()->set_request_id(5);
+  ack.mutable_command_ack()->set_message("episode 3 paused");
+  const Sample<CommandAnswerMsg> ack_sample = ToDds(ack, 5, to);
+  EXPECT_TRUE(AddressedTo(ack_sample.msg, to));
+  EXPECT_TRUE(MessageDifferencer::Equals(FromDds(ack_sample.msg), ack));
+  wire::ServerMessage refused = wire::MakeError(wire::Error::BAD_COMMAND, "command.robot: no");
+  refused.mutable_error()->set_request_id(6);
+  const Sample<CommandAnswerMsg> error_sample = ToDds(refused, 6, to);
+  EXPECT_EQ(error_sample.msg.error_code, static_cast<uint32_t>(wire::Error::BAD_COMMAND));
+  EXPECT_TRUE(MessageDifferencer::Equals(FromDds(error_sample.msg), refused));
+  Guid other = to;
+  other[0] = 99;
+  EXPECT_FALSE(AddressedTo(ack_sample.msg, other));
+}
+
 }  // namespace
 }  // namespace vorex::dds

@@ -22,6 +22,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   msg/Error.msg
   msg/ServerBye.msg
   msg/ExplorationMetrics.msg
+  msg/OperatorCommand.msg
+  msg/CommandAnswer.msg
+  msg/FleetEvent.msg
   DEPENDENCIES geometry_msgs std_msgs
 )
 ament_export_dependencies(rosidl_default_runtime)
