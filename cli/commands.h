@@ -118,6 +118,10 @@ struct FleetOptions {
   bool json = false;
   std::string png;
   std::string dds_config;  // Cyclone DDS configuration for dds:// servers
+  // Several fleet processes in one episode: each robot's name is this prefix and its own
+  // ("robot0" ...), and the first round waits for "fleet_size" robots (0: --robots).
+  std::string name_prefix;
+  int fleet_size = 0;
   EpisodeFlags episode;
 };
 void AddFleetOptions(CLI::App& app, FleetOptions& options);

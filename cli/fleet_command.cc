@@ -50,6 +50,13 @@ void AddFleetOptions(CLI::App& app, FleetOptions& o) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_flag("--json", o.json, "Print one JSON object per episode, one per line");
+  app.add_option("--name-prefix", o.name_prefix,
+                 "Prefix of the robots' names (PREFIXrobot0, ...), for several fleet processes "
+                 "in one episode");
+  app.add_option("--fleet-size", o.fleet_size,
+                 "Robots of the whole fleet, this process's and others' (Hello.fleet_size: the "
+                 "first round waits for them); default --robots")
+      ->check(CLI::Range(0, 1024));
   app.add_option("--png", o.png,
                  "Draw the last episode's explored map, trajectories and goals to this PNG");
   AddEpisodeFlags(app, o.episode);
@@ -66,7 +73,8 @@ int RunFleet(const FleetOptions& o) {
     fo.url = o.server;
     fo.fleet_token = o.token;
     fo.link.dds_config = o.dds_config;
-    fo.fleet_size = static_cast<uint32_t>(config.robots);
+    fo.fleet_size = static_cast<uint32_t>(o.fleet_size > 0 ? o.fleet_size : config.robots);
+    fo.name_prefix = o.name_prefix;
     fo.map_hint = world.geometry();
     fo.episode_seed = config.seed;
     fo.timeout = std::chrono::milliseconds(static_cast<int64_t>(o.timeout_s * 1000.0));

@@ -26,7 +26,7 @@ RobotId RemoteFleet::Register(const RobotHello& hello) {
   if (options_.log) client->SetLog(options_.log);
   wire::HelloInfo info;
   info.fleet_token = options_.fleet_token;
-  info.robot_name = hello.name;
+  info.robot_name = options_.name_prefix + hello.name;
   info.spec = hello.spec;
   info.start_pose = hello.start_pose;
   info.fleet_size = options_.fleet_size;

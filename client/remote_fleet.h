@@ -24,6 +24,7 @@ struct RemoteFleetOptions {
   uint32_t fleet_size = 0;               // the robots that will register (Hello.fleet_size)
   std::optional<GridGeometry> map_hint;  // the world's extent (Hello.map_hint)
   uint64_t episode_seed = 0;             // Hello.episode_seed
+  std::string name_prefix;               // before each robot's name (RobotHello::name)
   std::chrono::milliseconds timeout{60000};  // per answer
   // While an operator has the episode paused (Goal without target, reason PAUSED), the robots
   // ask again after this pause, all together, until they are given something else.

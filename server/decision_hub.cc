@@ -157,7 +157,68 @@ void DecisionHub::Closed(SessionId id) {
   const std::optional<RobotId> robot = it->second.robot;
   spdlog::debug("session {} closed", id);
   sessions_.erase(it);
-  if (robot && episode_) RobotLeaves(*robot, "disconnected");
+  if (robot && episode_) RobotDisconnected(*robot);
+}
+
+void DecisionHub::RobotDisconnected(RobotId id) {
+  Episode& episode = *episode_;
+  const auto it = episode.robots.find(id);
+  if (it == episode.robots.end() || !it->second.active || !it->second.connected) return;
+  EpisodeRobot& robot = it->second;
+  robot.connected = false;
+  robot.session = 0;
+  robot.disconnected_at = clock_();
+  robot.pending_request.reset();  // its answer would reach nobody
+  if (robot.in_service) episode.coordinator->SetInService(id, false);
+  spdlog::info("robot {} \"{}\" disconnected; its place is kept for {} s", id, robot.name,
+               config_.silence_timeout_s);
+  if (HasWatchers()) {
+    wire::FleetEvent event;
+    event.set_kind(wire::FleetEvent::ROBOT_LEFT);
+    event.set_robot_id(static_cast<uint32_t>(id.value));
+    event.set_robot_name(robot.name);
+    event.set_detail(
+        fmt::format("disconnected; its place is kept for {:g} s", config_.silence_timeout_s));
+    Emit(std::move(event));
+  }
+  // The others' round may have been waiting for this robot only.
+  if (config_.schedule == HubSchedule::kSync) TryRound();
+}
+
+void DecisionHub::Reconnect(SessionId id, Session& session, RobotId rid, const wire::HelloInfo& h) {
+  Episode& episode = *episode_;
+  EpisodeRobot& robot = episode.robots.at(rid);
+  robot.session = id;
+  robot.connected = true;
+  robot.beams = h.spec.lidar.beams;
+  robot.last_heard = session.last_heard;
+  if (robot.in_service) episode.coordinator->SetInService(rid, true);
+  session.robot = rid;
+  wire::WelcomeInfo welcome;
+  welcome.robot = rid;
+  welcome.run_id = run_ ? static_cast<uint64_t>(run_->value) : 0;
+  welcome.episode_id = episode.stored ? static_cast<uint64_t>(episode.stored->value) : 0;
+  welcome.map = episode.coordinator->merged_map().geometry();
+  welcome.max_frame_bytes = config_.max_frame_bytes;
+  welcome.silence_timeout_s = config_.silence_timeout_s;
+  welcome.strategy = std::string(episode.coordinator->strategy_name());
+  welcome.protocol_version = h.protocol_version;
+  wire::ServerMessage reply;
+  *reply.mutable_welcome() = wire::ToWire(welcome);
+  session.sink->Send(reply);
+  spdlog::info("robot {} \"{}\" reconnected to episode {} ({})", rid, h.robot_name,
+               EpisodeLabel(episode), session.sink->Describe());
+  if (HasWatchers()) {
+    wire::FleetEvent event;
+    event.set_kind(wire::FleetEvent::ROBOT_JOINED);
+    event.set_robot_id(static_cast<uint32_t>(rid.value));
+    event.set_robot_name(h.robot_name);
+    event.set_detail("reconnected (" + session.sink->Describe() + ")");
+    Emit(std::move(event));
+  }
+  if (map_listener_) {
+    map_listener_(episode.coordinator->merged_map().ToOccupancyGrid(), episode.last_stamp_s);
+  }
 }
 
 DecisionHub::WriteResult DecisionHub::Write(const std::string& what,
@@ -413,6 +474,10 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   }
   if (episode_) {
     for (const auto& [rid, r] : episode_->robots) {
+      if (r.active && r.name == h.robot_name && !r.connected) {
+        Reconnect(id, session, rid, h);  // back within the silence timeout: its own place
+        return;
+      }
       if (r.active && r.name == h.robot_name) {
         throw HubError(Error::ALREADY_REGISTERED,
                        "hello.robot_name: \"" + h.robot_name + "\" is in the fleet already");
@@ -727,7 +792,7 @@ void DecisionHub::TryRound() {
   std::vector<RobotId> asking;
   double stamp = -INFINITY;
   for (const auto& [id, r] : episode.robots) {
-    if (!r.active || !r.in_service) continue;
+    if (!r.active || !r.in_service || !r.connected) continue;
     if (!r.pending_request) return;  // the round waits for everyone
     asking.push_back(id);
     stamp = std::max(stamp, *r.pending_request);
@@ -1072,6 +1137,21 @@ void DecisionHub::CheckTimeouts() {
       episode_->fleet_size > 0 &&
       Seconds(now - episode_->started_at) >= config_.first_round_timeout_s) {
     TryRound();
+  }
+  // Disconnected robots not back within the silence timeout are dropped.
+  if (episode_) {
+    std::vector<RobotId> gone;
+    for (const auto& [id, r] : episode_->robots) {
+      if (r.active && !r.connected &&
+          Seconds(now - r.disconnected_at) > config_.silence_timeout_s) {
+        gone.push_back(id);
+      }
+    }
+    for (RobotId id : gone) {
+      if (episode_)
+        RobotLeaves(id, "lost (disconnected, not back within the silence timeout)",
+                    /*dropped=*/true);
+    }
   }
   std::vector<std::pair<SessionId, std::string>> expired;
   for (const auto& [id, s] : sessions_) {

@@ -247,6 +247,11 @@ class DecisionHub final : public FleetHub {
     std::optional<Pose2> current_goal;  // its last Goal's target, until its outcome
     NoTargetReason last_no_target = NoTargetReason::kNone;
     std::chrono::steady_clock::time_point last_heard;  // for FleetStatus
+    // Its session closed without a Bye (killed, a network cut): its place (id, episode) is
+    // kept for the silence timeout, out of every decision meanwhile; a Hello with its name
+    // takes it back (Reconnect), else it is dropped (CheckTimeouts).
+    bool connected = true;
+    std::chrono::steady_clock::time_point disconnected_at;
   };
   struct Episode {
     std::unique_ptr<Coordinator> coordinator;
@@ -320,6 +325,12 @@ class DecisionHub final : public FleetHub {
   void StartEpisode(const wire::HelloInfo& hello);
   // "dropped": the server dropped it (silence, queue full), as the operators' events say.
   void RobotLeaves(RobotId robot, const char* why, bool dropped = false);
+  // The robot's session closed without a Bye: it keeps its place for the silence timeout, out
+  // of service in the coordinator (its cell goes to the others, no round waits for it).
+  void RobotDisconnected(RobotId robot);
+  // A Hello with the name of a disconnected robot of the open episode: the session takes its
+  // place back (same id, same episode, its goals and decisions) and is welcomed.
+  void Reconnect(SessionId id, Session& session, RobotId robot, const wire::HelloInfo& hello);
   void EndEpisode(bool interrupted);
   // The totals the episode would be stored with if it ended now (its fleet's report, if any).
   EpisodeTotals TotalsOf(const Episode& episode) const;

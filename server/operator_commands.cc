@@ -244,7 +244,8 @@ std::string DecisionHub::Execute(const wire::OperatorCommand& command) {
         return robot_label + (retire ? " is out of service already" : " is in service already");
       }
       r.in_service = !retire;
-      episode.coordinator->SetInService(*found, !retire);
+      // (A disconnected robot stays out of every decision until it is back.)
+      if (r.connected) episode.coordinator->SetInService(*found, !retire);
       wire::FleetEvent event =
           event_of(retire ? wire::FleetEvent::ROBOT_RETIRED : wire::FleetEvent::ROBOT_RESTORED);
       event.set_robot_id(static_cast<uint32_t>(found->value));
@@ -467,6 +468,8 @@ wire::FleetStatus DecisionHub::Status() const {
     State::State state = State::IDLE;
     if (!r.active) {
       state = State::LEFT;
+    } else if (!r.connected) {
+      state = State::DISCONNECTED;
     } else if (!r.in_service) {
       state = State::OUT_OF_SERVICE;
     } else if (episode.homing && r.home == EpisodeRobot::Home::kHome) {

@@ -563,5 +563,110 @@ TEST(OperatorTest, WithoutReturnHomeATargetCoverageEndsInDone) {
   EXPECT_EQ(f.b->Take().goal().no_target_reason(), wire::Goal::DONE);
 }
 
+// Robots that join, leave and come back (issue 12), against the same fake sessions.
+
+TEST(MembershipTest, ADisconnectedRobotKeepsItsPlaceAndTakesItBackWithItsName) {
+  Fleet f;
+  f.hub.Receive(f.sa, Request(0, 1.0));
+  f.hub.Receive(f.sb, Request(1, 1.0));
+  EXPECT_EQ(f.a->Take().goal().step(), 1u);
+  EXPECT_EQ(f.b->Take().goal().step(), 1u);
+  f.op->TakeEvents();
+  // a's connection drops without a Bye.
+  f.hub.Closed(f.sa);
+  EXPECT_EQ(f.op->TakeEvents(), std::vector{wire::FleetEvent::ROBOT_LEFT});
+  EXPECT_EQ(f.hub.robot_count(), 2) << "its place is kept";
+  wire::ClientMessage status;
+  status.mutable_status_request()->set_request_id(1);
+  f.hub.Receive(f.so, status);
+  EXPECT_EQ(f.op->Take().status().robots(0).state(), wire::RobotStatus::DISCONNECTED);
+  // b's round does not wait for it.
+  f.hub.Receive(f.sb, Outcome(1, GoalStatus::kReached, 1.5));
+  f.hub.Receive(f.sb, Request(1, 2.0));
+  EXPECT_EQ(f.b->Take().goal().step(), 2u);
+  f.op->TakeEvents();
+  // Back with the same name: the same id in the same episode.
+  auto a2 = std::make_shared<FakeSink>();
+  const SessionId sa2 = f.hub.Open(a2);
+  f.hub.Receive(sa2, Hello("a", {0.0, 0.0, 0.0}));
+  const wire::ServerMessage welcome = a2->Take();
+  ASSERT_TRUE(welcome.has_welcome()) << welcome.DebugString();
+  EXPECT_EQ(welcome.welcome().robot_id(), 0u);
+  const auto events = f.op->sent;
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().event().kind(), wire::FleetEvent::ROBOT_JOINED);
+  EXPECT_NE(events.back().event().detail().find("reconnected"), std::string::npos);
+  f.op->TakeEvents();
+  // In every round again: the next one waits for it, and its step goes on from its first goal.
+  f.hub.Receive(f.sb, Outcome(1, GoalStatus::kReached, 2.5));
+  f.hub.Receive(f.sb, Request(1, 3.0));
+  EXPECT_TRUE(f.b->sent.empty()) << "the round waits for a, back";
+  f.hub.Receive(sa2, Observation(0, 3.0, {0.0, 0.0, 0.0}));
+  f.hub.Receive(sa2, Request(0, 3.0));
+  EXPECT_EQ(a2->Take().goal().step(), 2u);
+  EXPECT_EQ(f.b->Take().goal().step(), 3u);
+  // A second session with a connected robot's name is still refused.
+  auto twin = std::make_shared<FakeSink>();
+  f.hub.Receive(f.hub.Open(twin), Hello("a"));
+  EXPECT_EQ(twin->Take().error().code(), Error::ALREADY_REGISTERED);
+}
+
+TEST(MembershipTest, ADisconnectedRobotNotBackWithinTheSilenceTimeoutIsDropped) {
+  auto now = std::chrono::steady_clock::time_point{} + std::chrono::hours(1);
+  HubConfig config = Config();
+  config.silence_timeout_s = 5.0;
+  DecisionHub hub(config, nullptr, std::nullopt, [&] { return now; });
+  auto a = std::make_shared<FakeSink>();
+  auto b = std::make_shared<FakeSink>();
+  auto op = std::make_shared<FakeSink>();
+  const SessionId sa = hub.Open(a), sb = hub.Open(b), so = hub.Open(op);
+  hub.Receive(so, OperatorHello());
+  hub.Receive(sa, Hello("a", {0.0, 0.0, 0.0}));
+  hub.Receive(sb, Hello("b", {1.0, 0.0, 0.0}));
+  op->TakeEvents();
+  hub.Closed(sa);
+  now += std::chrono::seconds(4);
+  hub.Receive(sb, Observation(1, 4.0, {1.0, 0.0, 0.0}));  // b is not silent
+  hub.CheckTimeouts();
+  EXPECT_EQ(hub.robot_count(), 2) << "within the timeout";
+  now += std::chrono::seconds(2);
+  hub.Receive(sb, Observation(1, 6.0, {1.0, 0.0, 0.0}));
+  hub.CheckTimeouts();
+  EXPECT_EQ(hub.robot_count(), 1);
+  const auto events = op->TakeEvents();
+  EXPECT_EQ(events.back(), wire::FleetEvent::ROBOT_DROPPED);
+  // Too late: with its name it joins as a new robot.
+  auto late = std::make_shared<FakeSink>();
+  hub.Receive(hub.Open(late), Hello("a"));
+  EXPECT_EQ(late->Take().welcome().robot_id(), 2u);
+}
+
+TEST(MembershipTest, ARobotThatJoinsARunningEpisodeGetsACellAndGoalsFromTheNextRound) {
+  HubConfig config = Config();
+  config.strategy = "voronoi";  // decides in each robot's (geodesic) cell
+  Fleet f(config);
+  f.hub.Receive(f.sa, Request(0, 1.0));
+  f.hub.Receive(f.sb, Request(1, 1.0));
+  ASSERT_TRUE(f.a->Take().goal().has_target());
+  ASSERT_TRUE(f.b->Take().goal().has_target());
+  auto c = std::make_shared<FakeSink>();
+  const SessionId sc = f.hub.Open(c);
+  f.hub.Receive(sc, Hello("c", {0.0, 1.0, 0.0}));
+  EXPECT_EQ(c->Take().welcome().robot_id(), 2u);
+  f.hub.Receive(sc, Observation(2, 1.5, {0.0, 1.0, 0.0}));
+  f.hub.Receive(f.sa, Outcome(0, GoalStatus::kReached, 2.0));
+  f.hub.Receive(f.sb, Outcome(1, GoalStatus::kReached, 2.0));
+  f.hub.Receive(f.sa, Request(0, 2.0));
+  f.hub.Receive(f.sb, Request(1, 2.0));
+  EXPECT_TRUE(f.a->sent.empty()) << "the next round waits for the newcomer too";
+  f.hub.Receive(sc, Request(2, 2.0));
+  const wire::ServerMessage gc = c->Take();
+  ASSERT_TRUE(gc.has_goal());
+  EXPECT_TRUE(gc.goal().has_target()) << gc.DebugString();
+  EXPECT_EQ(gc.goal().cell_kind(), wire::Goal::GEODESIC);
+  EXPECT_EQ(gc.goal().step(), 1u);
+  EXPECT_EQ(f.a->Take().goal().step(), 2u);
+}
+
 }  // namespace
 }  // namespace vorex

@@ -54,3 +54,8 @@ vorex_add_integration_test(vorexd_dds_operator_test vorexd_dds_operator_test.cc 
   vorex_dds vorex_wire)
 add_dependencies(vorexd_dds_operator_test vorexd)
 target_compile_definitions(vorexd_dds_operator_test PRIVATE VOREXD="$<TARGET_FILE:vorexd>")
+vorex_add_integration_test(fleet_membership_test fleet_membership_test.cc vorex_connect
+  vorex_storage nlohmann_json::nlohmann_json)
+add_dependencies(fleet_membership_test vorex vorexd)
+target_compile_definitions(fleet_membership_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
+  VOREXD="$<TARGET_FILE:vorexd>")
