@@ -518,51 +518,58 @@ std::vector<Pose2> World::SampleStarts(int n, double robot_radius, uint64_t seed
     if (IsFreeDisc(c, clearance)) return c;
     return std::nullopt;
   };
-  const int spread_steps = g.FloorCells(kTeamSpread);
   std::vector<int32_t> steps(static_cast<size_t>(cells), -1);
   std::vector<int64_t> reached;
   constexpr int kTeamAttempts = 100;
-  for (int attempt = 0; attempt < kTeamAttempts && !roomy.empty(); ++attempt) {
-    const int64_t first_cell = roomy[rng() % roomy.size()];
-    const std::optional<Point2> first = jittered(first_cell);
-    if (!first) continue;
-    // Breadth-first search within the component: 4-connected paths of at most kTeamSpread.
-    for (int64_t i : reached) steps[i] = -1;  // the previous attempt's marks
-    reached.assign(1, first_cell);
-    steps[first_cell] = 0;
-    grid_search::FloodFill(
-        g.size(), reached,
-        [&](int64_t i, int64_t j) {
-          if (steps[i] >= spread_steps || component[j] != best_component || steps[j] >= 0) {
-            return false;
-          }
-          steps[j] = steps[i] + 1;
-          return true;
-        },
-        grid_search::kFourNeighboursWestFirst);
-    std::vector<int64_t> nearby;
-    for (int64_t i : reached) {
-      if (IsFreeDisc(g.CenterOf(g.CellAt(i)), clearance)) nearby.push_back(i);
+  // A team that does not fit within kTeamSpread (a large fleet) gets twice the spread, up to
+  // kMaxSpreadDoublings times; a team that fits is drawn exactly as before.
+  constexpr int kMaxSpreadDoublings = 3;
+  double spread = kTeamSpread;
+  for (int doubling = 0; doubling <= kMaxSpreadDoublings; ++doubling, spread *= 2.0) {
+    const int spread_steps = g.FloorCells(spread);
+    for (int attempt = 0; attempt < kTeamAttempts && !roomy.empty(); ++attempt) {
+      const int64_t first_cell = roomy[rng() % roomy.size()];
+      const std::optional<Point2> first = jittered(first_cell);
+      if (!first) continue;
+      // Breadth-first search within the component: 4-connected paths of at most kTeamSpread.
+      for (int64_t i : reached) steps[i] = -1;  // the previous attempt's marks
+      reached.assign(1, first_cell);
+      steps[first_cell] = 0;
+      grid_search::FloodFill(
+          g.size(), reached,
+          [&](int64_t i, int64_t j) {
+            if (steps[i] >= spread_steps || component[j] != best_component || steps[j] >= 0) {
+              return false;
+            }
+            steps[j] = steps[i] + 1;
+            return true;
+          },
+          grid_search::kFourNeighboursWestFirst);
+      std::vector<int64_t> nearby;
+      for (int64_t i : reached) {
+        if (IsFreeDisc(g.CenterOf(g.CellAt(i)), clearance)) nearby.push_back(i);
+      }
+      std::vector<Point2> team{*first};
+      for (int tries = 0; tries < 50 * n && static_cast<int>(team.size()) < n; ++tries) {
+        const std::optional<Point2> p = jittered(nearby[rng() % nearby.size()]);
+        if (!p) continue;
+        const bool spaced = std::all_of(team.begin(), team.end(),
+                                        [&](Point2 q) { return Distance(*p, q) >= kStartSpacing; });
+        if (spaced) team.push_back(*p);
+      }
+      if (static_cast<int>(team.size()) < n) continue;
+      std::vector<Pose2> starts;
+      for (Point2 p : team) {
+        starts.push_back(
+            {p.x, p.y, NormalizeAngle(UniformReal(rng, -std::numbers::pi, std::numbers::pi))});
+      }
+      return starts;
     }
-    std::vector<Point2> team{*first};
-    for (int tries = 0; tries < 50 * n && static_cast<int>(team.size()) < n; ++tries) {
-      const std::optional<Point2> p = jittered(nearby[rng() % nearby.size()]);
-      if (!p) continue;
-      const bool spaced = std::all_of(team.begin(), team.end(),
-                                      [&](Point2 q) { return Distance(*p, q) >= kStartSpacing; });
-      if (spaced) team.push_back(*p);
-    }
-    if (static_cast<int>(team.size()) < n) continue;
-    std::vector<Pose2> starts;
-    for (Point2 p : team) {
-      starts.push_back(
-          {p.x, p.y, NormalizeAngle(UniformReal(rng, -std::numbers::pi, std::numbers::pi))});
-    }
-    return starts;
   }
   throw std::runtime_error("world '" + name_ + "': no room for " + std::to_string(n) +
                            " robots of radius " + std::to_string(robot_radius) + " m within " +
-                           std::to_string(kTeamSpread) + " m of each other");
+                           std::to_string(kTeamSpread * (1 << kMaxSpreadDoublings)) +
+                           " m of each other");
 }
 
 World MakeWorld(std::string_view spec) {

@@ -53,7 +53,9 @@ class World {
   // "n" start poses for robots of "robot_radius" [m], deterministic in "seed": all in one
   // connected region that such a robot can drive through (the largest one), each with
   // clearance >= robot_radius + kStartMargin, pairwise >= kStartSpacing apart, each within
-  // kTeamSpread of the first along a path through that region, headings uniform in [-pi, pi).
+  // kTeamSpread of the first along a path through that region, headings uniform in [-pi, pi)
+  // (a team that does not fit gets twice the spread, up to three times: 6, 12, 24 m; a team
+  // that fits within kTeamSpread is drawn as if there were no such fallback).
   // Throws std::runtime_error when the world has no room for such a team, and
   // std::invalid_argument when "n" < 0.
   static constexpr double kStartMargin = 0.15;  // [m]

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/map_io.h"
+#include "core/robot_spec.h"
 
 namespace vorex {
 namespace {
@@ -377,4 +378,25 @@ TEST(WorldTest, MissingMapFileThrowsMapFileError) {
 }
 
 }  // namespace
+TEST(WorldTest, ALargeTeamThatDoesNotFitWithinTheSpreadIsSpreadFurther) {
+  // The warehouse's aisles have no room for 32 robots 1 m apart within 3 m of the first.
+  const char* source = std::getenv("VOREX_SOURCE_DIR");
+  const World warehouse = MakeWorld(std::string(source != nullptr ? source : ".") +
+                                    "/../shared/maps/nav2/warehouse.yaml");
+  const RobotSpec spec;
+  const std::vector<Pose2> starts = warehouse.SampleStarts(32, spec.radius, 11);
+  ASSERT_EQ(starts.size(), 32u);
+  double widest = 0.0;
+  for (size_t i = 0; i < starts.size(); ++i) {
+    EXPECT_TRUE(warehouse.IsFreeDisc(starts[i].position(), spec.radius + World::kStartMargin));
+    for (size_t j = i + 1; j < starts.size(); ++j) {
+      const double d = Distance(starts[i].position(), starts[j].position());
+      EXPECT_GE(d, World::kStartSpacing);
+      widest = std::max(widest, d);
+    }
+  }
+  EXPECT_GT(widest, World::kTeamSpread);
+  EXPECT_EQ(warehouse.SampleStarts(32, spec.radius, 11), starts) << "deterministic in the seed";
+}
+
 }  // namespace vorex
