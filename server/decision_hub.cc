@@ -164,6 +164,22 @@ void DecisionHub::RobotDisconnected(RobotId id) {
   Episode& episode = *episode_;
   const auto it = episode.robots.find(id);
   if (it == episode.robots.end() || !it->second.active || !it->second.connected) return;
+  // The last connected robot gone: the episode ends as before (every robot kept for a
+  // reconnect leaves with it), since no robot is left to go on with it.
+  const bool others_connected = std::any_of(
+      episode.robots.begin(), episode.robots.end(),
+      [&](const auto& r) { return r.first != id && r.second.active && r.second.connected; });
+  if (!others_connected) {
+    std::vector<RobotId> kept;
+    for (const auto& [rid, r] : episode.robots) {
+      if (rid != id && r.active) kept.push_back(rid);
+    }
+    for (RobotId rid : kept) {
+      if (episode_) RobotLeaves(rid, "lost (disconnected, and the fleet's last robot left)", true);
+    }
+    if (episode_) RobotLeaves(id, "disconnected");
+    return;
+  }
   EpisodeRobot& robot = it->second;
   robot.connected = false;
   robot.session = 0;

@@ -81,7 +81,8 @@ class Watcher {
     }
   }
   // The next event of "kind" whose robot is "robot" (any robot when empty).
-  std::optional<wire::FleetEvent> Await(wire::FleetEvent::Kind kind, const std::string& robot = "") {
+  std::optional<wire::FleetEvent> Await(wire::FleetEvent::Kind kind,
+                                        const std::string& robot = "") {
     for (;;) {
       std::optional<wire::FleetEvent> e = Next();
       if (!e || (e->kind() == kind && (robot.empty() || e->robot_name() == robot))) return e;
@@ -210,8 +211,8 @@ TEST(FleetMembershipTest, ARobotKilledMidRunLeavesTheOthersToReachTheTarget) {
     }
     lost.Signal(SIGKILL);
     killed = lost.Wait() == 128 + SIGKILL;
-    const std::optional<wire::FleetEvent> left = watch.Await(wire::FleetEvent::ROBOT_LEFT,
-                                                             "lost_robot0");
+    const std::optional<wire::FleetEvent> left =
+        watch.Await(wire::FleetEvent::ROBOT_LEFT, "lost_robot0");
     ASSERT_TRUE(left);
     EXPECT_NE(left->detail().find("disconnected"), std::string::npos) << left->detail();
     ended = watch.Await(wire::FleetEvent::EPISODE_ENDED);

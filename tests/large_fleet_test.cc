@@ -38,10 +38,10 @@ TEST(LargeFleetTest, ThirtyTwoRobotsOverTcpExploreTheWarehouse) {
   int code = -1;
   {
     Daemon d(dir.path(), {"--strategy", "nearest"});
-    std::tie(out, code) = RunCommand(std::string(VOREX_CLI) + " fleet --server " + d.url() +
-                                     " --world " + Warehouse().string() + " --robots " +
-                                     std::to_string(kRobots) + " --seed 11 --target-coverage " +
-                                     kTarget + " --timeout 600 --json 2>/dev/null");
+    std::tie(out, code) =
+        RunCommand(std::string(VOREX_CLI) + " fleet --server " + d.url() + " --world " +
+                   Warehouse().string() + " --robots " + std::to_string(kRobots) +
+                   " --seed 11 --target-coverage " + kTarget + " --timeout 600 --json 2>/dev/null");
     EXPECT_EQ(d.Stop(), 0);
   }
   ASSERT_EQ(code, 0) << out;

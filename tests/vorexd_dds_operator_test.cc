@@ -128,7 +128,9 @@ LaserScan OpenScan() {
 // origin) and "bravo" (1 m ahead) that have each had one goal.
 struct DdsOperated {
   explicit DdsOperated(const std::string& tag, std::vector<std::string> extra = {})
-      : dir(tag), domain(testing::LeaseDdsDomain()), daemon(dir.path(), Args(domain, extra)),
+      : dir(tag),
+        domain(testing::LeaseDdsDomain()),
+        daemon(dir.path(), Args(domain, extra)),
         op(domain) {
     EXPECT_TRUE(op.Connected());
     // The daemon's events reach this operator once the episode starts: a robot says hello.
@@ -149,7 +151,7 @@ struct DdsOperated {
     first_b = b->AwaitGoal();
   }
   static std::vector<std::string> Args(uint32_t domain, std::vector<std::string> extra) {
-    std::vector<std::string> args = {"--strategy", "nearest", "--dds-domain",
+    std::vector<std::string> args = {"--strategy",           "nearest",      "--dds-domain",
                                      std::to_string(domain), "--dds-config", LoopbackConfig()};
     args.insert(args.end(), extra.begin(), extra.end());
     return args;
