@@ -2,12 +2,13 @@
 add_executable(vorex_bench
   core_bench.cc
   episode_bench.cc
+  storage_bench.cc
 )
 target_include_directories(vorex_bench PRIVATE ${PROJECT_SOURCE_DIR})
 # The coordinator round benchmark (core_bench.cc) serves the learned strategies (vorex_learned)
 # and places its fleet as the round-trip benchmark does (bench/soak_fleet.h: vorex_connect).
 target_link_libraries(vorex_bench PRIVATE vorex_sim vorex_server vorex_learned vorex_connect
-  benchmark::benchmark_main)
+  vorex_storage benchmark::benchmark_main)
 
 # The goal-request round trip through a real vorexd (TCP and DDS): a program of its own, as it
 # starts the daemon and a fleet of client threads.

@@ -17,6 +17,11 @@ storage:
   # decision cannot be stored is not sent; the robot gets STORAGE_UNAVAILABLE, stays connected
   # and gets that same goal when it asks again and the write succeeds.
   busy_timeout_ms: 250
+  # full: every commit (each decision before its Goal is sent) is fsync'ed before it returns,
+  # so an answered goal survives a power cut or kernel crash, not only a crash of vorexd
+  # (SQLite synchronous=FULL; README "Operating a running fleet" has its cost per decision).
+  # normal: synced at checkpoints only, cheaper; a power cut may lose the last decisions.
+  synchronous: full
   # Retention, applied once at start before the new run is created (the same as
   # `vorex runs prune --keep N --older-than DAYS`): keep the newest keep_runs ended runs and
   # those that ended less than max_age_days days ago; a run either limit keeps is kept, a

@@ -268,8 +268,16 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
   if (const YAML::Node st = root["storage"]) {
     CheckKeys(st,
               {"busy_timeout_ms", "keep_runs", "max_age_days", "vacuum", "pose_interval_s",
-               "record_scans"},
+               "record_scans", "synchronous"},
               at("storage"));
+    if (st["synchronous"]) {
+      const std::string mode = Get<std::string>(st["synchronous"], at("storage.synchronous"));
+      if (mode != "full" && mode != "normal") {
+        throw ConfigError(at("storage.synchronous") + ": \"" + mode +
+                          "\": expected full or normal");
+      }
+      c.synchronous_full = mode == "full";
+    }
     if (st["busy_timeout_ms"]) {
       c.busy_timeout_ms = static_cast<int>(
           WholeNumber(st["busy_timeout_ms"], at("storage.busy_timeout_ms"), 0, 600000));

@@ -29,6 +29,9 @@ struct DaemonConfig {
   // (storage.busy_timeout_ms): short, so that a locked database does not stall the hub's one
   // thread; a write that fails is answered STORAGE_UNAVAILABLE (server/decision_hub.h).
   int busy_timeout_ms = 250;
+  // Every commit fsync'ed (storage.synchronous: full, the default; normal: synced at
+  // checkpoints only), so that an answered decision survives a power cut (RunStoreOptions).
+  bool synchronous_full = true;
   // Runs pruned at start, before the new run is created (storage.keep_runs,
   // storage.max_age_days; RunStore::Prune): none set, nothing is deleted.
   RetentionPolicy retention;

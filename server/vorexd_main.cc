@@ -73,7 +73,8 @@ class StoreOpenError : public std::runtime_error {
 std::unique_ptr<RunStore> OpenStore(const DaemonConfig& config) {
   try {
     return std::make_unique<RunStore>(config.db,
-                                      RunStoreOptions{.busy_timeout_ms = config.busy_timeout_ms});
+                                      RunStoreOptions{.busy_timeout_ms = config.busy_timeout_ms,
+                                                      .synchronous_full = config.synchronous_full});
   } catch (const StorageError& e) {
     throw StoreOpenError(e.what());
   }

@@ -352,7 +352,8 @@ std::string FormatIso8601Utc(std::chrono::system_clock::time_point time) {
 
 RunStore::RunStore(const std::filesystem::path& path, RunStoreOptions options)
     : db_(path, DatabaseOptions{.read_only = options.read_only,
-                                .busy_timeout_ms = options.busy_timeout_ms}),
+                                .busy_timeout_ms = options.busy_timeout_ms,
+                                .synchronous_full = options.synchronous_full}),
       clock_(options.clock ? std::move(options.clock)
                            : [] { return std::chrono::system_clock::now(); }) {
   // The connection is open but has read no row yet (a file that is a directory or not SQLite

@@ -297,6 +297,9 @@ struct RunStoreOptions {
   int busy_timeout_ms = 5000;  // [ms]
   // The wall clock for the *_at columns; the system clock when empty.
   std::function<std::chrono::system_clock::time_point()> clock{};
+  // Every commit fsync'ed (DatabaseOptions::synchronous_full): an answered decision survives a
+  // power cut, not only a crash of the process. vorexd's default (storage.synchronous: full).
+  bool synchronous_full = false;
 };
 
 class RunStore {

@@ -58,7 +58,8 @@ Database::Database(const std::filesystem::path& path, DatabaseOptions options)
     const int busy = sqlite3_busy_timeout(db_, options.busy_timeout_ms);
     if (busy != SQLITE_OK) Fail(busy, "setting busy_timeout on " + Quoted(path));
     // Connection settings only; none of them writes to the file.
-    Execute("PRAGMA foreign_keys = ON; PRAGMA synchronous = NORMAL;");
+    Execute(options.synchronous_full ? "PRAGMA foreign_keys = ON; PRAGMA synchronous = FULL;"
+                                     : "PRAGMA foreign_keys = ON; PRAGMA synchronous = NORMAL;");
     if (QueryInt("PRAGMA foreign_keys") != 1) {
       throw StorageError("SQLite was built without foreign key support; cannot use " +
                          Quoted(path));

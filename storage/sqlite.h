@@ -42,6 +42,9 @@ struct DatabaseOptions {
   // How long a statement waits for another connection's lock before it fails with
   // SQLITE_BUSY [ms].
   int busy_timeout_ms = 5000;
+  // synchronous=FULL instead of NORMAL (see Durability below): every commit is fsync'ed before
+  // it returns, so it survives a power loss or kernel crash too.
+  bool synchronous_full = false;
 };
 
 // One connection to one database file. Opening sets, for this connection only:
@@ -53,8 +56,9 @@ struct DatabaseOptions {
 // returns but not fsync'ed; the WAL is synced at checkpoints. A committed transaction therefore
 // survives a crash or kill -9 of the process (the data is in the OS page cache and the WAL is
 // replayed on the next open), and the database is never corrupted, but the last transactions
-// before a power loss or kernel crash may be rolled back. synchronous=FULL would close that
-// window at the cost of one fsync per commit.
+// before a power loss or kernel crash may be rolled back. synchronous=FULL
+// (DatabaseOptions::synchronous_full; vorexd's default) closes that window at the cost of one
+// fsync per commit.
 class Database {
  public:
   // Opens (and, unless read-only, creates) "path". Throws StorageError naming "path" when it

@@ -197,6 +197,18 @@ TEST_F(StorageTest, TransactionRollsBackOnScopeExitAndNestsAsSavepoints) {
 
 // --- Opening, schema, migrations ------------------------------------------------------------
 
+TEST_F(StorageTest, ASynchronousFullStoreSyncsEveryCommitAndKeepsItsDecisions) {
+  {
+    RunStore store(Path("full.db"), RunStoreOptions{.synchronous_full = true});
+    EXPECT_EQ(store.database().QueryInt("PRAGMA synchronous"), 2);  // FULL
+    const Fixture f = MakeRunningEpisode(store);
+    store.RecordDecision(DecisionAt(f.episode, 0, 1));
+  }
+  RunStore again(Path("full.db"));
+  EXPECT_EQ(again.database().QueryInt("PRAGMA synchronous"), 1) << "a connection setting only";
+  EXPECT_EQ(again.ListDecisions(EpisodeId{1}).size(), 1u);
+}
+
 TEST_F(StorageTest, CreatesTheLatestSchemaInWalMode) {
   RunStore store(Path("v.db"));
   Database& db = store.database();
