@@ -216,8 +216,10 @@ struct DdsTransport::Impl {
         writer(vorex_msgs_msg_dds__ServerBye__desc, dds::kServerByeTopic, session_qos.get());
     map_writer = writer(nav_msgs_msg_dds__OccupancyGrid__desc, dds::kMapTopic, dds::MapQos().get());
     command_reader = reader(vorex_msgs_msg_dds__OperatorCommand__desc, dds::kCommandTopic);
+    // Transient local, as the events: an answer written before this writer has matched the
+    // operator's reader (discovery is not symmetric in time) still reaches it.
     answer_writer = writer(vorex_msgs_msg_dds__CommandAnswer__desc, dds::kCommandAnswerTopic,
-                           session_qos.get());
+                           dds::EventsQos().get());
     events_writer =
         writer(vorex_msgs_msg_dds__FleetEvent__desc, dds::kEventsTopic, dds::EventsQos().get());
     participants_reader =

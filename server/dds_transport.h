@@ -28,7 +28,7 @@
 //   a hub operator session of its own (OperatorHello with the sample's token, then the
 //   command, then closed) whose CommandAck or Error goes out on rt/vorex/command_answer to the
 //   sender's participant; one watching operator session of the transport's own publishes every
-//   FleetEvent on rt/vorex/events (reliable, keep last 100);
+//   FleetEvent on rt/vorex/events (reliable, transient local, keep last 100);
 // - a robot whose participant disappears (deleted, or its lease expired) is FleetHub::Closed;
 //   after SessionSink::Close its later samples are ignored until it says Hello again.
 //

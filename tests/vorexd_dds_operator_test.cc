@@ -1,7 +1,8 @@
 // The operator API over DDS (issue 12) against a real vorexd: each command on rt/vorex/command,
-// its answer on rt/vorex/command_answer and its event on rt/vorex/events, read as `ros2 topic
-// echo` would (reliable, volatile, keep last 10: ROS 2's default QoS). The robots are served
-// over TCP beside it. Each test has a daemon of its own on a DDS domain of its own.
+// its answer on rt/vorex/command_answer and its event on rt/vorex/events (read reliable, keep
+// last 100, transient local: the events written before the daemon's writer had matched this
+// reader are delivered too). The robots are served over TCP beside it. Each test has a daemon
+// of its own on a DDS domain of its own.
 
 #include <gtest/gtest.h>
 
@@ -26,7 +27,6 @@ namespace {
 
 using testing::Daemon;
 using testing::TempDir;
-using testing::WaitMatched;
 
 std::string LoopbackConfig() {
   return std::string(std::getenv("VOREX_SOURCE_DIR")) + "/deploy/cyclonedds-loopback.xml";
@@ -43,24 +43,33 @@ class DdsOperator {
       : participant_(domain, "file://" + LoopbackConfig()), token_(std::move(token)) {
     const dds_entity_t p = participant_.handle();
     const dds::QosPtr session = dds::SessionQos();
-    dds::QosPtr echo(dds_create_qos());  // rclcpp's default: reliable, volatile, keep last 10
+    dds::QosPtr echo(dds_create_qos());
     dds_qset_reliability(echo.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
-    dds_qset_history(echo.get(), DDS_HISTORY_KEEP_LAST, 10);
+    dds_qset_history(echo.get(), DDS_HISTORY_KEEP_LAST, dds::kEventsDepth);
+    dds_qset_durability(echo.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
     command_ = dds_create_writer(
         p, dds::MakeTopic(p, vorex_msgs_msg_dds__OperatorCommand__desc, dds::kCommandTopic),
         session.get(), nullptr);
     answer_ = dds_create_reader(
         p, dds::MakeTopic(p, vorex_msgs_msg_dds__CommandAnswer__desc, dds::kCommandAnswerTopic),
-        session.get(), nullptr);
+        echo.get(), nullptr);
     events_ = dds_create_reader(
         p, dds::MakeTopic(p, vorex_msgs_msg_dds__FleetEvent__desc, dds::kEventsTopic), echo.get(),
         nullptr);
     guid_ = participant_.guid();
   }
-  // Whether the daemon's endpoints were matched.
+  // Whether the daemon's endpoints were matched (waiting minutes at most: only a daemon that
+  // never comes fails it).
   bool Connected() {
-    return WaitMatched(command_, true) && WaitMatched(answer_, false) &&
-           WaitMatched(events_, false);
+    const auto matched = [](dds_entity_t endpoint, bool is_writer) {
+      const auto deadline = std::chrono::steady_clock::now() + kWait;
+      while (dds::MatchedCount(endpoint, is_writer) == 0) {
+        if (std::chrono::steady_clock::now() >= deadline) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+      return true;
+    };
+    return matched(command_, true) && matched(answer_, false) && matched(events_, false);
   }
   // Sends the command; its answer (a CommandAck or an Error), or nullopt after kWait.
   std::optional<wire::ServerMessage> Do(wire::OperatorCommand::Action action,

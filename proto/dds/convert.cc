@@ -501,6 +501,7 @@ std::optional<OccupancyGrid> FromDds(const OccupancyGridMsg& m) {
 QosPtr EventsQos() {
   QosPtr qos = SessionQos();
   dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kEventsDepth);
+  dds_qset_durability(qos.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
   return qos;
 }
 

@@ -176,8 +176,9 @@ std::optional<OccupancyGrid> FromDds(const OccupancyGridMsg& map);
 inline constexpr const char* kCommandTopic = "rt/vorex/command";
 inline constexpr const char* kCommandAnswerTopic = "rt/vorex/command_answer";
 inline constexpr const char* kEventsTopic = "rt/vorex/events";
-// Events: reliable, volatile, keep last kEventsDepth (what `ros2 topic echo` matches with its
-// default QoS).
+// Events: reliable, transient local, keep last kEventsDepth: a subscriber that joins late (or
+// whose match the server's writer learns late) gets the latest events; `ros2 topic echo`
+// with its default QoS (reliable, volatile) matches it.
 inline constexpr int kEventsDepth = 100;
 QosPtr EventsQos();
 

@@ -1,4 +1,4 @@
-# vorex.wire.FleetEvent, on /vorex/events (reliable, volatile, keep last 100): one per change.
+# vorex.wire.FleetEvent, on /vorex/events (reliable, transient local, keep last 100): one per change.
 # kind: 1 ROBOT_JOINED, 2 ROBOT_LEFT, 3 ROBOT_DROPPED, 4 PAUSED, 5 RESUMED, 6 GOAL_GIVEN,
 # 7 GOAL_ENDED, 8 EPISODE_STARTED, 9 EPISODE_ENDED, 10 COVERAGE, 11 ROBOT_RETIRED,
 # 12 ROBOT_RESTORED, 13 RETURNING_HOME, 14 STOPPED, 15 TARGET_COVERAGE_SET.
