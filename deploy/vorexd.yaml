@@ -17,6 +17,11 @@ storage:
   # decision cannot be stored is not sent; the robot gets STORAGE_UNAVAILABLE, stays connected
   # and gets that same goal when it asks again and the write succeeds.
   busy_timeout_ms: 250
+  # full: every commit (each decision before its Goal is sent) is fsync'ed before it returns,
+  # so an answered goal survives a power cut or kernel crash, not only a crash of vorexd
+  # (SQLite synchronous=FULL; README "Operating a running fleet" has its cost per decision).
+  # normal: synced at checkpoints only, cheaper; a power cut may lose the last decisions.
+  synchronous: full
   # Retention, applied once at start before the new run is created (the same as
   # `vorex runs prune --keep N --older-than DAYS`): keep the newest keep_runs ended runs and
   # those that ended less than max_age_days days ago; a run either limit keeps is kept, a
@@ -64,6 +69,18 @@ schedule: sync
 # machine's speed (a simulated fleet then gets exactly `vorex sim`'s decisions); 200 is a
 # sensible budget for a real fleet.
 decision_budget_ms: 0
+
+# End every episode with the robots sent home (flag --return-home): once a decision round has
+# no target for any robot (done at the target coverage below, or no reachable frontier left),
+# each robot's next goal is its start pose (a stored decision), then a Goal without target,
+# reason returned_home (say Bye). The episode is stored with the reason exploration ended.
+return_home: false
+
+# Every episode's target coverage, a known share of the merged map in (0, 1] (flag
+# --target-coverage): once the merged map reaches it, every robot is answered done (reason
+# done). Unset: none, the fleet ends its episodes. `vorex ctl target X` changes the open
+# episode's.
+# target_coverage: 0.9
 
 # Store a merged-map snapshot every this many rounds (and always at the end of an episode);
 # 0: only at the end.

@@ -41,6 +41,12 @@ EpisodeStatus StatusOfReport(wire::EpisodeReport::End end) {
       return EpisodeStatus::kTimeCap;
     case wire::EpisodeReport::STALLED:
       return EpisodeStatus::kStalled;
+    case wire::EpisodeReport::STOPPED:
+      return EpisodeStatus::kStopped;
+    case wire::EpisodeReport::RETURNED_HOME:
+      return EpisodeStatus::kReturnedHome;
+    case wire::EpisodeReport::DONE:  // the server's own target coverage: success
+      return EpisodeStatus::kSuccess;
     default:  // NO_FRONTIER
       return EpisodeStatus::kNoFrontier;
   }
@@ -151,7 +157,84 @@ void DecisionHub::Closed(SessionId id) {
   const std::optional<RobotId> robot = it->second.robot;
   spdlog::debug("session {} closed", id);
   sessions_.erase(it);
-  if (robot && episode_) RobotLeaves(*robot, "disconnected");
+  if (robot && episode_) RobotDisconnected(*robot);
+}
+
+void DecisionHub::RobotDisconnected(RobotId id) {
+  Episode& episode = *episode_;
+  const auto it = episode.robots.find(id);
+  if (it == episode.robots.end() || !it->second.active || !it->second.connected) return;
+  // The last connected robot gone: the episode ends as before (every robot kept for a
+  // reconnect leaves with it), since no robot is left to go on with it.
+  const bool others_connected = std::any_of(
+      episode.robots.begin(), episode.robots.end(),
+      [&](const auto& r) { return r.first != id && r.second.active && r.second.connected; });
+  if (!others_connected) {
+    std::vector<RobotId> kept;
+    for (const auto& [rid, r] : episode.robots) {
+      if (rid != id && r.active) kept.push_back(rid);
+    }
+    for (RobotId rid : kept) {
+      if (episode_) RobotLeaves(rid, "lost (disconnected, and the fleet's last robot left)", true);
+    }
+    if (episode_) RobotLeaves(id, "disconnected");
+    return;
+  }
+  EpisodeRobot& robot = it->second;
+  robot.connected = false;
+  robot.session = 0;
+  robot.disconnected_at = clock_();
+  robot.pending_request.reset();  // its answer would reach nobody
+  if (robot.in_service) episode.coordinator->SetInService(id, false);
+  spdlog::info("robot {} \"{}\" disconnected; its place is kept for {} s", id, robot.name,
+               config_.silence_timeout_s);
+  if (HasWatchers()) {
+    wire::FleetEvent event;
+    event.set_kind(wire::FleetEvent::ROBOT_LEFT);
+    event.set_robot_id(static_cast<uint32_t>(id.value));
+    event.set_robot_name(robot.name);
+    event.set_detail(
+        fmt::format("disconnected; its place is kept for {:g} s", config_.silence_timeout_s));
+    Emit(std::move(event));
+  }
+  // The others' round may have been waiting for this robot only.
+  if (config_.schedule == HubSchedule::kSync) TryRound();
+}
+
+void DecisionHub::Reconnect(SessionId id, Session& session, RobotId rid, const wire::HelloInfo& h) {
+  Episode& episode = *episode_;
+  EpisodeRobot& robot = episode.robots.at(rid);
+  robot.session = id;
+  robot.connected = true;
+  robot.beams = h.spec.lidar.beams;
+  robot.last_heard = session.last_heard;
+  if (robot.in_service) episode.coordinator->SetInService(rid, true);
+  session.robot = rid;
+  wire::WelcomeInfo welcome;
+  welcome.robot = rid;
+  welcome.run_id = run_ ? static_cast<uint64_t>(run_->value) : 0;
+  welcome.episode_id = episode.stored ? static_cast<uint64_t>(episode.stored->value) : 0;
+  welcome.map = episode.coordinator->merged_map().geometry();
+  welcome.max_frame_bytes = config_.max_frame_bytes;
+  welcome.silence_timeout_s = config_.silence_timeout_s;
+  welcome.strategy = std::string(episode.coordinator->strategy_name());
+  welcome.protocol_version = h.protocol_version;
+  wire::ServerMessage reply;
+  *reply.mutable_welcome() = wire::ToWire(welcome);
+  session.sink->Send(reply);
+  spdlog::info("robot {} \"{}\" reconnected to episode {} ({})", rid, h.robot_name,
+               EpisodeLabel(episode), session.sink->Describe());
+  if (HasWatchers()) {
+    wire::FleetEvent event;
+    event.set_kind(wire::FleetEvent::ROBOT_JOINED);
+    event.set_robot_id(static_cast<uint32_t>(rid.value));
+    event.set_robot_name(h.robot_name);
+    event.set_detail("reconnected (" + session.sink->Describe() + ")");
+    Emit(std::move(event));
+  }
+  if (map_listener_) {
+    map_listener_(episode.coordinator->merged_map().ToOccupancyGrid(), episode.last_stamp_s);
+  }
 }
 
 DecisionHub::WriteResult DecisionHub::Write(const std::string& what,
@@ -407,6 +490,10 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   }
   if (episode_) {
     for (const auto& [rid, r] : episode_->robots) {
+      if (r.active && r.name == h.robot_name && !r.connected) {
+        Reconnect(id, session, rid, h);  // back within the silence timeout: its own place
+        return;
+      }
       if (r.active && r.name == h.robot_name) {
         throw HubError(Error::ALREADY_REGISTERED,
                        "hello.robot_name: \"" + h.robot_name + "\" is in the fleet already");
@@ -479,6 +566,7 @@ void DecisionHub::StartEpisode(const wire::HelloInfo& hello) {
   cc.policy = config_.policy;
   cc.seed = hello.episode_seed != 0 ? hello.episode_seed : config_.seed;
   cc.decision_budget = config_.decision_budget;
+  cc.done_known_share = config_.target_coverage;
   Episode episode;
   episode.fleet_size = hello.fleet_size;
   episode.started_at = clock_();
@@ -720,7 +808,7 @@ void DecisionHub::TryRound() {
   std::vector<RobotId> asking;
   double stamp = -INFINITY;
   for (const auto& [id, r] : episode.robots) {
-    if (!r.active || !r.in_service) continue;
+    if (!r.active || !r.in_service || !r.connected) continue;
     if (!r.pending_request) return;  // the round waits for everyone
     asking.push_back(id);
     stamp = std::max(stamp, *r.pending_request);
@@ -749,6 +837,30 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
   const std::vector<GoalReply> replies = coordinator.RequestGoals(robots, stamp_s);
   ++episode.rounds;
   episode.last_stamp_s = std::max(episode.last_stamp_s, stamp_s);
+  if (config_.return_home && !episode.homing) {
+    // --return-home: a round that leaves the whole fleet without a target (done, or no
+    // reachable frontier for anyone) ends exploration; the robots are answered their home
+    // goals instead (these answers without target are neither sent nor stored).
+    const auto ends = [](const GoalReply& r) {
+      return !r.target &&
+             (r.no_target == NoTargetReason::kDone || r.no_target == NoTargetReason::kNoFrontier);
+    };
+    bool over = std::all_of(replies.begin(), replies.end(), ends);
+    for (const auto& [id, r] : episode.robots) {  // (async: the robots not in this round)
+      const bool in_round = std::find(robots.begin(), robots.end(), id) != robots.end();
+      if (r.active && r.in_service && !in_round && !r.last_goal_empty) over = false;
+    }
+    if (over) {
+      const bool done = std::all_of(replies.begin(), replies.end(), [](const GoalReply& r) {
+        return r.no_target == NoTargetReason::kDone;
+      });
+      const EpisodeStatus cause = done ? EpisodeStatus::kSuccess : EpisodeStatus::kNoFrontier;
+      spdlog::info("episode {}: exploration ended in round {} ({}); the robots return home",
+                   EpisodeLabel(episode), episode.rounds, ToString(cause));
+      BeginReturnHome(cause);
+      return;
+    }
+  }
   const WriteBatch batch(*this);
 
   if (coordinator.out_of_time_rounds() > episode.out_of_time_rounds) {
@@ -927,17 +1039,38 @@ EpisodeTotals DecisionHub::TotalsOf(const Episode& episode) const {
   totals.steps = coordinator.step();
   totals.time_s = episode.last_stamp_s;
   totals.coverage = KnownShare(coordinator.merged_map());
+  // What the server itself answered last: the reason every robot's last Goal had no target
+  // for, where they agree on one that ends an episode.
+  const auto all = [&](auto pred) {
+    return std::all_of(episode.robots.begin(), episode.robots.end(),
+                       [&](const auto& r) { return pred(r.second); });
+  };
+  const auto any_reason = [&](NoTargetReason reason) {
+    return std::any_of(episode.robots.begin(), episode.robots.end(),
+                       [&](const auto& r) { return r.second.last_no_target == reason; });
+  };
+  // A return home ends the episode as what began it: an operator's "home" (returned_home), or
+  // the end of exploration that --return-home followed (success, no_frontier).
+  const EpisodeStatus home_status = episode.home_cause.value_or(EpisodeStatus::kReturnedHome);
   if (episode.report) {
     const wire::EpisodeReport& r = *episode.report;
     totals.status = StatusOfReport(r.end());
+    if (r.end() == wire::EpisodeReport::RETURNED_HOME) totals.status = home_status;
     totals.steps = static_cast<int>(r.steps());
     totals.time_s = r.time_s();
     totals.overlap = r.overlap();
     totals.path_m = r.path_m();
     totals.true_coverage = r.true_coverage();
+  } else if (episode.homing && any_reason(NoTargetReason::kReturnedHome) &&
+             all([](const EpisodeRobot& r) {
+               return r.last_no_target == NoTargetReason::kReturnedHome ||
+                      r.last_no_target == NoTargetReason::kNoFrontier;
+             })) {
+    totals.status = home_status;
+  } else if (all([](const EpisodeRobot& r) { return r.last_no_target == NoTargetReason::kDone; })) {
+    totals.status = EpisodeStatus::kSuccess;
   } else {
-    const bool nothing_left = std::all_of(episode.robots.begin(), episode.robots.end(),
-                                          [](const auto& r) { return r.second.last_goal_empty; });
+    const bool nothing_left = all([](const EpisodeRobot& r) { return r.last_goal_empty; });
     totals.status = nothing_left ? EpisodeStatus::kNoFrontier : EpisodeStatus::kInterrupted;
   }
   return totals;
@@ -948,11 +1081,18 @@ void DecisionHub::EndEpisode(bool interrupted) {
   FlushObservations(episode);
   const EpisodeTotals totals = TotalsOf(episode);
   if (episode.stored && episode.stopped) {
-    // Its end was stored at the stop (StoreEnd); only the final map is left to store.
+    // Its end was stored at the stop (StoreEnd); the final map is left to store, and the
+    // fleet's own totals if it reported them (still stopped: that is why it ended).
+    EpisodeTotals reported = totals;
+    reported.status = EpisodeStatus::kStopped;
     StoreOrOwe("the final map of episode " + EpisodeLabel(episode),
                [this, id = *episode.stored, step = episode.coordinator->step(),
-                map = episode.coordinator->merged_map().ToOccupancyGrid()] {
+                map = episode.coordinator->merged_map().ToOccupancyGrid(), reported,
+                has_report = episode.report.has_value()] {
+                 Transaction transaction(store_->database());
                  store_->SaveMapSnapshot(id, step, map);
+                 if (has_report) store_->AmendStoppedEpisode(id, reported);
+                 transaction.Commit();
                });
   } else if (episode.stored) {
     const Coordinator& coordinator = *episode.coordinator;
@@ -1013,6 +1153,21 @@ void DecisionHub::CheckTimeouts() {
       episode_->fleet_size > 0 &&
       Seconds(now - episode_->started_at) >= config_.first_round_timeout_s) {
     TryRound();
+  }
+  // Disconnected robots not back within the silence timeout are dropped.
+  if (episode_) {
+    std::vector<RobotId> gone;
+    for (const auto& [id, r] : episode_->robots) {
+      if (r.active && !r.connected &&
+          Seconds(now - r.disconnected_at) > config_.silence_timeout_s) {
+        gone.push_back(id);
+      }
+    }
+    for (RobotId id : gone) {
+      if (episode_)
+        RobotLeaves(id, "lost (disconnected, not back within the silence timeout)",
+                    /*dropped=*/true);
+    }
   }
   std::vector<std::pair<SessionId, std::string>> expired;
   for (const auto& [id, s] : sessions_) {

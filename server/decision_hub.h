@@ -127,6 +127,16 @@ struct HubConfig {
   // vorexd --decision-budget-ms, key decision_budget_ms); zero: none, decisions never depend on
   // time. Robots a round leaves undecided get a Goal without target, reason out_of_time.
   std::chrono::nanoseconds decision_budget{0};
+  // Every episode's target coverage as a known share of the merged map (vorexd
+  // --target-coverage, key target_coverage; CoordinatorConfig::done_known_share): once reached,
+  // every robot is answered done. Unset: none (the fleet ends its episodes). An operator's
+  // SET_TARGET_COVERAGE changes the open episode's.
+  std::optional<double> target_coverage;
+  // vorexd --return-home (key return_home): when a sync round answers every robot no target
+  // (done, or no reachable frontier for any of them), the robots are sent home instead, as by
+  // an operator's RETURN_HOME: each robot's next goal is its start pose, then returned_home.
+  // The episode is stored with the reason exploration ended (success, no_frontier).
+  bool return_home = false;
 };
 
 // An observer of the hub's episodes for live viewers (server/foxglove_ws.h). The hub calls it
@@ -237,6 +247,11 @@ class DecisionHub final : public FleetHub {
     std::optional<Pose2> current_goal;  // its last Goal's target, until its outcome
     NoTargetReason last_no_target = NoTargetReason::kNone;
     std::chrono::steady_clock::time_point last_heard;  // for FleetStatus
+    // Its session closed without a Bye (killed, a network cut): its place (id, episode) is
+    // kept for the silence timeout, out of every decision meanwhile; a Hello with its name
+    // takes it back (Reconnect), else it is dropped (CheckTimeouts).
+    bool connected = true;
+    std::chrono::steady_clock::time_point disconnected_at;
   };
   struct Episode {
     std::unique_ptr<Coordinator> coordinator;
@@ -256,6 +271,9 @@ class DecisionHub final : public FleetHub {
     bool paused = false;
     bool stopped = false;  // its end is stored (as "stopped") already
     bool homing = false;   // a return home is under way
+    // What began the return home: unset, an operator's "home" (stored returned_home); else
+    // the end of exploration --return-home followed (success, no_frontier).
+    std::optional<EpisodeStatus> home_cause;
   };
   struct OwedWrite {
     std::string what;
@@ -279,12 +297,21 @@ class DecisionHub final : public FleetHub {
   // Carries out "command" on the open episode; the CommandAck's text. Throws HubError
   // (BAD_COMMAND) naming the bad input.
   std::string Execute(const wire::OperatorCommand& command);
+  // Begins the open episode's return home ("cause": unset, an operator's; else the end of
+  // exploration --return-home follows) and answers the robots waiting for a goal.
+  void BeginReturnHome(std::optional<EpisodeStatus> cause);
   // The answer an operator's state gives "robot"'s goal request instead of the strategy's
   // (sent, true), or false when the strategy is to decide.
   bool AnswerForOperator(RobotId id, EpisodeRobot& robot, double stamp_s);
   // Answers "robot"'s unanswered request, if any, with a Goal without target for "reason".
   void AnswerPendingWith(RobotId id, EpisodeRobot& robot, NoTargetReason reason);
-  void SendNoTarget(RobotId id, EpisodeRobot& robot, NoTargetReason reason);
+  // Answers "robot"'s request of "stamp_s" [s] with a Goal without target for "reason" (step
+  // 0: no round decided it). A change of the robot's reason is stored as a decision row (step
+  // 0, no target, the reason) and told as GOAL_GIVEN; a repeated poll is neither.
+  void SendNoTarget(RobotId id, EpisodeRobot& robot, NoTargetReason reason, double stamp_s);
+  // Stores "robot"'s answer without target for "reason" (step 0) when the episode and the
+  // robot are stored; a refused write is logged, not owed.
+  void StoreNoTarget(RobotId id, const EpisodeRobot& robot, NoTargetReason reason, double stamp_s);
   // Sends "event" to every watching operator (stamped, with the episode's id).
   void Emit(wire::FleetEvent event);
   bool HasWatchers() const;
@@ -298,6 +325,12 @@ class DecisionHub final : public FleetHub {
   void StartEpisode(const wire::HelloInfo& hello);
   // "dropped": the server dropped it (silence, queue full), as the operators' events say.
   void RobotLeaves(RobotId robot, const char* why, bool dropped = false);
+  // The robot's session closed without a Bye: it keeps its place for the silence timeout, out
+  // of service in the coordinator (its cell goes to the others, no round waits for it).
+  void RobotDisconnected(RobotId robot);
+  // A Hello with the name of a disconnected robot of the open episode: the session takes its
+  // place back (same id, same episode, its goals and decisions) and is welcomed.
+  void Reconnect(SessionId id, Session& session, RobotId robot, const wire::HelloInfo& hello);
   void EndEpisode(bool interrupted);
   // The totals the episode would be stored with if it ended now (its fleet's report, if any).
   EpisodeTotals TotalsOf(const Episode& episode) const;

@@ -9,6 +9,7 @@
 #include <deque>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -266,12 +267,20 @@ TEST(OperatorProcessTest, EachCommandOverTcpWithItsEventAndItsEffect) {
   const std::optional<StoredEpisode> stored = store.GetEpisode(*episode);
   ASSERT_TRUE(stored);
   EXPECT_EQ(stored->status, EpisodeStatus::kStopped);
-  // The home goal is a stored decision like the strategy's: alpha's steps 1 to 4.
+  // The home goal is a stored decision like the strategy's: alpha's steps 1 to 4. The
+  // operator's answers without target are stored too, step 0, once per change of reason.
   int alpha = 0;
+  std::vector<std::string> reasons[2];
   for (const StoredDecision& decision : store.ListDecisions(*episode)) {
-    alpha += decision.robot_index == 0 ? 1 : 0;
+    if (decision.step > 0) alpha += decision.robot_index == 0 ? 1 : 0;
+    if (decision.step == 0) {
+      ASSERT_FALSE(decision.target);
+      reasons[decision.robot_index].emplace_back(ToString(decision.no_target));
+    }
   }
   EXPECT_EQ(alpha, 4);
+  EXPECT_EQ(reasons[0], (std::vector<std::string>{"paused", "returned_home", "stopped"}));
+  EXPECT_EQ(reasons[1], (std::vector<std::string>{"out_of_service", "stopped"}));
 }
 
 // What a robot is answered over a scripted episode, as serialized Goals.
@@ -479,6 +488,94 @@ TEST(OperatorProcessTest, CtlPausesAndResumesARunningSimulatedFleet) {
   const auto paused_at = std::find(kinds.begin(), kinds.end(), "PAUSED");
   ASSERT_NE(paused_at, kinds.end()) << watch_out;
   EXPECT_NE(std::find(paused_at, kinds.end(), "RESUMED"), kinds.end()) << watch_out;
+}
+
+// A simulated fleet that an operator stops ends its episode as "stopped" (the server's reason,
+// not no_frontier), and the episode is stored as stopped with the fleet's own totals.
+TEST(OperatorProcessTest, AStoppedSimulatedFleetReportsTheServersReason) {
+  TempDir dir("operator-stop-fleet");
+  std::optional<EpisodeId> episode;
+  std::string fleet_out;
+  int fleet_code = -1;
+  {
+    Daemon d(dir.path(), {"--strategy", "nearest"});
+    Operator op(d, /*watch=*/true);
+    ASSERT_TRUE(op.first().has_operator_welcome());
+    std::thread fleet([&] {
+      std::tie(fleet_out, fleet_code) =
+          RunCommand(std::string(VOREX_CLI) + " fleet --server " + d.url() +
+                     " --world hall --robots 2 --seed 7 --json 2>/dev/null");
+    });
+    struct Joiner {
+      std::thread& t;
+      ~Joiner() {
+        if (t.joinable()) t.join();
+      }
+    } joiner{fleet};
+    // Stopped after its first decision round, whatever the machine's speed.
+    const wire::FleetEvent started = op.NextEvent();
+    ASSERT_EQ(started.kind(), wire::FleetEvent::EPISODE_STARTED);
+    while (op.NextEvent(/*coverage=*/true).kind() != wire::FleetEvent::COVERAGE) {
+    }
+    ASSERT_TRUE(op.Do(wire::OperatorCommand::STOP).has_command_ack());
+    fleet.join();
+    EXPECT_EQ(d.Stop(), 0);
+    wire::FleetEvent event = op.NextEvent();
+    while (event.kind() != wire::FleetEvent::EPISODE_ENDED) event = op.NextEvent();
+    EXPECT_EQ(event.end_reason(), "stopped");
+    episode = EpisodeId{static_cast<int64_t>(event.episode_id())};
+  }
+  ASSERT_EQ(fleet_code, 0) << fleet_out;
+  const nlohmann::json result = nlohmann::json::parse(fleet_out.substr(0, fleet_out.find('\n')));
+  EXPECT_EQ(result["end"], "stopped") << fleet_out;
+  EXPECT_FALSE(result["success"].get<bool>());
+  RunStore store(dir.path() / "vorex.db", RunStoreOptions{.read_only = true});
+  const std::optional<StoredEpisode> stored = store.GetEpisode(*episode);
+  ASSERT_TRUE(stored);
+  EXPECT_EQ(stored->status, EpisodeStatus::kStopped);
+  ASSERT_TRUE(stored->true_coverage) << "the fleet's report is stored with the stop";
+  EXPECT_DOUBLE_EQ(*stored->true_coverage, result["coverage"].get<double>());
+}
+
+// vorexd --return-home: once the server's target coverage is reached, every robot of a
+// simulated fleet is sent to its start pose; the fleet ends its episode as returned_home, and
+// the episode is stored as what ended exploration (success), every robot's last goal its home.
+TEST(OperatorProcessTest, ReturnHomeEndsEveryEpisodeWithTheRobotsAtTheirStartPoses) {
+  TempDir dir("operator-return-home");
+  std::string fleet_out;
+  int fleet_code = -1;
+  {
+    Daemon d(dir.path(), {"--strategy", "nearest", "--return-home", "--target-coverage", "0.2"});
+    // The fleet's own target is never reached: the server ends the episode.
+    std::tie(fleet_out, fleet_code) =
+        RunCommand(std::string(VOREX_CLI) + " fleet --server " + d.url() +
+                   " --world hall --robots 2 --seed 7 --target-coverage 1 --json 2>/dev/null");
+    EXPECT_EQ(d.Stop(), 0);
+  }
+  ASSERT_EQ(fleet_code, 0) << fleet_out;
+  const nlohmann::json result = nlohmann::json::parse(fleet_out.substr(0, fleet_out.find('\n')));
+  EXPECT_EQ(result["end"], "returned_home") << fleet_out;
+  RunStore store(dir.path() / "vorex.db", RunStoreOptions{.read_only = true});
+  const EpisodeId episode{static_cast<int64_t>(result["server"]["episode"].get<uint64_t>())};
+  const std::optional<StoredEpisode> stored = store.GetEpisode(episode);
+  ASSERT_TRUE(stored);
+  EXPECT_EQ(stored->status, EpisodeStatus::kSuccess);
+  // Each robot's first decision was made at its start pose; its last goal with a target is
+  // that pose, and its last answer says it is home.
+  std::map<int, std::vector<StoredDecision>> by_robot;
+  for (const StoredDecision& d : store.ListDecisions(episode)) by_robot[d.robot_index].push_back(d);
+  ASSERT_EQ(by_robot.size(), 2u);
+  for (const auto& [robot, rows] : by_robot) {
+    const Pose2 start = rows.front().pose;
+    std::optional<Point2> last_target;
+    for (const StoredDecision& d : rows) {
+      if (d.target) last_target = d.target;
+    }
+    ASSERT_TRUE(last_target) << "robot " << robot;
+    EXPECT_NEAR(last_target->x, start.x, 1e-9) << "robot " << robot;
+    EXPECT_NEAR(last_target->y, start.y, 1e-9) << "robot " << robot;
+    EXPECT_EQ(rows.back().no_target, NoTargetReason::kReturnedHome) << "robot " << robot;
+  }
 }
 
 }  // namespace
