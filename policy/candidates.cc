@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "core/coverage.h"
+#include "core/thread_pool.h"
 #include "policy/voronoi_strategy.h"
 
 namespace vorex {
@@ -20,9 +21,13 @@ float Scaled(double value, double scale, double cap) {
   return static_cast<float>(std::min(value / scale, cap));
 }
 
+// Every robot's field, each grown only as far as the candidates the round reads (see the
+// constructor): the same costs as completed fields, without settling the cells beyond the
+// farthest candidate.
 SnapshotOptions AllRobotFields() {
   SnapshotOptions options;
   options.fields_for_all_robots = true;
+  options.complete_fields = false;
   return options;
 }
 
@@ -39,6 +44,17 @@ CandidateRound::CandidateRound(const DecisionContext& context, const CandidateOp
     if (context.robots[r].needs_goal) asking_.push_back(r);
   }
   const size_t n = snapshot_.candidates.size();
+  // The round reads every robot's cost to every candidate (the cell owners below, features 0-2,
+  // Choose): grow each field that far now, one robot per work item on the round's pool, so
+  // that the reads below and in Observe find the cells settled. How far a field has grown
+  // changes none of its costs.
+  if (n > 0) {
+    ThreadPool::Shared().ParallelFor(snapshot_.robots.size(), [&](size_t r) {
+      const RobotField& robot = snapshot_.robots[r];
+      if (!robot.computed()) return;
+      for (const FrontierCandidate& c : snapshot_.candidates) robot.PathCost(c.goal_cell);
+    });
+  }
   owner_.resize(n);
   for (size_t i = 0; i < n; ++i) {
     owner_[i] = static_cast<int>(CellOwnerOf(snapshot_, snapshot_.candidates[i]));

@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <numbers>
 
+#include "core/astar.h"
+#include "policy/exploration_snapshot.h"
 #include "policy/test_worlds.h"
 #include "policy/utility_strategy.h"
 
@@ -97,6 +100,52 @@ TEST(CandidateRoundTest, DoesNotDependOnHowTheLidarNumbersItsBeams) {
   const std::vector<float> a = observe(from_minus_pi);
   EXPECT_FALSE(a.empty());
   EXPECT_EQ(a, observe(from_zero));
+}
+
+// Features 0, 1, 2 and 3 are what whole distance fields give (each robot's field from its
+// start, ComputeDistanceField), whatever part of its fields the round grew; a robot that does
+// not ask counts for the others' features 1-3.
+TEST(CandidateRoundTest, PathCostFeaturesAreThoseOfWholeFields) {
+  const auto world = testing::ManyDoorRoom();
+  const std::vector<RobotView> robots = {Robot(0, 3.05, 2.05), Robot(1, 6.05, 4.05),
+                                         Robot(2, 7.55, 1.55, false), Robot(3, 2.25, 4.65)};
+  const DecisionContext context = world.Context(robots);
+  std::vector<DistanceField> fields;
+  for (const RobotView& v : robots) {
+    const std::optional<Cell> start =
+        NearestTraversableCell(world.map, world.costmap, v.pose.position(), 0.5);
+    ASSERT_TRUE(start.has_value());
+    fields.push_back(ComputeDistanceField(world.costmap, *start, ExplorationPlanOptions()));
+  }
+  const auto cost = [&](size_t r, Cell c) {
+    const float v = fields[r].At(c);
+    return std::isfinite(v) ? static_cast<double>(v) : std::numeric_limits<double>::infinity();
+  };
+  const auto scaled = [](double v) {
+    return std::isfinite(v) ? static_cast<float>(std::min(v / 20.0, 3.0)) : 3.0f;
+  };
+  CandidateRound round(context, CandidateOptions{});
+  int slots = 0;
+  for (const size_t r : round.asking()) {
+    const CandidateObservation obs = round.Observe(r, 0.0);
+    for (int k = 0; k < obs.count; ++k) {
+      const Cell c = *world.map.geometry().CellOf(obs.goals[static_cast<size_t>(k)]);
+      double other = std::numeric_limits<double>::infinity();
+      size_t owner = 0;
+      for (size_t o = 0; o < robots.size(); ++o) {
+        if (o != r) other = std::min(other, cost(o, c));
+        if (cost(o, c) < cost(owner, c)) owner = o;
+      }
+      const float* f = &obs.features[static_cast<size_t>(k * kCandidateFeatures)];
+      EXPECT_EQ(f[0], scaled(cost(r, c))) << r << " " << k;
+      EXPECT_EQ(f[1], scaled(other)) << r << " " << k;
+      EXPECT_EQ(f[2], static_cast<float>(std::clamp((cost(r, c) - other) / 20.0, -3.0, 3.0)));
+      EXPECT_EQ(f[3], owner == r ? 1.0f : 0.0f) << r << " " << k;
+      ++slots;
+    }
+    round.Choose(r, obs.goals.at(0));
+  }
+  EXPECT_GT(slots, 10);
 }
 
 TEST(CandidateRoundTest, NoCandidatesWhenNoFrontierIsLeft) {
