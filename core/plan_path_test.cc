@@ -178,6 +178,35 @@ TEST(PlanPathTest, ConnectedSaysWhetherPlanPathFindsAPath) {
   }
 }
 
+// The coordinator's check: one TraversableComponents per costmap, labelled from the starts as
+// they come, answers Connected for every pair (what Coordinator::Check asks).
+TEST(PlanPathTest, ComponentsLabelledOnceAnswerAsConnected) {
+  int found = 0, not_found = 0;
+  for (uint64_t seed = 1; seed <= 12; ++seed) {
+    const Costmap costmap = RandomCostmap(seed, 50 + static_cast<int>(seed), 40);
+    const GridGeometry& g = costmap.geometry();
+    for (const bool allow_unknown : {false, true}) {
+      PlanOptions options;
+      options.allow_unknown = allow_unknown;
+      TraversableComponents components(costmap, options);
+      std::mt19937_64 rng(seed + 500);
+      std::uniform_int_distribution<int> x(0, g.width() - 1);
+      std::uniform_int_distribution<int> y(0, g.height() - 1);
+      for (int trial = 0; trial < 60; ++trial) {
+        const Cell start{x(rng), y(rng)};
+        const Cell goal = trial % 10 == 0 ? start : Cell{x(rng), y(rng)};
+        const uint32_t label = components.Label(start);
+        const bool got = label != 0 && components.ComponentOf(goal) == label;
+        const bool want = Connected(costmap, start, goal, options);
+        EXPECT_EQ(got, want) << seed << " " << trial;
+        (want ? found : not_found) += 1;
+      }
+    }
+  }
+  EXPECT_GT(found, 100);
+  EXPECT_GT(not_found, 100);
+}
+
 TEST(PlanPathTest, GivesThePlainHeapAStarsPathOnAnOpenGridFullOfTies) {
   const GridGeometry geometry(0.03, {0.0, 0.0}, {150, 120});
   const Costmap costmap(geometry, std::vector<uint8_t>(geometry.cell_count(), Costmap::kFree));

@@ -1,6 +1,7 @@
 #include "policy/exploration_snapshot.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -97,7 +98,13 @@ ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
                                             const SnapshotOptions& options) {
   ExplorationSnapshot snapshot;
   const PlanOptions plan = ExplorationPlanOptions();
-  snapshot.components = std::make_unique<TraversableComponents>(context.costmap, plan);
+  if (context.components != nullptr) {
+    assert(context.components->geometry().size() == context.costmap.geometry().size());
+    snapshot.components = context.components;
+  } else {
+    snapshot.own_components = std::make_unique<TraversableComponents>(context.costmap, plan);
+    snapshot.components = snapshot.own_components.get();
+  }
   std::vector<Cell> starts;
   std::vector<size_t> with_field;  // robots whose field is made
   snapshot.robots.reserve(context.robots.size());
@@ -119,11 +126,11 @@ ExplorationSnapshot MakeExplorationSnapshot(const DecisionContext& context,
   for (const size_t r : with_field) {
     RobotField& robot = snapshot.robots[r];
     if (options.reachability_only) {
-      robot.components = snapshot.components.get();
+      robot.components = snapshot.components;
       robot.component = snapshot.components->ComponentOf(*robot.start);
       continue;
     }
-    robot.field = LazyDistanceField(context.costmap, *robot.start, plan, snapshot.components.get());
+    robot.field = LazyDistanceField(context.costmap, *robot.start, plan, snapshot.components);
   }
   snapshot.frontiers = FindFrontiers(context.map, context.costmap, starts, options.frontier);
   const GridGeometry& geometry = context.map.geometry();
@@ -174,17 +181,30 @@ std::vector<Point2> TakenGoals::GoalsOfOthers(RobotId self) const {
   return goals;
 }
 
+bool TakenGoals::Takes(const Entry& e, Point2 goal, const Frontier* frontier,
+                       const GridGeometry& geometry) const {
+  return Distance(e.goal, goal) < goal_radius_ ||
+         (frontier != nullptr &&
+          MinDistanceToCells(geometry, e.goal, frontier->cells) < cell_radius_);
+}
+
 bool TakenGoals::IsTaken(RobotId self, Point2 goal, const Frontier* frontier,
                          const GridGeometry& geometry) const {
-  for (const Entry& e : entries_) {
-    if (e.robot == self) continue;
-    if (Distance(e.goal, goal) < goal_radius_) return true;
-    if (frontier != nullptr &&
-        MinDistanceToCells(geometry, e.goal, frontier->cells) < cell_radius_) {
-      return true;
+  if (frontier == nullptr) {  // one distance per goal: nothing worth remembering
+    for (const Entry& e : entries_) {
+      if (e.robot != self && Takes(e, goal, nullptr, geometry)) return true;
     }
+    return false;
   }
-  return false;
+  Memo& memo = memo_[frontier];
+  if (memo.checked > 0 && (memo.goal.x != goal.x || memo.goal.y != goal.y)) memo = Memo{};
+  memo.goal = goal;
+  for (; memo.checked < entries_.size(); ++memo.checked) {
+    const Entry& e = entries_[memo.checked];
+    if (Takes(e, goal, frontier, geometry)) memo.taken_by.push_back(e.robot);
+  }
+  return std::any_of(memo.taken_by.begin(), memo.taken_by.end(),
+                     [self](RobotId r) { return r != self; });
 }
 
 namespace {

@@ -6,6 +6,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <unordered_map>
 #include <vector>
 
 #include "core/astar.h"
@@ -77,8 +78,10 @@ struct SnapshotOptions {
 
 struct ExplorationSnapshot {
   // The components the robots' fields answer Reachable() from (one flood fill per component
-  // for the whole fleet); declared first so that it outlives the fields.
-  std::unique_ptr<TraversableComponents> components;
+  // for the whole fleet): DecisionContext::components when given, else "own_components";
+  // declared first so that they outlive the fields.
+  std::unique_ptr<TraversableComponents> own_components;
+  TraversableComponents* components = nullptr;
   std::vector<Frontier> frontiers;
   // Frontiers with a goal cell (see FrontierCandidate) not near a failed target, same order.
   std::vector<FrontierCandidate> candidates;
@@ -124,7 +127,10 @@ double MinDistanceToCells(const GridGeometry& geometry, Point2 p, std::span<cons
 
 // Goals other robots are already driving to, and goals given earlier in this Decide call.
 // A frontier is taken for robot "self" when a goal of another robot lies within "goal_radius"
-// of the frontier's goal point or within "cell_radius" of one of its cells.
+// of the frontier's goal point or within "cell_radius" of one of its cells. IsTaken remembers,
+// per frontier, which goals it compared already and which matched, so that each goal is
+// compared with each frontier's cells once, whichever robot asks: one thread at a time, and
+// the frontiers it was asked about must outlive it (a snapshot's, within one Decide call).
 class TakenGoals {
  public:
   // Starts with the goal of every robot that has one and does not ask for a new one.
@@ -143,9 +149,19 @@ class TakenGoals {
     RobotId robot;
     Point2 goal;
   };
+  // Of one frontier's goal point: the robots of the goals in entries_[0, checked) that take it.
+  struct Memo {
+    Point2 goal;
+    size_t checked = 0;
+    std::vector<RobotId> taken_by;
+  };
+  bool Takes(const Entry& e, Point2 goal, const Frontier* frontier,
+             const GridGeometry& geometry) const;
+
   std::vector<Entry> entries_;
   double goal_radius_;  // [m]
   double cell_radius_;  // [m]
+  mutable std::unordered_map<const Frontier*, Memo> memo_;
 };
 
 // The goal [m] of the frontier "robot" reaches at the least path cost, preferring frontiers

@@ -119,5 +119,79 @@ TEST(ExplorationSnapshotTest, NearestGoalsFromPregrownLazyFieldsEqualThoseFromCo
   EXPECT_GT(goals, 20);
 }
 
+// The definition IsTaken remembers its answers for.
+bool TakenByBruteForce(const std::vector<std::pair<RobotId, Point2>>& goals, RobotId self,
+                       Point2 goal, const Frontier& frontier, const GridGeometry& g) {
+  for (const auto& [robot, at] : goals) {
+    if (robot == self) continue;
+    if (Distance(at, goal) < 1.0 || MinDistanceToCells(g, at, frontier.cells) < 0.5) return true;
+  }
+  return false;
+}
+
+TEST(TakenGoalsTest, RemembersNoStaleAnswerAsGoalsAreAddedAndRobotsChange) {
+  const auto world = testing::ManyDoorRoom();
+  const GridGeometry& g = world.map.geometry();
+  int taken = 0, free = 0;
+  for (uint64_t seed : {8u, 9u, 10u}) {
+    std::vector<RobotView> robots = RandomFleet(world, 10, seed);
+    std::vector<std::pair<RobotId, Point2>> goals;
+    std::mt19937_64 rng(seed);
+    for (size_t r = 0; r < robots.size(); r += 4) {  // robots driving to a goal already
+      robots[r].needs_goal = false;
+      robots[r].goal = robots[(r + 1) % robots.size()].pose.position();
+      goals.emplace_back(robots[r].id, *robots[r].goal);
+    }
+    const DecisionContext context = world.Context(robots);
+    const ExplorationSnapshot snapshot = MakeExplorationSnapshot(context);
+    ASSERT_GT(snapshot.candidates.size(), 3u);
+    TakenGoals memo(context);
+    std::uniform_int_distribution<size_t> pick(0, snapshot.candidates.size() - 1);
+    for (int round = 0; round < 6; ++round) {
+      for (const RobotView& v : robots) {  // every robot asks about every candidate
+        for (const FrontierCandidate& c : snapshot.candidates) {
+          const Frontier& f = snapshot.frontiers[c.frontier_index];
+          const bool want = TakenByBruteForce(goals, v.id, c.goal, f, g);
+          EXPECT_EQ(memo.IsTaken(v.id, c.goal, &f, g), want) << seed << " " << round;
+          (want ? taken : free) += 1;
+        }
+      }
+      // A robot takes a candidate's goal, as a strategy's Decide does.
+      const RobotId who = robots[static_cast<size_t>(round) % robots.size()].id;
+      const Point2 at = snapshot.candidates[pick(rng)].goal;
+      memo.Add(who, at);
+      goals.emplace_back(who, at);
+    }
+  }
+  EXPECT_GT(taken, 200);
+  EXPECT_GT(free, 200);
+}
+
+// A snapshot given the round's components (DecisionContext::components, the coordinator's)
+// is the one it makes with its own, and labels the shared components for later readers.
+TEST(ExplorationSnapshotTest, SharedComponentsGiveTheSameSnapshot) {
+  const auto world = testing::ManyDoorRoom();
+  for (uint64_t seed : {11u, 12u}) {
+    const std::vector<RobotView> robots = RandomFleet(world, 6, seed);
+    DecisionContext context = world.Context(robots);
+    const ExplorationSnapshot own = MakeExplorationSnapshot(context);
+    TraversableComponents components(world.costmap, ExplorationPlanOptions());
+    context.components = &components;
+    const ExplorationSnapshot shared = MakeExplorationSnapshot(context);
+    EXPECT_EQ(shared.components, &components);
+    ASSERT_EQ(own.candidates.size(), shared.candidates.size());
+    for (size_t i = 0; i < own.candidates.size(); ++i) {
+      EXPECT_EQ(own.candidates[i].goal_cell, shared.candidates[i].goal_cell);
+    }
+    for (size_t r = 0; r < robots.size(); ++r) {
+      ASSERT_TRUE(shared.robots[r].start.has_value());
+      EXPECT_NE(components.ComponentOf(*shared.robots[r].start), 0u);
+      for (const FrontierCandidate& c : own.candidates) {
+        EXPECT_EQ(own.robots[r].PathCost(c.goal_cell), shared.robots[r].PathCost(c.goal_cell));
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace vorex

@@ -24,6 +24,8 @@
 
 namespace vorex {
 
+class TraversableComponents;  // core/astar.h
+
 // What the decision server knows of one robot.
 struct RobotView {
   RobotId id;
@@ -44,6 +46,12 @@ struct DecisionContext {
   // Targets whose goals ended unreachable, blocked or timed out this episode, oldest first:
   // a strategy should not send a robot there again.
   std::span<const Point2> failed_targets = {};
+  // Optional: the components of "costmap"'s cells a path through known space may enter
+  // (TraversableComponents for ExplorationPlanOptions(), policy/exploration_snapshot.h), made
+  // for this costmap and shared by the round's callers so that each component is flood-filled
+  // once per round (the coordinator's; null: each snapshot labels its own). Labelled lazily:
+  // one thread at a time.
+  TraversableComponents* components = nullptr;
 };
 
 class Strategy {

@@ -50,7 +50,7 @@ Coordinator::Coordinator(CoordinatorConfig config, std::unique_ptr<Strategy> str
   if (fallback_) fallback_->Reset(config_.seed);
 }
 
-TargetRejection Coordinator::Check(const Pose2& pose, Point2 target) const {
+TargetRejection Coordinator::Check(const Pose2& pose, Point2 target) {
   if (!std::isfinite(target.x) || !std::isfinite(target.y)) return TargetRejection::kNotKnownFree;
   if (Distance(pose.position(), target) < guard_.min_distance) return TargetRejection::kTooClose;
   if (!guard_.require_known_free) return TargetRejection::kNone;
@@ -58,8 +58,11 @@ TargetRejection Coordinator::Check(const Pose2& pose, Point2 target) const {
   if (!cell || !IsTargetCell(map_, costmap_, *cell)) return TargetRejection::kNotKnownFree;
   const std::optional<Cell> start =
       NearestTraversableCell(map_, costmap_, pose.position(), SnapshotOptions{}.start_snap_radius);
-  // The answer PlanPath would give, by two fills that meet (core/astar.h), not a search.
-  if (!start || !Connected(costmap_, *start, *cell, ExplorationPlanOptions())) {
+  // The answer PlanPath would give (Connected, core/astar.h), from the round's components: the
+  // start's component is mostly labelled already (by the strategy's snapshot).
+  if (!start) return TargetRejection::kUnreachable;
+  const uint32_t component = components_->Label(*start);
+  if (component == 0 || components_->ComponentOf(*cell) != component) {
     return TargetRejection::kUnreachable;
   }
   return TargetRejection::kNone;
@@ -129,15 +132,20 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
   // Equal to ToOccupancyGrid() and InflateObstacles() of the whole map, recomputed only where
   // scans since the last decision can have changed it.
   if (!has_costmap_ || !SameInflation(inflation, decision_inflation_)) {
+    components_.reset();
     map_ = merged_.ToOccupancyGrid();
     costmap_ = InflateObstacles(map_, inflation);
     decision_inflation_ = inflation;
     has_costmap_ = true;
   } else if (!dirty_.empty()) {
+    components_.reset();
     merged_.RefreshOccupancyGrid(map_, dirty_);
     costmap_.Reinflate(map_, inflation, dirty_);
   }
   dirty_ = {};
+  if (!components_) {
+    components_ = std::make_unique<TraversableComponents>(costmap_, ExplorationPlanOptions());
+  }
   const OccupancyGrid& map = map_;
   const Costmap& costmap = costmap_;
 
@@ -156,7 +164,7 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
   }
   const int round = step_ + 1;
   const DecisionContext context{
-      map, costmap, views, round, stamp_s - first_stamp_s_, failed_targets_};
+      map, costmap, views, round, stamp_s - first_stamp_s_, failed_targets_, components_.get()};
   const Deadline deadline = config_.decision_budget > std::chrono::nanoseconds::zero()
                                 ? Deadline::In(config_.decision_budget)
                                 : Deadline::Never();
@@ -205,7 +213,7 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
       if (g != guarded.end() && !view.needs_goal) view.goal = g->second.target;
     }
     const DecisionContext fallback_context{
-        map, costmap, fallback_views, round, stamp_s - first_stamp_s_, failed};
+        map, costmap, fallback_views, round, stamp_s - first_stamp_s_, failed, components_.get()};
     for (const DecisionRecord& d : fallback_->Decide(fallback_context, Deadline::Never())) {
       const auto g = guarded.find(d.robot);
       if (g == guarded.end() || g->second.rejected == TargetRejection::kNone || !d.target) {

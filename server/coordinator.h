@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "client/decision_service.h"
+#include "core/astar.h"
 #include "core/costmap.h"
 #include "core/decision_record.h"
 #include "core/log_odds_map.h"
@@ -152,8 +153,8 @@ class Coordinator final : public DecisionService {
     bool active = true;
   };
   Robot& Get(RobotId id);
-  // The check "target" fails for a robot at "pose", or kNone.
-  TargetRejection Check(const Pose2& pose, Point2 target) const;
+  // The check "target" fails for a robot at "pose", or kNone. Labels components_ as needed.
+  TargetRejection Check(const Pose2& pose, Point2 target);
 
   // A goal during which the merged map gained fewer known cells than this made no progress.
   static constexpr int64_t kMinProgressCells = 5;
@@ -171,6 +172,10 @@ class Coordinator final : public DecisionService {
   InflationParams decision_inflation_;
   bool has_costmap_ = false;
   CellBox dirty_;
+  // The components of "costmap_" (ExplorationPlanOptions()) as far as labelled: handed to the
+  // strategies in DecisionContext::components and read by Check, so that a round flood-fills
+  // each component once; made again whenever "costmap_" changes.
+  std::unique_ptr<TraversableComponents> components_;
   std::map<RobotId, Robot> robots_;
   std::vector<AnsweredDecision> decisions_;
   int64_t out_of_time_rounds_ = 0;
