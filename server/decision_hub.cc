@@ -201,6 +201,24 @@ void DecisionHub::RobotDisconnected(RobotId id) {
   if (config_.schedule == HubSchedule::kSync) TryRound();
 }
 
+void DecisionHub::SendWelcome(Session& session, const Episode& episode, RobotId robot,
+                              uint32_t protocol_version) {
+  session.robot = robot;
+  wire::WelcomeInfo welcome;
+  welcome.robot = robot;
+  welcome.run_id = run_ ? static_cast<uint64_t>(run_->value) : 0;
+  welcome.episode_id = episode.stored ? static_cast<uint64_t>(episode.stored->value) : 0;
+  welcome.map = episode.coordinator->merged_map().geometry();
+  welcome.max_frame_bytes = config_.max_frame_bytes;
+  welcome.silence_timeout_s = config_.silence_timeout_s;
+  welcome.strategy = std::string(episode.coordinator->strategy_name());
+  // A version-1 robot is answered in version 1: the robot's messages are the same in both.
+  welcome.protocol_version = protocol_version;
+  wire::ServerMessage reply;
+  *reply.mutable_welcome() = wire::ToWire(welcome);
+  session.sink->Send(reply);
+}
+
 void DecisionHub::Reconnect(SessionId id, Session& session, RobotId rid, const wire::HelloInfo& h) {
   Episode& episode = *episode_;
   EpisodeRobot& robot = episode.robots.at(rid);
@@ -209,19 +227,7 @@ void DecisionHub::Reconnect(SessionId id, Session& session, RobotId rid, const w
   robot.beams = h.spec.lidar.beams;
   robot.last_heard = session.last_heard;
   if (robot.in_service) episode.coordinator->SetInService(rid, true);
-  session.robot = rid;
-  wire::WelcomeInfo welcome;
-  welcome.robot = rid;
-  welcome.run_id = run_ ? static_cast<uint64_t>(run_->value) : 0;
-  welcome.episode_id = episode.stored ? static_cast<uint64_t>(episode.stored->value) : 0;
-  welcome.map = episode.coordinator->merged_map().geometry();
-  welcome.max_frame_bytes = config_.max_frame_bytes;
-  welcome.silence_timeout_s = config_.silence_timeout_s;
-  welcome.strategy = std::string(episode.coordinator->strategy_name());
-  welcome.protocol_version = h.protocol_version;
-  wire::ServerMessage reply;
-  *reply.mutable_welcome() = wire::ToWire(welcome);
-  session.sink->Send(reply);
+  SendWelcome(session, episode, rid, h.protocol_version);
   spdlog::info("robot {} \"{}\" reconnected to episode {} ({})", rid, h.robot_name,
                EpisodeLabel(episode), session.sink->Describe());
   if (HasWatchers()) {
@@ -520,20 +526,7 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
       StoreSafely("add robot " + ToString(robot) + " to episode " + EpisodeLabel(episode),
                   [&] { store_->AddRobot(*episode.stored, robot.value, h.robot_name, h.spec); });
   episode.robots[robot] = er;
-  session.robot = robot;
-  wire::WelcomeInfo welcome;
-  welcome.robot = robot;
-  welcome.run_id = run_ ? static_cast<uint64_t>(run_->value) : 0;
-  welcome.episode_id = episode.stored ? static_cast<uint64_t>(episode.stored->value) : 0;
-  welcome.map = episode.coordinator->merged_map().geometry();
-  welcome.max_frame_bytes = config_.max_frame_bytes;
-  welcome.silence_timeout_s = config_.silence_timeout_s;
-  welcome.strategy = std::string(episode.coordinator->strategy_name());
-  // A version-1 robot is answered in version 1: the robot's messages are the same in both.
-  welcome.protocol_version = h.protocol_version;
-  wire::ServerMessage reply;
-  *reply.mutable_welcome() = wire::ToWire(welcome);
-  session.sink->Send(reply);
+  SendWelcome(session, episode, robot, h.protocol_version);
   spdlog::info("robot {} \"{}\" joined episode {} ({})", robot, h.robot_name, EpisodeLabel(episode),
                session.sink->Describe());
   if (live_view_) live_view_->OnRobotJoined(robot, h.robot_name);

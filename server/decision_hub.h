@@ -331,6 +331,10 @@ class DecisionHub final : public FleetHub {
   // A Hello with the name of a disconnected robot of the open episode: the session takes its
   // place back (same id, same episode, its goals and decisions) and is welcomed.
   void Reconnect(SessionId id, Session& session, RobotId robot, const wire::HelloInfo& hello);
+  // Makes "robot" the robot of "session" and sends it its Welcome to "episode" in
+  // "protocol_version".
+  void SendWelcome(Session& session, const Episode& episode, RobotId robot,
+                   uint32_t protocol_version);
   void EndEpisode(bool interrupted);
   // The totals the episode would be stored with if it ended now (its fleet's report, if any).
   EpisodeTotals TotalsOf(const Episode& episode) const;

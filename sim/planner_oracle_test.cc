@@ -123,14 +123,15 @@ TEST(PlannerOracleTest, ParsesItsParametersAndNamesABadOne) {
   EXPECT_EQ(p.rollout_rounds, 0);
   EXPECT_DOUBLE_EQ(p.target_coverage, 0.8);
   EXPECT_EQ(ParsePlannerOracleParams("planner").root_options, PlannerOracleParams{}.root_options);
-  for (const char* bad : {"planner:depth=2", "planner:rounds=x", "planner:options=0",
+  for (const char* bad : {"planner:bogus=2", "planner:rounds=x", "planner:options=0",
                           "planner:rounds", "planner:target=1.5", "oracle"}) {
     EXPECT_THROW(ParsePlannerOracleParams(bad), std::invalid_argument) << bad;
   }
   try {
-    ParsePlannerOracleParams("planner:depth=2");
+    ParsePlannerOracleParams("planner:bogus=2");
+    ADD_FAILURE() << "no error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("depth"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bogus"), std::string::npos) << e.what();
   }
 }
 

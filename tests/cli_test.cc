@@ -54,7 +54,7 @@ TEST(CliTest, BadFlagValuesExitTwo) {
         "eval --strategies nearest,bogus", "frobnicate", "train --algo vrptrx",
         "tune --w-gain 0.2,abc", "tune --worlds nowhere", "sim --strategy utility:w_speed=1",
         "export", "export 1 --db /nonexistent/r.db --html r.html", "export 1 --episode -1",
-        "sim --strategy planner:depth=2", "eval --strategies oracle:rounds=1"}) {
+        "sim --strategy planner:bogus=2", "eval --strategies oracle:rounds=1"}) {
     EXPECT_EQ(RunVorex(args).exit_code, 2) << args;
   }
 }
