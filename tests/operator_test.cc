@@ -18,6 +18,7 @@
 #include "proto/convert.h"
 #include "storage/run_store.h"
 #include "tests/daemon_process.h"
+#include "tests/open_scan.h"
 
 namespace vorex {
 namespace {
@@ -26,17 +27,7 @@ using testing::Daemon;
 using testing::RunCommand;
 using testing::TempDir;
 
-LaserScan OpenScan() {
-  const RobotSpec spec;
-  LaserScan scan;
-  scan.angle_min = spec.lidar.angle_min;
-  scan.angle_increment = spec.lidar.angle_increment();
-  scan.range_min = spec.lidar.range_min;
-  scan.range_max = spec.lidar.range_max;
-  scan.ranges.assign(static_cast<size_t>(spec.lidar.beams),
-                     static_cast<float>(spec.lidar.range_max));
-  return scan;
-}
+using testing::OpenScan;
 
 wire::HelloInfo HelloFor(const std::string& name, Pose2 start,
                          uint32_t version = wire::kProtocolVersion) {

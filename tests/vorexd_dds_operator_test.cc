@@ -21,6 +21,7 @@
 #include "tests/daemon_process.h"
 #include "tests/dds_domain.h"
 #include "tests/dds_test_support.h"
+#include "tests/open_scan.h"
 
 namespace vorex {
 namespace {
@@ -121,17 +122,7 @@ class DdsOperator {
   std::deque<wire::FleetEvent> events_seen_;
 };
 
-LaserScan OpenScan() {
-  const RobotSpec spec;
-  LaserScan scan;
-  scan.angle_min = spec.lidar.angle_min;
-  scan.angle_increment = spec.lidar.angle_increment();
-  scan.range_min = spec.lidar.range_min;
-  scan.range_max = spec.lidar.range_max;
-  scan.ranges.assign(static_cast<size_t>(spec.lidar.beams),
-                     static_cast<float>(spec.lidar.range_max));
-  return scan;
-}
+using testing::OpenScan;
 
 // A daemon on a DDS domain of its own, an operator on it, two TCP robots "alpha" (at the
 // origin) and "bravo" (1 m ahead) that have each had one goal.
