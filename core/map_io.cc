@@ -208,6 +208,19 @@ MapYaml ReadMapYaml(const fs::path& yaml_path) {
   return yaml;
 }
 
+// Whether the file starts as a netpbm (P1-P7: PBM, PGM, PPM, PAM), PNG, BMP or JPEG image does.
+bool HasMapImageSignature(const fs::path& path) {
+  std::array<char, 8> head{};
+  std::ifstream in(path, std::ios::binary);
+  in.read(head.data(), head.size());
+  const std::string_view h(head.data(), static_cast<size_t>(in.gcount()));
+  const bool netpbm = h.size() >= 2 && h[0] == 'P' && h[1] >= '1' && h[1] <= '7';
+  const bool png = h.size() >= 8 && h == std::string_view("\x89PNG\r\n\x1a\n", 8);
+  const bool bmp = h.size() >= 2 && h.substr(0, 2) == "BM";
+  const bool jpeg = h.size() >= 3 && h.substr(0, 3) == std::string_view("\xff\xd8\xff", 3);
+  return netpbm || png || bmp || jpeg;
+}
+
 // Reads the image named by the YAML; any failure names the YAML's 'image' field.
 cv::Mat ReadImage(const fs::path& yaml_path, const fs::path& image_path) {
   const std::string quoted = "'" + image_path.string() + "'";
@@ -217,6 +230,12 @@ cv::Mat ReadImage(const fs::path& yaml_path, const fs::path& image_path) {
     FailField(yaml_path, "image", quoted + " is not a regular file");
   }
   if (fs::file_size(image_path, ec) == 0) FailField(yaml_path, "image", quoted + " is empty");
+  // Only the formats map files come in reach OpenCV's decoders: some of the others it links
+  // (DICOM's, for one) abort the process on a malformed file instead of failing.
+  if (!HasMapImageSignature(image_path)) {
+    FailField(yaml_path, "image",
+              quoted + " is not a PGM, PPM, PBM, PAM, PNG, BMP or JPEG image (by its first bytes)");
+  }
   cv::Mat image;
   try {
     image = cv::imread(image_path.string(), cv::IMREAD_UNCHANGED);

@@ -571,6 +571,11 @@ TEST_F(MapIoTest, RejectsAnEmptyOrUnreadableImage) {
   WriteBytes(dir_ / "empty.pgm", "");
   ExpectErrorNaming(Write("e.yaml", "image: empty.pgm\nresolution: 1\norigin: [0, 0, 0]\n"),
                     "image");
+  // A DICOM file (its "DICM" at byte 128), which OpenCV's DICOM decoder would take and can
+  // abort on: refused by its first bytes, before any decoder sees it.
+  WriteBytes(dir_ / "scan.pgm", std::string(128, '\0') + "DICM" + std::string(64, '\x01'));
+  ExpectErrorNaming(Write("s.yaml", "image: scan.pgm\nresolution: 1\norigin: [0, 0, 0]\n"),
+                    "image");
   WriteBytes(dir_ / "junk.pgm", "this is not an image at all");
   ExpectErrorNaming(Write("j.yaml", "image: junk.pgm\nresolution: 1\norigin: [0, 0, 0]\n"),
                     "image");
