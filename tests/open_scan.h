@@ -1,5 +1,5 @@
 #pragma once
-// A scan of the default RobotSpec's LiDAR that sees nothing: every beam at its maximum range.
+// A scan of "spec"'s LiDAR that sees nothing: every beam at its maximum range.
 // For the process tests whose robots report observations the server integrates as open space.
 
 #include <cstddef>
@@ -9,8 +9,7 @@
 
 namespace vorex::testing {
 
-inline LaserScan OpenScan() {
-  const RobotSpec spec;
+inline LaserScan OpenScan(const RobotSpec& spec = RobotSpec()) {
   LaserScan scan;
   scan.angle_min = spec.lidar.angle_min;
   scan.angle_increment = spec.lidar.angle_increment();

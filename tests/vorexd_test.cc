@@ -22,6 +22,7 @@
 #include "proto/framing.h"
 #include "storage/run_store.h"
 #include "tests/daemon_process.h"
+#include "tests/open_scan.h"
 
 namespace vorex {
 namespace {
@@ -46,17 +47,7 @@ nlohmann::json RunJson(const std::string& args) {
   return nlohmann::json::parse(out.substr(0, out.find('\n')));
 }
 
-// A scan of a robot in open space: every beam at max range.
-LaserScan OpenScan(const RobotSpec& spec) {
-  LaserScan scan;
-  scan.angle_min = spec.lidar.angle_min;
-  scan.angle_increment = spec.lidar.angle_increment();
-  scan.range_min = spec.lidar.range_min;
-  scan.range_max = spec.lidar.range_max;
-  scan.ranges.assign(static_cast<size_t>(spec.lidar.beams),
-                     static_cast<float>(spec.lidar.range_max));
-  return scan;
-}
+using testing::OpenScan;
 
 wire::HelloInfo HelloFor(const std::string& name, const std::string& token = "",
                          uint32_t fleet_size = 0) {
