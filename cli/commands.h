@@ -115,6 +115,7 @@ struct FleetOptions {
   uint64_t seed = 7;
   int episodes = 1;
   double timeout_s = 60.0;
+  double reconnect_s = 0.0;  // [s] RemoteFleetOptions::reconnect_timeout; 0: none
   bool json = false;
   std::string png;
   std::string dds_config;  // Cyclone DDS configuration for dds:// servers

@@ -49,6 +49,12 @@ void AddFleetOptions(CLI::App& app, FleetOptions& o) {
   app.add_option("--timeout", o.timeout_s, "Seconds to wait for any answer from the server")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--reconnect", o.reconnect_s,
+                 "When a robot's link fails (the server died or the network dropped), reconnect "
+                 "every robot for up to this many seconds and go on: a restarted vorexd resumes "
+                 "the episode (vorexd --resume-grace). 0: end with the error (default)")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
   app.add_flag("--json", o.json, "Print one JSON object per episode, one per line");
   app.add_option("--name-prefix", o.name_prefix,
                  "Prefix of the robots' names (PREFIXrobot0, ...), for several fleet processes "
@@ -78,6 +84,7 @@ int RunFleet(const FleetOptions& o) {
     fo.map_hint = world.geometry();
     fo.episode_seed = config.seed;
     fo.timeout = std::chrono::milliseconds(static_cast<int64_t>(o.timeout_s * 1000.0));
+    fo.reconnect_timeout = std::chrono::milliseconds(static_cast<int64_t>(o.reconnect_s * 1000.0));
     fo.log = [](const std::string& line) { std::cerr << line << "\n"; };
     RemoteFleet fleet(fo);
     EpisodeResult r;
@@ -99,7 +106,10 @@ int RunFleet(const FleetOptions& o) {
     fleet.Finish(report);
     if (o.json) {
       nlohmann::json j = EpisodeJson(r, fleet.strategy(), config);
-      j["server"] = {{"url", o.server}, {"run", fleet.run_id()}, {"episode", fleet.episode_id()}};
+      j["server"] = {{"url", o.server},
+                     {"run", fleet.run_id()},
+                     {"episode", fleet.episode_id()},
+                     {"reconnects", fleet.reconnects()}};
       std::cout << j.dump() << std::endl;
     } else {
       std::printf(

@@ -31,6 +31,12 @@ struct RemoteFleetOptions {
   std::chrono::milliseconds paused_poll{200};
   // Each robot's session log (RobotClient::SetLog); default: nowhere.
   std::function<void(const std::string&)> log;
+  // When a robot's link fails (the server died, the network dropped; not the server's Bye),
+  // every robot reconnects with its name and the call goes on, for this long at most: a
+  // restarted vorexd that resumes the episode (vorexd --resume-grace) takes each robot back
+  // at its place, and a goal request in flight is asked again (the server sends the Goal it
+  // had decided, if it had). Zero: no reconnecting, the LinkError is thrown.
+  std::chrono::milliseconds reconnect_timeout{0};
 };
 
 class RemoteFleet final : public DecisionService {
@@ -57,12 +63,34 @@ class RemoteFleet final : public DecisionService {
   uint64_t episode_id() const { return episode_id_; }
   // The strategy the server decides with (from the Welcome).
   const std::string& strategy() const { return strategy_; }
+  // How often the fleet reconnected after a link failure.
+  int reconnects() const { return reconnects_; }
 
  private:
+  struct Robot {
+    RobotId id;
+    wire::HelloInfo hello;
+    std::unique_ptr<RobotClient> client;  // null once it left
+    // Its latest observation, sent again after it reconnects (a restarted server's map may be
+    // older than what the robot saw last).
+    std::optional<wire::ObservationInfo> last_observation;
+  };
   RobotClient& Client(RobotId robot);
+  // Opens a link for "hello" and registers, returning the client and its Welcome.
+  std::pair<std::unique_ptr<RobotClient>, wire::WelcomeInfo> Connect(const wire::HelloInfo& hello);
+  // Called in the handler of "failure": rethrows it when there is no reconnecting
+  // (RemoteFleetOptions::reconnect_timeout zero) or it is not a link failure (SessionEnded);
+  // else reconnects every robot whose link the server lost to the same episode, retrying
+  // until "give_up", and throws LinkError when the server does not take a robot back into the
+  // same episode with the same id.
+  void Reconnect(const LinkError& failure, std::chrono::steady_clock::time_point give_up);
+  // Runs "call", reconnecting (Reconnect) and running it again after a link failure.
+  template <typename F>
+  auto Retrying(F&& call);
 
   RemoteFleetOptions options_;
-  std::vector<std::pair<RobotId, std::unique_ptr<RobotClient>>> clients_;
+  std::vector<Robot> robots_;
+  int reconnects_ = 0;
   uint64_t run_id_ = 0;
   uint64_t episode_id_ = 0;
   std::string strategy_;

@@ -16,8 +16,8 @@ wire::ServerMessage RobotClient::Next(const char* waiting_for) {
   }
   if (message->has_error()) throw ServerError(message->error().code(), message->error().message());
   if (message->has_bye()) {
-    throw LinkError(link_->Describe() +
-                    ": the server ended the session: " + message->bye().reason());
+    throw SessionEnded(link_->Describe() +
+                       ": the server ended the session: " + message->bye().reason());
   }
   return std::move(*message);
 }

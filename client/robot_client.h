@@ -4,7 +4,8 @@
 // requests (each answered by one Goal) and outcomes, then Bye.
 //
 // Errors: an Error from the server is thrown as ServerError (its code and message), a link
-// failure as LinkError, no answer within the timeout as LinkError too. Two errors leave the
+// failure as LinkError, no answer within the timeout as LinkError too, the server's Bye as
+// SessionEnded (a LinkError). Two errors leave the
 // session open: RATE_LIMITED (the request was dropped; ask again later) and
 // STORAGE_UNAVAILABLE (the server could not store its answer yet). Hello and AwaitGoal answer
 // STORAGE_UNAVAILABLE themselves: they send the Hello or the goal request again after a pause

@@ -24,6 +24,13 @@ class LinkError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The server ended the session on purpose (it sent Bye: it is shutting down): not a link
+// failure to reconnect after.
+class SessionEnded : public LinkError {
+ public:
+  using LinkError::LinkError;
+};
+
 class RobotLink {
  public:
   virtual ~RobotLink() = default;

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <stdexcept>
+#include <string>
 
 #include "core/raycast.h"
 
@@ -46,6 +48,30 @@ LogOddsMap::LogOddsMap(GridGeometry geometry, LogOddsParams params)
       params_(params),
       log_odds_(static_cast<size_t>(geometry.cell_count()), 0.0f),
       observed_(static_cast<size_t>(geometry.cell_count()), 0) {}
+
+LogOddsMap LogOddsMap::FromCells(GridGeometry geometry, LogOddsParams params,
+                                 std::vector<float> log_odds, std::vector<uint8_t> observed) {
+  const auto cells = static_cast<size_t>(geometry.cell_count());
+  if (log_odds.size() != cells || observed.size() != cells) {
+    throw std::invalid_argument("LogOddsMap::FromCells: " + std::to_string(log_odds.size()) +
+                                " log-odds values and " + std::to_string(observed.size()) +
+                                " observed flags for a grid of " + std::to_string(cells) +
+                                " cells");
+  }
+  LogOddsMap map(geometry, params);
+  for (size_t i = 0; i < cells; ++i) {
+    if (!std::isfinite(log_odds[i]) || observed[i] > 1) {
+      throw std::invalid_argument("LogOddsMap::FromCells: cell " + std::to_string(i) +
+                                  " holds an invalid value");
+    }
+    if (observed[i] == 0) continue;
+    ++map.known_count_;
+    if (IsFreeLogOdds(log_odds[i])) ++map.free_count_;
+  }
+  map.log_odds_ = std::move(log_odds);
+  map.observed_ = std::move(observed);
+  return map;
+}
 
 namespace {
 

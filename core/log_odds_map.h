@@ -22,7 +22,16 @@ class LogOddsMap {
   LogOddsMap() = default;
   explicit LogOddsMap(GridGeometry geometry, LogOddsParams params = {});
 
+  // A map of "geometry" holding exactly these cells (what log_odds() and observed() of a map
+  // gave: one value each per cell, row-major; observed 0 or 1): a checkpoint read back.
+  // Throws std::invalid_argument when a size does not match the geometry, a log-odds value is
+  // not finite, or an observed flag is neither 0 nor 1.
+  static LogOddsMap FromCells(GridGeometry geometry, LogOddsParams params,
+                              std::vector<float> log_odds, std::vector<uint8_t> observed);
   const GridGeometry& geometry() const { return geometry_; }
+  const LogOddsParams& params() const { return params_; }
+  const std::vector<float>& log_odds() const { return log_odds_; }
+  const std::vector<uint8_t>& observed() const { return observed_; }
 
   // Integrates one scan taken at "sensor_pose" (the LiDAR's pose in this map's frame). Each
   // valid beam clears the cells it passes through and marks the cell it ends in as hit;

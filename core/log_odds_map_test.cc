@@ -50,6 +50,25 @@ TEST(LogOddsMapTest, StartsWithEveryCellUnknown) {
   EXPECT_EQ(grid.CountKnown(), 0);
 }
 
+TEST(LogOddsMapTest, FromCellsGivesBackTheSameMapAndRefusesCellsThatDoNotFit) {
+  LogOddsMap map(SmallGrid());
+  map.Integrate(kSensor, ScanOf({0.62f, 0.3f, kInf}, 0.0, 0.7));
+  map.Integrate({1.05, 0.45, 2.0}, ScanOf({0.5f, 0.8f}, -0.2, 0.3));
+  const LogOddsMap copy =
+      LogOddsMap::FromCells(map.geometry(), map.params(), map.log_odds(), map.observed());
+  EXPECT_EQ(copy.log_odds(), map.log_odds());
+  EXPECT_EQ(copy.CountKnown(), map.CountKnown());
+  EXPECT_EQ(copy.CountFree(), map.CountFree());
+  EXPECT_EQ(copy.ToOccupancyGrid().data(), map.ToOccupancyGrid().data());
+  std::vector<float> short_cells(map.log_odds().begin(), map.log_odds().end() - 1);
+  EXPECT_THROW(LogOddsMap::FromCells(SmallGrid(), {}, short_cells, map.observed()),
+               std::invalid_argument);
+  std::vector<float> nan_cells = map.log_odds();
+  nan_cells[3] = kNan;
+  EXPECT_THROW(LogOddsMap::FromCells(SmallGrid(), {}, nan_cells, map.observed()),
+               std::invalid_argument);
+}
+
 TEST(LogOddsMapTest, SingleBeamClearsTheCellsItPassesAndMarksTheHitCell) {
   const LogOddsParams params;
   LogOddsMap map(SmallGrid(), params);

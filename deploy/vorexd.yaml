@@ -35,6 +35,18 @@ storage:
   pose_interval_s: 0.2
   # Also store every scan (table scans; about 160 kB per robot-minute, README "MCAP export").
   record_scans: false
+  # Checkpoint the open episode (table episode_checkpoints) so that a vorexd restarted after a
+  # crash, a kill -9 or a power cut resumes it: its state with every decision round, its merged
+  # map every checkpoint_map_every_rounds rounds. See resume_grace_s.
+  checkpoint: true
+  # Every round by default: the resumed map is the one of the last round. On a large map with
+  # rounds many times a second (a simulated fleet), every 10 saves most of the cost (README,
+  # "The daemon resumes after a restart").
+  checkpoint_map_every_rounds: 1
+
+# [s] At start, resume the episode an earlier vorexd left open (with a checkpoint): its robots
+# have this long to reconnect with their names. 0: mark it interrupted instead.
+resume_grace_s: 60
 
 # The strategy choosing every goal: nearest, cost, utility, rrt, voronoi, joint (the round
 # planned for the fleet together; fleets of up to 8 search), or a learned one (vrptr, which

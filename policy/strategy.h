@@ -72,6 +72,12 @@ class Strategy {
   virtual std::vector<DecisionRecord> Decide(const DecisionContext& context, Deadline deadline) = 0;
   // How a target it chose ended (for blacklists and learning); the default ignores it.
   virtual void OnOutcome(RobotId /*robot*/, Point2 /*target*/, GoalStatus /*status*/) {}
+  // The memory the strategy carries from round to round (a learned policy's recurrent state),
+  // for a daemon's checkpoint; empty for a strategy that keeps none beyond its seed.
+  // RestoreState takes what SaveState gave (of the same strategy and policy) after Reset, and
+  // throws std::invalid_argument for bytes it cannot read.
+  virtual std::string SaveState() const { return {}; }
+  virtual void RestoreState(std::string_view /*state*/) {}
 };
 
 // A strategy's record for "view": "target", or none with kNoFrontier; the view's pose; "cell".

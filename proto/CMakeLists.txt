@@ -9,14 +9,19 @@ find_package(Protobuf 3.21 REQUIRED)
 # protobuf_generate() always puts the current source dir first on the import path, which
 # would name the file "vorex.proto" instead, hence the explicit rule.
 set(VOREX_WIRE_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
-set(VOREX_WIRE_GEN_SRCS ${VOREX_WIRE_GEN_DIR}/proto/vorex.pb.cc ${VOREX_WIRE_GEN_DIR}/proto/vorex.pb.h)
+# episode_state.proto is not on the wire: it is vorexd's checkpoint of an open episode
+# (storage/SCHEMA.md, episode_checkpoints), built from the wire's types.
+set(VOREX_WIRE_GEN_SRCS
+  ${VOREX_WIRE_GEN_DIR}/proto/vorex.pb.cc ${VOREX_WIRE_GEN_DIR}/proto/vorex.pb.h
+  ${VOREX_WIRE_GEN_DIR}/proto/episode_state.pb.cc ${VOREX_WIRE_GEN_DIR}/proto/episode_state.pb.h)
 add_custom_command(
   OUTPUT ${VOREX_WIRE_GEN_SRCS}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${VOREX_WIRE_GEN_DIR}
   COMMAND protobuf::protoc --proto_path=${PROJECT_SOURCE_DIR} --cpp_out=${VOREX_WIRE_GEN_DIR}
-          ${CMAKE_CURRENT_SOURCE_DIR}/vorex.proto
-  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vorex.proto protobuf::protoc
-  COMMENT "protoc: proto/vorex.proto"
+          ${CMAKE_CURRENT_SOURCE_DIR}/vorex.proto ${CMAKE_CURRENT_SOURCE_DIR}/episode_state.proto
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vorex.proto ${CMAKE_CURRENT_SOURCE_DIR}/episode_state.proto
+          protobuf::protoc
+  COMMENT "protoc: proto/vorex.proto proto/episode_state.proto"
   VERBATIM)
 
 add_library(vorex_wire

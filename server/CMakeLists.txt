@@ -8,13 +8,15 @@ add_library(vorex_server
   coordinator.cc
 )
 target_include_directories(vorex_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vorex_server PUBLIC vorex_core vorex_policy vorex_client)
+# vorex_wire: the checkpoint form of its state (proto/episode_state.proto).
+target_link_libraries(vorex_server PUBLIC vorex_core vorex_policy vorex_client vorex_wire)
 
 # The daemon's parts, apart from the coordinator so that `vorex sim` does not link them.
 add_library(vorex_daemon
   daemon_config.cc
   decision_hub.cc
   operator_commands.cc
+  episode_checkpoint.cc
   tcp_server.cc
 )
 target_include_directories(vorex_daemon PUBLIC ${PROJECT_SOURCE_DIR})

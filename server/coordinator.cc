@@ -9,6 +9,8 @@
 #include "core/coverage.h"
 #include "core/deadline.h"
 #include "policy/exploration_snapshot.h"
+#include "proto/convert.h"
+#include "proto/episode_state.pb.h"
 
 namespace vorex {
 namespace {
@@ -284,6 +286,100 @@ void Coordinator::Leave(RobotId id) {
   Robot& robot = Get(id);
   robot.active = false;
   robot.goal.reset();
+}
+
+namespace {
+
+// The value of a checked field, or std::invalid_argument naming it.
+template <typename T>
+T Checked(wire::Decoded<T> decoded) {
+  if (!decoded.ok()) throw std::invalid_argument(decoded.error().ToString());
+  return std::move(decoded).value();
+}
+
+}  // namespace
+
+void Coordinator::SaveState(state::CoordinatorState& out) const {
+  out.Clear();
+  for (const auto& [id, robot] : robots_) {
+    state::CoordinatorRobot& r = *out.add_robots();
+    r.set_id(static_cast<uint32_t>(id.value));
+    r.set_name(robot.name);
+    *r.mutable_spec() = wire::ToWire(robot.spec);
+    *r.mutable_pose() = wire::ToWire(robot.pose);
+    if (robot.goal) *r.mutable_goal() = wire::ToWire(*robot.goal);
+    for (const Point2& p : robot.past_goals) *r.add_past_goals() = wire::ToWire(p);
+    r.set_goals_issued(robot.goals_issued);
+    r.set_answers(robot.answers);
+    r.set_known_at_goal(robot.known_at_goal);
+    r.set_active(robot.active);
+  }
+  for (const Point2& p : failed_targets_) *out.add_failed_targets() = wire::ToWire(p);
+  out.set_next_id(next_id_);
+  out.set_step(step_);
+  out.set_first_stamp_s(first_stamp_s_);
+  out.set_out_of_time_rounds(out_of_time_rounds_);
+  out.set_has_done_known_share(config_.done_known_share.has_value());
+  out.set_done_known_share(config_.done_known_share.value_or(0.0));
+  out.set_strategy_state(strategy_->SaveState());
+}
+
+void Coordinator::SaveMap(state::LogOddsCells& out) const {
+  *out.mutable_geometry() = wire::ToWire(merged_.geometry());
+  out.mutable_log_odds()->Assign(merged_.log_odds().begin(), merged_.log_odds().end());
+  out.set_observed(std::string(merged_.observed().begin(), merged_.observed().end()));
+}
+
+void Coordinator::RestoreState(const state::CoordinatorState& saved,
+                               const state::LogOddsCells* map) {
+  if (!robots_.empty()) throw std::invalid_argument("RestoreState: robots are registered");
+  std::map<RobotId, Robot> robots;
+  for (const state::CoordinatorRobot& r : saved.robots()) {
+    const RobotId id(static_cast<int>(r.id()));
+    if (static_cast<int>(r.id()) >= saved.next_id() || robots.contains(id)) {
+      throw std::invalid_argument("coordinator.robots: robot id " + std::to_string(r.id()) +
+                                  " is repeated or not below next_id");
+    }
+    Robot robot;
+    robot.name = r.name();
+    robot.spec = Checked(wire::FromWire(r.spec(), "coordinator.robots.spec"));
+    robot.pose = Checked(wire::FromWire(r.pose(), "coordinator.robots.pose"));
+    if (r.has_goal()) robot.goal = Checked(wire::FromWire(r.goal(), "coordinator.robots.goal"));
+    for (const auto& p : r.past_goals()) {
+      robot.past_goals.push_back(Checked(wire::FromWire(p, "coordinator.robots.past_goals")));
+    }
+    robot.goals_issued = r.goals_issued();
+    robot.answers = r.answers();
+    robot.known_at_goal = r.known_at_goal();
+    robot.active = r.active();
+    robots.emplace(id, std::move(robot));
+  }
+  std::vector<Point2> failed;
+  for (const auto& p : saved.failed_targets()) {
+    failed.push_back(Checked(wire::FromWire(p, "coordinator.failed_targets")));
+  }
+  if (map) {
+    const GridGeometry geometry = Checked(wire::FromWire(map->geometry(), "map.geometry"));
+    if (!(geometry == merged_.geometry())) {
+      throw std::invalid_argument("map.geometry: not the geometry of the episode's merged map");
+    }
+    merged_ = LogOddsMap::FromCells(geometry, config_.log_odds,
+                                    {map->log_odds().begin(), map->log_odds().end()},
+                                    {map->observed().begin(), map->observed().end()});
+  }
+  if (!saved.strategy_state().empty()) strategy_->RestoreState(saved.strategy_state());
+  robots_ = std::move(robots);
+  failed_targets_ = std::move(failed);
+  next_id_ = saved.next_id();
+  step_ = saved.step();
+  first_stamp_s_ = saved.first_stamp_s();
+  out_of_time_rounds_ = saved.out_of_time_rounds();
+  config_.done_known_share =
+      saved.has_done_known_share() ? std::optional<double>(saved.done_known_share()) : std::nullopt;
+  decisions_.clear();
+  has_costmap_ = false;  // the decision map and costmap are made anew from "merged_"
+  components_.reset();
+  dirty_ = {};
 }
 
 }  // namespace vorex

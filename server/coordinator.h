@@ -19,6 +19,10 @@
 #include "policy/strategy.h"
 
 namespace vorex {
+namespace state {
+class CoordinatorState;
+class LogOddsCells;
+}  // namespace state
 
 // What every target the coordinator answers must satisfy, and what it answers instead. A target
 // is sent only when it lies at least "min_distance" from the robot, and (with
@@ -123,6 +127,20 @@ class Coordinator final : public DecisionService {
   // The target coverage of CoordinatorConfig::done_known_share from now on (nullopt: none).
   void SetDoneKnownShare(std::optional<double> share) { config_.done_known_share = share; }
   std::optional<double> done_known_share() const { return config_.done_known_share; }
+
+  // A checkpoint (proto/episode_state.proto, server/episode_checkpoint.h): SaveState writes
+  // everything the coordinator decides from except the merged map and the robots' last scans
+  // (its robots, failed targets, step, the target coverage, the strategy's memory); SaveMap
+  // the merged map's cells.
+  void SaveState(state::CoordinatorState& out) const;
+  void SaveMap(state::LogOddsCells& out) const;
+  // Makes this coordinator, made with the saved one's config and nothing registered yet, the
+  // saved one: "map" (SaveMap's; null: the map stays empty) becomes the merged map, and the
+  // robots have no scan until they next observe. Decisions made from then on are the ones
+  // the saved coordinator would make given the same map. decisions() starts empty. Throws
+  // std::invalid_argument, naming the field, for a state it cannot take (a map of another
+  // geometry, a non-finite pose, duplicate robot ids).
+  void RestoreState(const state::CoordinatorState& saved, const state::LogOddsCells* map);
 
   const LogOddsMap& merged_map() const { return merged_; }
   // Every answered decision, in the order answered.

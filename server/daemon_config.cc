@@ -95,7 +95,7 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
   CheckKeys(root,
             {"listen", "db", "strategy", "policy", "token", "operator_token", "seed", "schedule",
              "dds", "limits", "map", "log_level", "snapshot_every_steps", "decision_budget_ms",
-             "storage", "ws", "return_home", "target_coverage"},
+             "storage", "ws", "return_home", "target_coverage", "resume_grace_s"},
             file);
   const auto at = [&](const std::string& key) { return file + ": " + key; };
   if (root["listen"])
@@ -121,6 +121,13 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
         WholeNumber(root["decision_budget_ms"], at("decision_budget_ms"), 0, 3'600'000));
   }
   if (root["return_home"]) c.hub.return_home = Get<bool>(root["return_home"], at("return_home"));
+  if (root["resume_grace_s"]) {
+    const double v = Get<double>(root["resume_grace_s"], at("resume_grace_s"));
+    if (!(v >= 0.0 && v <= 86400.0)) {
+      throw ConfigError(at("resume_grace_s") + ": must be from 0 to 86400 [s]");
+    }
+    c.resume_grace_s = v;
+  }
   if (root["target_coverage"]) {
     const double x = Get<double>(root["target_coverage"], at("target_coverage"));
     if (!(x > 0.0 && x <= 1.0)) {
@@ -268,7 +275,7 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
   if (const YAML::Node st = root["storage"]) {
     CheckKeys(st,
               {"busy_timeout_ms", "keep_runs", "max_age_days", "vacuum", "pose_interval_s",
-               "record_scans", "synchronous"},
+               "record_scans", "synchronous", "checkpoint", "checkpoint_map_every_rounds"},
               at("storage"));
     if (st["synchronous"]) {
       const std::string mode = Get<std::string>(st["synchronous"], at("storage.synchronous"));
@@ -299,6 +306,12 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
     }
     if (st["record_scans"]) {
       c.hub.recording.scans = Get<bool>(st["record_scans"], at("storage.record_scans"));
+    }
+    if (st["checkpoint"]) c.hub.checkpoint = Get<bool>(st["checkpoint"], at("storage.checkpoint"));
+    if (st["checkpoint_map_every_rounds"]) {
+      c.hub.checkpoint_map_every_rounds =
+          static_cast<int>(WholeNumber(st["checkpoint_map_every_rounds"],
+                                       at("storage.checkpoint_map_every_rounds"), 1, 1'000'000));
     }
   }
   return c;

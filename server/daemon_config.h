@@ -32,6 +32,10 @@ struct DaemonConfig {
   // Every commit fsync'ed (storage.synchronous: full, the default; normal: synced at
   // checkpoints only), so that an answered decision survives a power cut (RunStoreOptions).
   bool synchronous_full = true;
+  // [s] At start, an episode an earlier vorexd left open with a checkpoint (one that was
+  // killed, or lost power) is resumed: its robots have this long to reconnect (resume_grace_s;
+  // --resume-grace). 0: nothing is resumed, the episode is marked interrupted.
+  double resume_grace_s = 60.0;
   // Runs pruned at start, before the new run is created (storage.keep_runs,
   // storage.max_age_days; RunStore::Prune): none set, nothing is deleted.
   RetentionPolicy retention;

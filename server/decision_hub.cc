@@ -224,6 +224,7 @@ void DecisionHub::Reconnect(SessionId id, Session& session, RobotId rid, const w
   EpisodeRobot& robot = episode.robots.at(rid);
   robot.session = id;
   robot.connected = true;
+  robot.drop_at.reset();
   robot.beams = h.spec.lidar.beams;
   robot.last_heard = session.last_heard;
   if (robot.in_service) episode.coordinator->SetInService(rid, true);
@@ -529,6 +530,7 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   SendWelcome(session, episode, robot, h.protocol_version);
   spdlog::info("robot {} \"{}\" joined episode {} ({})", robot, h.robot_name, EpisodeLabel(episode),
                session.sink->Describe());
+  CheckpointSafely("after a robot joined");
   if (live_view_) live_view_->OnRobotJoined(robot, h.robot_name);
   if (HasWatchers()) {
     wire::FleetEvent event;
@@ -543,24 +545,29 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   }
 }
 
-void DecisionHub::StartEpisode(const wire::HelloInfo& hello) {
+CoordinatorConfig DecisionHub::CoordinatorConfigFor(const GridGeometry& map, uint64_t seed) const {
   CoordinatorConfig cc;
-  cc.map_geometry = config_.default_map;
-  if (hello.map_hint) {
-    if (hello.map_hint->cell_count() > config_.max_map_cells) {
-      throw HubError(Error::BAD_VALUE,
-                     "hello.map_hint: " + std::to_string(hello.map_hint->cell_count()) +
-                         " cells, the server allows at most " +
-                         std::to_string(config_.max_map_cells));
-    }
-    cc.map_geometry = *hello.map_hint;
-  }
+  cc.map_geometry = map;
   cc.strategy = config_.strategy;
   cc.policy = config_.policy;
-  cc.seed = hello.episode_seed != 0 ? hello.episode_seed : config_.seed;
+  cc.seed = seed;
   cc.decision_budget = config_.decision_budget;
   cc.done_known_share = config_.target_coverage;
+  return cc;
+}
+
+void DecisionHub::StartEpisode(const wire::HelloInfo& hello) {
+  if (hello.map_hint && hello.map_hint->cell_count() > config_.max_map_cells) {
+    throw HubError(Error::BAD_VALUE,
+                   "hello.map_hint: " + std::to_string(hello.map_hint->cell_count()) +
+                       " cells, the server allows at most " +
+                       std::to_string(config_.max_map_cells));
+  }
+  const CoordinatorConfig cc =
+      CoordinatorConfigFor(hello.map_hint.value_or(config_.default_map),
+                           hello.episode_seed != 0 ? hello.episode_seed : config_.seed);
   Episode episode;
+  episode.seed = cc.seed;
   episode.fleet_size = hello.fleet_size;
   episode.started_at = clock_();
   episode.index = episodes_started_;
@@ -663,6 +670,7 @@ void DecisionHub::OnOutcome(Session& session, const wire::GoalOutcome& outcome) 
   const wire::Decoded<wire::OutcomeInfo> info = wire::FromWire(outcome);
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
   const wire::OutcomeInfo& o = info.value();
+  robot->resend.reset();  // it had its goal
   if (robot->open_decision) {
     const DecisionId decision = *robot->open_decision;
     const GoalStatus status = o.status;
@@ -741,8 +749,22 @@ void DecisionHub::OnGoalRequest(Session& session, const wire::GoalRequest& reque
     EpisodeRobot::Unsent goal = std::move(*robot->unsent);
     robot->unsent.reset();
     const WriteBatch batch(*this);
-    Deliver(*robot, std::move(goal));
+    Deliver({{*session.robot, std::move(goal)}}, {info.value().stamp_s});
     return;
+  }
+  if (robot->resend) {
+    // Resumed after a restart: the robot asks again for the Goal the daemon that died sent
+    // (or was about to send) it. It gets that Goal, stored once already, not a new decision.
+    EpisodeRobot::SentGoal resend = std::move(*robot->resend);
+    robot->resend.reset();
+    if (!robot->pending_request && info.value().stamp_s == resend.request_stamp_s) {
+      spdlog::info("robot {} \"{}\": goal step {} sent again (decided before the restart)",
+                   *session.robot, robot->name, resend.goal.step);
+      wire::ServerMessage message;
+      *message.mutable_goal() = wire::ToWire(resend.goal);
+      session.sink->Send(message);
+      return;
+    }
   }
   if (robot->pending_request) {
     throw HubError(Error::BAD_VALUE, "goal_request: the robot's previous request is unanswered");
@@ -798,6 +820,15 @@ void DecisionHub::TryRound() {
   Episode& episode = *episode_;
   // No strategy round while an operator holds the episode (AnswerForOperator answers).
   if (episode.paused || episode.stopped || episode.homing) return;
+  if (episode.resume_until) {
+    // Resumed: the round waits for the robots to come back, for the grace period at most.
+    const bool missing =
+        std::any_of(episode.robots.begin(), episode.robots.end(), [](const auto& r) {
+          return r.second.active && r.second.in_service && !r.second.connected;
+        });
+    if (missing && clock_() < *episode.resume_until) return;
+    episode.resume_until.reset();
+  }
   std::vector<RobotId> asking;
   double stamp = -INFINITY;
   for (const auto& [id, r] : episode.robots) {
@@ -869,10 +900,13 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
   // The coordinator's records of this round, one per reply, as they are sent and stored.
   const GridGeometry& geometry = coordinator.merged_map().geometry();
   const size_t first = coordinator.decisions().size() - replies.size();
+  std::vector<std::pair<RobotId, EpisodeRobot::Unsent>> goals;
+  std::vector<double> request_stamps;
   for (size_t k = 0; k < replies.size(); ++k) {
     const GoalReply& reply = replies[k];
     EpisodeRobot& robot = episode.robots.at(reply.robot);
     const AnsweredDecision& record = coordinator.decisions()[first + k];
+    request_stamps.push_back(robot.pending_request.value_or(stamp_s));
     robot.pending_request.reset();
     robot.last_goal_empty = !reply.target.has_value();
     wire::GoalInfo goal;
@@ -905,8 +939,9 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
       event.set_no_target_reason(wire::ToWire(goal.no_target));
       Emit(std::move(event));
     }
-    Deliver(robot, {std::move(decision), std::move(goal)});
+    goals.emplace_back(reply.robot, EpisodeRobot::Unsent{std::move(decision), std::move(goal)});
   }
+  Deliver(std::move(goals), request_stamps);
 
   const bool snapshot =
       config_.snapshot_every_steps > 0 && episode.rounds % config_.snapshot_every_steps == 0;
@@ -954,49 +989,83 @@ void DecisionHub::FlushObservations(Episode& episode) {
               [&] { episode.observations.Flush(*store_, *episode.stored); });
 }
 
-void DecisionHub::Deliver(EpisodeRobot& robot, EpisodeRobot::Unsent goal) {
+void DecisionHub::Deliver(std::vector<std::pair<RobotId, EpisodeRobot::Unsent>> goals,
+                          const std::vector<double>& request_stamps) {
   Episode& episode = *episode_;
-  const auto session = sessions_.find(robot.session);
-  // Stored before it is sent: an answered goal is never lost.
-  if (store_) {
-    std::string why = "the database refused an earlier write of this round";
-    const auto noting = [&why](const std::function<void()>& write) {
-      return [&why, write] {
-        try {
-          write();
-        } catch (const std::exception& e) {
-          why = e.what();
-          throw;
+  const auto send = [this](const EpisodeRobot& robot, const wire::GoalInfo& goal) {
+    const auto session = sessions_.find(robot.session);
+    if (session == sessions_.end()) return;
+    wire::ServerMessage message;
+    *message.mutable_goal() = wire::ToWire(goal);
+    session->second.sink->Send(message);
+  };
+  for (size_t k = 0; k < goals.size(); ++k) {
+    EpisodeRobot& robot = episode.robots.at(goals[k].first);
+    robot.last_goal = EpisodeRobot::SentGoal{goals[k].second.goal, request_stamps.at(k)};
+  }
+  if (!store_) {
+    for (const auto& [id, goal] : goals) send(episode.robots.at(id), goal.goal);
+    return;
+  }
+  // Stored before they are sent, with the checkpoint that knows them: an answered goal is never
+  // lost, and a resumed daemon knows every decision it finds stored.
+  std::string why = "the database refused an earlier write of this round";
+  struct Before {
+    bool stored;
+    std::optional<DecisionId> open_decision;
+  };
+  std::vector<Before> before;
+  for (const auto& [id, goal] : goals) {
+    const EpisodeRobot& robot = episode.robots.at(id);
+    before.push_back({robot.stored, robot.open_decision});
+  }
+  const std::string label =
+      goals.size() == 1
+          ? "decision step " + std::to_string(goals[0].second.decision.step) + " of robot " +
+                std::to_string(goals[0].second.decision.robot_index) + " of episode " +
+                EpisodeLabel(episode)
+          : "the " + std::to_string(goals.size()) + " decisions of round " +
+                std::to_string(episode.rounds) + " of episode " + EpisodeLabel(episode);
+  const bool stored = StoreSafely("record " + label, [&] {
+    try {
+      Transaction transaction(store_->database());
+      for (const auto& [id, goal] : goals) {
+        EpisodeRobot& robot = episode.robots.at(id);
+        const NewDecision& d = goal.decision;
+        if (!robot.stored) {
+          store_->AddRobot(d.episode, d.robot_index, robot.name, robot.spec);
+          robot.stored = true;
         }
-      };
-    };
-    const NewDecision& d = goal.decision;
-    const std::string label =
-        "robot " + std::to_string(d.robot_index) + " of episode " + EpisodeLabel(episode);
-    if (!robot.stored) {
-      robot.stored = StoreSafely(
-          "add " + label,
-          noting([&] { store_->AddRobot(d.episode, d.robot_index, robot.name, robot.spec); }));
+        const DecisionId decision = store_->RecordDecision(d);
+        if (d.target) robot.open_decision = decision;
+      }
+      if (config_.checkpoint && episode.stored) {
+        const int every = config_.checkpoint_map_every_rounds;
+        WriteCheckpoint(episode.rounds <= 1 || (every > 0 && episode.rounds % every == 0));
+      }
+      transaction.Commit();
+    } catch (const std::exception& e) {
+      why = e.what();
+      throw;
     }
-    std::optional<DecisionId> id;
-    if (robot.stored) {
-      StoreSafely("record decision step " + std::to_string(d.step) + " of " + label,
-                  noting([&] { id = store_->RecordDecision(d); }));
-    }
-    if (!id) {
-      if (session != sessions_.end()) {
+  });
+  if (!stored) {
+    for (size_t k = 0; k < goals.size(); ++k) {
+      auto& [id, goal] = goals[k];
+      EpisodeRobot& robot = episode.robots.at(id);
+      robot.stored = before[k].stored;  // rolled back with the rest
+      robot.open_decision = before[k].open_decision;
+      if (sessions_.count(robot.session)) {
         Fail(robot.session, Error::STORAGE_UNAVAILABLE,
-             "goal step " + std::to_string(d.step) + " was decided but cannot be stored (" + why +
+             "goal step " + std::to_string(goal.decision.step) +
+                 " was decided but cannot be stored (" + why +
                  "); it is kept for you: send the GoalRequest again");
       }
       robot.unsent = std::move(goal);
-      return;
     }
-    if (d.target) robot.open_decision = *id;
+    return;
   }
-  wire::ServerMessage message;
-  *message.mutable_goal() = wire::ToWire(goal.goal);
-  if (session != sessions_.end()) session->second.sink->Send(message);
+  for (const auto& [id, goal] : goals) send(episode.robots.at(id), goal.goal);
 }
 
 void DecisionHub::RobotLeaves(RobotId robot, const char* why, bool dropped) {
@@ -1022,6 +1091,7 @@ void DecisionHub::RobotLeaves(RobotId robot, const char* why, bool dropped) {
     EndEpisode(/*interrupted=*/false);
     return;
   }
+  CheckpointSafely("after a robot left");
   // The others' round may have been waiting for this robot only.
   if (config_.schedule == HubSchedule::kSync) TryRound();
 }
@@ -1147,12 +1217,15 @@ void DecisionHub::CheckTimeouts() {
       Seconds(now - episode_->started_at) >= config_.first_round_timeout_s) {
     TryRound();
   }
+  // A resumed episode's round waits for its robots until the grace period is over.
+  if (episode_ && episode_->resume_until && now >= *episode_->resume_until) TryRound();
   // Disconnected robots not back within the silence timeout are dropped.
   if (episode_) {
     std::vector<RobotId> gone;
     for (const auto& [id, r] : episode_->robots) {
       if (r.active && !r.connected &&
-          Seconds(now - r.disconnected_at) > config_.silence_timeout_s) {
+          (r.drop_at ? now > *r.drop_at
+                     : Seconds(now - r.disconnected_at) > config_.silence_timeout_s)) {
         gone.push_back(id);
       }
     }

@@ -137,6 +137,14 @@ struct HubConfig {
   // an operator's RETURN_HOME: each robot's next goal is its start pose, then returned_home.
   // The episode is stored with the reason exploration ended (success, no_frontier).
   bool return_home = false;
+  // Checkpoints (storage/SCHEMA.md, episode_checkpoints): the open episode's state (robots,
+  // goals, rounds, the coordinator's bookkeeping, the strategy's memory) is stored in the same
+  // transaction as every decision round's decisions, and whenever a robot joins, leaves or
+  // comes back or an operator command changes the episode; the merged map with the first
+  // round and every "checkpoint_map_every_rounds" rounds (storage.checkpoint_map_every_rounds).
+  // A daemon restarted on the database resumes the episode from it (Resume). Off: none.
+  bool checkpoint = true;
+  int checkpoint_map_every_rounds = 1;
 };
 
 // An observer of the hub's episodes for live viewers (server/foxglove_ws.h). The hub calls it
@@ -186,6 +194,18 @@ class DecisionHub final : public FleetHub {
   // Tells every session the server is stopping (Bye) and closes it; the open episode, if any,
   // is stored as interrupted. Later Opens are refused.
   void Shutdown(const std::string& reason);
+
+  // Makes "resumable" (RunStore::FindResumableEpisode; an episode of this hub's run, left open
+  // by a daemon that died) the open episode again, as its checkpoint has it (the merged map
+  // as of the checkpoint's map round). Its robots are disconnected, each keeping its place for
+  // "grace_s" [s]: a Hello with its name takes it back (Reconnect), and the next round waits
+  // for all of them until then. A robot whose last Goal may not have reached it (it asks
+  // again with the stamp that Goal answered) is sent that Goal again, not a new decision.
+  // Robots not back within "grace_s" are dropped; when none comes back, the episode is stored
+  // as interrupted. The run's later episodes follow its index. Throws std::invalid_argument
+  // when the checkpoint cannot be read or is of another strategy or policy than this hub's,
+  // leaving no episode open.
+  void Resume(const ResumableEpisode& resumable, double grace_s);
 
   int session_count() const { return static_cast<int>(sessions_.size()); }
   int episode_count() const { return episodes_started_; }
@@ -239,6 +259,16 @@ class DecisionHub final : public FleetHub {
       wire::GoalInfo goal;
     };
     std::optional<Unsent> unsent;
+    // Its last Goal from a decision round, with the stamp of the request it answered (kept in
+    // the checkpoint). After a Resume, "resend" holds it until the robot shows it got it (an
+    // outcome, or a request with another stamp); a request with that stamp gets it again.
+    struct SentGoal {
+      wire::GoalInfo goal;
+      double request_stamp_s = 0.0;
+    };
+    std::optional<SentGoal> last_goal, resend;
+    // A resumed robot not back by then is dropped (else the silence timeout counts).
+    std::optional<std::chrono::steady_clock::time_point> drop_at;
     // Operator state (server/operator_commands.cc).
     Pose2 start_pose;        // its Hello.start_pose: "home"
     bool in_service = true;  // false: retired by an operator
@@ -256,6 +286,7 @@ class DecisionHub final : public FleetHub {
   struct Episode {
     std::unique_ptr<Coordinator> coordinator;
     std::optional<EpisodeId> stored;
+    uint64_t seed = 0;  // the strategy's (CoordinatorConfig::seed)
     uint32_t fleet_size = 0;
     std::map<RobotId, EpisodeRobot> robots;
     std::vector<PendingEvent> pending;
@@ -274,6 +305,8 @@ class DecisionHub final : public FleetHub {
     // What began the return home: unset, an operator's "home" (stored returned_home); else
     // the end of exploration --return-home followed (success, no_frontier).
     std::optional<EpisodeStatus> home_cause;
+    // Resumed (DecisionHub::Resume): until then a round waits for every robot to come back.
+    std::optional<std::chrono::steady_clock::time_point> resume_until;
   };
   struct OwedWrite {
     std::string what;
@@ -323,6 +356,15 @@ class DecisionHub final : public FleetHub {
   // The robot of "session" (which must be registered), checking the id the peer quoted.
   EpisodeRobot* RobotOf(Session& session, uint32_t quoted_id, const char* field);
   void StartEpisode(const wire::HelloInfo& hello);
+  // The coordinator of an episode on "map" with strategy seed "seed".
+  CoordinatorConfig CoordinatorConfigFor(const GridGeometry& map, uint64_t seed) const;
+  // Checkpoints (server/episode_checkpoint.cc). WriteCheckpoint stores the open episode's
+  // state (and, "with_map", its merged map) now, throwing StorageError when the database
+  // refuses it (inside a caller's Transaction: with the caller's writes); CheckpointSafely
+  // does it unless checkpoints are off or the episode is not stored, logging a refusal.
+  void WriteCheckpoint(bool with_map);
+  void CheckpointSafely(const char* why);
+  std::vector<uint8_t> EncodeEpisodeState(const Episode& episode) const;
   // "dropped": the server dropped it (silence, queue full), as the operators' events say.
   void RobotLeaves(RobotId robot, const char* why, bool dropped = false);
   // The robot's session closed without a Bye: it keeps its place for the silence timeout, out
@@ -343,9 +385,12 @@ class DecisionHub final : public FleetHub {
   void Decide(const std::vector<RobotId>& robots, double stamp_s);
   // Stores the episode's buffered poses and scans (StoreSafely: refused, they are dropped).
   void FlushObservations(Episode& episode);
-  // Stores the robot's decision (and its robots row if that is still missing) and sends the
-  // Goal; when storage fails, keeps it as "unsent" and answers STORAGE_UNAVAILABLE.
-  void Deliver(EpisodeRobot& robot, EpisodeRobot::Unsent goal);
+  // Stores the robots' decisions (and robots rows still missing) together with the episode's
+  // checkpoint, in one transaction, then sends the Goals; when storage fails, nothing of it is
+  // stored, and each robot keeps its goal as "unsent" and is answered STORAGE_UNAVAILABLE.
+  // "request_stamps" [s]: the request each goal answers.
+  void Deliver(std::vector<std::pair<RobotId, EpisodeRobot::Unsent>> goals,
+               const std::vector<double>& request_stamps);
   // Runs "write"; false (logged, counted) when the database refused it.
   bool StoreSafely(const std::string& what, const std::function<void()>& write);
   // Runs "write": done, refused for a reason that may pass (locked, full, read-only, I/O), or

@@ -343,6 +343,119 @@ TEST(DecisionHubTest, ARoundPastItsBudgetSendsAndStoresOutOfTimeAndCountsIt) {
   EXPECT_EQ(stored[0].cell_kind, CellKind::kNone);
 }
 
+// A daemon that dies (the hub destroyed without Shutdown) leaves its open episode with a
+// checkpoint; a new hub resumes it: the robots reconnect at their places, a robot asking again
+// for the goal it was decided (same stamp) gets that goal, stored once, and the next round
+// goes on from the saved state, its map included.
+TEST(DecisionHubTest, AResumedEpisodeTakesItsRobotsBackAndSendsAnUndeliveredGoalAgain) {
+  TempDb dir;
+  RunStore store(dir.file());
+  const RunId run = store.CreateRun({"nearest", "test", "{}", ""});
+  Clock clock;
+  wire::Goal first_a, first_b;
+  int64_t known_before = 0;
+  {
+    DecisionHub hub(Config(), &store, run, clock.fn());
+    auto a = std::make_shared<FakeSink>();
+    auto b = std::make_shared<FakeSink>();
+    const SessionId sa = hub.Open(a);
+    const SessionId sb = hub.Open(b);
+    hub.Receive(sa, Hello("a", 2));
+    hub.Receive(sb, Hello("b", 2));
+    ASSERT_TRUE(a->Take().has_welcome());
+    ASSERT_TRUE(b->Take().has_welcome());
+    hub.Receive(sa, Observation(0, 0.0, {0.0, 0.0, 0.0}, 100.0f));
+    hub.Receive(sb, Observation(1, 0.0, {1.0, 0.0, 0.0}, 100.0f));
+    hub.Receive(sa, Request(0, 0.5));
+    hub.Receive(sb, Request(1, 0.5));
+    first_a = a->Take().goal();
+    first_b = b->Take().goal();
+    ASSERT_TRUE(first_a.has_target());
+    const EpisodeId episode = store.GetRun(run)->episodes.at(0).id;
+    ASSERT_EQ(store.ListDecisions(episode).size(), 2u);
+    known_before = store.database().QueryInt("SELECT map_round FROM episode_checkpoints");
+    EXPECT_EQ(known_before, 1) << "the map is saved with the round";
+  }  // the daemon dies: no Shutdown, nothing stored as ended
+  const std::optional<ResumableEpisode> resumable = store.FindResumableEpisode();
+  ASSERT_TRUE(resumable);
+  EXPECT_EQ(resumable->checkpoint.round, 1);
+
+  HubConfig other = Config();
+  other.strategy = "cost";
+  DecisionHub wrong(other, &store, run, clock.fn());
+  EXPECT_THROW(wrong.Resume(*resumable, 30.0), std::invalid_argument)
+      << "a checkpoint of another strategy";
+
+  DecisionHub hub(Config(), &store, run, clock.fn());
+  hub.Resume(*resumable, 30.0);
+  EXPECT_EQ(hub.robot_count(), 2);
+  auto a = std::make_shared<FakeSink>();
+  const SessionId sa = hub.Open(a);
+  hub.Receive(sa, Hello("a", 2));
+  const wire::ServerMessage welcome = a->Take();
+  ASSERT_TRUE(welcome.has_welcome());
+  EXPECT_EQ(welcome.welcome().robot_id(), 0u) << "its own place";
+  EXPECT_EQ(welcome.welcome().episode_id(), static_cast<uint64_t>(resumable->episode.id.value));
+  // It never got its goal: it asks again with the same stamp, and gets the same goal.
+  hub.Receive(sa, Request(0, 0.5));
+  const wire::ServerMessage again = a->Take();
+  ASSERT_TRUE(again.has_goal());
+  EXPECT_EQ(again.goal().SerializeAsString(), first_a.SerializeAsString());
+  EXPECT_EQ(store.ListDecisions(resumable->episode.id).size(), 2u) << "stored once";
+
+  // b comes back, both go on: round 2 is decided from the resumed state.
+  auto b = std::make_shared<FakeSink>();
+  const SessionId sb = hub.Open(b);
+  hub.Receive(sb, Hello("b", 2));
+  ASSERT_EQ(b->Take().welcome().robot_id(), 1u);
+  wire::ClientMessage outcome;
+  *outcome.mutable_goal_outcome() =
+      wire::ToWire(wire::OutcomeInfo{RobotId(1), GoalStatus::kReached, 4.0});
+  hub.Receive(sb, outcome);
+  hub.Receive(sa, Observation(0, 5.0, {0.2, 0.0, 0.0}, 100.0f));
+  hub.Receive(sb, Observation(1, 5.0, {1.2, 0.0, 0.0}, 100.0f));
+  hub.Receive(sa, Request(0, 5.5));
+  EXPECT_TRUE(a->sent.empty()) << "the round waits for b";
+  hub.Receive(sb, Request(1, 5.5));
+  const wire::ServerMessage second_a = a->Take();
+  const wire::ServerMessage second_b = b->Take();
+  ASSERT_TRUE(second_a.has_goal());
+  EXPECT_EQ(second_a.goal().step(), 2u);
+  EXPECT_EQ(second_b.goal().step(), 2u);
+  const std::vector<StoredDecision> stored = store.ListDecisions(resumable->episode.id);
+  ASSERT_EQ(stored.size(), 4u);
+  EXPECT_EQ(stored[0].outcome, std::nullopt);
+  EXPECT_EQ(stored[1].outcome, GoalStatus::kReached) << "b's outcome lands on its old decision";
+  EXPECT_EQ(store.LoadEpisodeCheckpoint(resumable->episode.id)->round, 2);
+}
+
+TEST(DecisionHubTest, AResumedRobotNotBackWithinTheGraceIsDroppedAndTheEpisodeInterrupted) {
+  TempDb dir;
+  RunStore store(dir.file());
+  const RunId run = store.CreateRun({"nearest", "test", "{}", ""});
+  Clock clock;
+  {
+    DecisionHub hub(Config(), &store, run, clock.fn());
+    auto a = std::make_shared<FakeSink>();
+    const SessionId sa = hub.Open(a);
+    hub.Receive(sa, Hello("a", 1));
+    hub.Receive(sa, Observation(0, 0.0, {0.0, 0.0, 0.0}, 100.0f));
+    hub.Receive(sa, Request(0, 0.5));
+  }
+  const std::optional<ResumableEpisode> resumable = store.FindResumableEpisode();
+  ASSERT_TRUE(resumable);
+  DecisionHub hub(Config(), &store, run, clock.fn());
+  hub.Resume(*resumable, 5.0);
+  clock.now += std::chrono::seconds(4);
+  hub.CheckTimeouts();
+  EXPECT_EQ(hub.robot_count(), 1) << "still within the grace";
+  clock.now += std::chrono::seconds(2);
+  hub.CheckTimeouts();
+  EXPECT_EQ(hub.robot_count(), 0);
+  EXPECT_EQ(store.GetEpisode(resumable->episode.id)->status, EpisodeStatus::kInterrupted);
+  EXPECT_FALSE(store.LoadEpisodeCheckpoint(resumable->episode.id));
+}
+
 TEST(DecisionHubTest, WithoutABudgetNothingRunsOutOfTime) {
   StoredHub h;
   auto a = std::make_shared<FakeSink>();

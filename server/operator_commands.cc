@@ -130,6 +130,7 @@ void DecisionHub::OnCommand(Session& session, const wire::OperatorCommand& comma
   wire::ServerMessage reply;
   try {
     const std::string done = Execute(command);
+    CheckpointSafely("after an operator's command");
     spdlog::info("operator {}: {}: {}", sink->Describe(), name, done);
     reply.mutable_command_ack()->set_request_id(command.request_id());
     reply.mutable_command_ack()->set_message(done);
@@ -416,7 +417,7 @@ bool DecisionHub::AnswerForOperator(RobotId id, EpisodeRobot& robot, double stam
     Emit(std::move(event));
   }
   const WriteBatch batch(*this);
-  Deliver(robot, {std::move(decision), std::move(goal)});
+  Deliver({{id, EpisodeRobot::Unsent{std::move(decision), std::move(goal)}}}, {stamp_s});
   return true;
 }
 

@@ -61,6 +61,7 @@ struct Flags {
   bool record_scans = false;
   bool return_home = false;
   std::optional<double> target_coverage;
+  std::optional<double> resume_grace_s;
 };
 
 // The database could not be opened for this daemon (owned by another process, corrupt, not a
@@ -83,7 +84,20 @@ std::unique_ptr<RunStore> OpenStore(const DaemonConfig& config) {
 int Serve(const DaemonConfig& config) {
   const std::unique_ptr<RunStore> owned_store = OpenStore(config);
   RunStore& store = *owned_store;
-  const InterruptedCounts interrupted = store.MarkInterrupted();
+  // The episode an earlier daemon left open, resumed unless told not to.
+  std::optional<ResumableEpisode> resumable;
+  if (config.resume_grace_s > 0.0 && config.hub.checkpoint) {
+    try {
+      resumable = store.FindResumableEpisode();
+    } catch (const StorageError& e) {
+      spdlog::error(
+          "{}: the open episode's checkpoint cannot be read ({}); it is marked "
+          "interrupted",
+          config.db, e.what());
+    }
+  }
+  const InterruptedCounts interrupted =
+      store.MarkInterrupted(resumable ? std::optional(resumable->episode.id) : std::nullopt);
   if (interrupted.runs > 0 || interrupted.episodes > 0) {
     spdlog::warn(
         "{}: marked {} run(s) and {} episode(s) left running by an earlier process "
@@ -109,7 +123,10 @@ int Serve(const DaemonConfig& config) {
                                                      : nlohmann::json(nullptr)},
       {"listen", config.tcp.host + ":" + std::to_string(config.tcp.port)},
       {"dds", config.dds_enabled ? nlohmann::json(config.dds_domain) : nlohmann::json(nullptr)}};
-  const RunId run = store.CreateRun({config.hub.strategy, "fleet", run_config.dump(), ""});
+  // A resumed episode's run goes on; else a new run.
+  const RunId run = resumable
+                        ? resumable->run
+                        : store.CreateRun({config.hub.strategy, "fleet", run_config.dump(), ""});
   {
     boost::system::error_code ec;
     const auto address = asio::ip::make_address(config.tcp.host, ec);
@@ -127,6 +144,15 @@ int Serve(const DaemonConfig& config) {
   asio::signal_set signals(io, SIGINT, SIGTERM);
   std::unique_ptr<FoxgloveWsServer> ws;  // outlives the hub, which calls it
   DecisionHub hub(config.hub, &store, run);
+  if (resumable) {
+    try {
+      hub.Resume(*resumable, config.resume_grace_s);
+    } catch (const std::exception& e) {
+      spdlog::error("episode {} of run {} cannot be resumed: {}; it is marked interrupted",
+                    resumable->episode.id.value, run.value, e.what());
+      store.InterruptEpisode(resumable->episode.id);
+    }
+  }
   TcpServer tcp(io, hub, config.tcp);
   const auto endpoint = tcp.endpoint();
   const std::string host = endpoint.address().is_v6() ? "[" + endpoint.address().to_string() + "]"
@@ -295,6 +321,11 @@ int main(int argc, char** argv) {
                  "once reached, every robot is answered done (config key target_coverage; "
                  "default none, the fleet ends its episodes)")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--resume-grace", f.resume_grace_s,
+                 "At start, resume the episode an earlier vorexd left open on the database (it "
+                 "was killed or lost power) and give its robots this many seconds to reconnect; "
+                 "0: mark it interrupted instead (config key resume_grace_s, default 60)")
+      ->check(CLI::Range(0.0, 86400.0));
   app.add_option("--max-robots", f.max_robots, "Robots per episode (default 64)")
       ->check(CLI::Range(1, 1024));
   app.add_option("--silence-timeout", f.silence_timeout_s,
@@ -342,6 +373,7 @@ int main(int argc, char** argv) {
     if (f.dds_best_effort_scans) config.dds_reliable_scans = false;
     if (f.max_robots) config.hub.max_robots = *f.max_robots;
     if (f.return_home) config.hub.return_home = true;
+    if (f.resume_grace_s) config.resume_grace_s = *f.resume_grace_s;
     if (f.target_coverage) {
       if (*f.target_coverage <= 0.0) {
         throw ConfigError("--target-coverage: 0 is not a coverage in (0, 1] (0.9 is 90 %)");

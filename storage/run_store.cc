@@ -368,7 +368,7 @@ std::string RunStore::Now() const { return FormatIso8601Utc(clock_()); }
 
 int RunStore::InterruptEpisodes(std::optional<RunId> run,
                                 const std::optional<std::string>& ended_at,
-                                std::optional<EpisodeId> episode) {
+                                std::optional<EpisodeId> episode, std::optional<EpisodeId> keep) {
   Statement update = db_.Prepare(R"sql(
 UPDATE episodes SET
   status = 'interrupted',
@@ -385,12 +385,24 @@ UPDATE episodes SET
   true_coverage = (SELECT true_coverage FROM step_metrics m WHERE m.episode_id = episodes.id
                    ORDER BY step DESC LIMIT 1)
 WHERE status = 'running' AND (?2 IS NULL OR run_id = ?2) AND (?3 IS NULL OR id = ?3)
+  AND (?4 IS NULL OR id != ?4)
 )sql");
   update.BindOptionalText(1, ended_at);
   update.BindOptionalInt(2, run ? std::optional<int64_t>(run->value) : std::nullopt);
   update.BindOptionalInt(3, episode ? std::optional<int64_t>(episode->value) : std::nullopt);
+  update.BindOptionalInt(4, keep ? std::optional<int64_t>(keep->value) : std::nullopt);
   update.Run();
-  return static_cast<int>(db_.Changes());
+  const int changed = static_cast<int>(db_.Changes());
+  DeleteEndedCheckpoints();
+  return changed;
+}
+
+void RunStore::DeleteEndedCheckpoints() {
+  db_.Prepare(R"sql(
+DELETE FROM episode_checkpoints
+WHERE episode_id IN (SELECT id FROM episodes WHERE status != 'running')
+)sql")
+      .Run();
 }
 
 void RunStore::InterruptEpisode(EpisodeId episode) {
@@ -401,17 +413,27 @@ void RunStore::InterruptEpisode(EpisodeId episode) {
   transaction.Commit();
 }
 
-InterruptedCounts RunStore::MarkInterrupted() {
+InterruptedCounts RunStore::MarkInterrupted(std::optional<EpisodeId> keep) {
   Transaction transaction(db_);
   InterruptedCounts counts;
-  counts.episodes = InterruptEpisodes(std::nullopt, std::nullopt);
+  std::optional<int64_t> keep_run;
+  if (keep) {
+    Statement q = db_.Prepare("SELECT run_id FROM episodes WHERE id = ?1 AND status = 'running'");
+    q.BindInt(1, keep->value);
+    if (!q.Step()) {
+      throw StorageError("episode " + std::to_string(keep->value) + " is not running");
+    }
+    keep_run = q.ColumnInt(0);
+  }
+  counts.episodes = InterruptEpisodes(std::nullopt, std::nullopt, std::nullopt, keep);
   db_.Prepare(R"sql(
 UPDATE runs SET
   status = 'interrupted',
   ended_at = max(started_at, coalesce(
       (SELECT max(ended_at) FROM episodes e WHERE e.run_id = runs.id), started_at))
-WHERE status = 'running'
+WHERE status = 'running' AND (?1 IS NULL OR id != ?1)
 )sql")
+      .BindOptionalInt(1, keep_run)
       .Run();
   counts.runs = static_cast<int>(db_.Changes());
   transaction.Commit();
@@ -586,6 +608,9 @@ WHERE id = ?1 AND status = 'running'
   if (db_.Changes() != 1) {
     throw StorageError("episode " + std::to_string(episode.value) + " is not running (or unknown)");
   }
+  db_.Prepare("DELETE FROM episode_checkpoints WHERE episode_id = ?1")
+      .BindInt(1, episode.value)
+      .Run();
   transaction.Commit();
 }
 
@@ -1113,6 +1138,92 @@ std::vector<CheckpointInfo> RunStore::ListCheckpoints() {
   std::vector<CheckpointInfo> checkpoints;
   while (q.Step()) checkpoints.push_back(ReadCheckpointInfo(q));
   return checkpoints;
+}
+
+void RunStore::SaveEpisodeCheckpoint(EpisodeId episode, int round, std::span<const uint8_t> state,
+                                     std::optional<std::span<const uint8_t>> map) {
+  if (round < 0) throw StorageError("episode checkpoint: negative round " + std::to_string(round));
+  Transaction transaction(db_);
+  Statement running = db_.Prepare("SELECT status FROM episodes WHERE id = ?1");
+  running.BindInt(1, episode.value);
+  if (!running.Step() || running.ColumnText(0) != "running") {
+    throw StorageError("episode checkpoint: episode " + std::to_string(episode.value) +
+                       " is not running (or unknown)");
+  }
+  const std::string now = Now();
+  const std::vector<uint8_t> packed_state = CompressCells(state);
+  db_.Prepare(R"sql(
+INSERT INTO episode_checkpoints (episode_id, round, saved_at, state_bytes, state)
+VALUES (?1, ?2, ?3, ?4, ?5)
+ON CONFLICT (episode_id) DO UPDATE SET
+  round = excluded.round, saved_at = excluded.saved_at, state_bytes = excluded.state_bytes,
+  state = excluded.state
+)sql")
+      .BindInt(1, episode.value)
+      .BindInt(2, round)
+      .BindText(3, now)
+      .BindInt(4, static_cast<int64_t>(state.size()))
+      .BindBlob(5, packed_state)
+      .Run();
+  if (map) {
+    const std::vector<uint8_t> packed_map = CompressCells(*map);
+    db_.Prepare(R"sql(
+UPDATE episode_checkpoints SET map_round = ?2, map_saved_at = ?3, map_bytes = ?4, map = ?5
+WHERE episode_id = ?1
+)sql")
+        .BindInt(1, episode.value)
+        .BindInt(2, round)
+        .BindText(3, now)
+        .BindInt(4, static_cast<int64_t>(map->size()))
+        .BindBlob(5, packed_map)
+        .Run();
+  }
+  transaction.Commit();
+}
+
+std::optional<EpisodeCheckpoint> RunStore::LoadEpisodeCheckpoint(EpisodeId episode) {
+  Statement q = db_.Prepare(R"sql(
+SELECT round, saved_at, state_bytes, state, map_round, map_bytes, map
+FROM episode_checkpoints WHERE episode_id = ?1
+)sql");
+  q.BindInt(1, episode.value);
+  if (!q.Step()) return std::nullopt;
+  EpisodeCheckpoint c;
+  c.episode = episode;
+  c.round = static_cast<int>(q.ColumnInt(0));
+  c.saved_at = q.ColumnText(1);
+  const auto unpack = [&](int size_column, int blob_column, const char* what) {
+    const int64_t size = q.ColumnInt(size_column);
+    try {
+      return DecompressCells(q.ColumnBlob(blob_column), static_cast<size_t>(size));
+    } catch (const StorageError& e) {
+      throw StorageError("episode checkpoint of episode " + std::to_string(episode.value) +
+                         ": its " + what + " is damaged (" + e.what() + ")");
+    }
+  };
+  c.state = unpack(2, 3, "state");
+  if (!q.IsNull(4)) {
+    c.map_round = static_cast<int>(q.ColumnInt(4));
+    c.map = unpack(5, 6, "map");
+  }
+  return c;
+}
+
+std::optional<ResumableEpisode> RunStore::FindResumableEpisode() {
+  Statement q = db_.Prepare(R"sql(
+SELECT e.id, e.run_id FROM episodes e
+JOIN runs r ON r.id = e.run_id
+JOIN episode_checkpoints c ON c.episode_id = e.id
+WHERE e.status = 'running' AND r.status = 'running'
+ORDER BY c.saved_at DESC, e.id DESC LIMIT 1
+)sql");
+  if (!q.Step()) return std::nullopt;
+  const EpisodeId episode{q.ColumnInt(0)};
+  ResumableEpisode r;
+  r.run = RunId{q.ColumnInt(1)};
+  r.episode = GetEpisode(episode).value();
+  r.checkpoint = LoadEpisodeCheckpoint(episode).value();
+  return r;
 }
 
 void RunStore::CheckpointWal() {

@@ -282,6 +282,24 @@ struct Checkpoint {
   std::vector<uint8_t> bytes{};
 };
 
+// vorexd's checkpoint of an open episode (schema 7, table episode_checkpoints): what a
+// restarted daemon resumes it from. The bytes are the daemon's (server/episode_checkpoint.h);
+// the store keeps them zlib-compressed and hands them back exactly.
+struct EpisodeCheckpoint {
+  EpisodeId episode{};
+  int round = 0;                   // the decision rounds the state includes
+  std::string saved_at{};          // ISO 8601 UTC
+  std::vector<uint8_t> state{};    // the daemon's episode state, as saved
+  std::optional<int> map_round{};  // the round the map is from; none: no map saved yet
+  std::vector<uint8_t> map{};      // the merged map, as saved (empty without map_round)
+};
+// A running episode of a running run that has a checkpoint: what a restarted vorexd may resume.
+struct ResumableEpisode {
+  RunId run{};
+  StoredEpisode episode{};
+  EpisodeCheckpoint checkpoint{};
+};
+
 struct InterruptedCounts {
   int runs = 0;
   int episodes = 0;
@@ -315,7 +333,8 @@ class RunStore {
   // on start, to close what a previous (killed) process left open. An interrupted episode's
   // ended_at is the time of its last stored decision or metrics (its last sign of life).
   // The owner lock guarantees that no other live process has runs open in the file.
-  InterruptedCounts MarkInterrupted();
+  // "keep": an episode (and its run) to leave running, the one a daemon resumes.
+  InterruptedCounts MarkInterrupted(std::optional<EpisodeId> keep = std::nullopt);
 
   RunId CreateRun(const NewRun& run);
   // Ends a running run with "status" (kFinished or kInterrupted); any of its episodes still
@@ -394,6 +413,19 @@ class RunStore {
   // The steps the episode has snapshots at, ascending (LoadMapSnapshot of each gives it).
   std::vector<int> ListMapSnapshotSteps(EpisodeId episode);
 
+  // Stores the state of a running episode at "round" (and, when "map" is given, its map at
+  // the same round), replacing the episode's earlier state (and map); an earlier map stays
+  // when none is given. Inside a caller's Transaction it commits with the round's decisions.
+  // Throws StorageError when the episode is not running. Ending the episode (EndEpisode,
+  // InterruptEpisode, MarkInterrupted, FinishRun) deletes its checkpoint.
+  void SaveEpisodeCheckpoint(EpisodeId episode, int round, std::span<const uint8_t> state,
+                             std::optional<std::span<const uint8_t>> map = std::nullopt);
+  // The episode's checkpoint, none when it has none. Throws StorageError when a stored blob
+  // does not decompress.
+  std::optional<EpisodeCheckpoint> LoadEpisodeCheckpoint(EpisodeId episode);
+  // The newest running episode of a running run with a checkpoint, none if there is none.
+  std::optional<ResumableEpisode> FindResumableEpisode();
+
   // Stores "bytes" as a checkpoint, with their size and SHA-256.
   CheckpointId SaveCheckpoint(const NewCheckpoint& checkpoint, std::span<const uint8_t> bytes);
   // The checkpoint, bytes identical to those saved; none for an unknown id. Throws
@@ -429,8 +461,12 @@ class RunStore {
   std::string Now() const;
   // Interrupts the running episodes (of "run", or all) and returns how many; "ended_at" none
   // means each episode's last sign of life.
+  // "keep": an episode left running.
   int InterruptEpisodes(std::optional<RunId> run, const std::optional<std::string>& ended_at,
-                        std::optional<EpisodeId> episode = std::nullopt);
+                        std::optional<EpisodeId> episode = std::nullopt,
+                        std::optional<EpisodeId> keep = std::nullopt);
+  // Deletes the checkpoints of episodes that are no longer running.
+  void DeleteEndedCheckpoints();
 
   // Declared before db_: released after the connection is closed.
   std::unique_ptr<OwnerLock> lock_;

@@ -294,9 +294,27 @@ DROP TABLE episodes;
 ALTER TABLE episodes_v6 RENAME TO episodes;
 )sql";
 
+// Version 7: vorexd's checkpoint of each open episode (issue 12: a restarted daemon resumes
+// it). One row per episode, replaced as the episode goes on and deleted when it ends.
+constexpr std::string_view kSchemaV7 = R"sql(
+CREATE TABLE episode_checkpoints (
+  episode_id    INTEGER PRIMARY KEY REFERENCES episodes(id) ON DELETE CASCADE,
+  round         INTEGER NOT NULL CHECK (round >= 0),
+  saved_at      TEXT NOT NULL,
+  state_bytes   INTEGER NOT NULL CHECK (state_bytes >= 0),
+  state         BLOB NOT NULL,
+  map_round     INTEGER,
+  map_saved_at  TEXT,
+  map_bytes     INTEGER,
+  map           BLOB,
+  CHECK ((map IS NULL) = (map_round IS NULL))
+);
+)sql";
+
 constexpr std::array kMigrations = {
     Migration{1, kSchemaV1}, Migration{2, kSchemaV2}, Migration{3, kSchemaV3},
     Migration{4, kSchemaV4}, Migration{5, kSchemaV5}, Migration{6, kSchemaV6},
+    Migration{7, kSchemaV7},
 };
 
 // Foreign key enforcement off for the lifetime of this object (it cannot change inside a

@@ -1067,7 +1067,7 @@ INSERT INTO robots VALUES (1, 1, 0, 'robot0', '{}');
   }
   RunStore store(path);
   Database& db = store.database();
-  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), 6);
+  EXPECT_EQ(db.QueryInt("PRAGMA user_version"), LatestSchemaVersion());
   EXPECT_EQ(db.QueryText("PRAGMA integrity_check"), "ok");
   EXPECT_FALSE(db.Prepare("PRAGMA foreign_key_check").Step());
   EXPECT_EQ(store.GetEpisode(EpisodeId{1})->status, EpisodeStatus::kStopped);
@@ -1490,6 +1490,67 @@ TEST_F(StorageTest, MarkInterruptedClosesWhatAPreviousProcessLeftRunning) {
   const InterruptedCounts again = store.MarkInterrupted();
   EXPECT_EQ(again.runs, 0);
   EXPECT_EQ(again.episodes, 0);
+}
+
+TEST_F(StorageTest, AnEpisodeCheckpointIsReplacedKeepsItsMapAndGoesWithTheEpisodesEnd) {
+  RunStore store(Path("c.db"));
+  const Fixture f = MakeRunningEpisode(store);
+  EXPECT_FALSE(store.LoadEpisodeCheckpoint(f.episode));
+  EXPECT_FALSE(store.FindResumableEpisode());
+  const std::vector<uint8_t> state1 = Bytes("state of round 3"), map(100000, 7);
+  store.SaveEpisodeCheckpoint(f.episode, 3, state1, map);
+  std::vector<uint8_t> state2(5000);
+  for (size_t i = 0; i < state2.size(); ++i) state2[i] = static_cast<uint8_t>(i * 31 % 251);
+  store.SaveEpisodeCheckpoint(f.episode, 4, state2);  // no map: round 3's stays
+  const std::optional<EpisodeCheckpoint> c = store.LoadEpisodeCheckpoint(f.episode);
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->round, 4);
+  EXPECT_EQ(c->state, state2);
+  EXPECT_EQ(c->map_round, 3);
+  EXPECT_EQ(c->map, map);
+  EXPECT_LT(store.database().QueryInt("SELECT length(map) FROM episode_checkpoints"), 1000)
+      << "stored compressed";
+
+  const std::optional<ResumableEpisode> r = store.FindResumableEpisode();
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->run, f.run);
+  EXPECT_EQ(r->episode.id, f.episode);
+  EXPECT_EQ(r->checkpoint.state, state2);
+
+  store.EndEpisode(f.episode, {.status = EpisodeStatus::kSuccess, .steps = 4});
+  EXPECT_FALSE(store.LoadEpisodeCheckpoint(f.episode)) << "an ended episode resumes never";
+  EXPECT_EQ(store.database().QueryInt("SELECT count(*) FROM episode_checkpoints"), 0);
+  EXPECT_THROW(store.SaveEpisodeCheckpoint(f.episode, 5, state1), StorageError);
+}
+
+TEST_F(StorageTest, MarkInterruptedCanKeepTheEpisodeADaemonResumes) {
+  const fs::path path = Path("k.db");
+  Fixture resumed, other;
+  {
+    RunStore store(path, SteppingClock());
+    other = MakeRunningEpisode(store);
+    resumed = MakeRunningEpisode(store);
+    store.SaveEpisodeCheckpoint(other.episode, 1, Bytes("old"));
+    store.SaveEpisodeCheckpoint(resumed.episode, 2, Bytes("new"));
+  }  // the daemon is killed
+  RunStore store(path, SteppingClock());
+  const std::optional<ResumableEpisode> r = store.FindResumableEpisode();
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->episode.id, resumed.episode) << "the newest checkpoint";
+  const InterruptedCounts counts = store.MarkInterrupted(r->episode.id);
+  EXPECT_EQ(counts.runs, 1);
+  EXPECT_EQ(counts.episodes, 1);
+  EXPECT_EQ(store.GetRun(resumed.run)->run.status, RunStatus::kRunning);
+  EXPECT_EQ(store.GetEpisode(resumed.episode)->status, EpisodeStatus::kRunning);
+  EXPECT_EQ(store.GetEpisode(other.episode)->status, EpisodeStatus::kInterrupted);
+  EXPECT_FALSE(store.LoadEpisodeCheckpoint(other.episode)) << "deleted with its episode's end";
+  EXPECT_TRUE(store.LoadEpisodeCheckpoint(resumed.episode));
+  EXPECT_THROW(store.MarkInterrupted(other.episode), StorageError) << "not running";
+
+  store.database().Execute("UPDATE episode_checkpoints SET state = x'00ff'");
+  EXPECT_THROW(store.LoadEpisodeCheckpoint(resumed.episode), StorageError);
+  store.MarkInterrupted();
+  EXPECT_FALSE(store.FindResumableEpisode());
 }
 
 TEST_F(StorageTest, FinishRunInterruptsItsOpenEpisodes) {

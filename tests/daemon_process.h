@@ -144,7 +144,8 @@ class ChildProcess {
   int status_ = 0;
 };
 
-// A vorexd on loopback, port 0, its database and log in "dir". Extra flags after the defaults;
+// A vorexd on loopback, port 0 (unless "extra" has a --listen), its database and log in "dir".
+// Extra flags after the defaults;
 // "max_open_files" limits its file descriptors (RLIMIT_NOFILE).
 class Daemon {
  public:
@@ -152,9 +153,13 @@ class Daemon {
          const std::string& db_name = "vorex.db",
          std::optional<rlim_t> max_open_files = std::nullopt)
       : db_(dir / db_name) {
-    std::vector<std::string> args = {"--listen", "127.0.0.1:0", "--db", db_.string()};
-    bool dds = false;
-    for (const std::string& a : extra) dds = dds || a == "--dds-domain";
+    std::vector<std::string> args = {"--db", db_.string()};
+    bool dds = false, listen = false;
+    for (const std::string& a : extra) {
+      dds = dds || a == "--dds-domain";
+      listen = listen || a == "--listen";
+    }
+    if (!listen) args.insert(args.begin(), {"--listen", "127.0.0.1:0"});
     if (!dds) args.push_back("--no-dds");
     args.insert(args.end(), extra.begin(), extra.end());
     process_.emplace(VOREXD, args, dir / ("vorexd-" + std::to_string(++count_) + ".log"),

@@ -395,9 +395,9 @@ TEST(VorexdTest, KillNineKeepsEveryAnsweredDecision) {
       }
     }
   }
-  // The next daemon on the same file marks what the killed one left open.
+  // The next daemon on the same file, told not to resume, marks what the killed one left open.
   {
-    Daemon again(dir.path());
+    Daemon again(dir.path(), {"--resume-grace", "0"});
     EXPECT_EQ(again.Stop(), 0);
   }
   RunStore store(db, RunStoreOptions{.read_only = true});
@@ -419,7 +419,8 @@ TEST(VorexdTest, KillNineTenTimesLosesNoReceivedGoal) {
     std::vector<wire::GoalInfo> answered;
     std::filesystem::path db;
     {
-      Daemon d(dir.path());
+      // (Not resuming: each daemon's run is a new one; tests/resume_test.cc resumes.)
+      Daemon d(dir.path(), {"--resume-grace", "0"});
       db = d.db();
       auto robot = Connect(d);
       robot->Hello(HelloFor("robot0", "", 1));

@@ -33,6 +33,12 @@ class LearnedStrategy final : public Strategy {
     return TargetsOf(context, round.robots, actions, UsesVoronoi(loaded_.config.algo),
                      loaded_.config.action);
   }
+  // The actor's GRU state per robot (none for matd3's MLP, whose memory is empty).
+  std::string SaveState() const override { return learned::EncodeMemory(runner_.hidden()); }
+  void RestoreState(std::string_view state) override {
+    std::map<RobotId, double> unused;
+    learned::DecodeMemory(state, loaded_.actor->trunk->hidden(), runner_.hidden(), unused);
+  }
 
  private:
   learned::LoadedActor loaded_;

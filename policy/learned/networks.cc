@@ -2,7 +2,9 @@
 
 #include <dlfcn.h>
 
+#include <cstring>
 #include <filesystem>
+#include <set>
 #include <stdexcept>
 
 namespace vorex::learned {
@@ -173,6 +175,81 @@ std::vector<std::array<float, 2>> ActorRunner::Step(Actor& actor, const RoundObs
     hidden_[round.robots[k]] = h_out.slice(1, k, k + 1).clone();
   }
   return actions;
+}
+
+namespace {
+
+constexpr std::string_view kMemoryMagic = "VXM1";
+
+template <typename T>
+void Put(std::string& out, T value) {
+  out.append(reinterpret_cast<const char*>(&value), sizeof value);
+}
+
+template <typename T>
+T Get(std::string_view& in) {
+  if (in.size() < sizeof(T)) throw std::invalid_argument("strategy memory: truncated");
+  T value;
+  std::memcpy(&value, in.data(), sizeof value);
+  in.remove_prefix(sizeof value);
+  return value;
+}
+
+}  // namespace
+
+std::string EncodeMemory(const std::map<RobotId, torch::Tensor>& hidden,
+                         const std::map<RobotId, double>& scalars) {
+  std::set<RobotId> robots;
+  for (const auto& [id, h] : hidden) robots.insert(id);
+  for (const auto& [id, v] : scalars) robots.insert(id);
+  std::string out(kMemoryMagic);
+  Put<uint32_t>(out, static_cast<uint32_t>(robots.size()));
+  for (const RobotId id : robots) {
+    Put<int32_t>(out, static_cast<int32_t>(id.value));
+    const auto s = scalars.find(id);
+    Put<uint8_t>(out, s != scalars.end());
+    Put<double>(out, s != scalars.end() ? s->second : 0.0);
+    const auto h = hidden.find(id);
+    if (h == hidden.end() || !h->second.defined()) {
+      Put<uint32_t>(out, 0);
+      continue;
+    }
+    const torch::Tensor c = h->second.to(torch::kFloat).contiguous().reshape({-1});
+    Put<uint32_t>(out, static_cast<uint32_t>(c.numel()));
+    out.append(reinterpret_cast<const char*>(c.data_ptr<float>()),
+               static_cast<size_t>(c.numel()) * sizeof(float));
+  }
+  return out;
+}
+
+void DecodeMemory(std::string_view bytes, int64_t hidden, std::map<RobotId, torch::Tensor>& states,
+                  std::map<RobotId, double>& scalars) {
+  if (bytes.substr(0, kMemoryMagic.size()) != kMemoryMagic) {
+    throw std::invalid_argument("strategy memory: not a learned strategy's memory");
+  }
+  bytes.remove_prefix(kMemoryMagic.size());
+  std::map<RobotId, torch::Tensor> h_out;
+  std::map<RobotId, double> s_out;
+  const uint32_t count = Get<uint32_t>(bytes);
+  for (uint32_t k = 0; k < count; ++k) {
+    const RobotId id(Get<int32_t>(bytes));
+    const bool has_scalar = Get<uint8_t>(bytes) != 0;
+    const double scalar = Get<double>(bytes);
+    if (has_scalar) s_out[id] = scalar;
+    const uint32_t n = Get<uint32_t>(bytes);
+    if (n == 0) continue;
+    if (static_cast<int64_t>(n) != hidden || bytes.size() < n * sizeof(float)) {
+      throw std::invalid_argument("strategy memory: a hidden state of " + std::to_string(n) +
+                                  " values, the network has " + std::to_string(hidden));
+    }
+    torch::Tensor t = torch::empty({1, 1, hidden});
+    std::memcpy(t.data_ptr<float>(), bytes.data(), n * sizeof(float));
+    bytes.remove_prefix(n * sizeof(float));
+    h_out[id] = t;
+  }
+  if (!bytes.empty()) throw std::invalid_argument("strategy memory: trailing bytes");
+  states = std::move(h_out);
+  scalars = std::move(s_out);
 }
 
 }  // namespace vorex::learned

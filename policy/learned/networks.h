@@ -95,10 +95,22 @@ class ActorRunner {
   // The mean actions [n][2] of the robots of "round", advancing their hidden states.
   std::vector<std::array<float, 2>> Step(Actor& actor, const RoundObservation& round);
   void Reset() { hidden_.clear(); }
+  // The robots' hidden states (Strategy::SaveState and RestoreState).
+  std::map<RobotId, torch::Tensor>& hidden() { return hidden_; }
+  const std::map<RobotId, torch::Tensor>& hidden() const { return hidden_; }
 
  private:
   std::map<RobotId, torch::Tensor> hidden_;
 };
+
+// A learned strategy's memory as bytes (Strategy::SaveState): per robot its GRU hidden state
+// and, optionally, one number (vrptr's known share at the robot's last decision). Little-endian
+// binary, "VXM1" first. DecodeMemory takes what EncodeMemory gave, every hidden state
+// [1, 1, "hidden"]; it throws std::invalid_argument for bytes of another form or size.
+std::string EncodeMemory(const std::map<RobotId, torch::Tensor>& hidden,
+                         const std::map<RobotId, double>& scalars = {});
+void DecodeMemory(std::string_view bytes, int64_t hidden, std::map<RobotId, torch::Tensor>& states,
+                  std::map<RobotId, double>& scalars);
 
 }  // namespace vorex::learned
 

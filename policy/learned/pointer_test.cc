@@ -152,6 +152,39 @@ TEST(PointerPolicyTest, TheServedVrptrSearchesTheRoundJointlyAndSearchZeroIsTheA
   }
 }
 
+// What a daemon's checkpoint keeps of vrptr (Strategy::SaveState): its GRU states and last
+// known shares. A strategy restored from them decides the next round exactly as the one that
+// went on, and its memory is then the same, byte for byte.
+TEST(PointerPolicyTest, ItsMemoryRestoredItGoesOnAsIfNeverStopped) {
+  RegisterLearnedStrategies();
+  const auto world = testing::ManyDoorRoom();
+  const std::vector<RobotView> first = {Robot(0, 3.05, 2.05), Robot(1, 6.05, 4.05)};
+  const std::vector<RobotView> second = {Robot(0, 2.05, 2.55), Robot(1, 5.05, 3.05)};
+  const auto on = MakeStrategy("vrptr:search=0");
+  on->Reset(3);
+  on->Decide(world.Context(first), Deadline::Never());
+  const std::string saved = on->SaveState();
+  EXPECT_FALSE(saved.empty());
+  const auto went_on = on->Decide(world.Context(second), Deadline::Never());
+
+  const auto restored = MakeStrategy("vrptr:search=0");
+  restored->Reset(3);
+  restored->RestoreState(saved);
+  EXPECT_EQ(restored->SaveState(), saved);
+  const auto resumed = restored->Decide(world.Context(second), Deadline::Never());
+  ASSERT_EQ(resumed.size(), went_on.size());
+  for (size_t k = 0; k < resumed.size(); ++k) EXPECT_EQ(resumed[k].target, went_on[k].target);
+  EXPECT_EQ(restored->SaveState(), on->SaveState());
+  // Not the same as starting afresh: the memory is part of the decision's state.
+  const auto fresh = MakeStrategy("vrptr:search=0");
+  fresh->Reset(3);
+  fresh->Decide(world.Context(second), Deadline::Never());
+  EXPECT_NE(fresh->SaveState(), on->SaveState());
+
+  EXPECT_THROW(restored->RestoreState("not a memory"), std::invalid_argument);
+  EXPECT_THROW(restored->RestoreState(saved.substr(0, saved.size() - 3)), std::invalid_argument);
+}
+
 TEST(PointerPolicyTest, ABadCheckpointIsRefusedNamingTheFile) {
   const auto junk = TempFile("vrptr-junk.pt");
   std::ofstream(junk) << "not a checkpoint";

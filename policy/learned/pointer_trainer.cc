@@ -226,6 +226,12 @@ class PointerStrategy final : public Strategy {
 
   std::map<RobotId, Sequence>& sequences() { return sequences_; }
 
+  // The GRU state and the known share at the last decision, per robot.
+  std::string SaveState() const override { return learned::EncodeMemory(hidden_, last_known_); }
+  void RestoreState(std::string_view state) override {
+    learned::DecodeMemory(state, config_.hidden, hidden_, last_known_);
+  }
+
  private:
   learned::PointerActor actor_;
   PointerConfig config_;
