@@ -106,8 +106,8 @@ void DecisionHub::Resume(const ResumableEpisode& resumable, double grace_s) {
   }
   if (saved.format() != kStateFormat) {
     throw std::invalid_argument(
-        fmt::format("the checkpoint's state has format {}, this vorexd reads {}",
-                    saved.format(), kStateFormat));
+        fmt::format("the checkpoint's state has format {}, this vorexd reads {}", saved.format(),
+                    kStateFormat));
   }
   if (saved.strategy() != config_.strategy || saved.policy() != config_.policy) {
     throw std::invalid_argument(fmt::format(

@@ -101,10 +101,10 @@ TEST(ResumeTest, AnEpisodeWhoseRobotsDoNotComeBackIsInterruptedAfterTheGrace) {
   {
     Daemon first(dir.path());
     db = first.db();
-    ChildProcess fleet(VOREX_CLI,
-                       {"fleet", "--server", first.url(), "--world", "hall", "--robots", "2",
-                        "--seed", "3"},
-                       dir.path() / "fleet.log");
+    ChildProcess fleet(
+        VOREX_CLI,
+        {"fleet", "--server", first.url(), "--world", "hall", "--robots", "2", "--seed", "3"},
+        dir.path() / "fleet.log");
     for (int i = 0; i < 2000 && CountDecisions(db) < 4; ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
@@ -119,8 +119,7 @@ TEST(ResumeTest, AnEpisodeWhoseRobotsDoNotComeBackIsInterruptedAfterTheGrace) {
     for (int i = 0; i < 300 && second.process().Log().find(log_line) == std::string::npos; ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    EXPECT_NE(second.process().Log().find(log_line), std::string::npos)
-        << second.process().Log();
+    EXPECT_NE(second.process().Log().find(log_line), std::string::npos) << second.process().Log();
     EXPECT_EQ(second.Stop(), 0);
   }
   RunStore store(db, RunStoreOptions{.read_only = true});
