@@ -1,8 +1,8 @@
-// A 32-robot simulated fleet over TCP, and an 8-robot one over DDS, on the real warehouse map (../shared/maps/nav2,
-// 30 m x 50 m at 0.03 m/cell) against a real vorexd (issue 12, "Large fleets"). To stay within
-// CI's budget on two cores the fleet explores to a reduced target coverage (kTarget, of the
-// map's explorable free area) instead of the paper's 90 %; README, "Operating a running fleet",
-// has the figures.
+// A 32-robot simulated fleet over TCP, and one over DDS, on the real warehouse map
+// (../shared/maps/nav2, 30 m x 50 m at 0.03 m/cell) against a real vorexd (issue 12, "Large
+// fleets"). To stay within CI's budget on two cores the fleet explores to a reduced target coverage
+// (kTarget, of the map's explorable free area) instead of the paper's 90 %; README, "Operating a
+// running fleet", has the figures.
 
 #include <gtest/gtest.h>
 
@@ -60,8 +60,8 @@ TEST(LargeFleetTest, ThirtyTwoRobotsOverTcpExploreTheWarehouse) {
 }
 
 // The same warehouse over DDS (each robot its own participant, on the loopback
-// configuration): 8 robots to the same reduced target.
-TEST(LargeFleetTest, EightRobotsOverDdsExploreTheWarehouse) {
+// configuration): 32 robots to the same reduced target.
+TEST(LargeFleetTest, ThirtyTwoRobotsOverDdsExploreTheWarehouse) {
   ASSERT_TRUE(std::filesystem::exists(Warehouse())) << Warehouse();
   const char* source = std::getenv("VOREX_SOURCE_DIR");
   const std::string config =
@@ -73,23 +73,22 @@ TEST(LargeFleetTest, EightRobotsOverDdsExploreTheWarehouse) {
   {
     Daemon d(dir.path(), {"--strategy", "nearest", "--dds-domain", domain, "--dds-config", config,
                           "--dds-loopback"});
-    std::tie(out, code) = RunCommand(std::string(VOREX_CLI) + " fleet --server dds://" + domain +
-                                     " --dds-config " + config + " --world " +
-                                     Warehouse().string() + " --robots 8 --seed 11 " +
-                                     "--target-coverage " + kTarget + " --timeout 600 --json " +
-                                     "2>/dev/null");
+    std::tie(out, code) = RunCommand(
+        std::string(VOREX_CLI) + " fleet --server dds://" + domain + " --dds-config " + config +
+        " --world " + Warehouse().string() + " --robots " + std::to_string(kRobots) +
+        " --seed 11 " + "--target-coverage " + kTarget + " --timeout 600 --json " + "2>/dev/null");
     EXPECT_EQ(d.Stop(), 0);
   }
   ASSERT_EQ(code, 0) << out;
   const nlohmann::json result = nlohmann::json::parse(out.substr(0, out.find('\n')));
   EXPECT_TRUE(result["success"].get<bool>()) << out;
-  EXPECT_EQ(result["robots"], 8);
+  EXPECT_EQ(result["robots"], kRobots);
   RunStore store(dir.path() / "vorex.db", RunStoreOptions{.read_only = true});
   const EpisodeId episode{static_cast<int64_t>(result["server"]["episode"].get<uint64_t>())};
   EXPECT_EQ(store.GetEpisode(episode)->status, EpisodeStatus::kSuccess);
   std::set<int> decided;
   for (const StoredDecision& d : store.ListDecisions(episode)) decided.insert(d.robot_index);
-  EXPECT_EQ(decided.size(), 8u);
+  EXPECT_EQ(decided.size(), static_cast<size_t>(kRobots));
 }
 
 }  // namespace
