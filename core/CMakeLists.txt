@@ -10,6 +10,7 @@ add_library(vorex_core
   frontier.cc
   grid_geometry.cc
   log_odds_map.cc
+  map_registration.cc
   map_io.cc
   occupancy_grid.cc
 )
@@ -35,6 +36,7 @@ vorex_add_test(grid_geometry_test grid_geometry_test.cc vorex_core)
 vorex_add_test(grid_search_test grid_search_test.cc vorex_core)
 vorex_add_test(log_odds_map_test log_odds_map_test.cc vorex_core)
 vorex_add_test(map_io_test map_io_test.cc vorex_core)
+vorex_add_test(map_registration_test map_registration_test.cc vorex_core)
 vorex_add_test(plan_path_test plan_path_test.cc vorex_core)
 vorex_add_test(raycast_test raycast_test.cc vorex_core)
 vorex_add_test(robot_id_test robot_id_test.cc vorex_core)

@@ -40,6 +40,22 @@ struct Pose2 {
   friend bool operator==(const Pose2&, const Pose2&) = default;
 };
 
+// Rigid transforms of the plane as poses: "t" maps a point of its child frame into its parent
+// frame (a Pose2 "map -> odom" takes odom coordinates to map coordinates).
+inline Point2 Apply(const Pose2& t, Point2 p) {
+  const double c = std::cos(t.yaw), s = std::sin(t.yaw);
+  return {t.x + c * p.x - s * p.y, t.y + s * p.x + c * p.y};
+}
+// "a" after "b": Apply(Compose(a, b), p) == Apply(a, Apply(b, p)).
+inline Pose2 Compose(const Pose2& a, const Pose2& b) {
+  const Point2 p = Apply(a, b.position());
+  return {p.x, p.y, NormalizeAngle(a.yaw + b.yaw)};
+}
+inline Pose2 Inverse(const Pose2& t) {
+  const double c = std::cos(t.yaw), s = std::sin(t.yaw);
+  return {-(c * t.x + s * t.y), s * t.x - c * t.y, NormalizeAngle(-t.yaw)};
+}
+
 // A velocity command in the robot's base_link frame, as geometry_msgs/Twist for a
 // differential drive: forward speed and turn rate.
 struct VelocityCommand {
