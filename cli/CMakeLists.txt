@@ -22,6 +22,7 @@ add_executable(vorex
   eval_command.cc
   export_command.cc
   fleet_command.cc
+  keys_command.cc
   main.cc
   runs_command.cc
   sim_command.cc

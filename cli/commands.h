@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "client/tls_files.h"
+
 namespace vorex {
 
 // A bad flag value or input file discovered after parsing: exit code 2.
@@ -122,6 +124,9 @@ struct FleetOptions {
   // ("robot0" ...), and the first round waits for "fleet_size" robots (0: --robots).
   std::string name_prefix;
   int fleet_size = 0;
+  // tls://: each robot's certificate and key ("{robot}" in the paths stands for its name) and
+  // the fleet's CA.
+  TlsFiles tls;
   EpisodeFlags episode;
 };
 void AddFleetOptions(CLI::App& app, FleetOptions& options);
@@ -149,10 +154,31 @@ struct CtlOptions {
   std::string robot;         // retire, restore
   double target = 0.0;       // target
   std::optional<int> count;  // watch: stop after this many events
+  TlsFiles tls;              // tls://: the operator's certificate and key, the fleet's CA
 };
 // Declares `ctl`'s flags and its subcommands on "ctl".
 void AddCtlCommands(CLI::App& ctl, CtlOptions& options);
 int RunCtl(const CtlOptions& options);
+
+// --tls-cert, --tls-key, --tls-ca, as `vorex fleet` and `vorex ctl` take them ("whose": the
+// certificate's owner, for the help).
+void AddTlsFlags(CLI::App& app, TlsFiles& files, const std::string& whose);
+
+// `vorex keys`: the fleet's CA, certificates, keys and DDS permissions (cli/keys_command.cc,
+// client/keystore.h).
+struct KeysOptions {
+  enum class Verb { kNone, kInit, kRobot, kOperator, kServer };
+  Verb verb = Verb::kNone;
+  std::string dir;
+  std::vector<std::string> names;
+  std::vector<std::string> hosts;  // server: subjectAltNames beyond localhost
+  std::string server_name = "vorexd";
+  int days = 365;
+  std::string valid_from;  // YYYY-MM-DD (UTC); empty: now
+  bool force = false;
+};
+void AddKeysCommands(CLI::App& keys, KeysOptions& options);
+int RunKeys(const KeysOptions& options);
 
 // Shared by the commands: the episode config of "flags" with "seed"; the world of a --world
 // value, or UsageError naming the flag; a check that a strategy name is known.

@@ -155,7 +155,9 @@ void AddCtlCommands(CLI::App& ctl, CtlOptions& options) {
       "Operate a running vorexd: its status and event stream, pause, resume, stop, send the "
       "robots home, take a robot out of service and back, set the target coverage "
       "(the operator API, protocol version 2 over TCP)");
-  ctl.add_option("--server", options.server, "The daemon, tcp://HOST:PORT")->capture_default_str();
+  ctl.add_option("--server", options.server, "The daemon, tcp://HOST:PORT or tls://HOST:PORT")
+      ->capture_default_str();
+  AddTlsFlags(ctl, options.tls, "an operator's (vorex keys operator)");
   ctl.add_option("--token", options.token,
                  "The operator token (vorexd --operator-token); not needed on loopback when the "
                  "server has none");
@@ -199,14 +201,16 @@ void AddCtlCommands(CLI::App& ctl, CtlOptions& options) {
 }
 
 int RunCtl(const CtlOptions& options) {
-  if (options.server.rfind("tcp://", 0) != 0) {
+  if (options.server.rfind("tcp://", 0) != 0 && options.server.rfind("tls://", 0) != 0) {
     throw UsageError("--server: \"" + options.server +
-                     "\": vorex ctl speaks TCP, expected tcp://HOST:PORT");
+                     "\": vorex ctl speaks TCP, expected tcp://HOST:PORT or tls://HOST:PORT");
   }
   const auto timeout = std::chrono::milliseconds(static_cast<int64_t>(options.timeout_s * 1000.0));
   std::unique_ptr<RobotLink> link;
   try {
-    link = OpenLink(options.server);
+    LinkOptions link_options;
+    link_options.tls = options.tls;
+    link = OpenLink(options.server, link_options);
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--server: ") + e.what());
   } catch (const LinkError& e) {

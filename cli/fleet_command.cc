@@ -9,6 +9,7 @@
 #include "cli/commands.h"
 #include "cli/episodes.h"
 #include "client/remote_fleet.h"
+#include "client/tls.h"
 #include "sim/episode_runner.h"
 #include "web_export/map_image.h"
 
@@ -39,6 +40,17 @@ wire::EpisodeReport::End ToWire(EpisodeEnd end) {
 
 }  // namespace
 
+void AddTlsFlags(CLI::App& app, TlsFiles& files, const std::string& whose) {
+  app.add_option("--tls-cert", files.cert,
+                 "tls://: the certificate (PEM) of this client, " + whose +
+                     " (vorex keys: KEYSTORE/enclaves/NAME/cert.pem)");
+  app.add_option("--tls-key", files.key,
+                 "tls://: its private key (PEM; KEYSTORE/enclaves/NAME/key.pem)");
+  app.add_option("--tls-ca", files.ca,
+                 "tls://: the fleet's CA that signed the server's certificate "
+                 "(KEYSTORE/public/ca.cert.pem)");
+}
+
 void AddFleetOptions(CLI::App& app, FleetOptions& o) {
   app.add_option("--server", o.server, "vorexd to join: tcp://HOST:PORT or dds://DOMAIN")
       ->capture_default_str();
@@ -57,6 +69,7 @@ void AddFleetOptions(CLI::App& app, FleetOptions& o) {
                  "Robots of the whole fleet, this process's and others' (Hello.fleet_size: the "
                  "first round waits for them); default --robots")
       ->check(CLI::Range(0, 1024));
+  AddTlsFlags(app, o.tls, "each robot's; \"{robot}\" in the path is replaced by its name");
   app.add_option("--png", o.png,
                  "Draw the last episode's explored map, trajectories and goals to this PNG");
   AddEpisodeFlags(app, o.episode);
@@ -64,8 +77,17 @@ void AddFleetOptions(CLI::App& app, FleetOptions& o) {
 
 int RunFleet(const FleetOptions& o) {
   const World world = LoadWorldOrUsageError(o.world);
-  if (o.server.rfind("tcp://", 0) != 0 && o.server.rfind("dds://", 0) != 0) {
-    throw UsageError("--server: \"" + o.server + "\": expected tcp://HOST:PORT or dds://DOMAIN");
+  if (o.server.rfind("tcp://", 0) != 0 && o.server.rfind("tls://", 0) != 0 &&
+      o.server.rfind("dds://", 0) != 0) {
+    throw UsageError("--server: \"" + o.server +
+                     "\": expected tcp://HOST:PORT, tls://HOST:PORT or dds://DOMAIN");
+  }
+  if (o.server.rfind("tls://", 0) == 0) {
+    try {
+      o.tls.CheckComplete("--tls");
+    } catch (const TlsError& e) {
+      throw UsageError(e.what());
+    }
   }
   for (int k = 0; k < o.episodes; ++k) {
     const EpisodeConfig config = MakeEpisodeConfig(o.episode, o.seed + k);
@@ -73,6 +95,7 @@ int RunFleet(const FleetOptions& o) {
     fo.url = o.server;
     fo.fleet_token = o.token;
     fo.link.dds_config = o.dds_config;
+    fo.link.tls = o.tls;
     fo.fleet_size = static_cast<uint32_t>(o.fleet_size > 0 ? o.fleet_size : config.robots);
     fo.name_prefix = o.name_prefix;
     fo.map_hint = world.geometry();

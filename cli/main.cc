@@ -63,6 +63,11 @@ int main(int argc, char** argv) {
                                          "resume, stop, home, retire, restore, target)");
   vorex::AddCtlCommands(*ctl_cmd, ctl);
 
+  vorex::KeysOptions keys;
+  CLI::App* keys_cmd = app.add_subcommand(
+      "keys", "Make the fleet's CA, certificates and keys, and DDS permissions (a SROS2 keystore)");
+  vorex::AddKeysCommands(*keys_cmd, keys);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -85,6 +90,7 @@ int main(int argc, char** argv) {
     if (*runs_prune) return vorex::RunRunsPrune(runs);
     if (*export_cmd) return vorex::RunExport(export_options);
     if (*ctl_cmd) return vorex::RunCtl(ctl);
+    if (*keys_cmd) return vorex::RunKeys(keys);
   } catch (const vorex::UsageError& e) {
     std::fprintf(stderr, "vorex: %s\n", e.what());
     return 2;

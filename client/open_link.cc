@@ -3,6 +3,7 @@
 
 #include "client/robot_link.h"
 #include "client/tcp_link.h"
+#include "client/tls.h"
 #if VOREX_HAVE_DDS
 #include "client/dds_link.h"
 #endif
@@ -21,11 +22,13 @@ std::optional<uint32_t> ParseNumber(std::string_view text, uint32_t max) {
 
 std::unique_ptr<RobotLink> OpenLink(const std::string& url, const LinkOptions& options) {
   const std::string_view u(url);
-  if (u.rfind("tcp://", 0) == 0) {
+  const bool tls = u.rfind("tls://", 0) == 0;
+  if (tls || u.rfind("tcp://", 0) == 0) {
     const std::string_view rest = u.substr(6);
     const size_t colon = rest.rfind(':');
     if (colon == std::string_view::npos || colon == 0) {
-      throw std::invalid_argument("\"" + url + "\": expected tcp://HOST:PORT");
+      throw std::invalid_argument("\"" + url + "\": expected " + std::string(u.substr(0, 3)) +
+                                  "://HOST:PORT");
     }
     std::string host(rest.substr(0, colon));
     if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
@@ -33,7 +36,16 @@ std::unique_ptr<RobotLink> OpenLink(const std::string& url, const LinkOptions& o
     }
     const auto port = ParseNumber(rest.substr(colon + 1), 65535);
     if (!port || *port == 0) throw std::invalid_argument("\"" + url + "\": bad port");
-    return MakeTcpLink(host, static_cast<uint16_t>(*port));
+    TcpLinkOptions tcp;
+    if (tls) {
+      try {
+        options.tls.CheckComplete("--tls");
+      } catch (const TlsError& e) {
+        throw std::invalid_argument("\"" + url + "\": " + e.what());
+      }
+      tcp.tls = options.tls;
+    }
+    return MakeTcpLink(host, static_cast<uint16_t>(*port), tcp);
   }
   if (u.rfind("dds://", 0) == 0) {
     const auto domain = ParseNumber(u.substr(6), 232);  // DDS domain ids are 0..232
@@ -47,7 +59,8 @@ std::unique_ptr<RobotLink> OpenLink(const std::string& url, const LinkOptions& o
     throw LinkError("\"" + url + "\": this build has no DDS");
 #endif
   }
-  throw std::invalid_argument("\"" + url + "\": expected tcp://HOST:PORT or dds://DOMAIN");
+  throw std::invalid_argument("\"" + url +
+                              "\": expected tcp://HOST:PORT, tls://HOST:PORT or dds://DOMAIN");
 }
 
 }  // namespace vorex

@@ -20,13 +20,28 @@ RobotClient& RemoteFleet::Client(RobotId robot) {
   throw std::out_of_range("no connected robot with id " + ToString(robot));
 }
 
+namespace {
+
+std::string WithRobot(std::string path, const std::string& robot) {
+  for (size_t at = path.find("{robot}"); at != std::string::npos; at = path.find("{robot}", at)) {
+    path.replace(at, 7, robot);
+    at += robot.size();
+  }
+  return path;
+}
+
+}  // namespace
+
 RobotId RemoteFleet::Register(const RobotHello& hello) {
-  auto client =
-      std::make_unique<RobotClient>(OpenLink(options_.url, options_.link), options_.timeout);
+  const std::string name = options_.name_prefix + hello.name;
+  LinkOptions link = options_.link;
+  link.tls.cert = WithRobot(link.tls.cert, name);
+  link.tls.key = WithRobot(link.tls.key, name);
+  auto client = std::make_unique<RobotClient>(OpenLink(options_.url, link), options_.timeout);
   if (options_.log) client->SetLog(options_.log);
   wire::HelloInfo info;
   info.fleet_token = options_.fleet_token;
-  info.robot_name = options_.name_prefix + hello.name;
+  info.robot_name = name;
   info.spec = hello.spec;
   info.start_pose = hello.start_pose;
   info.fleet_size = options_.fleet_size;

@@ -15,6 +15,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "client/tls_files.h"
 #include "proto/vorex.pb.h"
 
 namespace vorex {
@@ -45,10 +46,14 @@ struct LinkOptions {
   // path); empty: CYCLONEDDS_URI when it is set, else the built-in copy of
   // deploy/cyclonedds-loopback.xml (DdsLinkOptions::cyclone_config).
   std::string dds_config;
+  // For tls:// links: this robot's (or operator's) certificate and key and the fleet's CA
+  // (client/tls.h); required there, unused elsewhere.
+  TlsFiles tls;
 };
 
-// A link to "url": "tcp://HOST:PORT" or "dds://DOMAIN". Throws LinkError when it cannot be
-// opened, std::invalid_argument naming the url when it is malformed.
+// A link to "url": "tcp://HOST:PORT", "tls://HOST:PORT" (TCP over mutual TLS) or "dds://DOMAIN".
+// Throws LinkError when it cannot be opened, std::invalid_argument naming the url when it is
+// malformed.
 std::unique_ptr<RobotLink> OpenLink(const std::string& url, const LinkOptions& options = {});
 
 }  // namespace vorex

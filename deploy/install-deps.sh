@@ -20,6 +20,8 @@ packages=(
   zlib1g-dev
   # proto/ and server/: protobuf (TCP wire), Cyclone DDS with idlc (ROS 2 wire), Boost.Asio
   protobuf-compiler libprotobuf-dev cyclonedds-dev cyclonedds-tools libboost-dev
+  # client/ and server/: TLS and the keystore (`vorex keys`), OpenSSL
+  libssl-dev
   # web_export/: MCAP chunk compression
   libzstd-dev liblz4-dev
   # tests and benchmarks

@@ -154,6 +154,18 @@ map:
   min_resolution: 0.001
   max_resolution: 10
 
+# TLS on the robots' TCP port (README "Transport security"; `vorex keys init` makes the files):
+# with cert, key and ca set, clients speak TLS 1.3 (1.2 at least) to tls://HOST:PORT and must
+# present a certificate the ca signed; a robot may register only the name its certificate
+# carries (subject CN), and needs no token. Plaintext TCP is then admitted from loopback only
+# (token rules as above) unless allow_plaintext. Flags --tls-cert, --tls-key, --tls-ca,
+# --tls-allow-plaintext.
+# tls:
+#   cert: /etc/vorex/keystore/enclaves/vorexd/cert.pem
+#   key: /etc/vorex/keystore/enclaves/vorexd/key.pem
+#   ca: /etc/vorex/keystore/public/ca.cert.pem
+#   allow_plaintext: false
+
 # The live view (Foxglove WebSocket, README "Live view"): off unless this section (or
 # --ws-listen) is given. Without a token it binds and admits loopback only.
 # ws:

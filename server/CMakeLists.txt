@@ -19,7 +19,7 @@ add_library(vorex_daemon
 )
 target_include_directories(vorex_daemon PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_daemon PUBLIC
-  vorex_server vorex_wire vorex_storage spdlog::spdlog Boost::headers
+  vorex_server vorex_wire vorex_storage vorex_tls spdlog::spdlog Boost::headers
   Threads::Threads yaml-cpp)
 
 # The live view (server/foxglove_ws.h): the Foxglove WebSocket protocol with Boost.Beast (header
@@ -39,6 +39,7 @@ target_compile_definitions(vorexd PRIVATE VOREX_HAVE_DDS=1 VOREX_HAVE_LEARNED=1)
 
 vorex_add_test(coordinator_test coordinator_test.cc vorex_server)
 vorex_add_test(decision_hub_test decision_hub_test.cc vorex_daemon)
+vorex_add_test(tcp_server_test tcp_server_test.cc vorex_daemon)
 vorex_add_test(operator_commands_test operator_commands_test.cc vorex_daemon)
 vorex_add_test(foxglove_ws_test foxglove_ws_test.cc vorex_live_view nlohmann_json::nlohmann_json)
 # GCC 12 at -O2 with the sanitizers warns falsely inside Boost 1.74 Beast's HTTP parser

@@ -95,7 +95,7 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
   CheckKeys(root,
             {"listen", "db", "strategy", "policy", "token", "operator_token", "seed", "schedule",
              "dds", "limits", "map", "log_level", "snapshot_every_steps", "decision_budget_ms",
-             "storage", "ws", "return_home", "target_coverage"},
+             "storage", "ws", "return_home", "target_coverage", "tls"},
             file);
   const auto at = [&](const std::string& key) { return file + ": " + key; };
   if (root["listen"])
@@ -141,6 +141,15 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
       if (c.dds_domain > 232) throw ConfigError(at("dds.domain") + ": must be 0-232");
     }
     if (dds["config"]) c.dds_config = Get<std::string>(dds["config"], at("dds.config"));
+  }
+  if (const YAML::Node tls = root["tls"]) {
+    CheckKeys(tls, {"cert", "key", "ca", "allow_plaintext"}, at("tls"));
+    if (tls["cert"]) c.tcp.tls.cert = Get<std::string>(tls["cert"], at("tls.cert"));
+    if (tls["key"]) c.tcp.tls.key = Get<std::string>(tls["key"], at("tls.key"));
+    if (tls["ca"]) c.tcp.tls.ca = Get<std::string>(tls["ca"], at("tls.ca"));
+    if (tls["allow_plaintext"]) {
+      c.tcp.tls_allow_plaintext = Get<bool>(tls["allow_plaintext"], at("tls.allow_plaintext"));
+    }
   }
   if (const YAML::Node ws = root["ws"]) {
     CheckKeys(ws,

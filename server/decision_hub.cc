@@ -151,6 +151,26 @@ void DecisionHub::Reject(SessionId session, Error::Code code, const std::string&
   }
 }
 
+void DecisionHub::RefuseAuthentication(SessionId id, const std::string& message, bool answer) {
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end() || it->second.closing) return;
+  Session& session = it->second;
+  // One line per failure: the back-off closes a failing peer's connections before they get
+  // here, so that a flood of them stays a few lines (limits.auth_failures_before_backoff).
+  spdlog::warn("session {} ({}): authentication refused: {}", id, session.sink->Describe(),
+               message);
+  NoteAuthFailure(session);
+  session.closing = true;
+  const std::shared_ptr<SessionSink> sink = session.sink;
+  if (answer) sink->Send(wire::MakeError(Error::BAD_TOKEN, message));
+  sink->Close();
+}
+
+bool DecisionHub::InAuthBackoff(const std::string& peer_address) const {
+  const auto it = auth_failures_.find(peer_address);
+  return it != auth_failures_.end() && clock_() < it->second.refused_until;
+}
+
 void DecisionHub::Closed(SessionId id) {
   const auto it = sessions_.find(id);
   if (it == sessions_.end()) return;
@@ -449,7 +469,20 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   const wire::Decoded<wire::HelloInfo> info = wire::FromWire(hello);
   if (!info.ok()) throw HubError(Error::BAD_VALUE, info.error().ToString());
   const wire::HelloInfo& h = info.value();
-  if (config_.fleet_token.empty()) {
+  if (const auto certificate = session.sink->PeerCertificate()) {
+    // The certificate is the credential, and it names the one robot this peer may be.
+    if (certificate->role != "robot" || certificate->name != h.robot_name) {
+      NoteAuthFailure(session);
+      throw HubError(Error::BAD_TOKEN,
+                     certificate->role != "robot"
+                         ? "this connection's certificate (CN=" + certificate->name +
+                               ", OU=" + certificate->role + ") is not a robot's"
+                         : "hello.robot_name: \"" + h.robot_name +
+                               "\": this connection's certificate is robot \"" + certificate->name +
+                               "\"'s (CN=" + certificate->name +
+                               "); a robot may register only the name its certificate carries");
+    }
+  } else if (config_.fleet_token.empty()) {
     if (!session.sink->IsLoopback()) {
       NoteAuthFailure(session);
       throw HubError(Error::BAD_TOKEN,

@@ -176,6 +176,8 @@ class DecisionHub final : public FleetHub {
   SessionId Open(std::shared_ptr<SessionSink> sink) override;
   void Receive(SessionId session, const wire::ClientMessage& message) override;
   void Reject(SessionId session, wire::Error::Code code, const std::string& message) override;
+  void RefuseAuthentication(SessionId session, const std::string& message, bool answer) override;
+  bool InAuthBackoff(const std::string& peer_address) const override;
   void Closed(SessionId session) override;
   void SetMapListener(MapListener listener) override;
   // "view" (not owned; null: none) is told of every episode from now on (see LiveView).

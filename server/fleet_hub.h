@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "core/occupancy_grid.h"
@@ -36,6 +37,16 @@ class SessionSink {
   // The peer's address without the port ("tcp 127.0.0.1"): what the authentication back-off
   // counts failures by. By default Describe().
   virtual std::string PeerAddress() const { return Describe(); }
+
+  // The peer's verified certificate (TLS with a client certificate the CA signed): its
+  // subject CN, the one robot or operator name it may register, and OU, its role ("robot",
+  // "operator"; client/keystore.h). nullopt for a transport without one: then the tokens
+  // decide. A session with one is admitted by it, without a token.
+  struct Certificate {
+    std::string name;
+    std::string role;
+  };
+  virtual std::optional<Certificate> PeerCertificate() const { return std::nullopt; }
 };
 
 using SessionId = uint64_t;
@@ -54,6 +65,20 @@ class FleetHub {
   // a message that does not parse): the hub logs it, answers with an Error of "code" and
   // "message", and closes the session.
   virtual void Reject(SessionId session, wire::Error::Code code, const std::string& message) = 0;
+  // The session's peer failed to authenticate below the message level (its TLS handshake
+  // refused its certificate, plaintext where TLS is required): logged, counted with the failed
+  // Hellos of its peer address for the authentication back-off, answered BAD_TOKEN "message"
+  // when "answer" (a plaintext peer can read it), and the session closed.
+  virtual void RefuseAuthentication(SessionId session, const std::string& message, bool answer) {
+    (void)answer;
+    Reject(session, wire::Error::BAD_TOKEN, message);
+  }
+  // True while the peer address (SessionSink::PeerAddress) is in its authentication back-off:
+  // a transport may close its connections before spending a handshake on them.
+  virtual bool InAuthBackoff(const std::string& peer_address) const {
+    (void)peer_address;
+    return false;
+  }
   // The session is gone (closed by either side, reset, DDS peer lost). Its robot, if any,
   // leaves the fleet. Unknown or already closed ids are ignored.
   virtual void Closed(SessionId session) = 0;

@@ -86,7 +86,13 @@ void DecisionHub::OnOperatorHello(Session& session, const wire::OperatorHello& h
                                          " is not supported (operators speak version " +
                                          std::to_string(wire::kProtocolVersion) + ")");
   }
-  if (config_.operator_token.empty()) {
+  if (const auto certificate = session.sink->PeerCertificate()) {
+    if (certificate->role != "operator") {
+      NoteAuthFailure(session);
+      throw HubError(Error::BAD_TOKEN, "this connection's certificate (CN=" + certificate->name +
+                                           ", OU=" + certificate->role + ") is not an operator's");
+    }
+  } else if (config_.operator_token.empty()) {
     if (!session.sink->IsLoopback()) {
       NoteAuthFailure(session);
       throw HubError(Error::BAD_TOKEN,

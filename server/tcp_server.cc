@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <boost/asio/ip/address.hpp>
+#include <boost/asio/ssl/stream.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/write.hpp>
 #include <deque>
@@ -20,10 +21,13 @@ using asio::ip::tcp;
 
 struct TcpServer::State {
   State(asio::io_context& io_, FleetHub& hub_, TcpServerConfig config_)
-      : io(io_), hub(hub_), config(std::move(config_)), acceptor(io_), retry(io_) {}
+      : io(io_), hub(hub_), config(std::move(config_)), acceptor(io_), retry(io_) {
+    if (!config.tls.empty()) tls.emplace(MakeTlsServerContext(config.tls));
+  }
   asio::io_context& io;
   FleetHub& hub;
   TcpServerConfig config;
+  std::optional<asio::ssl::context> tls;  // TcpServerConfig::tls, when set
   tcp::acceptor acceptor;
   std::set<std::shared_ptr<Connection>> connections;
   bool accepting = true;
@@ -46,6 +50,7 @@ class TcpServer::Connection final : public SessionSink,
       : state_(std::move(state)),
         socket_(std::move(socket)),
         decoder_(state_->config.max_frame_bytes),
+        sniff_timer_(state_->io),
         sequence_(++state_->accepted) {
     boost::system::error_code ec;
     const tcp::endpoint peer = socket_.remote_endpoint(ec);
@@ -64,11 +69,22 @@ class TcpServer::Connection final : public SessionSink,
 
   void Start() {
     id_ = state_->hub.Open(shared_from_this());
-    if (!closing_) Read();
+    if (closing_) return;
+    if (!state_->tls) {
+      ready_ = true;
+      Read();
+    } else if (state_->hub.InAuthBackoff(peer_address_)) {
+      Close();  // no handshake for a peer in its back-off (the hub logged when it began)
+    } else {
+      Sniff();
+    }
   }
 
   void Send(const wire::ServerMessage& message) override {
     if (done_) return;
+    // Before a TLS server knows what the peer speaks, nothing can reach it (a hello timeout or
+    // an eviction just closes).
+    if (!ready_) return;
     if (message.has_welcome() || message.has_operator_welcome()) admitted_ = true;
     std::string frame = wire::EncodeFrame(message);
     queued_bytes_ += frame.size();
@@ -89,6 +105,7 @@ class TcpServer::Connection final : public SessionSink,
   }
 
   bool IsLoopback() const override { return loopback_; }
+  std::optional<Certificate> PeerCertificate() const override { return certificate_; }
   std::string Describe() const override { return describe_; }
   std::string PeerAddress() const override { return peer_address_; }
   bool admitted() const { return admitted_; }
@@ -97,17 +114,81 @@ class TcpServer::Connection final : public SessionSink,
   SessionId id() const { return id_; }
 
  private:
+  // TLS server: waits for the first bytes (without reading them) to tell a TLS record (0x16,
+  // then 0x03: a handshake record of TLS 1.x) from a plaintext frame (a length prefix of 0x16
+  // is followed by a protobuf tag, never 0x03).
+  void Sniff() {
+    auto self = shared_from_this();
+    socket_.async_wait(tcp::socket::wait_read,
+                       [self](boost::system::error_code ec) { self->OnSniff(ec); });
+  }
+
+  void OnSniff(boost::system::error_code ec) {
+    if (done_ || closing_) return;
+    std::array<unsigned char, 2> first{};
+    size_t n = 0;
+    if (!ec) n = socket_.receive(asio::buffer(first), tcp::socket::message_peek, ec);
+    if (ec || n == 0) {
+      Finish();
+      return;
+    }
+    if (first[0] == 0x16 && n < 2) {  // one byte so far: look again shortly
+      auto self = shared_from_this();
+      sniff_timer_.expires_after(std::chrono::milliseconds(5));
+      sniff_timer_.async_wait([self](boost::system::error_code e) {
+        if (!e) self->Sniff();
+      });
+      return;
+    }
+    if (first[0] == 0x16 && first[1] == 0x03) {
+      tls_ = std::make_unique<asio::ssl::stream<tcp::socket&>>(socket_, *state_->tls);
+      auto self = shared_from_this();
+      tls_->async_handshake(asio::ssl::stream_base::server,
+                            [self](boost::system::error_code e) { self->OnHandshake(e); });
+      return;
+    }
+    ready_ = true;
+    if (!AdmitsPlaintext(true, loopback_, state_->config.tls_allow_plaintext)) {
+      state_->hub.RefuseAuthentication(
+          id_,
+          "plaintext: this server requires TLS (tls://HOST:PORT with a certificate) from "
+          "addresses other than loopback",
+          true);
+      return;
+    }
+    Read();
+  }
+
+  void OnHandshake(boost::system::error_code ec) {
+    if (done_ || closing_) return;
+    if (ec) {
+      state_->hub.RefuseAuthentication(
+          id_, "TLS handshake failed: " + DescribeTlsFailure(ec, tls_->native_handle()), false);
+      return;
+    }
+    if (const std::optional<TlsPeer> peer = VerifiedPeer(tls_->native_handle())) {
+      certificate_ = Certificate{peer->name, peer->role};
+    }
+    describe_ = "tls " + describe_.substr(4);
+    ready_ = true;
+    Read();
+  }
+
   void Read() {
     auto self = shared_from_this();
-    socket_.async_read_some(asio::buffer(buffer_), [self](boost::system::error_code ec, size_t n) {
-      self->OnRead(ec, n);
-    });
+    const auto handler = [self](boost::system::error_code ec, size_t n) { self->OnRead(ec, n); };
+    if (tls_) {
+      tls_->async_read_some(asio::buffer(buffer_), handler);
+    } else {
+      socket_.async_read_some(asio::buffer(buffer_), handler);
+    }
   }
 
   void OnRead(boost::system::error_code ec, size_t n) {
     if (done_ || closing_) return;
     if (ec) {
-      if (ec == asio::error::eof && decoder_.buffered_bytes() > 0) {
+      if ((ec == asio::error::eof || ec == asio::ssl::error::stream_truncated) &&
+          decoder_.buffered_bytes() > 0) {
         // Half-closed inside a frame: say so, then close.
         state_->hub.Reject(id_, wire::Error::BAD_FRAME,
                            "truncated frame: the stream ended with " +
@@ -147,8 +228,12 @@ class TcpServer::Connection final : public SessionSink,
   void Write() {
     writing_ = true;
     auto self = shared_from_this();
-    asio::async_write(socket_, asio::buffer(queue_.front()),
-                      [self](boost::system::error_code ec, size_t) { self->OnWrite(ec); });
+    const auto handler = [self](boost::system::error_code ec, size_t) { self->OnWrite(ec); };
+    if (tls_) {
+      asio::async_write(*tls_, asio::buffer(queue_.front()), handler);
+    } else {
+      asio::async_write(socket_, asio::buffer(queue_.front()), handler);
+    }
   }
 
   void OnWrite(boost::system::error_code ec) {
@@ -173,6 +258,7 @@ class TcpServer::Connection final : public SessionSink,
     done_ = true;
     closing_ = true;
     boost::system::error_code ignored;
+    sniff_timer_.cancel();
     socket_.shutdown(tcp::socket::shutdown_both, ignored);
     socket_.close(ignored);
     auto self = shared_from_this();
@@ -182,7 +268,10 @@ class TcpServer::Connection final : public SessionSink,
 
   std::shared_ptr<State> state_;
   tcp::socket socket_;
+  std::unique_ptr<asio::ssl::stream<tcp::socket&>> tls_;  // once the peer began a handshake
+  std::optional<Certificate> certificate_;                // its verified certificate
   wire::FrameDecoder decoder_;
+  asio::steady_timer sniff_timer_;
   std::array<char, 16 * 1024> buffer_{};
   std::deque<std::string> queue_;
   size_t queued_bytes_ = 0;
@@ -192,6 +281,7 @@ class TcpServer::Connection final : public SessionSink,
   bool done_ = false;
   bool loopback_ = false;
   bool admitted_ = false;
+  bool ready_ = false;  // what the peer speaks is known (always, without TLS): Send writes
   uint64_t sequence_ = 0;
   std::string describe_, peer_address_;
 };
@@ -201,6 +291,10 @@ namespace {
 void Accept(const std::shared_ptr<TcpServer::State>& state);
 
 }  // namespace
+
+bool AdmitsPlaintext(bool tls_configured, bool peer_is_loopback, bool allow_plaintext) {
+  return !tls_configured || peer_is_loopback || allow_plaintext;
+}
 
 TcpServer::TcpServer(asio::io_context& io, FleetHub& hub, TcpServerConfig config)
     : state_(std::make_shared<State>(io, hub, std::move(config))) {

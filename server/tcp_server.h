@@ -18,6 +18,12 @@
 // take an admitted robot's place. (The hub closes pending connections after
 // HubConfig::hello_timeout_s.)
 //
+// TLS: the handshake is part of the connection's wait for Hello (a pending connection, counted
+// in "max_pending_connections", closed by the hub's hello timeout when it stalls). A failed
+// handshake (no certificate, another CA's, an expired one) is FleetHub::RefuseAuthentication:
+// logged and counted for the peer's authentication back-off, during which its connections are
+// closed before any handshake.
+//
 // Accept failures: when the process is out of file descriptors (EMFILE, ENFILE) or memory,
 // accepting pauses (50 ms, doubling to 1 s while it keeps failing) instead of spinning, and
 // the failure is logged at most once every 10 s (with the count in between).
@@ -28,6 +34,7 @@
 #include <memory>
 #include <string>
 
+#include "client/tls.h"
 #include "server/fleet_hub.h"
 
 namespace vorex {
@@ -39,7 +46,17 @@ struct TcpServerConfig {
   size_t max_write_queue_bytes = 4 * 1024 * 1024;
   int max_connections = 256;         // admitted; beyond it a connection is told FLEET_FULL, closed
   int max_pending_connections = 64;  // not yet welcomed; beyond it the oldest is closed
+  // TLS (mutual, client/tls.h): set, connections speak TLS; a connection's first bytes tell a
+  // TLS ClientHello from a plaintext frame (see AdmitsPlaintext). Empty: plaintext only.
+  TlsFiles tls;
+  // A TLS server also admits plaintext connections from addresses other than loopback.
+  bool tls_allow_plaintext = false;
 };
+
+// The admission rule for a plaintext connection: a server without TLS takes it; a server
+// with TLS takes it from loopback (the fleet token and its rules apply), and from elsewhere
+// only when "allow_plaintext" (TcpServerConfig::tls_allow_plaintext).
+bool AdmitsPlaintext(bool tls_configured, bool peer_is_loopback, bool allow_plaintext);
 
 class TcpServer {
  public:

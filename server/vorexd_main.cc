@@ -50,6 +50,8 @@ struct Flags {
   std::optional<std::string> listen, db, strategy, policy, token, schedule, log_level, dds_config;
   std::optional<std::string> operator_token;
   std::optional<std::string> ws_listen, ws_token;
+  std::optional<std::string> tls_cert, tls_key, tls_ca;
+  bool tls_allow_plaintext = false;
   std::optional<uint32_t> dds_domain;
   bool no_dds = false;
   bool dds_loopback = false;
@@ -113,7 +115,7 @@ int Serve(const DaemonConfig& config) {
   {
     boost::system::error_code ec;
     const auto address = asio::ip::make_address(config.tcp.host, ec);
-    if (!ec && !address.is_loopback() && config.hub.fleet_token.empty()) {
+    if (!ec && !address.is_loopback() && config.hub.fleet_token.empty() && config.tcp.tls.empty()) {
       spdlog::warn(
           "--listen {}: not a loopback address, and there is no fleet token: only clients on "
           "this machine (loopback) will be admitted, every other robot gets BAD_TOKEN. Set "
@@ -131,7 +133,14 @@ int Serve(const DaemonConfig& config) {
   const auto endpoint = tcp.endpoint();
   const std::string host = endpoint.address().is_v6() ? "[" + endpoint.address().to_string() + "]"
                                                       : endpoint.address().to_string();
-  std::printf("listening tcp://%s:%u\n", host.c_str(), static_cast<unsigned>(endpoint.port()));
+  std::printf("listening %s://%s:%u\n", config.tcp.tls.empty() ? "tcp" : "tls", host.c_str(),
+              static_cast<unsigned>(endpoint.port()));
+  if (!config.tcp.tls.empty()) {
+    spdlog::info("tls: certificate {}, clients' certificates checked against {}; plaintext {}",
+                 config.tcp.tls.cert, config.tcp.tls.ca,
+                 config.tcp.tls_allow_plaintext ? "admitted from anywhere (tls.allow_plaintext)"
+                                                : "from loopback only");
+  }
   if (config.ws) {
     ws = std::make_unique<FoxgloveWsServer>(io, *config.ws);
     hub.SetLiveView(ws.get());
@@ -316,6 +325,17 @@ int main(int argc, char** argv) {
   app.add_option("--ws-token", f.ws_token,
                  "Token viewers must present (ws://HOST:PORT/?token=...); without one the live "
                  "view binds and admits loopback only");
+  app.add_option("--tls-cert", f.tls_cert,
+                 "TLS: this server's certificate (PEM; vorex keys: KEYSTORE/enclaves/vorexd/"
+                 "cert.pem). With --tls-key and --tls-ca, TCP clients speak TLS (tls://) and "
+                 "prove who they are with a certificate (config key tls.cert)");
+  app.add_option("--tls-key", f.tls_key, "TLS: the server's private key (PEM; tls.key)");
+  app.add_option("--tls-ca", f.tls_ca,
+                 "TLS: the CA clients' certificates must be signed by (KEYSTORE/public/"
+                 "ca.cert.pem; tls.ca)");
+  app.add_flag("--tls-allow-plaintext", f.tls_allow_plaintext,
+               "With TLS: admit plaintext TCP from other machines too (default: loopback only; "
+               "tls.allow_plaintext)");
   app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error (default info)")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
   try {
@@ -365,6 +385,14 @@ int main(int argc, char** argv) {
       config.ws->token = *f.ws_token;
     }
     if (config.ws) FoxgloveWsServer::Check(*config.ws);
+    if (f.tls_cert) config.tcp.tls.cert = *f.tls_cert;
+    if (f.tls_key) config.tcp.tls.key = *f.tls_key;
+    if (f.tls_ca) config.tcp.tls.ca = *f.tls_ca;
+    if (f.tls_allow_plaintext) config.tcp.tls_allow_plaintext = true;
+    if (!config.tcp.tls.empty()) MakeTlsServerContext(config.tcp.tls);  // every file, now
+  } catch (const TlsError& e) {
+    std::cerr << "vorexd: " << e.what() << "\n";
+    return 2;
   } catch (const FoxgloveWsConfigError& e) {
     std::cerr << "vorexd: " << e.what() << "\n";
     return 2;

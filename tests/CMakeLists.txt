@@ -12,6 +12,10 @@ vorex_add_integration_test(vorexd_test vorexd_test.cc vorex_connect vorex_storag
 add_dependencies(vorexd_test vorex vorexd)
 target_compile_definitions(vorexd_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
   VOREXD="$<TARGET_FILE:vorexd>")
+vorex_add_integration_test(tls_test tls_test.cc vorex_connect nlohmann_json::nlohmann_json)
+add_dependencies(tls_test vorex vorexd)
+target_compile_definitions(tls_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
+  VOREXD="$<TARGET_FILE:vorexd>")
 vorex_add_integration_test(operator_test operator_test.cc vorex_connect vorex_storage
   nlohmann_json::nlohmann_json)
 add_dependencies(operator_test vorex vorexd)

@@ -160,8 +160,10 @@ class Daemon {
     process_.emplace(VOREXD, args, dir / ("vorexd-" + std::to_string(++count_) + ".log"),
                      max_open_files);
     const std::optional<std::string> line = process_->ReadLine(std::chrono::seconds(60));
+    // "tls://" from a daemon started with --tls-cert, --tls-key, --tls-ca.
     const std::string prefix = "listening tcp://127.0.0.1:";
-    if (!line || line->rfind(prefix, 0) != 0) {
+    const std::string tls_prefix = "listening tls://127.0.0.1:";
+    if (!line || (line->rfind(prefix, 0) != 0 && line->rfind(tls_prefix, 0) != 0)) {
       throw std::runtime_error("vorexd did not start: " + line.value_or("(no output)") + "\n" +
                                process_->Log());
     }
