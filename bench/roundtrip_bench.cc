@@ -1,5 +1,7 @@
 // Goal-request round trip through a real vorexd: the time from a robot sending its
-// GoalRequest to it holding the Goal, over TCP and over DDS, for fleets of 2, 16 and 64
+// GoalRequest to it holding the Goal, over TCP, TCP with mutual TLS ("tls": keys made in the
+// benchmark's temporary directory), DDS and DDS with DDS Security ("sdds", fleets of one robot:
+// Cyclone DDS 0.10 allows one secure identity per process and domain), for fleets of 2, 16 and 64
 // simulated robots, each with its own connection (or participant) and thread.
 //
 // Each round every robot scans its surroundings (ray-cast in the world, the other robots
@@ -8,11 +10,13 @@
 // whole fleet). A robot is then moved to its goal (teleported: the benchmark measures the
 // server, not the driving) and reports it reached, so the merged map grows as in a real run.
 //
-//   vorex_roundtrip_bench [--transports tcp,dds] [--robots 2,16,64] [--rounds 30]
+//   vorex_roundtrip_bench [--transports tcp,tls,dds] [--robots 2,16,64] [--rounds 30]
 //                         [--strategy cost] [--world hall] [--server URL [--server-pid PID]]
 //
 // Prints one table row per transport and fleet size: p50, p90, p99 and max [ms] over every
-// robot's requests after the first round (which includes registration warm-up); with a daemon
+// robot's requests after the first round (which includes registration warm-up); the median time
+// a robot takes to open its link ("connect": TCP connect, plus the handshake over TLS, plus
+// discovery over DDS) [ms]; with a daemon
 // it started itself also the daemon's CPU time (user + system, all its threads) per round over
 // the same rounds [ms], which the other processes on the machine do not inflate as they do the
 // wall-clock figures, and its peak resident memory (VmHWM) at the end [MiB].
@@ -32,6 +36,7 @@
 #include <thread>
 
 #include "bench/soak_fleet.h"
+#include "client/keystore.h"
 #include "client/robot_client.h"
 #include "client/robot_link.h"
 #include "sim/lidar.h"
@@ -65,6 +70,7 @@ double Percentile(std::vector<double> v, double p) {
 
 struct Row {
   std::vector<double> latencies_ms;
+  std::vector<double> connect_ms;  // per robot: opening its link and its Hello's answer
   int nulls = 0;
   double cpu_ms_per_round = -1.0;  // -1: not measured
 };
@@ -97,17 +103,32 @@ double PeakRssMiB(int pid) {
 }
 
 // "daemon_pid" > 0: the daemon's CPU time is sampled after the first round and at the end.
-Row RunFleet(const World& world, const std::string& url, int robots, int rounds, int daemon_pid) {
+// "keystore": for tls:// URLs, the keystore with an enclave per robot name.
+Row RunFleet(const World& world, const std::string& url, int robots, int rounds, int daemon_pid,
+             const std::filesystem::path& keystore) {
   const RobotSpec spec;
   const std::vector<Pose2> starts = soak::FleetStarts(world, robots, spec.radius);
   std::vector<Pose2> poses = starts;
   std::vector<std::unique_ptr<RobotClient>> clients;
+  Row row;
   for (int i = 0; i < robots; ++i) {
+    const std::string name = "robot" + std::to_string(i);
     LinkOptions link;
     link.dds_config = VOREX_DEPLOY_DIR "/cyclonedds-loopback.xml";
+    if (url.rfind("dds://", 0) == 0 && !keystore.empty()) {
+      link.dds_enclave = EnclaveDir(keystore, name).string();
+    }
+    if (url.rfind("tls://", 0) == 0) {
+      link.tls = {(EnclaveDir(keystore, name) / "cert.pem").string(),
+                  (EnclaveDir(keystore, name) / "key.pem").string(),
+                  (keystore / "public" / "ca.cert.pem").string()};
+    }
+    const auto t0 = std::chrono::steady_clock::now();
     clients.push_back(std::make_unique<RobotClient>(OpenLink(url, link), std::chrono::seconds(60)));
+    row.connect_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     wire::HelloInfo hello;
-    hello.robot_name = "robot" + std::to_string(i);
+    hello.robot_name = name;
     hello.spec = spec;
     hello.start_pose = starts[i];
     hello.fleet_size = static_cast<uint32_t>(robots);
@@ -115,7 +136,6 @@ Row RunFleet(const World& world, const std::string& url, int robots, int rounds,
     hello.episode_seed = 1;
     clients.back()->Hello(hello);
   }
-  Row row;
   std::mutex mutex;
   // Two phases a round; the end of phase 1 is the end of round 0.
   int phase = 0;
@@ -173,13 +193,15 @@ Row RunFleet(const World& world, const std::string& url, int robots, int rounds,
 int main(int argc, char** argv) {
   using namespace vorex;
   CLI::App app{"Goal-request round trip through a real vorexd, over TCP and DDS"};
-  std::string transports = "tcp,dds";
+  std::string transports = "tcp,tls,dds";
   std::string robots = "2,16,64";
   std::string strategy = "cost";
   std::string world_name = "hall";
   int rounds = 30;
   std::string server;
-  app.add_option("--transports", transports, "tcp, dds or both")->capture_default_str();
+  app.add_option("--transports", transports,
+                 "tcp, tls (TCP with mutual TLS), dds, sdds (DDS Security; fleets of 1)")
+      ->capture_default_str();
   app.add_option("--robots", robots, "Fleet sizes")->capture_default_str();
   app.add_option("--rounds", rounds, "Decision rounds per fleet")
       ->check(CLI::Range(2, 10000))
@@ -202,10 +224,21 @@ int main(int argc, char** argv) {
 
   const World world = MakeWorld(world_name);
   testing::TempDir dir("roundtrip");
-  std::printf("%-9s %-6s %-10s %6s %9s %9s %9s %9s %7s %12s %9s\n", "transport", "robots",
+  std::printf("%-9s %-6s %-10s %6s %9s %9s %9s %9s %7s %12s %9s %11s\n", "transport", "robots",
               "strategy", "rounds", "p50 ms", "p90 ms", "p99 ms", "max ms", "no-goal",
-              "cpu ms/round", "peak MiB");
+              "cpu ms/round", "peak MiB", "connect ms");
   uint32_t domain = testing::LeaseDdsDomain();
+  // The keys of the tls rows: a CA, the server, as many robots as the largest fleet.
+  const std::filesystem::path keystore = dir.path() / "keystore";
+  if (transports.find("tls") != std::string::npos || transports.find("sdds") != std::string::npos) {
+    InitKeystore(keystore, Validity{});
+    EnclaveOptions server_enclave;
+    server_enclave.role = EnclaveRole::kServer;
+    AddEnclave(keystore, "vorexd", server_enclave);
+    int most = 0;
+    for (const std::string& n : Split(robots)) most = std::max(most, std::stoi(n));
+    for (int i = 0; i < most; ++i) AddEnclave(keystore, "robot" + std::to_string(i), {});
+  }
   for (const std::string& transport : Split(transports)) {
     for (const std::string& n : Split(robots)) {
       const int count = std::stoi(n);
@@ -214,28 +247,47 @@ int main(int argc, char** argv) {
                                         "--log-level",  "warn",
                                         "--max-robots", std::to_string(std::max(count, 64))};
       std::string url;
-      if (transport == "dds") {
+      if (transport == "tls") {
+        const std::filesystem::path server_dir = EnclaveDir(keystore, "vorexd");
+        flags.insert(flags.end(), {"--tls-cert", (server_dir / "cert.pem").string(), "--tls-key",
+                                   (server_dir / "key.pem").string(), "--tls-ca",
+                                   (keystore / "public" / "ca.cert.pem").string()});
+      }
+      if (transport == "sdds") {
+        flags.insert(flags.end(), {"--dds-enclave", EnclaveDir(keystore, "vorexd").string()});
+      }
+      if (transport == "dds" || transport == "sdds") {
         flags.insert(flags.end(), {"--dds-domain", std::to_string(domain), "--dds-config",
                                    VOREX_DEPLOY_DIR "/cyclonedds-loopback.xml", "--dds-loopback"});
       }
       std::optional<testing::Daemon> daemon;
       if (server.empty()) {
         daemon.emplace(dir.path(), flags, transport + n + ".db");
-        url = transport == "dds" ? "dds://" + std::to_string(domain) : daemon->url();
+        url = transport == "dds" || transport == "sdds" ? "dds://" + std::to_string(domain)
+                                                        : daemon->url();
+        if (transport == "tls") url = "tls://" + url.substr(6);
       } else {
         url = server;
       }
       const int pid = daemon ? static_cast<int>(daemon->process().pid()) : server_pid;
-      const Row row = RunFleet(world, url, count, rounds, pid);
+      if (transport == "sdds" && count > 1) {
+        // Cyclone DDS 0.10: one DDS Security identity per process and domain.
+        std::printf("%-9s %-6d (one secure participant per process: fleets of 1 only)\n",
+                    transport.c_str(), count);
+        if (daemon) daemon->Stop();
+        continue;
+      }
+      const Row row = RunFleet(world, url, count, rounds, pid,
+                               transport == "dds" ? std::filesystem::path() : keystore);
       const double peak = pid > 0 ? PeakRssMiB(pid) : -1.0;
-      std::printf("%-9s %-6d %-10s %6d %9.3f %9.3f %9.3f %9.3f %7d %12.1f %9.1f\n",
+      std::printf("%-9s %-6d %-10s %6d %9.3f %9.3f %9.3f %9.3f %7d %12.1f %9.1f %11.3f\n",
                   transport.c_str(), count, strategy.c_str(), rounds,
                   Percentile(row.latencies_ms, 0.5), Percentile(row.latencies_ms, 0.9),
                   Percentile(row.latencies_ms, 0.99),
                   row.latencies_ms.empty()
                       ? 0.0
                       : *std::max_element(row.latencies_ms.begin(), row.latencies_ms.end()),
-                  row.nulls, row.cpu_ms_per_round, peak);
+                  row.nulls, row.cpu_ms_per_round, peak, Percentile(row.connect_ms, 0.5));
       std::fflush(stdout);
       if (daemon) daemon->Stop();
     }

@@ -119,7 +119,8 @@ struct FleetOptions {
   double timeout_s = 60.0;
   bool json = false;
   std::string png;
-  std::string dds_config;  // Cyclone DDS configuration for dds:// servers
+  std::string dds_config;   // Cyclone DDS configuration for dds:// servers
+  std::string dds_enclave;  // dds://: each robot's DDS Security enclave ("{robot}": its name)
   // Several fleet processes in one episode: each robot's name is this prefix and its own
   // ("robot0" ...), and the first round waits for "fleet_size" robots (0: --robots).
   std::string name_prefix;

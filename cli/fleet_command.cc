@@ -69,6 +69,9 @@ void AddFleetOptions(CLI::App& app, FleetOptions& o) {
                  "Robots of the whole fleet, this process's and others' (Hello.fleet_size: the "
                  "first round waits for them); default --robots")
       ->check(CLI::Range(0, 1024));
+  app.add_option("--dds-enclave", o.dds_enclave,
+                 "dds://: DDS Security with each robot's enclave of a vorex keys keystore "
+                 "(KEYSTORE/enclaves/{robot}: \"{robot}\" is replaced by its name)");
   AddTlsFlags(app, o.tls, "each robot's; \"{robot}\" in the path is replaced by its name");
   app.add_option("--png", o.png,
                  "Draw the last episode's explored map, trajectories and goals to this PNG");
@@ -89,6 +92,12 @@ int RunFleet(const FleetOptions& o) {
       throw UsageError(e.what());
     }
   }
+  if (!o.dds_enclave.empty() && o.episode.robots > 1) {
+    throw UsageError(
+        "--dds-enclave: one robot per process with DDS Security (Cyclone DDS 0.10 gives every "
+        "secure participant of a domain in one process the permissions of the first): run one "
+        "`vorex fleet --robots 1 --name-prefix P --fleet-size N` per robot");
+  }
   for (int k = 0; k < o.episodes; ++k) {
     const EpisodeConfig config = MakeEpisodeConfig(o.episode, o.seed + k);
     RemoteFleetOptions fo;
@@ -96,6 +105,7 @@ int RunFleet(const FleetOptions& o) {
     fo.fleet_token = o.token;
     fo.link.dds_config = o.dds_config;
     fo.link.tls = o.tls;
+    fo.link.dds_enclave = o.dds_enclave;
     fo.fleet_size = static_cast<uint32_t>(o.fleet_size > 0 ? o.fleet_size : config.robots);
     fo.name_prefix = o.name_prefix;
     fo.map_hint = world.geometry();

@@ -49,7 +49,8 @@ void AddKeysCommands(CLI::App& keys, KeysOptions& o) {
     sub->add_option("--days", o.days, "Days the certificates are valid")
         ->capture_default_str()
         ->check(CLI::Range(1, 36500));
-    sub->add_option("--valid-from", o.valid_from, "First day of validity, YYYY-MM-DD (default: now)");
+    sub->add_option("--valid-from", o.valid_from,
+                    "First day of validity, YYYY-MM-DD (default: now)");
   };
   CLI::App* init = keys.add_subcommand(
       "init", "Create the CA, the DDS governance and the server's enclave (enclaves/vorexd)");

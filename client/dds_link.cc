@@ -20,7 +20,7 @@ class DdsLink : public RobotLink {
   DdsLink(uint32_t domain, DdsLinkOptions options)
       : options_(std::move(options)), describe_("dds://" + std::to_string(domain)) {
     try {
-      participant_.emplace(domain, options_.cyclone_config);
+      participant_.emplace(domain, options_.cyclone_config, options_.security_enclave);
       const dds_entity_t p = participant_->handle();
       const dds::QosPtr qos = dds::SessionQos();
       auto writer = [&](const dds_topic_descriptor_t& d, const char* name) {

@@ -35,6 +35,10 @@ struct DdsLinkOptions {
   // has already joined (another link, or a DdsTransport in the same process) keeps the
   // configuration it was created with.
   std::string cyclone_config;
+  // DDS Security: the robot's enclave of a keystore (client/keystore.h, "KEYSTORE/enclaves/
+  // NAME"): its identity, and permissions that allow it its own topics only. The server's
+  // governance must be the same keystore's. Empty: no DDS Security.
+  std::string security_enclave;
   // How long Send waits for discovery of the server's endpoints (see above) [ms].
   std::chrono::milliseconds discovery_timeout{10000};
 };

@@ -128,15 +128,14 @@ CertPtr MakeCert(EVP_PKEY* key, const std::vector<std::pair<std::string, std::st
   BN_to_ASN1_INTEGER(bn, X509_get_serialNumber(cert.get()));
   BN_free(bn);
   const time_t from = std::chrono::system_clock::to_time_t(validity.not_before);
-  const time_t to =
-      std::chrono::system_clock::to_time_t(validity.not_before + validity.duration);
+  const time_t to = std::chrono::system_clock::to_time_t(validity.not_before + validity.duration);
   Check(ASN1_TIME_set(X509_getm_notBefore(cert.get()), from) != nullptr, "notBefore");
   Check(ASN1_TIME_set(X509_getm_notAfter(cert.get()), to) != nullptr, "notAfter");
   X509_NAME* name = X509_get_subject_name(cert.get());
   for (const auto& [field, value] : subject) {
     Check(X509_NAME_add_entry_by_txt(name, field.c_str(), MBSTRING_UTF8,
-                                     reinterpret_cast<const unsigned char*>(value.c_str()), -1,
-                                     -1, 0) == 1,
+                                     reinterpret_cast<const unsigned char*>(value.c_str()), -1, -1,
+                                     0) == 1,
           "subject " + field);
   }
   X509_set_issuer_name(cert.get(), issuer ? X509_get_subject_name(issuer) : name);
@@ -179,7 +178,7 @@ std::string Governance() {
   <domain_access_rules>
     <domain_rule>
       <domains>
-        <id_range><min>0</min><max>232</max></id_range>
+        <id_range><min>0</min><max>230</max></id_range>
       </domains>
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
@@ -292,12 +291,17 @@ TopicPermissions PermittedTopics(const std::string& name, EnclaveRole role) {
       p.subscribe = {"*"};
       break;
     case EnclaveRole::kRobot:
-      p.publish = {"rt/" + name + "/scan",     "rt/" + name + "/pose",   "rt/vorex/hello",
-                   "rt/vorex/goal_request",    "rt/vorex/goal_outcome",  "rt/vorex/episode_report",
-                   "rt/vorex/bye",             "ros_discovery_info"};
-      p.subscribe = {"rt/" + name + "/goal_pose", "rt/map",          "rt/vorex/welcome",
-                     "rt/vorex/goal",             "rt/vorex/error",  "rt/vorex/server_bye",
-                     "rt/vorex/events",           "ros_discovery_info"};
+      p.publish = {"rt/" + name + "/scan",  "rt/" + name + "/pose",  "rt/vorex/hello",
+                   "rt/vorex/goal_request", "rt/vorex/goal_outcome", "rt/vorex/episode_report",
+                   "rt/vorex/bye",          "ros_discovery_info"};
+      p.subscribe = {"rt/" + name + "/goal_pose",
+                     "rt/map",
+                     "rt/vorex/welcome",
+                     "rt/vorex/goal",
+                     "rt/vorex/error",
+                     "rt/vorex/server_bye",
+                     "rt/vorex/events",
+                     "ros_discovery_info"};
       break;
     case EnclaveRole::kOperator:
       p.publish = {"rt/vorex/command", "ros_discovery_info"};
@@ -315,8 +319,7 @@ void InitKeystore(const fs::path& dir, const Validity& validity, bool overwrite)
   }
   const KeyPtr key = NewKey();
   const CertPtr ca =
-      MakeCert(key.get(), {{"O", "vorex"}, {"CN", "vorex fleet CA"}}, nullptr, key.get(),
-               validity,
+      MakeCert(key.get(), {{"O", "vorex"}, {"CN", "vorex fleet CA"}}, nullptr, key.get(), validity,
                {{NID_basic_constraints, "critical,CA:TRUE"},
                 {NID_key_usage, "critical,keyCertSign,cRLSign,digitalSignature"},
                 {NID_subject_key_identifier, "hash"}});
@@ -369,8 +372,7 @@ void AddEnclave(const fs::path& dir, const std::string& name, const EnclaveOptio
   WriteFile(out / "permissions.p7s", SignSmime(permissions, ca.get(), ca_key.get()));
   WriteFile(out / "governance.p7s", ReadFile(dir / "enclaves" / "governance.p7s"));
   WriteFile(out / "identity_ca.cert.pem", ReadFile(dir / "public" / "identity_ca.cert.pem"));
-  WriteFile(out / "permissions_ca.cert.pem",
-            ReadFile(dir / "public" / "permissions_ca.cert.pem"));
+  WriteFile(out / "permissions_ca.cert.pem", ReadFile(dir / "public" / "permissions_ca.cert.pem"));
 }
 
 }  // namespace vorex

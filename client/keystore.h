@@ -50,7 +50,8 @@ struct EnclaveOptions {
   // kServer: the names and addresses clients reach it by (subjectAltName DNS / IP);
   // "localhost", 127.0.0.1 and ::1 are always there.
   std::vector<std::string> hosts;
-  uint32_t dds_domain_min = 0, dds_domain_max = 232;  // the domains the permissions grant
+  uint32_t dds_domain_min = 0,
+           dds_domain_max = 230;  // the domains the permissions grant (Cyclone parses at most 230)
 };
 
 // Makes (or remakes) enclave "name" of the keystore in "dir": key, certificate signed by the

@@ -21,9 +21,8 @@ namespace fs = std::filesystem;
 class KeystoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("vorex-keystore-" + std::to_string(::getpid()) + "-" +
-            std::to_string(std::random_device{}()));
+    dir_ = fs::temp_directory_path() / ("vorex-keystore-" + std::to_string(::getpid()) + "-" +
+                                        std::to_string(std::random_device{}()));
   }
   void TearDown() override { fs::remove_all(dir_); }
   fs::path dir_;
@@ -94,16 +93,16 @@ std::string Subject(const fs::path& cert_file) {
 
 TEST_F(KeystoreTest, InitMakesTheSros2LayoutWithASignedGovernance) {
   InitKeystore(dir_, Validity{});
-  for (const char* f : {"public/ca.cert.pem", "public/identity_ca.cert.pem",
-                        "public/permissions_ca.cert.pem", "private/ca.key.pem",
-                        "private/identity_ca.key.pem", "private/permissions_ca.key.pem",
-                        "enclaves/governance.xml", "enclaves/governance.p7s"}) {
+  for (const char* f :
+       {"public/ca.cert.pem", "public/identity_ca.cert.pem", "public/permissions_ca.cert.pem",
+        "private/ca.key.pem", "private/identity_ca.key.pem", "private/permissions_ca.key.pem",
+        "enclaves/governance.xml", "enclaves/governance.p7s"}) {
     EXPECT_TRUE(fs::exists(dir_ / f)) << f;
   }
   EXPECT_EQ(fs::status(dir_ / "private/ca.key.pem").permissions() & fs::perms::others_read,
             fs::perms::none);
-  const auto [ok, text] = VerifySmime(dir_ / "public/permissions_ca.cert.pem",
-                                      dir_ / "enclaves/governance.p7s");
+  const auto [ok, text] =
+      VerifySmime(dir_ / "public/permissions_ca.cert.pem", dir_ / "enclaves/governance.p7s");
   EXPECT_TRUE(ok);
   EXPECT_NE(text.find("<data_protection_kind>ENCRYPT</data_protection_kind>"), std::string::npos);
   EXPECT_NE(text.find("<allow_unauthenticated_participants>false"), std::string::npos);

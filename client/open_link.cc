@@ -53,6 +53,7 @@ std::unique_ptr<RobotLink> OpenLink(const std::string& url, const LinkOptions& o
 #if VOREX_HAVE_DDS
     DdsLinkOptions dds;
     dds.cyclone_config = options.dds_config;
+    dds.security_enclave = options.dds_enclave;
     return MakeDdsLink(*domain, dds);
 #else
     (void)options;

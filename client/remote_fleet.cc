@@ -37,6 +37,7 @@ RobotId RemoteFleet::Register(const RobotHello& hello) {
   LinkOptions link = options_.link;
   link.tls.cert = WithRobot(link.tls.cert, name);
   link.tls.key = WithRobot(link.tls.key, name);
+  link.dds_enclave = WithRobot(link.dds_enclave, name);
   auto client = std::make_unique<RobotClient>(OpenLink(options_.url, link), options_.timeout);
   if (options_.log) client->SetLog(options_.log);
   wire::HelloInfo info;

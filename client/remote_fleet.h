@@ -19,7 +19,8 @@ namespace vorex {
 
 struct RemoteFleetOptions {
   std::string url;  // "tcp://HOST:PORT", "tls://HOST:PORT" or "dds://DOMAIN" (see OpenLink)
-  // link.tls: "{robot}" in its paths stands for each robot's name (its certificate's CN).
+  // link.tls and link.dds_enclave: "{robot}" in their paths stands for each robot's name (its
+  // certificate's CN).
   LinkOptions link;
   std::string fleet_token;               // vorexd --token; empty for a loopback server without one
   uint32_t fleet_size = 0;               // the robots that will register (Hello.fleet_size)

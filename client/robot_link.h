@@ -46,6 +46,9 @@ struct LinkOptions {
   // path); empty: CYCLONEDDS_URI when it is set, else the built-in copy of
   // deploy/cyclonedds-loopback.xml (DdsLinkOptions::cyclone_config).
   std::string dds_config;
+  // For dds:// links: the robot's DDS Security enclave (DdsLinkOptions::security_enclave);
+  // empty: none.
+  std::string dds_enclave;
   // For tls:// links: this robot's (or operator's) certificate and key and the fleet's CA
   // (client/tls.h); required there, unused elsewhere.
   TlsFiles tls;

@@ -62,8 +62,10 @@ std::string NameEntry(X509_NAME* name, int nid) {
 }  // namespace
 
 void TlsFiles::CheckComplete(const std::string& what) const {
-  if (cert.empty()) throw TlsError(what + "-cert: missing (TLS needs --tls-cert, --tls-key, --tls-ca)");
-  if (key.empty()) throw TlsError(what + "-key: missing (TLS needs --tls-cert, --tls-key, --tls-ca)");
+  if (cert.empty())
+    throw TlsError(what + "-cert: missing (TLS needs --tls-cert, --tls-key, --tls-ca)");
+  if (key.empty())
+    throw TlsError(what + "-key: missing (TLS needs --tls-cert, --tls-key, --tls-ca)");
   if (ca.empty()) throw TlsError(what + "-ca: missing (TLS needs --tls-cert, --tls-key, --tls-ca)");
 }
 

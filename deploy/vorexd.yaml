@@ -106,6 +106,11 @@ dds:
   # flag --dds-best-effort-scans). A best-effort scan publisher against reliable readers is
   # logged and its robot refused with BAD_VALUE naming the topic and the QoS.
   reliable_scans: true
+  # DDS Security (README "Transport security"): an enclave directory of a `vorex keys`
+  # keystore, e.g. /etc/vorex/keystore/enclaves/vorexd. Every vorex topic is then encrypted
+  # and signed, and only participants with an enclave of the same keystore are matched, each
+  # limited to its own robot's topics by its permissions. Empty: no DDS Security.
+  enclave: ""
 
 limits:
   # Robots in one episode; one more is refused with FLEET_FULL.

@@ -84,6 +84,16 @@ add_library(vorex_dds
 )
 target_include_directories(vorex_dds PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_dds PUBLIC vorex_wire vorex_dds_types CycloneDDS::ddsc)
+# Cyclone's DDS Security plugins, loaded at run time (Debian keeps them out of the library path).
+find_file(VOREX_DDS_SECURITY_AUTH libdds_security_auth.so
+  PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/libddsc0debian /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}
+  NO_DEFAULT_PATH)
+if(VOREX_DDS_SECURITY_AUTH)
+  get_filename_component(VOREX_DDS_SECURITY_DIR ${VOREX_DDS_SECURITY_AUTH} DIRECTORY)
+else()
+  set(VOREX_DDS_SECURITY_DIR /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/libddsc0debian)
+endif()
+target_compile_definitions(vorex_dds PRIVATE VOREX_DDS_SECURITY_DIR="${VOREX_DDS_SECURITY_DIR}")
 
 vorex_add_test(dds_convert_test dds/convert_test.cc vorex_dds)
 vorex_add_test(dds_participant_test dds/participant_test.cc vorex_dds)

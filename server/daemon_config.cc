@@ -130,7 +130,9 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
     c.hub.target_coverage = x;
   }
   if (const YAML::Node dds = root["dds"]) {
-    CheckKeys(dds, {"enabled", "domain", "config", "loopback", "reliable_scans"}, at("dds"));
+    CheckKeys(dds, {"enabled", "domain", "config", "loopback", "reliable_scans", "enclave"},
+              at("dds"));
+    if (dds["enclave"]) c.dds_enclave = Get<std::string>(dds["enclave"], at("dds.enclave"));
     if (dds["loopback"]) c.dds_loopback = Get<bool>(dds["loopback"], at("dds.loopback"));
     if (dds["reliable_scans"]) {
       c.dds_reliable_scans = Get<bool>(dds["reliable_scans"], at("dds.reliable_scans"));

@@ -44,6 +44,8 @@ struct DaemonConfig {
   bool dds_loopback = false;
   // Reliable scan readers (the vorex link's writers); false also matches ROS 2 SensorDataQoS.
   bool dds_reliable_scans = true;
+  // DDS Security with this enclave of a keystore (dds.enclave, --dds-enclave); empty: none.
+  std::string dds_enclave;
   std::string log_level = "info";
   // The live view (server/foxglove_ws.h): the ws: section, --ws-listen; none unless set.
   std::optional<FoxgloveWsConfig> ws;

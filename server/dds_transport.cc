@@ -193,7 +193,7 @@ struct DdsTransport::Impl {
       : hub(hub),
         options(std::move(options)),
         post(std::move(post)),
-        participant(domain, this->options.cyclone_config) {
+        participant(domain, this->options.cyclone_config, this->options.security_enclave) {
     const dds_entity_t p = participant.handle();
     const dds::QosPtr session_qos = dds::SessionQos();
     auto reader = [&](const dds_topic_descriptor_t& d, const char* name) {

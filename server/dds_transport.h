@@ -88,6 +88,10 @@ struct DdsTransportOptions {
   // The daemon's operator token (HubConfig::operator_token): the transport's own watching
   // operator session, whose events it publishes on rt/vorex/events, says hello with it.
   std::string operator_token;
+  // DDS Security: the server's enclave of a keystore (client/keystore.h, "KEYSTORE/enclaves/
+  // vorexd"): governance that encrypts and signs every topic, the server's identity; robots
+  // and operators then need the same keystore's enclaves. Empty: no DDS Security.
+  std::string security_enclave;
 };
 
 class DdsTransport {

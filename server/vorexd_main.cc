@@ -50,7 +50,7 @@ struct Flags {
   std::optional<std::string> listen, db, strategy, policy, token, schedule, log_level, dds_config;
   std::optional<std::string> operator_token;
   std::optional<std::string> ws_listen, ws_token;
-  std::optional<std::string> tls_cert, tls_key, tls_ca;
+  std::optional<std::string> tls_cert, tls_key, tls_ca, dds_enclave;
   bool tls_allow_plaintext = false;
   std::optional<uint32_t> dds_domain;
   bool no_dds = false;
@@ -165,13 +165,16 @@ int Serve(const DaemonConfig& config) {
     options.peers_are_loopback = config.dds_loopback;
     options.reliable_scans = config.dds_reliable_scans;
     options.operator_token = config.hub.operator_token;
+    options.security_enclave = config.dds_enclave;
     options.log = [](const std::string& line) { spdlog::warn("{}", line); };
     dds = std::make_unique<DdsTransport>(
         hub, config.dds_domain, options,
         [&io](std::function<void()> f) { asio::post(io, std::move(f)); });
-    spdlog::info("dds: domain {}{}{}", config.dds_domain,
-                 config.dds_loopback ? ", peers on loopback" : "",
-                 config.dds_reliable_scans ? "" : ", best-effort scans");
+    spdlog::info(
+        "dds: domain {}{}{}{}", config.dds_domain,
+        config.dds_enclave.empty() ? "" : ", DDS Security (enclave " + config.dds_enclave + ")",
+        config.dds_loopback ? ", peers on loopback" : "",
+        config.dds_reliable_scans ? "" : ", best-effort scans");
   }
 #else
   if (config.dds_enabled) spdlog::warn("this build has no DDS; serving TCP only");
@@ -284,6 +287,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   app.add_option("--dds-config", f.dds_config, "Cyclone DDS XML configuration file");
   app.add_flag("--no-dds", f.no_dds, "Serve TCP only");
+  app.add_option("--dds-enclave", f.dds_enclave,
+                 "DDS Security with this enclave of a vorex keys keystore (KEYSTORE/enclaves/"
+                 "vorexd): every topic encrypted and signed, robots need their own enclaves "
+                 "(config key dds.enclave)");
   app.add_flag("--dds-loopback", f.dds_loopback,
                "The DDS configuration restricts DDS to this machine: DDS robots count as "
                "loopback clients (admitted without a token)");
@@ -357,6 +364,7 @@ int main(int argc, char** argv) {
     if (f.schedule) config.hub.schedule = ParseSchedule(*f.schedule, "--schedule");
     if (f.dds_domain) config.dds_domain = *f.dds_domain;
     if (f.dds_config) config.dds_config = *f.dds_config;
+    if (f.dds_enclave) config.dds_enclave = *f.dds_enclave;
     if (f.no_dds) config.dds_enabled = false;
     if (f.dds_loopback) config.dds_loopback = true;
     if (f.dds_best_effort_scans) config.dds_reliable_scans = false;

@@ -16,6 +16,11 @@ vorex_add_integration_test(tls_test tls_test.cc vorex_connect nlohmann_json::nlo
 add_dependencies(tls_test vorex vorexd)
 target_compile_definitions(tls_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
   VOREXD="$<TARGET_FILE:vorexd>")
+vorex_add_integration_test(dds_security_test dds_security_test.cc vorex_dds
+  nlohmann_json::nlohmann_json)
+add_dependencies(dds_security_test vorex vorexd)
+target_compile_definitions(dds_security_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
+  VOREXD="$<TARGET_FILE:vorexd>")
 vorex_add_integration_test(operator_test operator_test.cc vorex_connect vorex_storage
   nlohmann_json::nlohmann_json)
 add_dependencies(operator_test vorex vorexd)

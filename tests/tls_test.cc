@@ -71,7 +71,9 @@ class TlsTest : public ::testing::Test {
     args.insert(args.end(), extra.begin(), extra.end());
     return args;
   }
-  std::string TlsUrl(const Daemon& d) const { return "tls://127.0.0.1:" + std::to_string(d.port()); }
+  std::string TlsUrl(const Daemon& d) const {
+    return "tls://127.0.0.1:" + std::to_string(d.port());
+  }
 
   TempDir dir_{"tls"};
 };
@@ -125,8 +127,8 @@ nlohmann::json WithoutWall(nlohmann::json j) {
 TEST_F(TlsTest, AFleetOverTlsIsTheInProcessEpisode) {
   Daemon d(dir_.path(), ServerFlags({"--strategy", "cost"}));
   const std::string episode = "--world office --robots 2 --seed 3 --schedule sync";
-  const std::string tls = " --tls-cert '" + Enclave(ks(), "{robot}", "cert.pem") +
-                          "' --tls-key '" + Enclave(ks(), "{robot}", "key.pem") + "' --tls-ca " +
+  const std::string tls = " --tls-cert '" + Enclave(ks(), "{robot}", "cert.pem") + "' --tls-key '" +
+                          Enclave(ks(), "{robot}", "key.pem") + "' --tls-ca " +
                           (ks() / "public" / "ca.cert.pem").string();
   const nlohmann::json fleet = RunJson("fleet --server " + TlsUrl(d) + tls + " " + episode);
   const nlohmann::json sim = RunJson("sim --strategy cost " + episode);
@@ -140,11 +142,13 @@ TEST_F(TlsTest, AFleetOverTlsIsTheInProcessEpisode) {
 
 TEST_F(TlsTest, ACertificateOfAnotherCaIsRefused) {
   Daemon d(dir_.path(), ServerFlags());
-  const std::string error = HelloError("127.0.0.1", d.port(), RobotFiles(other(), "robot0"), "robot0");
+  const std::string error =
+      HelloError("127.0.0.1", d.port(), RobotFiles(other(), "robot0"), "robot0");
   EXPECT_NE(error.find("the server refused the TLS session"), std::string::npos) << error;
   EXPECT_NE(error.find("unknown ca"), std::string::npos) << error;
-  EXPECT_TRUE(LogShows(d, "authentication refused: TLS handshake failed: certificate refused: "
-                          "unable to get local issuer certificate"))
+  EXPECT_TRUE(LogShows(d,
+                       "authentication refused: TLS handshake failed: certificate refused: "
+                       "unable to get local issuer certificate"))
       << d.process().Log();
 }
 
@@ -186,8 +190,9 @@ TEST_F(TlsTest, AClientWithoutACertificateIsRefused) {
   }
   ASSERT_TRUE(ec);
   EXPECT_NE(ec.message().find("certificate required"), std::string::npos) << ec.message();
-  EXPECT_TRUE(LogShows(d, "authentication refused: TLS handshake failed: peer did not return a "
-                          "certificate"))
+  EXPECT_TRUE(LogShows(d,
+                       "authentication refused: TLS handshake failed: peer did not return a "
+                       "certificate"))
       << d.process().Log();
 }
 

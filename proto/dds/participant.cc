@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <mutex>
 #include <string>
@@ -21,6 +22,13 @@ struct DomainUse {
   dds_entity_t domain = 0;  // 0: the domain existed already (made elsewhere); not ours to delete
   int participants = 0;
   bool builtin_loopback = false;  // created with kLoopbackConfig
+  // The enclave of the first participant here with DDS Security, while it lives: Cyclone
+  // 0.10's access control plugin (one instance per domain) keeps the local permissions of the
+  // first secure participant and hands them to every later one (ACCESS_CONTROL_USE_ONE_
+  // PERMISSION in its access_control.c), so a second identity would announce the first's
+  // permissions and be refused by its peers ("Subject name is invalid").
+  std::string enclave;
+  int secure_participants = 0;
 };
 std::mutex domains_mutex;
 std::map<uint32_t, DomainUse>& Domains() {
@@ -28,10 +36,12 @@ std::map<uint32_t, DomainUse>& Domains() {
   return domains;
 }
 
-void ReleaseDomain(uint32_t domain) {
+// "secure": the participant had DDS Security (DomainUse::secure_participants).
+void ReleaseDomain(uint32_t domain, bool secure) {
   std::lock_guard lock(domains_mutex);
   auto it = Domains().find(domain);
   if (it == Domains().end()) return;
+  if (secure && --it->second.secure_participants == 0) it->second.enclave.clear();
   if (--it->second.participants == 0) {
     if (it->second.domain > 0) dds_delete(it->second.domain);
     Domains().erase(it);
@@ -54,10 +64,60 @@ Guid ToGuid(const dds_guid_t& guid) {
   return out;
 }
 
-Participant::Participant(uint32_t domain, const std::string& config) : domain_(domain) {
+QosPtr SecurityQos(const std::string& enclave) {
+  namespace fs = std::filesystem;
+  QosPtr qos(dds_create_qos());
+  const fs::path dir(enclave);
+  const auto file = [&](const char* property, const char* name) {
+    const fs::path path = fs::absolute(dir / name);
+    if (!fs::exists(path)) {
+      throw DdsError("DDS Security: " + path.string() + ": no such file (enclave " + enclave + ")");
+    }
+    dds_qset_prop(qos.get(), property, ("file:" + path.string()).c_str());
+  };
+  file("dds.sec.auth.identity_ca", "identity_ca.cert.pem");
+  file("dds.sec.auth.identity_certificate", "cert.pem");
+  file("dds.sec.auth.private_key", "key.pem");
+  file("dds.sec.access.permissions_ca", "permissions_ca.cert.pem");
+  file("dds.sec.access.governance", "governance.p7s");
+  file("dds.sec.access.permissions", "permissions.p7s");
+  const std::string plugins = VOREX_DDS_SECURITY_DIR;
+  dds_qset_prop(qos.get(), "dds.sec.auth.library.path",
+                (plugins + "/libdds_security_auth.so").c_str());
+  dds_qset_prop(qos.get(), "dds.sec.auth.library.init", "init_authentication");
+  dds_qset_prop(qos.get(), "dds.sec.auth.library.finalize", "finalize_authentication");
+  dds_qset_prop(qos.get(), "dds.sec.crypto.library.path",
+                (plugins + "/libdds_security_crypto.so").c_str());
+  dds_qset_prop(qos.get(), "dds.sec.crypto.library.init", "init_crypto");
+  dds_qset_prop(qos.get(), "dds.sec.crypto.library.finalize", "finalize_crypto");
+  dds_qset_prop(qos.get(), "dds.sec.access.library.path",
+                (plugins + "/libdds_security_ac.so").c_str());
+  dds_qset_prop(qos.get(), "dds.sec.access.library.init", "init_access_control");
+  dds_qset_prop(qos.get(), "dds.sec.access.library.finalize", "finalize_access_control");
+  return qos;
+}
+
+Participant::Participant(uint32_t domain, const std::string& config,
+                         const std::string& security_enclave)
+    : domain_(domain) {
+  const QosPtr security = security_enclave.empty() ? nullptr : SecurityQos(security_enclave);
   {
     std::lock_guard lock(domains_mutex);
     DomainUse& use = Domains()[domain];
+    if (!security_enclave.empty()) {
+      const std::string canonical = std::filesystem::weakly_canonical(security_enclave).string();
+      if (use.secure_participants > 0 && use.enclave != canonical) {
+        throw DdsError("DDS Security: enclave " + security_enclave + ": this process has a " +
+                       "participant on domain " + std::to_string(domain) + " with enclave " +
+                       use.enclave +
+                       " already, and Cyclone DDS 0.10 gives every secure participant of a "
+                       "domain in one process the permissions of the first: one identity per "
+                       "process (one `vorex fleet --robots 1` per robot)");
+      }
+      use.enclave = canonical;
+      ++use.secure_participants;
+      secure_ = true;
+    }
     const char* env = std::getenv("CYCLONEDDS_URI");
     const bool builtin = config.empty() && (env == nullptr || *env == '\0');
     if (use.participants == 0 && (!config.empty() || builtin)) {
@@ -77,11 +137,15 @@ Participant::Participant(uint32_t domain, const std::string& config) : domain_(d
     ++use.participants;
     builtin_loopback_ = use.builtin_loopback;
   }
-  participant_ = dds_create_participant(domain, nullptr, nullptr);
+  participant_ = dds_create_participant(domain, security.get(), nullptr);
   if (participant_ < 0) {
     const dds_entity_t rc = participant_;
-    ReleaseDomain(domain);
-    throw DdsError("dds_create_participant(" + std::to_string(domain) + "): " + dds_strretcode(rc));
+    ReleaseDomain(domain, secure_);
+    throw DdsError("dds_create_participant(" + std::to_string(domain) + "): " + dds_strretcode(rc) +
+                   (security_enclave.empty()
+                        ? std::string()
+                        : " (DDS Security with enclave " + security_enclave +
+                              ": its certificate, governance or permissions were refused)"));
   }
   dds_guid_t guid;
   if (dds_get_guid(participant_, &guid) == DDS_RETCODE_OK) guid_ = ToGuid(guid);
@@ -190,7 +254,7 @@ std::variant<std::vector<Locator>, PeerHost> Participant::LocatorsOf(const Guid&
 
 Participant::~Participant() {
   dds_delete(participant_);
-  ReleaseDomain(domain_);
+  ReleaseDomain(domain_, secure_);
 }
 
 QosPtr SessionQos() {

@@ -63,11 +63,19 @@ std::string AddressOfLocators(const std::vector<Locator>& locators);
 // deploy/cyclonedds-loopback.xml); later ones on the same domain share it and their "config"
 // is ignored. The domain is deleted with the last Participant made here. Deleting the
 // participant deletes every reader, writer, topic and condition created in it.
+//
+// "security_enclave": an enclave directory of a keystore (client/keystore.h: cert.pem, key.pem,
+// identity_ca.cert.pem, permissions_ca.cert.pem, governance.p7s, permissions.p7s): the
+// participant runs DDS Security (Cyclone's authentication, access control and cryptography
+// plugins) with that identity and permissions. Empty: none. One enclave per domain and process
+// (Cyclone 0.10 gives every secure participant of a domain in a process the first one's
+// permissions): a participant with another enclave where one lives already throws DdsError.
 class Participant {
  public:
   // Throws DdsError when the domain cannot be created or joined (bad configuration, no usable
-  // interface, no free participant index).
-  Participant(uint32_t domain, const std::string& config);
+  // interface, no free participant index), or a security file is missing or refused (the
+  // message names the enclave; Cyclone's log says which check failed).
+  Participant(uint32_t domain, const std::string& config, const std::string& security_enclave = "");
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -95,6 +103,7 @@ class Participant {
   dds_entity_t participant_ = 0;
   Guid guid_{};
   bool builtin_loopback_ = false;
+  bool secure_ = false;           // with DDS Security
   void* domain_state_ = nullptr;  // Cyclone's, for PeerHostOf (proto/dds/announced_locators.h)
   // The locators "guid" announced; kThisProcess or kUnknown instead when there are none to read.
   std::variant<std::vector<Locator>, PeerHost> LocatorsOf(const Guid& guid) const;
@@ -113,6 +122,9 @@ using QosPtr = std::unique_ptr<dds_qos_t, QosDeleter>;
 // keep all: nothing is dropped, and the writer blocks (at most "max_blocking") rather than
 // drop when the reader falls behind.
 QosPtr SessionQos();
+// The participant QoS of DDS Security with the enclave "enclave" (see Participant); throws
+// DdsError naming a missing file.
+QosPtr SecurityQos(const std::string& enclave);
 // The server's reader of rt/<robot>/scan: "reliable" as SessionQos (matches reliable writers
 // only), else best effort keep last 10 (matches any writer, e.g. ROS 2's SensorDataQoS).
 QosPtr ScanReaderQos(bool reliable);
