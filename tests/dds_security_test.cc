@@ -16,6 +16,7 @@
 #include "proto/dds/convert.h"
 #include "proto/dds/participant.h"
 #include "tests/daemon_process.h"
+#include "tests/fleet_json.h"
 
 namespace vorex {
 namespace {
@@ -29,17 +30,8 @@ std::string LoopbackConfig() {
   return std::string(std::getenv("VOREX_SOURCE_DIR")) + "/deploy/cyclonedds-loopback.xml";
 }
 
-nlohmann::json RunJson(const std::string& args) {
-  const auto [out, code] = RunCommand(std::string(VOREX_CLI) + " " + args + " --json");
-  EXPECT_EQ(code, 0) << args << "\n" << out;
-  return nlohmann::json::parse(out.substr(0, out.find('\n')));
-}
-
-nlohmann::json WithoutWall(nlohmann::json j) {
-  j.erase("wall_s");
-  j.erase("server");
-  return j;
-}
+nlohmann::json RunJson(const std::string& args) { return testing::RunJson(VOREX_CLI, args); }
+using testing::WithoutWall;
 
 void Keys(const std::string& args) {
   const auto [out, code] = RunCommand(std::string(VOREX_CLI) + " keys " + args + " 2>&1");
@@ -106,7 +98,8 @@ class DdsSecurityTest : public ::testing::Test {
   std::vector<std::string> ServerFlags(bool secure = true) const {
     std::vector<std::string> flags = {"--dds-domain", std::to_string(domain_), "--dds-config",
                                       LoopbackConfig(), "--dds-loopback"};
-    if (secure) flags.insert(flags.end(), {"--dds-enclave", (ks() / "enclaves" / "vorexd").string()});
+    if (secure)
+      flags.insert(flags.end(), {"--dds-enclave", (ks() / "enclaves" / "vorexd").string()});
     return flags;
   }
   // `vorex fleet` on the test's domain; "store": each robot's enclave is store/enclaves/NAME
@@ -218,8 +211,8 @@ TEST_F(DdsSecurityTest, ASecondIdentityInOneProcessIsRefusedWithTheReason) {
   // The same enclave again is fine.
   EXPECT_NO_THROW(
       dds::Participant(domain_, LoopbackConfig(), (ks() / "enclaves" / "robot0").string()));
-  const auto [out, code] = RunCommand(std::string(VOREX_CLI) + " " + FleetArgs(ks(), "--robots 2") +
-                                      " 2>&1");
+  const auto [out, code] =
+      RunCommand(std::string(VOREX_CLI) + " " + FleetArgs(ks(), "--robots 2") + " 2>&1");
   EXPECT_EQ(code, 2) << out;
   EXPECT_NE(out.find("one robot per process with DDS Security"), std::string::npos) << out;
 }

@@ -28,6 +28,7 @@
 #include "client/tcp_link.h"
 #include "proto/framing.h"
 #include "tests/daemon_process.h"
+#include "tests/fleet_json.h"
 #include "tests/open_scan.h"
 
 namespace vorex {
@@ -112,17 +113,8 @@ bool LogShows(Daemon& d, const std::string& text) {
   return false;
 }
 
-nlohmann::json RunJson(const std::string& args) {
-  const auto [out, code] = RunCommand(std::string(VOREX_CLI) + " " + args + " --json");
-  EXPECT_EQ(code, 0) << args << "\n" << out;
-  return nlohmann::json::parse(out.substr(0, out.find('\n')));
-}
-
-nlohmann::json WithoutWall(nlohmann::json j) {
-  j.erase("wall_s");
-  j.erase("server");
-  return j;
-}
+nlohmann::json RunJson(const std::string& args) { return testing::RunJson(VOREX_CLI, args); }
+using testing::WithoutWall;
 
 TEST_F(TlsTest, AFleetOverTlsIsTheInProcessEpisode) {
   Daemon d(dir_.path(), ServerFlags({"--strategy", "cost"}));
