@@ -28,6 +28,7 @@ class FakeSink final : public SessionSink {
   bool IsLoopback() const override { return loopback_; }
   std::string Describe() const override { return peer_ + ":1"; }
   std::string PeerAddress() const override { return peer_; }
+  std::optional<Certificate> PeerCertificate() const override { return certificate; }
 
   wire::ServerMessage Take() {
     EXPECT_FALSE(sent.empty());
@@ -38,6 +39,7 @@ class FakeSink final : public SessionSink {
   }
   std::deque<wire::ServerMessage> sent;
   bool closed = false;
+  std::optional<Certificate> certificate;  // a verified TLS client certificate, when set
 
  private:
   bool loopback_;
@@ -759,6 +761,73 @@ TEST(DecisionHubStorageTest, TheLogNamesEpisodesByTheirWelcomeEpisodeId) {
         << log.str();
   }
   spdlog::set_default_logger(previous);
+}
+
+// Transport security (issue 13): a peer with a verified certificate.
+
+std::shared_ptr<FakeSink> CertifiedSink(const std::string& name, const std::string& role,
+                                        const std::string& peer = "tcp 10.0.0.9") {
+  auto sink = std::make_shared<FakeSink>(/*loopback=*/false, peer);
+  sink->certificate = SessionSink::Certificate{name, role};
+  return sink;
+}
+
+TEST(DecisionHubTest, ACertificateAdmitsItsOwnRobotWithoutTheToken) {
+  HubConfig c = Config();
+  c.fleet_token = "s3cret";
+  DecisionHub hub(c, nullptr, std::nullopt);
+  auto sink = CertifiedSink("robot_a", "robot");
+  hub.Receive(hub.Open(sink), Hello("robot_a"));
+  EXPECT_TRUE(sink->Take().has_welcome());
+}
+
+TEST(DecisionHubTest, ACertificateRefusesAnotherRobotsNameAndCountsAsAFailedAuthentication) {
+  HubConfig c = Config();
+  c.auth_failures_before_backoff = 2;
+  Clock clock;
+  DecisionHub hub(c, nullptr, std::nullopt, clock.fn());
+  for (int k = 0; k < 2; ++k) {
+    auto sink = CertifiedSink("robot_a", "robot");
+    hub.Receive(hub.Open(sink), Hello("robot_b"));
+    const wire::ServerMessage m = sink->Take();
+    ASSERT_TRUE(m.has_error());
+    EXPECT_EQ(m.error().code(), Error::BAD_TOKEN);
+    EXPECT_NE(m.error().message().find("certificate is robot \"robot_a\"'s"), std::string::npos)
+        << m.error().message();
+    EXPECT_TRUE(sink->closed);
+  }
+  EXPECT_TRUE(hub.InAuthBackoff("tcp 10.0.0.9"));
+  EXPECT_FALSE(hub.InAuthBackoff("tcp 10.0.0.8"));
+  clock.now += std::chrono::seconds(2);
+  EXPECT_FALSE(hub.InAuthBackoff("tcp 10.0.0.9"));
+}
+
+TEST(DecisionHubTest, RolesAreKeptApart) {
+  DecisionHub hub(Config(), nullptr, std::nullopt);
+  auto op_as_robot = CertifiedSink("alice", "operator");
+  hub.Receive(hub.Open(op_as_robot), Hello("alice"));
+  EXPECT_NE(op_as_robot->Take().error().message().find("is not a robot's"), std::string::npos);
+  auto robot_as_op = CertifiedSink("robot_a", "robot", "tcp 10.0.0.10");
+  wire::ClientMessage hello;
+  hello.mutable_operator_hello()->set_protocol_version(wire::kProtocolVersion);
+  hub.Receive(hub.Open(robot_as_op), hello);
+  EXPECT_NE(robot_as_op->Take().error().message().find("is not an operator's"), std::string::npos);
+  auto op = CertifiedSink("alice", "operator", "tcp 10.0.0.11");
+  hub.Receive(hub.Open(op), hello);
+  EXPECT_TRUE(op->Take().has_operator_welcome());
+}
+
+TEST(DecisionHubTest, RefuseAuthenticationAnswersOnlyAPeerThatCanReadIt) {
+  DecisionHub hub(Config(), nullptr, std::nullopt);
+  auto tls = std::make_shared<FakeSink>(false, "tcp 10.0.0.12");
+  hub.RefuseAuthentication(hub.Open(tls), "TLS handshake failed: x", /*answer=*/false);
+  EXPECT_TRUE(tls->sent.empty());
+  EXPECT_TRUE(tls->closed);
+  auto plain = std::make_shared<FakeSink>(false, "tcp 10.0.0.13");
+  hub.RefuseAuthentication(hub.Open(plain), "plaintext: this server requires TLS", true);
+  const wire::ServerMessage m = plain->Take();
+  EXPECT_EQ(m.error().code(), Error::BAD_TOKEN);
+  EXPECT_TRUE(plain->closed);
 }
 
 }  // namespace
