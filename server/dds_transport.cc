@@ -164,6 +164,10 @@ struct Session {
   std::deque<std::variant<wire::ServerMessage, CloseRequest>> pending;
   uint32_t out_seq = 0;
   bool owns_robot_topics = false;
+  // DDS Security: the Hello, held until this participant's writers of rt/<robot>/scan and
+  // rt/<robot>/pose have matched (only an identity whose permissions allow those topics can
+  // have them), so that the name a robot registers is one its certificate may use.
+  std::optional<std::pair<wire::ClientMessage, dds::Order>> held_hello;
 };
 
 // The per-robot topics of one robot name, owned by the first session that said Hello with it.
@@ -442,7 +446,12 @@ struct DdsTransport::Impl {
             session->ready = !m.await_discovery;
             session->hello_time = Clock::now();
             if (!robot_topics.contains(key.first)) MakeRobotTopics(*session);
+            if (!options.security_enclave.empty()) {
+              session->held_hello.emplace(dds::FromDds(m), dds::Order{m.seq, 0});
+              return;
+            }
           }
+          if (session->held_hello) return;  // a repeated Hello while the first is held
           Deliver(*session, dds::FromDds(m), {m.seq, 0});
         });
   }
@@ -791,6 +800,39 @@ struct DdsTransport::Impl {
     // Their writers are all matched now: learn them before the robots can use them.
     if (!opened.empty()) LearnWriters();
     for (uint64_t serial : opened) Flush(serial);
+    ReleaseHeldHellos();
+  }
+
+  // DDS Security: a held Hello goes to the hub once the robot's own scan and pose writers
+  // have matched; when they have not by the discovery timeout, the robot is refused.
+  void ReleaseHeldHellos() {
+    for (auto& [serial, session] : sessions) {
+      if (!session->held_hello) continue;
+      const auto topics = robot_topics.find(session->key.first);
+      const Guid& guid = session->key.second;
+      const bool own = topics != robot_topics.end() &&
+                       dds::MatchedWith(topics->second.scan_reader, false, guid) &&
+                       dds::MatchedWith(topics->second.pose_reader, false, guid);
+      if (own) {
+        auto [message, order] = std::move(*session->held_hello);
+        session->held_hello.reset();
+        Deliver(*session, std::move(message), order);
+      } else if (Clock::now() - session->hello_time >= options.discovery_timeout) {
+        session->held_hello.reset();
+        const std::string robot = session->key.first;
+        post([&hub = hub, hub_side = session->hub_side, robot] {
+          if (hub_side->id) {
+            hub.RefuseAuthentication(
+                *hub_side->id,
+                "hello.robot_name: \"" + robot + "\": no writer of rt/" + robot + "/scan and rt/" +
+                    robot +
+                    "/pose from this participant matched; with DDS Security a robot may "
+                    "register only the name its permissions give it",
+                true);
+          }
+        });
+      }
+    }
   }
 
   // Whether the server has discovered every endpoint of the session's robot. Endpoints found

@@ -90,7 +90,10 @@ struct DdsTransportOptions {
   std::string operator_token;
   // DDS Security: the server's enclave of a keystore (client/keystore.h, "KEYSTORE/enclaves/
   // vorexd"): governance that encrypts and signs every topic, the server's identity; robots
-  // and operators then need the same keystore's enclaves. Empty: no DDS Security.
+  // and operators then need the same keystore's enclaves. A robot's Hello then goes to the hub
+  // only once its participant's writers of rt/<robot>/scan and rt/<robot>/pose have matched
+  // (its permissions allow only its own), else it is refused (BAD_TOKEN) after
+  // "discovery_timeout": the robot name is bound to the identity. Empty: no DDS Security.
   std::string security_enclave;
 };
 

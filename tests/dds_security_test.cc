@@ -13,6 +13,7 @@
 #include <optional>
 #include <thread>
 
+#include "proto/convert.h"
 #include "proto/dds/convert.h"
 #include "proto/dds/participant.h"
 #include "tests/daemon_process.h"
@@ -95,9 +96,11 @@ class DdsSecurityTest : public ::testing::Test {
   }
   fs::path ks() const { return dir_.path() / "ks"; }
   fs::path other() const { return dir_.path() / "other"; }
-  std::vector<std::string> ServerFlags(bool secure = true) const {
+  std::vector<std::string> ServerFlags(bool secure = true,
+                                       std::vector<std::string> extra = {}) const {
     std::vector<std::string> flags = {"--dds-domain", std::to_string(domain_), "--dds-config",
                                       LoopbackConfig(), "--dds-loopback"};
+    flags.insert(flags.end(), extra.begin(), extra.end());
     if (secure)
       flags.insert(flags.end(), {"--dds-enclave", (ks() / "enclaves" / "vorexd").string()});
     return flags;
@@ -215,6 +218,32 @@ TEST_F(DdsSecurityTest, ASecondIdentityInOneProcessIsRefusedWithTheReason) {
       RunCommand(std::string(VOREX_CLI) + " " + FleetArgs(ks(), "--robots 2") + " 2>&1");
   EXPECT_EQ(code, 2) << out;
   EXPECT_NE(out.find("one robot per process with DDS Security"), std::string::npos) << out;
+}
+
+TEST_F(DdsSecurityTest, AHelloWithAnotherRobotsNameIsRefused) {
+  Daemon d(dir_.path(), ServerFlags(true, {"--hello-timeout", "60"}));
+  // robot0's identity says Hello as robot1 on the shared session topic; it cannot have
+  // robot1's scan and pose writers (its permissions), so the server never admits the name.
+  dds::Participant robot0(domain_, LoopbackConfig(), (ks() / "enclaves" / "robot0").string());
+  const dds::QosPtr qos = dds::SessionQos();
+  const dds_entity_t writer = dds_create_writer(
+      robot0.handle(),
+      dds::MakeTopic(robot0.handle(), vorex_msgs_msg_dds__Hello__desc, dds::kHelloTopic), qos.get(),
+      nullptr);
+  ASSERT_GT(writer, 0);
+  wire::HelloInfo info;
+  info.robot_name = "robot1";
+  info.map_hint = GridGeometry(0.1, {-10.0, -10.0}, {200, 200});
+  const auto hello = dds::ToDds(wire::ToWire(info), 1, true);
+  bool refused = false;
+  for (int i = 0; i < 300 && !refused; ++i) {  // written until the server has matched it
+    if (i % 10 == 0) dds_write(writer, &hello.msg);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    refused = d.process().Log().find("authentication refused: hello.robot_name: \"robot1\"") !=
+              std::string::npos;
+  }
+  EXPECT_TRUE(refused) << d.process().Log();
+  EXPECT_EQ(d.process().Log().find("\"robot1\" joined"), std::string::npos) << d.process().Log();
 }
 
 }  // namespace
