@@ -201,6 +201,53 @@ TEST_F(TlsTest, RepeatedFailuresPutThePeerInItsBackoff) {
   EXPECT_EQ(HelloError("127.0.0.1", d.port(), RobotFiles(ks(), "robot0"), "robot0"), "");
 }
 
+// A TLS session of robot0 capped at "max_version" (0: none): the version negotiated, or 0 when
+// the handshake failed; "welcomed": whether its Hello was answered with a Welcome.
+int NegotiatedVersion(uint16_t port, const TlsFiles& files, int max_version, bool& welcomed) {
+  namespace asio = boost::asio;
+  asio::io_context io;
+  asio::ssl::context context(asio::ssl::context::tls_client);
+  if (max_version != 0) SSL_CTX_set_max_proto_version(context.native_handle(), max_version);
+  context.use_certificate_chain_file(files.cert);
+  context.use_private_key_file(files.key, asio::ssl::context::pem);
+  context.load_verify_file(files.ca);
+  context.set_verify_mode(asio::ssl::verify_peer);
+  asio::ssl::stream<asio::ip::tcp::socket> stream(io, context);
+  stream.next_layer().connect({asio::ip::make_address("127.0.0.1"), port});
+  boost::system::error_code ec;
+  stream.handshake(asio::ssl::stream_base::client, ec);
+  welcomed = false;
+  if (ec) return 0;
+  const int version = SSL_version(stream.native_handle());
+  wire::ClientMessage hello;
+  *hello.mutable_hello() = wire::ToWire(HelloFor("robot0"));
+  asio::write(stream, asio::buffer(wire::EncodeFrame(hello)), ec);
+  wire::FrameDecoder decoder(1 << 20);
+  char buffer[4096];
+  while (!ec) {
+    const size_t n = stream.read_some(asio::buffer(buffer), ec);
+    decoder.Feed(std::string_view(buffer, n));
+    const wire::FrameResult frame = decoder.Next();
+    if (frame.status == wire::FrameStatus::kFrame) {
+      welcomed = wire::ParseServerMessage(frame.body).message.has_welcome();
+      break;
+    }
+  }
+  return version;
+}
+
+TEST_F(TlsTest, Tls13ByDefaultTls12AtTheLeast) {
+  Daemon d(dir_.path(), ServerFlags());
+  bool welcomed = false;
+  EXPECT_EQ(NegotiatedVersion(d.port(), RobotFiles(ks(), "robot0"), 0, welcomed), TLS1_3_VERSION);
+  EXPECT_TRUE(welcomed);
+  EXPECT_EQ(NegotiatedVersion(d.port(), RobotFiles(ks(), "robot0"), TLS1_2_VERSION, welcomed),
+            TLS1_2_VERSION);
+  EXPECT_TRUE(welcomed);  // and over 1.2 the client's certificate names it just the same
+  EXPECT_EQ(NegotiatedVersion(d.port(), RobotFiles(ks(), "robot0"), TLS1_1_VERSION, welcomed), 0);
+  EXPECT_FALSE(welcomed);
+}
+
 // A raw socket to the daemon.
 int Connect(uint16_t port) {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
