@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 
 #include <boost/asio/ip/address.hpp>
+#include <cctype>
 #include <ctime>
 #include <fstream>
 #include <memory>

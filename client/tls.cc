@@ -6,6 +6,7 @@
 
 #include <boost/asio/ssl/error.hpp>
 #include <filesystem>
+#include <functional>
 
 namespace vorex {
 namespace {
@@ -21,7 +22,7 @@ void Load(const std::string& what, const std::string& file,
 }
 
 ssl::context MakeContext(const TlsFiles& files, bool server) {
-  files.CheckComplete(server ? "--tls" : "--tls");
+  files.CheckComplete("--tls");
   ssl::context context(server ? ssl::context::tls_server : ssl::context::tls_client);
   SSL_CTX* ctx = context.native_handle();
   SSL_CTX_set_min_proto_version(ctx, TLS1_2_VERSION);
@@ -33,9 +34,6 @@ ssl::context MakeContext(const TlsFiles& files, bool server) {
   Load("--tls-key", files.key, [&](boost::system::error_code& ec) {
     context.use_private_key_file(files.key, ssl::context::pem, ec);
   });
-  if (SSL_CTX_check_private_key(ctx) != 1) {
-    throw TlsError("--tls-key: " + files.key + " is not the key of " + files.cert);
-  }
   Load("--tls-ca", files.ca,
        [&](boost::system::error_code& ec) { context.load_verify_file(files.ca, ec); });
   context.set_verify_mode(ssl::verify_peer |
