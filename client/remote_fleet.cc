@@ -20,10 +20,26 @@ RobotClient& RemoteFleet::Client(RobotId id) {
   throw std::out_of_range("no connected robot with id " + ToString(id));
 }
 
+namespace {
+
+std::string WithRobot(std::string path, const std::string& robot) {
+  for (size_t at = path.find("{robot}"); at != std::string::npos; at = path.find("{robot}", at)) {
+    path.replace(at, 7, robot);
+    at += robot.size();
+  }
+  return path;
+}
+
+}  // namespace
+
 std::pair<std::unique_ptr<RobotClient>, wire::WelcomeInfo> RemoteFleet::Connect(
     const wire::HelloInfo& hello) {
-  auto client =
-      std::make_unique<RobotClient>(OpenLink(options_.url, options_.link), options_.timeout);
+  // Each robot's own identity: "{robot}" in the TLS and DDS Security paths is its name.
+  LinkOptions link = options_.link;
+  link.tls.cert = WithRobot(link.tls.cert, hello.robot_name);
+  link.tls.key = WithRobot(link.tls.key, hello.robot_name);
+  link.dds_enclave = WithRobot(link.dds_enclave, hello.robot_name);
+  auto client = std::make_unique<RobotClient>(OpenLink(options_.url, link), options_.timeout);
   if (options_.log) client->SetLog(options_.log);
   wire::WelcomeInfo welcome = client->Hello(hello);
   return {std::move(client), std::move(welcome)};

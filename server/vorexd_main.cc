@@ -50,6 +50,8 @@ struct Flags {
   std::optional<std::string> listen, db, strategy, policy, token, schedule, log_level, dds_config;
   std::optional<std::string> operator_token;
   std::optional<std::string> ws_listen, ws_token;
+  std::optional<std::string> tls_cert, tls_key, tls_ca, dds_enclave;
+  bool tls_allow_plaintext = false;
   std::optional<uint32_t> dds_domain;
   bool no_dds = false;
   bool dds_loopback = false;
@@ -130,7 +132,7 @@ int Serve(const DaemonConfig& config) {
   {
     boost::system::error_code ec;
     const auto address = asio::ip::make_address(config.tcp.host, ec);
-    if (!ec && !address.is_loopback() && config.hub.fleet_token.empty()) {
+    if (!ec && !address.is_loopback() && config.hub.fleet_token.empty() && config.tcp.tls.empty()) {
       spdlog::warn(
           "--listen {}: not a loopback address, and there is no fleet token: only clients on "
           "this machine (loopback) will be admitted, every other robot gets BAD_TOKEN. Set "
@@ -157,7 +159,14 @@ int Serve(const DaemonConfig& config) {
   const auto endpoint = tcp.endpoint();
   const std::string host = endpoint.address().is_v6() ? "[" + endpoint.address().to_string() + "]"
                                                       : endpoint.address().to_string();
-  std::printf("listening tcp://%s:%u\n", host.c_str(), static_cast<unsigned>(endpoint.port()));
+  std::printf("listening %s://%s:%u\n", config.tcp.tls.empty() ? "tcp" : "tls", host.c_str(),
+              static_cast<unsigned>(endpoint.port()));
+  if (!config.tcp.tls.empty()) {
+    spdlog::info("tls: certificate {}, clients' certificates checked against {}; plaintext {}",
+                 config.tcp.tls.cert, config.tcp.tls.ca,
+                 config.tcp.tls_allow_plaintext ? "admitted from anywhere (tls.allow_plaintext)"
+                                                : "from loopback only");
+  }
   if (config.ws) {
     ws = std::make_unique<FoxgloveWsServer>(io, *config.ws);
     hub.SetLiveView(ws.get());
@@ -182,13 +191,16 @@ int Serve(const DaemonConfig& config) {
     options.peers_are_loopback = config.dds_loopback;
     options.reliable_scans = config.dds_reliable_scans;
     options.operator_token = config.hub.operator_token;
+    options.security_enclave = config.dds_enclave;
     options.log = [](const std::string& line) { spdlog::warn("{}", line); };
     dds = std::make_unique<DdsTransport>(
         hub, config.dds_domain, options,
         [&io](std::function<void()> f) { asio::post(io, std::move(f)); });
-    spdlog::info("dds: domain {}{}{}", config.dds_domain,
-                 config.dds_loopback ? ", peers on loopback" : "",
-                 config.dds_reliable_scans ? "" : ", best-effort scans");
+    spdlog::info(
+        "dds: domain {}{}{}{}", config.dds_domain,
+        config.dds_enclave.empty() ? "" : ", DDS Security (enclave " + config.dds_enclave + ")",
+        config.dds_loopback ? ", peers on loopback" : "",
+        config.dds_reliable_scans ? "" : ", best-effort scans");
   }
 #else
   if (config.dds_enabled) spdlog::warn("this build has no DDS; serving TCP only");
@@ -301,6 +313,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   app.add_option("--dds-config", f.dds_config, "Cyclone DDS XML configuration file");
   app.add_flag("--no-dds", f.no_dds, "Serve TCP only");
+  app.add_option("--dds-enclave", f.dds_enclave,
+                 "DDS Security with this enclave of a vorex keys keystore (KEYSTORE/enclaves/"
+                 "vorexd): every topic encrypted and signed, robots need their own enclaves "
+                 "(config key dds.enclave)");
   app.add_flag("--dds-loopback", f.dds_loopback,
                "The DDS configuration restricts DDS to this machine: DDS robots count as "
                "loopback clients (admitted without a token)");
@@ -347,6 +363,17 @@ int main(int argc, char** argv) {
   app.add_option("--ws-token", f.ws_token,
                  "Token viewers must present (ws://HOST:PORT/?token=...); without one the live "
                  "view binds and admits loopback only");
+  app.add_option("--tls-cert", f.tls_cert,
+                 "TLS: this server's certificate (PEM; vorex keys: KEYSTORE/enclaves/vorexd/"
+                 "cert.pem). With --tls-key and --tls-ca, TCP clients speak TLS (tls://) and "
+                 "prove who they are with a certificate (config key tls.cert)");
+  app.add_option("--tls-key", f.tls_key, "TLS: the server's private key (PEM; tls.key)");
+  app.add_option("--tls-ca", f.tls_ca,
+                 "TLS: the CA clients' certificates must be signed by (KEYSTORE/public/"
+                 "ca.cert.pem; tls.ca)");
+  app.add_flag("--tls-allow-plaintext", f.tls_allow_plaintext,
+               "With TLS: admit plaintext TCP from other machines too (default: loopback only; "
+               "tls.allow_plaintext)");
   app.add_option("--log-level", f.log_level, "trace, debug, info, warn, error (default info)")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
   try {
@@ -368,6 +395,7 @@ int main(int argc, char** argv) {
     if (f.schedule) config.hub.schedule = ParseSchedule(*f.schedule, "--schedule");
     if (f.dds_domain) config.dds_domain = *f.dds_domain;
     if (f.dds_config) config.dds_config = *f.dds_config;
+    if (f.dds_enclave) config.dds_enclave = *f.dds_enclave;
     if (f.no_dds) config.dds_enabled = false;
     if (f.dds_loopback) config.dds_loopback = true;
     if (f.dds_best_effort_scans) config.dds_reliable_scans = false;
@@ -397,6 +425,14 @@ int main(int argc, char** argv) {
       config.ws->token = *f.ws_token;
     }
     if (config.ws) FoxgloveWsServer::Check(*config.ws);
+    if (f.tls_cert) config.tcp.tls.cert = *f.tls_cert;
+    if (f.tls_key) config.tcp.tls.key = *f.tls_key;
+    if (f.tls_ca) config.tcp.tls.ca = *f.tls_ca;
+    if (f.tls_allow_plaintext) config.tcp.tls_allow_plaintext = true;
+    if (!config.tcp.tls.empty()) MakeTlsServerContext(config.tcp.tls);  // every file, now
+  } catch (const TlsError& e) {
+    std::cerr << "vorexd: " << e.what() << "\n";
+    return 2;
   } catch (const FoxgloveWsConfigError& e) {
     std::cerr << "vorexd: " << e.what() << "\n";
     return 2;
