@@ -77,8 +77,9 @@ class MaxGrids {
       g.assign(prev.size(), 0.0f);
       for (int y = -pad_; y < field.height; ++y) {
         for (int x = -pad_; x < field.width; ++x) {
-          g[Index(x, y)] = std::max(std::max(Get(prev, x, y), Get(prev, x + half, y)),
-                                    std::max(Get(prev, x, y + half), Get(prev, x + half, y + half)));
+          g[Index(x, y)] =
+              std::max(std::max(Get(prev, x, y), Get(prev, x + half, y)),
+                       std::max(Get(prev, x, y + half), Get(prev, x + half, y + half)));
         }
       }
     }
@@ -183,8 +184,8 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
   RegistrationResult result;
   const GridGeometry& rg = reference.geometry();
   const GridGeometry& lg = local.geometry();
-  const int factor = std::max(1, static_cast<int>(std::lround(params.search_resolution /
-                                                              rg.resolution())));
+  const int factor =
+      std::max(1, static_cast<int>(std::lround(params.search_resolution / rg.resolution())));
   const double res = factor * rg.resolution();  // [m] of a search cell
   const int cw = (rg.width() + factor - 1) / factor, ch = (rg.height() + factor - 1) / factor;
 
@@ -261,12 +262,11 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
   };
 
   const SearchHit best = Search(
-      grids, levels, cw, ch, offsets, static_cast<float>(params.min_score) * 0.5f,
-      params.max_nodes, result.nodes, [](const Node&) { return false; },
-      [](const Node&) { return false; });
+      grids, levels, cw, ch, offsets, static_cast<float>(params.min_score) * 0.5f, params.max_nodes,
+      result.nodes, [](const Node&) { return false; }, [](const Node&) { return false; });
   if (best.exhausted) {
-    result.reason = "search too large: " + std::to_string(params.max_nodes) +
-                    " nodes without a best pose";
+    result.reason =
+        "search too large: " + std::to_string(params.max_nodes) + " nodes without a best pose";
     return result;
   }
   if (!best.found) {
@@ -276,11 +276,10 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
   const double best_angle = best.node.angle * step;
   const Point2 best_centre = centre(best.node.x, best.node.y);
   result.best_search_score = best.node.bound;
-  result.transform = {best_centre.x - (std::cos(best_angle) * centroid.x -
-                                       std::sin(best_angle) * centroid.y),
-                      best_centre.y - (std::sin(best_angle) * centroid.x +
-                                       std::cos(best_angle) * centroid.y),
-                      NormalizeAngle(best_angle)};
+  result.transform = {
+      best_centre.x - (std::cos(best_angle) * centroid.x - std::sin(best_angle) * centroid.y),
+      best_centre.y - (std::sin(best_angle) * centroid.x + std::cos(best_angle) * centroid.y),
+      NormalizeAngle(best_angle)};
 
   // Refined at the reference's resolution around the best pose.
   std::vector<uint8_t> fine_obstacle(static_cast<size_t>(rg.cell_count()), 0);
@@ -354,7 +353,9 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
         return near_best(n.angle, n.x, n.y) && near_best(n.angle, n.x + size, n.y) &&
                near_best(n.angle, n.x, n.y + size) && near_best(n.angle, n.x + size, n.y + size);
       });
-  result.second_score = second.exhausted ? second.remaining : second.found ? second.node.bound : 0.0;
+  result.second_score = second.exhausted ? second.remaining
+                        : second.found   ? second.node.bound
+                                         : 0.0;
 
   // Agreement of the cells known in both maps at the refined pose.
   int64_t overlap = 0, conflicts = 0;
@@ -383,18 +384,21 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
                   params.min_score);
     result.reason = why;
   } else if (result.second_score > params.max_second_ratio * result.best_search_score) {
-    std::snprintf(why, sizeof why,
-                  "ambiguous: a distinct pose scores %.3f against the best's %.3f (ratio %.2f above "
-                  "%.2f)",
-                  result.second_score, result.best_search_score,
-                  result.second_score / result.best_search_score, params.max_second_ratio);
+    std::snprintf(
+        why, sizeof why,
+        "ambiguous: a distinct pose scores %.3f against the best's %.3f (ratio %.2f above "
+        "%.2f)",
+        result.second_score, result.best_search_score,
+        result.second_score / result.best_search_score, params.max_second_ratio);
     result.reason = why;
   } else if (overlap < params.min_overlap_cells) {
     std::snprintf(why, sizeof why, "too little overlap: %lld cells known in both, fewer than %lld",
-                  static_cast<long long>(overlap), static_cast<long long>(params.min_overlap_cells));
+                  static_cast<long long>(overlap),
+                  static_cast<long long>(params.min_overlap_cells));
     result.reason = why;
   } else if (result.agreement < params.min_agreement) {
-    std::snprintf(why, sizeof why, "the maps disagree: %.1f %% of the overlap agrees, below %.1f %%",
+    std::snprintf(why, sizeof why,
+                  "the maps disagree: %.1f %% of the overlap agrees, below %.1f %%",
                   100.0 * result.agreement, 100.0 * params.min_agreement);
     result.reason = why;
   } else {

@@ -53,7 +53,7 @@ struct RegistrationResult {
   // The reference frame <- the robot map's frame: Apply(transform, p_robot) = p_reference. Set
   // to the best pose found whenever the search ran, accepted or not.
   Pose2 transform;
-  double score = 0.0;         // [0, 1] the best pose's mean match (at the reference resolution)
+  double score = 0.0;  // [0, 1] the best pose's mean match (at the reference resolution)
   // [0, 1] the best distinct hypothesis' score on the search grid (an upper bound of it when the
   // search ran out of nodes); 0 when none reaches max_second_ratio of the best (the second
   // search is pruned there).

@@ -12,8 +12,9 @@ namespace {
 // A fully known map of "w" x "h" metres at "res": free inside a closed outer wall, with
 // "boxes" random obstacles (deterministic in "seed").
 OccupancyGrid Building(double w, double h, double res, int boxes, uint64_t seed) {
-  const GridGeometry g(res, {0.0, 0.0},
-                       {static_cast<int>(std::lround(w / res)), static_cast<int>(std::lround(h / res))});
+  const GridGeometry g(
+      res, {0.0, 0.0},
+      {static_cast<int>(std::lround(w / res)), static_cast<int>(std::lround(h / res))});
   OccupancyGrid map(g, kFree);
   const int wall = std::max(1, static_cast<int>(std::lround(0.2 / res)));
   for (int y = 0; y < g.height(); ++y) {

@@ -93,9 +93,26 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
   }
   if (root.IsNull()) return c;
   CheckKeys(root,
-            {"listen", "db", "strategy", "policy", "token", "operator_token", "seed", "schedule",
-             "dds", "limits", "map", "log_level", "snapshot_every_steps", "decision_budget_ms",
-             "storage", "ws", "return_home", "target_coverage", "resume_grace_s", "tls"},
+            {"listen",
+             "db",
+             "strategy",
+             "policy",
+             "token",
+             "operator_token",
+             "seed",
+             "schedule",
+             "dds",
+             "limits",
+             "map",
+             "log_level",
+             "snapshot_every_steps",
+             "decision_budget_ms",
+             "storage",
+             "ws",
+             "return_home",
+             "target_coverage",
+             "resume_grace_s",
+             "tls"},
             file);
   const auto at = [&](const std::string& key) { return file + ": " + key; };
   if (root["listen"])

@@ -99,10 +99,12 @@ TEST_P(RegistrationTest, RecoversARobotsOdomFrameFromItsScans) {
                        NormalizeAngle(c.odom_offset.yaw + 1.3 * k)};
     const auto [r, t] = RegisterOneRobot(world, offset, k);
     const double error_m = std::hypot(r.transform.x - t.x, r.transform.y - t.y);
-    const double error_deg = std::abs(NormalizeAngle(r.transform.yaw - t.yaw)) * 180.0 / std::numbers::pi;
+    const double error_deg =
+        std::abs(NormalizeAngle(r.transform.yaw - t.yaw)) * 180.0 / std::numbers::pi;
     if (r.accepted) {
       ++accepted;
-      EXPECT_LT(error_m, 0.1) << r.transform.x << ", " << r.transform.y << " vs " << t.x << ", " << t.y;
+      EXPECT_LT(error_m, 0.1) << r.transform.x << ", " << r.transform.y << " vs " << t.x << ", "
+                              << t.y;
       EXPECT_LT(error_deg, 2.0) << r.transform.yaw << " vs " << t.yaw;
     } else {
       EXPECT_NE(r.reason.find("ambiguous"), std::string::npos) << r.reason;
