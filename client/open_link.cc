@@ -54,6 +54,7 @@ std::unique_ptr<RobotLink> OpenLink(const std::string& url, const LinkOptions& o
     DdsLinkOptions dds;
     dds.cyclone_config = options.dds_config;
     dds.security_enclave = options.dds_enclave;
+    dds.discovery_timeout = options.dds_discovery_timeout;
     return MakeDdsLink(*domain, dds);
 #else
     (void)options;

@@ -56,6 +56,9 @@ struct LinkOptions {
   // For dds:// links: the robot's DDS Security enclave (DdsLinkOptions::security_enclave);
   // empty: none.
   std::string dds_enclave;
+  // For dds:// links: how long the Hello waits for the server's endpoints to be discovered
+  // (DdsLinkOptions::discovery_timeout).
+  std::chrono::milliseconds dds_discovery_timeout{10000};
   // For tls:// links: this robot's (or operator's) certificate and key and the fleet's CA
   // (client/tls.h); required there, unused elsewhere.
   TlsFiles tls;
