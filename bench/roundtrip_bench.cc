@@ -441,6 +441,7 @@ Row RunFleetOfProcesses(const World& world, const std::string& url, int robots, 
   auto sync = SharedSync::Create(shared, soak::FleetStarts(world, robots, spec.radius));
   const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
   std::vector<std::unique_ptr<testing::ChildProcess>> children;
+  const auto started = std::chrono::steady_clock::now();
   for (int i = 0; i < robots; ++i) {
     children.push_back(std::make_unique<testing::ChildProcess>(
         self,
@@ -459,6 +460,8 @@ Row RunFleetOfProcesses(const World& world, const std::string& url, int robots, 
       throw std::runtime_error("robot" + std::to_string(i) + " was not welcomed\n" +
                                children.back()->Log());
     }
+    std::fprintf(stderr, "robot%d of %d welcomed, %.1f s after the first started\n", i, robots,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
   }
   const auto healthy = [&] {
     return std::all_of(children.begin(), children.end(), [](auto& c) { return c->Running(); });
