@@ -14,6 +14,7 @@
 #include <cassert>
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -70,6 +71,12 @@ class Decoded {
   const FieldError& error() const {
     assert(!ok());
     return std::get<1>(value_or_error_);
+  }
+  // The value, or std::invalid_argument with the error's text: for data of our own that must
+  // be valid (a checkpoint read back), not for what a peer sent.
+  T ValueOrThrow() && {
+    if (!ok()) throw std::invalid_argument(error().ToString());
+    return std::get<0>(std::move(value_or_error_));
   }
 
  private:

@@ -288,17 +288,6 @@ void Coordinator::Leave(RobotId id) {
   robot.goal.reset();
 }
 
-namespace {
-
-// The value of a checked field, or std::invalid_argument naming it.
-template <typename T>
-T Checked(wire::Decoded<T> decoded) {
-  if (!decoded.ok()) throw std::invalid_argument(decoded.error().ToString());
-  return std::move(decoded).value();
-}
-
-}  // namespace
-
 void Coordinator::SaveState(state::CoordinatorState& out) const {
   out.Clear();
   for (const auto& [id, robot] : robots_) {
@@ -342,11 +331,12 @@ void Coordinator::RestoreState(const state::CoordinatorState& saved,
     }
     Robot robot;
     robot.name = r.name();
-    robot.spec = Checked(wire::FromWire(r.spec(), "coordinator.robots.spec"));
-    robot.pose = Checked(wire::FromWire(r.pose(), "coordinator.robots.pose"));
-    if (r.has_goal()) robot.goal = Checked(wire::FromWire(r.goal(), "coordinator.robots.goal"));
+    robot.spec = wire::FromWire(r.spec(), "coordinator.robots.spec").ValueOrThrow();
+    robot.pose = wire::FromWire(r.pose(), "coordinator.robots.pose").ValueOrThrow();
+    if (r.has_goal())
+      robot.goal = wire::FromWire(r.goal(), "coordinator.robots.goal").ValueOrThrow();
     for (const auto& p : r.past_goals()) {
-      robot.past_goals.push_back(Checked(wire::FromWire(p, "coordinator.robots.past_goals")));
+      robot.past_goals.push_back(wire::FromWire(p, "coordinator.robots.past_goals").ValueOrThrow());
     }
     robot.goals_issued = r.goals_issued();
     robot.answers = r.answers();
@@ -356,10 +346,10 @@ void Coordinator::RestoreState(const state::CoordinatorState& saved,
   }
   std::vector<Point2> failed;
   for (const auto& p : saved.failed_targets()) {
-    failed.push_back(Checked(wire::FromWire(p, "coordinator.failed_targets")));
+    failed.push_back(wire::FromWire(p, "coordinator.failed_targets").ValueOrThrow());
   }
   if (map) {
-    const GridGeometry geometry = Checked(wire::FromWire(map->geometry(), "map.geometry"));
+    const GridGeometry geometry = wire::FromWire(map->geometry(), "map.geometry").ValueOrThrow();
     if (!(geometry == merged_.geometry())) {
       throw std::invalid_argument("map.geometry: not the geometry of the episode's merged map");
     }

@@ -17,12 +17,6 @@ namespace {
 
 constexpr uint32_t kStateFormat = 1;
 
-template <typename T>
-T Checked(wire::Decoded<T> decoded) {
-  if (!decoded.ok()) throw std::invalid_argument(decoded.error().ToString());
-  return std::move(decoded).value();
-}
-
 std::vector<uint8_t> Bytes(const google::protobuf::MessageLite& message) {
   std::vector<uint8_t> bytes(message.ByteSizeLong());
   if (!message.SerializeToArray(bytes.data(), static_cast<int>(bytes.size()))) {
@@ -120,7 +114,7 @@ void DecisionHub::Resume(const ResumableEpisode& resumable, double grace_s) {
       !cells.ParseFromArray(checkpoint.map.data(), static_cast<int>(checkpoint.map.size()))) {
     throw std::invalid_argument("the checkpoint's map is not a LogOddsCells");
   }
-  const GridGeometry map = Checked(wire::FromWire(saved.map(), "map"));
+  const GridGeometry map = wire::FromWire(saved.map(), "map").ValueOrThrow();
   if (map.cell_count() > config_.max_map_cells) {
     throw std::invalid_argument(fmt::format("map: {} cells, the server allows at most {}",
                                             map.cell_count(), config_.max_map_cells));
@@ -155,11 +149,11 @@ void DecisionHub::Resume(const ResumableEpisode& resumable, double grace_s) {
     EpisodeRobot robot;
     robot.name = r.name();
     robot.beams = static_cast<int>(r.beams());
-    robot.spec = Checked(wire::FromWire(r.spec(), "robots.spec"));
+    robot.spec = wire::FromWire(r.spec(), "robots.spec").ValueOrThrow();
     robot.active = r.active();
     robot.stored = r.stored();
     robot.goals_answered = r.goals_answered();
-    robot.start_pose = Checked(wire::FromWire(r.start_pose(), "robots.start_pose"));
+    robot.start_pose = wire::FromWire(r.start_pose(), "robots.start_pose").ValueOrThrow();
     robot.in_service = r.in_service();
     if (r.home() < 0 || r.home() > static_cast<int>(EpisodeRobot::Home::kHome)) {
       throw std::invalid_argument("robots.home: " + std::to_string(r.home()));
@@ -167,13 +161,13 @@ void DecisionHub::Resume(const ResumableEpisode& resumable, double grace_s) {
     robot.home = static_cast<EpisodeRobot::Home>(r.home());
     robot.home_attempts = r.home_attempts();
     if (r.has_current_goal()) {
-      robot.current_goal = Checked(wire::FromWire(r.current_goal(), "robots.current_goal"));
+      robot.current_goal = wire::FromWire(r.current_goal(), "robots.current_goal").ValueOrThrow();
     }
     robot.last_no_target = wire::FromWire(r.last_no_target()).value_or(NoTargetReason::kNone);
     robot.last_goal_empty = r.last_goal_empty();
     if (r.open_decision() != 0) robot.open_decision = DecisionId{r.open_decision()};
     if (r.has_last_goal()) {
-      robot.last_goal = EpisodeRobot::SentGoal{Checked(wire::FromWire(r.last_goal())),
+      robot.last_goal = EpisodeRobot::SentGoal{wire::FromWire(r.last_goal()).ValueOrThrow(),
                                                r.last_goal_request_stamp_s()};
       robot.resend = robot.last_goal;
     }
