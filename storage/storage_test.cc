@@ -351,8 +351,9 @@ TEST_F(StorageTest, ConnectionsOpeningANewFileAtOnceMigrateItOnce) {
       try {
         RunStore store(path);
         store.CreateRun({.strategy = "cost", .world = "hall"});
-      } catch (const StorageError&) {
+      } catch (const StorageError& e) {
         ++failures;
+        ADD_FAILURE() << e.what();
       }
     });
   }
