@@ -305,7 +305,7 @@ Hello ToWire(const HelloInfo& hello) {
   wire.set_fleet_token(hello.fleet_token);
   wire.set_robot_name(hello.robot_name);
   *wire.mutable_spec() = ToWire(hello.spec);
-  *wire.mutable_start_pose() = ToWire(hello.start_pose);
+  if (hello.start_pose) *wire.mutable_start_pose() = ToWire(*hello.start_pose);
   wire.set_fleet_size(hello.fleet_size);
   if (hello.map_hint) *wire.mutable_map_hint() = ToWire(*hello.map_hint);
   wire.set_episode_seed(hello.episode_seed);
@@ -320,9 +320,15 @@ Decoded<HelloInfo> FromWire(const Hello& hello) {
   if (!hello.has_spec()) return Missing("hello.spec");
   Decoded<vorex::RobotSpec> spec = FromWire(hello.spec(), "hello.spec");
   if (!spec.ok()) return spec.error();
-  if (!hello.has_start_pose()) return Missing("hello.start_pose");
-  Decoded<vorex::Pose2> start = FromWire(hello.start_pose(), "hello.start_pose");
-  if (!start.ok()) return start.error();
+  std::optional<vorex::Pose2> start;
+  if (hello.has_start_pose()) {
+    Decoded<vorex::Pose2> pose = FromWire(hello.start_pose(), "hello.start_pose");
+    if (!pose.ok()) return pose.error();
+    start = pose.value();
+  } else if (hello.protocol_version() < 2) {
+    return FieldError{"hello.start_pose",
+                      "is missing (a robot without a start pose needs protocol version 2)"};
+  }
   std::optional<GridGeometry> map_hint;
   if (hello.has_map_hint()) {
     Decoded<GridGeometry> map = FromWire(hello.map_hint(), "hello.map_hint");
@@ -333,7 +339,7 @@ Decoded<HelloInfo> FromWire(const Hello& hello) {
                    hello.fleet_token(),
                    hello.robot_name(),
                    std::move(spec).value(),
-                   start.value(),
+                   start,
                    hello.fleet_size(),
                    map_hint,
                    hello.episode_seed()};
@@ -471,6 +477,8 @@ Goal ToWire(const GoalInfo& goal) {
       wire.set_cell_kind(Goal::EUCLIDEAN);
       break;
   }
+  if (goal.frame == vorex::GoalFrame::kOdom) wire.set_frame(Goal::ODOM);
+  if (goal.odom_target) *wire.mutable_odom_target() = ToWire(*goal.odom_target);
   return wire;
 }
 
@@ -509,6 +517,65 @@ Decoded<GoalInfo> FromWire(const Goal& goal) {
   }
   if (goal.cell_kind() == Goal::GEODESIC) out.cell_kind = vorex::CellKind::kGeodesic;
   if (goal.cell_kind() == Goal::EUCLIDEAN) out.cell_kind = vorex::CellKind::kEuclidean;
+  if (goal.frame() != Goal::MAP && goal.frame() != Goal::ODOM) {
+    return FieldError{"goal.frame", "is not MAP or ODOM, got " + std::to_string(goal.frame())};
+  }
+  if (goal.frame() == Goal::ODOM) out.frame = vorex::GoalFrame::kOdom;
+  if (goal.has_odom_target()) {
+    Decoded<vorex::Pose2> target = FromWire(goal.odom_target(), "goal.odom_target");
+    if (!target.ok()) return target.error();
+    out.odom_target = target.value();
+  }
+  return out;
+}
+
+MapAlignment ToWire(const MapAlignmentInfo& alignment) {
+  MapAlignment wire;
+  wire.set_robot_id(static_cast<uint32_t>(alignment.robot.value));
+  wire.set_aligned(alignment.alignment.aligned);
+  *wire.mutable_map_from_odom() = ToWire(alignment.alignment.map_from_odom);
+  wire.set_score(alignment.alignment.score);
+  wire.set_agreement(alignment.alignment.agreement);
+  wire.set_revision(static_cast<uint32_t>(alignment.alignment.revision));
+  wire.set_stamp_s(alignment.alignment.stamp_s);
+  wire.set_reason(alignment.reason);
+  return wire;
+}
+
+Decoded<MapAlignmentInfo> FromWire(const MapAlignment& alignment) {
+  Decoded<vorex::RobotId> robot = RobotIdFromWire(alignment.robot_id(), "alignment.robot_id");
+  if (!robot.ok()) return robot.error();
+  MapAlignmentInfo out;
+  out.robot = robot.value();
+  out.alignment.aligned = alignment.aligned();
+  if (alignment.aligned() && !alignment.has_map_from_odom()) {
+    return Missing("alignment.map_from_odom");
+  }
+  if (alignment.has_map_from_odom()) {
+    Decoded<vorex::Pose2> t = FromWire(alignment.map_from_odom(), "alignment.map_from_odom");
+    if (!t.ok()) return t.error();
+    out.alignment.map_from_odom = t.value();
+  }
+  const auto unit = [](double v) { return std::isfinite(v) && v >= 0.0 && v <= 1.0; };
+  if (!unit(alignment.score())) {
+    return FieldError{"alignment.score",
+                      "must lie in [0, 1], got " + std::to_string(alignment.score())};
+  }
+  if (!unit(alignment.agreement())) {
+    return FieldError{"alignment.agreement",
+                      "must lie in [0, 1], got " + std::to_string(alignment.agreement())};
+  }
+  if (!std::isfinite(alignment.stamp_s())) {
+    return FieldError{"alignment.stamp_s", "is not finite"};
+  }
+  if (alignment.revision() > static_cast<uint32_t>(INT_MAX)) {
+    return FieldError{"alignment.revision", "is out of range"};
+  }
+  out.alignment.score = alignment.score();
+  out.alignment.agreement = alignment.agreement();
+  out.alignment.revision = static_cast<int>(alignment.revision());
+  out.alignment.stamp_s = alignment.stamp_s();
+  out.reason = alignment.reason();
   return out;
 }
 

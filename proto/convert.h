@@ -25,6 +25,7 @@
 #include "core/goal_status.h"
 #include "core/grid_geometry.h"
 #include "core/laser_scan.h"
+#include "core/odom_alignment.h"
 #include "core/pose.h"
 #include "core/robot_id.h"
 #include "core/robot_spec.h"
@@ -33,8 +34,10 @@
 namespace vorex::wire {
 
 // The protocol version this code speaks (Hello.protocol_version, Welcome.protocol_version),
-// and the oldest it still accepts from a robot: version 2 added the operator's messages only,
-// so a robot's Hello may say 1 or 2 and its Welcome says the same. An OperatorHello must say 2.
+// and the oldest it still accepts from a robot: version 2 added the operator's messages and odom
+// robots (a Hello without start_pose, answered with MapAlignment and Goal.frame); a version-1
+// robot must state its start pose and is served as before. A robot's Hello may say 1 or 2 and
+// its Welcome says the same. An OperatorHello must say 2.
 inline constexpr uint32_t kProtocolVersion = 2;
 inline constexpr uint32_t kMinProtocolVersion = 1;
 
@@ -91,7 +94,8 @@ struct HelloInfo {
   std::string fleet_token;
   std::string robot_name;  // 1 to kMaxRobotNameBytes of [A-Za-z0-9_], starting with a letter
   vorex::RobotSpec spec;
-  vorex::Pose2 start_pose;  // "map" frame
+  // "map" frame; nullopt (version 2 only): an odom robot (client/decision_service.h RobotHello)
+  std::optional<vorex::Pose2> start_pose{};
   uint32_t fleet_size = 0;  // 0: not stated
   std::optional<GridGeometry> map_hint;
   uint64_t episode_seed = 0;  // 0: not stated
@@ -111,7 +115,7 @@ struct WelcomeInfo {
 struct ObservationInfo {
   vorex::RobotId robot;
   double stamp_s = 0.0;  // [s]
-  vorex::Pose2 pose;     // "map" frame
+  vorex::Pose2 pose;     // "map" frame; an odom robot's own odom frame
   vorex::LaserScan scan;
 };
 
@@ -129,6 +133,16 @@ struct GoalInfo {
   // targetless Goal without reason reads as kNoFrontier, the one reason such servers had).
   vorex::NoTargetReason no_target = vorex::NoTargetReason::kNone;
   vorex::CellKind cell_kind = vorex::CellKind::kNone;
+  // The frame of "target" and "cell" (version 2; kMap from older servers), and an odom robot's
+  // target in its own odom frame.
+  vorex::GoalFrame frame = vorex::GoalFrame::kMap;
+  std::optional<vorex::Pose2> odom_target{};
+};
+
+struct MapAlignmentInfo {
+  vorex::RobotId robot;
+  vorex::OdomAlignment alignment;
+  std::string reason;  // for people; may be empty
 };
 
 struct OutcomeInfo {
@@ -139,7 +153,7 @@ struct OutcomeInfo {
 
 Hello ToWire(const HelloInfo& hello);
 // Rejects a protocol_version outside [kMinProtocolVersion, kProtocolVersion], a bad robot name, a
-// bad spec and a missing or non-finite start pose.
+// bad spec, a non-finite start pose and, in version 1, a missing one.
 Decoded<HelloInfo> FromWire(const Hello& hello);
 
 Welcome ToWire(const WelcomeInfo& welcome);
@@ -159,6 +173,11 @@ Goal::NoTargetReason ToWire(vorex::NoTargetReason reason);
 std::optional<vorex::NoTargetReason> FromWire(Goal::NoTargetReason reason);
 Goal ToWire(const GoalInfo& goal);
 Decoded<GoalInfo> FromWire(const Goal& goal);
+
+MapAlignment ToWire(const MapAlignmentInfo& alignment);
+// Rejects a missing transform when aligned, a non-finite one, score or agreement outside
+// [0, 1], a non-finite stamp.
+Decoded<MapAlignmentInfo> FromWire(const MapAlignment& alignment);
 
 // "outcome.status" must not be kActive (asserted): only an ended goal has an outcome.
 GoalOutcome ToWire(const OutcomeInfo& outcome);

@@ -77,7 +77,7 @@ TEST(ConvertTest, HelloRoundTrips) {
                      "token",
                      "robot_7",
                      SampleSpec(),
-                     {1.0, -2.0, 0.75},
+                     vorex::Pose2{1.0, -2.0, 0.75},
                      3,
                      GridGeometry(0.05, {-10.0, -7.5}, {400, 300}),
                      9};
@@ -95,7 +95,8 @@ TEST(ConvertTest, HelloRoundTrips) {
 }
 
 TEST(ConvertTest, HelloWithABadMapHintNamesIt) {
-  Hello hello = ToWire(HelloInfo{kProtocolVersion, "", "robot0", SampleSpec(), {}, 0, {}, 0});
+  Hello hello =
+      ToWire(HelloInfo{kProtocolVersion, "", "robot0", SampleSpec(), vorex::Pose2{}, 0, {}, 0});
   hello.mutable_map_hint()->set_resolution(-1.0);
   const Decoded<HelloInfo> out = FromWire(hello);
   ASSERT_FALSE(out.ok());
@@ -105,7 +106,7 @@ TEST(ConvertTest, HelloWithABadMapHintNamesIt) {
 TEST(ConvertTest, HelloOfEitherVersionIsAccepted) {
   // Version 2 added the operator's messages only: a version-1 robot's Hello is as good.
   for (const uint32_t version : {kMinProtocolVersion, kProtocolVersion}) {
-    Hello hello = ToWire(HelloInfo{version, "", "robot0", SampleSpec(), {}, 0, {}, 0});
+    Hello hello = ToWire(HelloInfo{version, "", "robot0", SampleSpec(), vorex::Pose2{}, 0, {}, 0});
     const Decoded<HelloInfo> out = FromWire(hello);
     ASSERT_TRUE(out.ok()) << out.error().ToString();
     EXPECT_EQ(out.value().protocol_version, version);

@@ -87,7 +87,7 @@ RobotId Coordinator::Register(const RobotHello& hello) {
   Robot robot;
   robot.name = hello.name;
   robot.spec = hello.spec;
-  robot.pose = hello.start_pose;
+  robot.pose = hello.start_pose.value_or(Pose2{});
   robots_.emplace(id, std::move(robot));
   return id;
 }

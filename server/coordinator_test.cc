@@ -196,8 +196,8 @@ TEST(CoordinatorTest, RejectsAnUnknownStrategyByName) {
 
 TEST(CoordinatorTest, AssignsIdsInOrderOfArrival) {
   Coordinator c(Config());
-  EXPECT_EQ(c.Register({"a", {}, {1.0, 1.0, 0.0}}), RobotId(0));
-  EXPECT_EQ(c.Register({"b", {}, {2.0, 1.0, 0.0}}), RobotId(1));
+  EXPECT_EQ(c.Register({"a", {}, Pose2{1.0, 1.0, 0.0}}), RobotId(0));
+  EXPECT_EQ(c.Register({"b", {}, Pose2{2.0, 1.0, 0.0}}), RobotId(1));
 }
 
 TEST(CoordinatorTest, SendsTheRobotTowardsTheOpeningItsScanRevealed) {
@@ -273,8 +273,8 @@ TEST(CoordinatorTest, ARobotOutOfServiceIsLeftOutOfTheDecisionsUntilRestored) {
     std::vector<RobotId>& seen_;
   };
   Coordinator c(Config(), std::make_unique<Recording>(seen));
-  const RobotId ra = c.Register({"a", {}, {2.5, 2.5, 0.0}});
-  const RobotId rb = c.Register({"b", {}, {2.0, 1.5, 0.0}});
+  const RobotId ra = c.Register({"a", {}, Pose2{2.5, 2.5, 0.0}});
+  const RobotId rb = c.Register({"b", {}, Pose2{2.0, 1.5, 0.0}});
   const std::vector<RobotId> ids = {ra};
   c.SetInService(rb, false);
   c.RequestGoals(ids, 1.0);

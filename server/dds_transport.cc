@@ -916,6 +916,7 @@ struct DdsTransport::Impl {
       case wire::ServerMessage::kEvent:
         // Operator messages: a DDS robot session never says OperatorHello, so the hub sends
         // it none of these.
+      case wire::ServerMessage::kAlignment:  // not carried over DDS yet (issue 14, in progress)
       case wire::ServerMessage::MESSAGE_NOT_SET:
         --session.out_seq;  // nothing to send
         break;

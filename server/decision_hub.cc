@@ -553,7 +553,8 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   er.name = h.robot_name;
   er.beams = h.spec.lidar.beams;
   er.spec = h.spec;
-  er.start_pose = h.start_pose;
+  er.start_pose = h.start_pose.value_or(Pose2{});
+  er.odom = !h.start_pose;
   er.last_heard = session.last_heard;
   // Stored now if the database takes it, else before its first decision (Deliver).
   er.stored =

@@ -146,7 +146,7 @@ TEST(EpisodeTest, EightRobotsExploreTogether) {
 class StandStillService final : public DecisionService {
  public:
   RobotId Register(const RobotHello& hello) override {
-    poses_.push_back(hello.start_pose);
+    poses_.push_back(hello.start_pose.value_or(Pose2{}));
     return RobotId(static_cast<int>(poses_.size() - 1));
   }
   void Observe(RobotId robot, double, const Pose2& pose, const LaserScan&) override {
