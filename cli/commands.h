@@ -27,6 +27,9 @@ struct EpisodeFlags {
   double target_coverage = 0.9;
   std::string schedule = "sync";
   double noise_m = 0.0;
+  bool unknown_start = false;  // issue 14
+  double odom_drift = 0.0;
+  double start_spread_m = 3.0;
 };
 void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags);
 // --world, --seed and --episodes, as `vorex sim` and `vorex fleet` take them.

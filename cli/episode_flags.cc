@@ -47,6 +47,20 @@ void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags) {
   app.add_option("--lidar-noise", flags.noise_m, "LiDAR range noise, Gaussian stddev [m]")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  app.add_flag("--unknown-start", flags.unknown_start,
+               "Hide the start poses from the server: each robot says Hello without one and "
+               "reports its poses in its own odometry frame (a random offset and rotation); the "
+               "server aligns the robots by map registration (README, \"Robots whose start "
+               "poses nobody knows\")");
+  app.add_option("--odom-drift", flags.odom_drift,
+                 "With --unknown-start: odometry error, the standard deviation of the distance "
+                 "factor (0.01: 1 %); the heading drifts a tenth of it in rad per metre")
+      ->check(CLI::Range(0.0, 0.2))
+      ->capture_default_str();
+  app.add_option("--start-spread", flags.start_spread_m,
+                 "Robots start within this path distance of the first [m]")
+      ->check(CLI::Range(1.0, 100.0))
+      ->capture_default_str();
 }
 
 void AddRecordFlags(CLI::App& app, RecordFlags& flags) {

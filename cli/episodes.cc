@@ -1,6 +1,8 @@
 #include "cli/episodes.h"
 
 #include <algorithm>
+#include <cstdio>
+#include <numbers>
 
 #include "core/coverage.h"
 #include "server/coordinator.h"
@@ -32,6 +34,7 @@ class RecordingService final : public DecisionService {
     coordinator_.ReportOutcome(robot, status, stamp_s);
   }
   void Leave(RobotId robot) override { coordinator_.Leave(robot); }
+  OdomAlignment alignment(RobotId robot) const override { return coordinator_.alignment(robot); }
 
  private:
   // The round's metrics and, every snapshot_every_steps rounds, the merged map. The decisions
@@ -58,7 +61,9 @@ EpisodeResult RunInProcess(const World& world, const std::string& strategy,
                            const EpisodeConfig& config, const EpisodeDone& done,
                            const std::string& policy, const EpisodeRecordingOptions* recording) {
   CoordinatorConfig coordinator_config;
-  coordinator_config.map_geometry = world.geometry();
+  coordinator_config.map_geometry = config.unknown_start
+                                        ? UnknownStartMapGeometry(world.geometry(), config.seed)
+                                        : world.geometry();
   coordinator_config.strategy = strategy;
   coordinator_config.policy = policy;
   coordinator_config.seed = config.seed;
@@ -144,7 +149,7 @@ void RecordEpisode(RunStore& store, int64_t run, int index, const EpisodeConfig&
 
 nlohmann::json EpisodeJson(const EpisodeResult& r, const std::string& strategy,
                            const EpisodeConfig& config) {
-  return {
+  nlohmann::json j = {
       {"world", r.world},
       {"strategy", strategy},
       {"robots", r.robots},
@@ -160,6 +165,43 @@ nlohmann::json EpisodeJson(const EpisodeResult& r, const std::string& strategy,
       {"scans", r.scans},
       {"wall_s", r.wall_s},
   };
+  if (config.unknown_start) {
+    nlohmann::json robots = nlohmann::json::array();
+    for (const RobotTrack& t : r.tracks) {
+      const AlignmentTrack& a = t.alignment;
+      robots.push_back({{"robot", t.name},
+                        {"aligned_s", a.aligned_s ? nlohmann::json(*a.aligned_s) : nullptr},
+                        {"aligned_at_end", a.aligned_at_end},
+                        {"estimates", a.revisions},
+                        {"wrong", a.wrong},
+                        {"undone", a.undone},
+                        {"error_m", a.error_m},
+                        {"error_deg", a.error_rad * 180.0 / std::numbers::pi}});
+    }
+    j["alignment"] = std::move(robots);
+    j["odom_drift"] = config.odom_drift;
+  }
+  return j;
+}
+
+std::string AlignmentSummary(const EpisodeResult& r) {
+  std::string out;
+  char line[256];
+  for (const RobotTrack& t : r.tracks) {
+    const AlignmentTrack& a = t.alignment;
+    if (a.aligned_s) {
+      std::snprintf(line, sizeof line,
+                    "  %s: aligned at %.1f s%s, error %.3f m %.2f deg, %d estimate%s, %d wrong, "
+                    "%d undone\n",
+                    t.name.c_str(), *a.aligned_s, a.aligned_at_end ? "" : " (not at the end)",
+                    a.error_m, a.error_rad * 180.0 / std::numbers::pi, a.revisions,
+                    a.revisions == 1 ? "" : "s", a.wrong, a.undone);
+    } else {
+      std::snprintf(line, sizeof line, "  %s: never aligned\n", t.name.c_str());
+    }
+    out += line;
+  }
+  return out;
 }
 
 }  // namespace vorex

@@ -64,5 +64,8 @@ void RecordEpisode(RunStore& store, int64_t run, int index, const EpisodeConfig&
 // overlap, path_m, success, end, schedule, wall_s, scans.
 nlohmann::json EpisodeJson(const EpisodeResult& result, const std::string& strategy,
                            const EpisodeConfig& config);
+// With EpisodeConfig::unknown_start: one line per robot, how the service aligned it
+// (AlignmentTrack), for the text output of `vorex sim` and `vorex fleet`.
+std::string AlignmentSummary(const EpisodeResult& result);
 
 }  // namespace vorex

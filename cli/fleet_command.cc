@@ -114,7 +114,8 @@ int RunFleet(const FleetOptions& o) {
     fo.link.dds_enclave = o.dds_enclave;
     fo.fleet_size = static_cast<uint32_t>(o.fleet_size > 0 ? o.fleet_size : config.robots);
     fo.name_prefix = o.name_prefix;
-    fo.map_hint = world.geometry();
+    fo.map_hint = config.unknown_start ? UnknownStartMapGeometry(world.geometry(), config.seed)
+                                       : world.geometry();
     fo.episode_seed = config.seed;
     fo.timeout = std::chrono::milliseconds(static_cast<int64_t>(o.timeout_s * 1000.0));
     fo.reconnect_timeout = std::chrono::milliseconds(static_cast<int64_t>(o.reconnect_s * 1000.0));
@@ -157,6 +158,7 @@ int RunFleet(const FleetOptions& o) {
           std::string(ToString(r.end)).c_str(), r.wall_s, r.wall_s > 0 ? r.time_s / r.wall_s : 0.0,
           static_cast<unsigned long long>(fleet.run_id()),
           static_cast<unsigned long long>(fleet.episode_id()));
+      if (config.unknown_start) std::fputs(AlignmentSummary(r).c_str(), stdout);
     }
     if (!o.png.empty() && k + 1 == o.episodes) WriteEpisodePng(world, r, o.png);
   }

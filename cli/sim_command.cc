@@ -21,6 +21,9 @@ EpisodeConfig MakeEpisodeConfig(const EpisodeFlags& flags, uint64_t seed) {
   config.target_coverage = flags.target_coverage;
   config.schedule = flags.schedule == "async" ? Schedule::kAsync : Schedule::kSync;
   config.spec.lidar.range_noise_stddev = flags.noise_m;
+  config.unknown_start = flags.unknown_start;
+  config.odom_drift = flags.odom_drift;
+  config.start_spread_m = flags.start_spread_m;
   return config;
 }
 
@@ -122,6 +125,7 @@ int RunSim(const SimOptions& o) {
           r.success ? "SUCCESS" : "not reached", r.steps, r.time_s, 100.0 * r.coverage,
           100.0 * r.overlap, r.path_m, std::string(ToString(r.end)).c_str(), r.wall_s,
           r.wall_s > 0 ? r.time_s / r.wall_s : 0.0);
+      if (config.unknown_start) std::fputs(AlignmentSummary(r).c_str(), stdout);
     }
     if (o.verbose) {
       for (const RobotTrack& t : r.tracks) {

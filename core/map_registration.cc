@@ -179,6 +179,115 @@ double AngleDistance(double a, double b) { return std::abs(NormalizeAngle(a - b)
 
 }  // namespace
 
+// The reference's obstacles at its own resolution: their likelihood field (sigma 1.5 cells)
+// and the distance [cells] to the nearest.
+struct FineReference {
+  Field field;
+  std::vector<float> distance;
+};
+
+FineReference MakeFineReference(const OccupancyGrid& reference) {
+  const GridGeometry& rg = reference.geometry();
+  std::vector<uint8_t> obstacle(static_cast<size_t>(rg.cell_count()), 0);
+  for (int y = 0; y < rg.height(); ++y) {
+    for (int x = 0; x < rg.width(); ++x) {
+      if (reference.IsObstacle({x, y})) obstacle[static_cast<size_t>(y) * rg.width() + x] = 1;
+    }
+  }
+  FineReference fine;
+  fine.field = LikelihoodField(obstacle, rg.width(), rg.height(), 1.5, &fine.distance);
+  return fine;
+}
+
+// A pose of the local map's points (relative to their centroid): rotation "angle", centroid
+// at "t" in the reference, and its mean match "score".
+struct FinePose {
+  double angle = 0.0;
+  Point2 t;
+  double score = 0.0;
+};
+
+// Hill-climbs "start" over a grid of rotations within "angle_span" [rad] and translations
+// within "translation_span" [m], three passes each half as wide, at the reference's resolution.
+FinePose RefineAround(const GridGeometry& rg, const Field& fine, const std::vector<Point2>& points,
+                      FinePose start, double angle_span, double translation_span, double r_max) {
+  const auto score_of = [&](double angle, Point2 t) {
+    const double c = std::cos(angle), s = std::sin(angle);
+    double sum = 0.0;
+    for (const Point2& p : points) {
+      const Cell cell = rg.UnboundedCellOf({t.x + c * p.x - s * p.y, t.y + s * p.x + c * p.y});
+      sum += fine.At(cell.x, cell.y);
+    }
+    return points.empty() ? 0.0 : sum / static_cast<double>(points.size());
+  };
+  const double fine_step = rg.resolution() / r_max;
+  FinePose best = start;
+  best.score = score_of(best.angle, best.t);
+  for (double span = 1.0; span >= 0.25; span *= 0.5) {
+    const int na = std::max(1, static_cast<int>(std::ceil(span * angle_span / fine_step)));
+    const int nt =
+        std::max(1, static_cast<int>(std::ceil(span * translation_span / rg.resolution())));
+    const FinePose centre = best;
+    const double da = span * angle_span / na, dt = span * translation_span / nt;
+    for (int i = -na; i <= na; ++i) {
+      for (int j = -nt; j <= nt; ++j) {
+        for (int k = -nt; k <= nt; ++k) {
+          const double a = centre.angle + i * da;
+          const Point2 tt{centre.t.x + j * dt, centre.t.y + k * dt};
+          const double sc = score_of(a, tt);
+          if (sc > best.score) best = {a, tt, sc};
+        }
+      }
+    }
+  }
+  return best;
+}
+
+// The local map's obstacle cells' centres, at most "cap" of them evenly spread.
+std::vector<Point2> ObstaclePoints(const OccupancyGrid& local, size_t cap) {
+  const GridGeometry& lg = local.geometry();
+  std::vector<Point2> all;
+  for (int y = 0; y < lg.height(); ++y) {
+    for (int x = 0; x < lg.width(); ++x) {
+      if (local.IsObstacle({x, y})) all.push_back(lg.CenterOf({x, y}));
+    }
+  }
+  if (all.size() <= cap) return all;
+  std::vector<Point2> kept;
+  const double stride = static_cast<double>(all.size()) / cap;
+  for (double k = 0; k < static_cast<double>(all.size()); k += stride) {
+    kept.push_back(all[static_cast<size_t>(k)]);
+  }
+  return kept;
+}
+
+// Counts the cells known in both maps with "local" laid on "reference" by "transform", and the
+// ones that conflict: a free local cell on a reference obstacle, or a local obstacle on
+// reference free space more than 2 cells from any obstacle.
+void CountAgreement(const OccupancyGrid& reference, const std::vector<float>& distance,
+                    const OccupancyGrid& local, const Pose2& transform, RegistrationResult& out) {
+  const GridGeometry& rg = reference.geometry();
+  const GridGeometry& lg = local.geometry();
+  int64_t overlap = 0, conflicts = 0;
+  for (int y = 0; y < lg.height(); ++y) {
+    for (int x = 0; x < lg.width(); ++x) {
+      const int8_t v = local.At({x, y});
+      if (v < 0) continue;
+      const Cell c = rg.UnboundedCellOf(Apply(transform, lg.CenterOf({x, y})));
+      if (!rg.Contains(c) || reference.IsUnknown(c)) continue;
+      ++overlap;
+      const bool local_obstacle = v >= OccupancyGrid::kObstacleThreshold;
+      if (!local_obstacle && reference.IsObstacle(c)) {
+        ++conflicts;
+      } else if (local_obstacle && distance[static_cast<size_t>(c.y) * rg.width() + c.x] > 2.0f) {
+        ++conflicts;
+      }
+    }
+  }
+  out.overlap_cells = overlap;
+  out.agreement = overlap > 0 ? 1.0 - static_cast<double>(conflicts) / overlap : 0.0;
+}
+
 RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyGrid& local,
                                 const RegistrationParams& params) {
   RegistrationResult result;
@@ -282,14 +391,7 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
       NormalizeAngle(best_angle)};
 
   // Refined at the reference's resolution around the best pose.
-  std::vector<uint8_t> fine_obstacle(static_cast<size_t>(rg.cell_count()), 0);
-  for (int y = 0; y < rg.height(); ++y) {
-    for (int x = 0; x < rg.width(); ++x) {
-      if (reference.IsObstacle({x, y})) fine_obstacle[static_cast<size_t>(y) * rg.width() + x] = 1;
-    }
-  }
-  std::vector<float> fine_distance;
-  const Field fine = LikelihoodField(fine_obstacle, rg.width(), rg.height(), 1.5, &fine_distance);
+  const FineReference fine = MakeFineReference(reference);
   std::vector<Point2> refine_points;
   {
     const size_t cap = static_cast<size_t>(params.max_points) * 2;
@@ -299,41 +401,11 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
       refine_points.push_back(fine_points[static_cast<size_t>(k)] - centroid);
     }
   }
-  const auto fine_score = [&](double angle, Point2 t) {
-    const double c = std::cos(angle), s = std::sin(angle);
-    double sum = 0.0;
-    for (const Point2& p : refine_points) {
-      const Cell cell = rg.UnboundedCellOf({t.x + c * p.x - s * p.y, t.y + s * p.x + c * p.y});
-      sum += fine.At(cell.x, cell.y);
-    }
-    return sum / static_cast<double>(refine_points.size());
-  };
-  const double fine_step = rg.resolution() / r_max;
-  double angle = best_angle;
-  Point2 t = best_centre;
-  double score = fine_score(angle, t);
-  for (double span = 1.0; span >= 0.25; span *= 0.5) {  // two passes, the second finer
-    const int na = std::max(1, static_cast<int>(std::ceil(span * step / fine_step)));
-    const int nt = std::max(1, static_cast<int>(std::ceil(span * res / rg.resolution())));
-    const double a0 = angle;
-    const Point2 t0 = t;
-    const double da = span * step / na, dt = span * res / nt;
-    for (int i = -na; i <= na; ++i) {
-      for (int j = -nt; j <= nt; ++j) {
-        for (int k = -nt; k <= nt; ++k) {
-          const double a = a0 + i * da;
-          const Point2 tt{t0.x + j * dt, t0.y + k * dt};
-          const double sc = fine_score(a, tt);
-          if (sc > score) {
-            score = sc;
-            angle = a;
-            t = tt;
-          }
-        }
-      }
-    }
-  }
-  result.score = score;
+  const FinePose refined =
+      RefineAround(rg, fine.field, refine_points, {best_angle, best_centre, 0.0}, step, res, r_max);
+  const double angle = refined.angle;
+  const Point2 t = refined.t;
+  result.score = refined.score;
   result.transform = {t.x - (std::cos(angle) * centroid.x - std::sin(angle) * centroid.y),
                       t.y - (std::sin(angle) * centroid.x + std::cos(angle) * centroid.y),
                       NormalizeAngle(angle)};
@@ -358,25 +430,8 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
                                          : 0.0;
 
   // Agreement of the cells known in both maps at the refined pose.
-  int64_t overlap = 0, conflicts = 0;
-  for (int y = 0; y < lg.height(); ++y) {
-    for (int x = 0; x < lg.width(); ++x) {
-      const int8_t v = local.At({x, y});
-      if (v < 0) continue;
-      const Cell c = rg.UnboundedCellOf(Apply(result.transform, lg.CenterOf({x, y})));
-      if (!rg.Contains(c) || reference.IsUnknown(c)) continue;
-      ++overlap;
-      const bool local_obstacle = v >= OccupancyGrid::kObstacleThreshold;
-      if (!local_obstacle && reference.IsObstacle(c)) {
-        ++conflicts;
-      } else if (local_obstacle &&
-                 fine_distance[static_cast<size_t>(c.y) * rg.width() + c.x] > 2.0f) {
-        ++conflicts;
-      }
-    }
-  }
-  result.overlap_cells = overlap;
-  result.agreement = overlap > 0 ? 1.0 - static_cast<double>(conflicts) / overlap : 0.0;
+  CountAgreement(reference, fine.distance, local, result.transform, result);
+  const int64_t overlap = result.overlap_cells;
 
   char why[256];
   if (result.score < params.min_score) {
@@ -400,6 +455,60 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
     std::snprintf(why, sizeof why,
                   "the maps disagree: %.1f %% of the overlap agrees, below %.1f %%",
                   100.0 * result.agreement, 100.0 * params.min_agreement);
+    result.reason = why;
+  } else {
+    result.accepted = true;
+  }
+  return result;
+}
+
+RegistrationResult RefineRegistration(const OccupancyGrid& reference, const OccupancyGrid& local,
+                                      const Pose2& initial, const RegistrationParams& params,
+                                      double translation_window, double rotation_window) {
+  RegistrationResult result;
+  result.transform = initial;
+  const GridGeometry& rg = reference.geometry();
+  std::vector<Point2> points =
+      ObstaclePoints(local, static_cast<size_t>(std::max(1, params.max_points)) * 2);
+  result.points = static_cast<int>(points.size());
+  if (static_cast<int>(points.size()) < params.min_points) {
+    result.reason = "too little seen: " + std::to_string(points.size()) + " obstacle cells";
+    return result;
+  }
+  Point2 centroid{0.0, 0.0};
+  for (const Point2& p : points) centroid = centroid + p;
+  centroid = (1.0 / static_cast<double>(points.size())) * centroid;
+  double r_max = rg.resolution();
+  for (Point2& p : points) {
+    p = p - centroid;
+    r_max = std::max(r_max, Norm(p));
+  }
+  const FineReference fine = MakeFineReference(reference);
+  const FinePose start{initial.yaw, Apply(initial, centroid), 0.0};
+  const FinePose refined =
+      RefineAround(rg, fine.field, points, start, rotation_window, translation_window, r_max);
+  result.score = refined.score;
+  result.best_search_score =
+      RefineAround(rg, fine.field, points, start, 0.0, 0.0, r_max).score;  // at "initial"
+  const double angle = refined.angle;
+  const Point2 t = refined.t;
+  result.transform = {t.x - (std::cos(angle) * centroid.x - std::sin(angle) * centroid.y),
+                      t.y - (std::sin(angle) * centroid.x + std::cos(angle) * centroid.y),
+                      NormalizeAngle(angle)};
+  CountAgreement(reference, fine.distance, local, result.transform, result);
+  char why[256];
+  if (result.overlap_cells < params.min_overlap_cells) {
+    std::snprintf(why, sizeof why, "too little overlap: %lld cells known in both",
+                  static_cast<long long>(result.overlap_cells));
+    result.reason = why;
+  } else if (result.agreement < params.min_agreement) {
+    std::snprintf(why, sizeof why,
+                  "the maps disagree: %.1f %% of the overlap agrees, below %.1f %%",
+                  100.0 * result.agreement, 100.0 * params.min_agreement);
+    result.reason = why;
+  } else if (result.score < params.min_score) {
+    std::snprintf(why, sizeof why, "weak match: score %.3f below %.3f", result.score,
+                  params.min_score);
     result.reason = why;
   } else {
     result.accepted = true;

@@ -70,4 +70,15 @@ struct RegistrationResult {
 RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyGrid& local,
                                 const RegistrationParams& params = {});
 
+// Tracks a transform already accepted: the best pose within "translation_window" [m] and
+// "rotation_window" [rad] of "initial" at the reference's resolution (no global search, so no
+// ambiguity check), then the agreement. "accepted" when there is overlap enough, the maps
+// agree (min_agreement) and the score reaches min_score; else "reason" names the check that
+// failed. What keeps an estimate up to date as odometry drifts, and what tells that later
+// scans contradict it. Its "best_search_score" is the score at "initial" itself.
+RegistrationResult RefineRegistration(const OccupancyGrid& reference, const OccupancyGrid& local,
+                                      const Pose2& initial, const RegistrationParams& params = {},
+                                      double translation_window = 0.3,
+                                      double rotation_window = 0.05);
+
 }  // namespace vorex

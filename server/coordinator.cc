@@ -1,8 +1,10 @@
 #include "server/coordinator.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "core/astar.h"
@@ -19,6 +21,42 @@ namespace {
 CoordinatorConfig GuardedByDefault(CoordinatorConfig config) {
   if (!config.target_guard) config.target_guard = TargetGuard{};
   return config;
+}
+
+// The cells of "map" inside "box" as an occupancy grid of their own (its geometry the box's).
+OccupancyGrid CropOf(const LogOddsMap& map, CellBox box) {
+  const GridGeometry& g = map.geometry();
+  box = g.Clip(box);
+  const GridGeometry sub(
+      g.resolution(),
+      {g.origin().x + box.x0 * g.resolution(), g.origin().y + box.y0 * g.resolution()},
+      {std::max(0, box.x1 - box.x0), std::max(0, box.y1 - box.y0)});
+  OccupancyGrid grid(sub);
+  for (int y = box.y0; y < box.y1; ++y) {
+    for (int x = box.x0; x < box.x1; ++x) grid.Set({x - box.x0, y - box.y0}, map.ValueAt({x, y}));
+  }
+  return grid;
+}
+
+// The box of "geometry" a scan at "pose" can touch (Integrate's reach).
+CellBox TouchedBy(const GridGeometry& geometry, const Pose2& pose, const LaserScan& scan) {
+  return std::isfinite(scan.range_max)
+             ? geometry.BoxAround(pose.position(), scan.range_max + geometry.resolution())
+             : CellBox{0, 0, geometry.width(), geometry.height()};
+}
+
+// The box of a reference map to register "local_box" (a box of a map of the same resolution)
+// against: "known" grown by the local box's half-diagonal, so that every pose at which the two
+// overlap at all puts the local map's centroid inside it (RegisterMaps searches only those).
+CellBox SearchBox(const CellBox& known, const CellBox& local_box) {
+  const int half = static_cast<int>(
+      std::ceil(0.5 * std::hypot(local_box.x1 - local_box.x0, local_box.y1 - local_box.y0)));
+  return known.Grown(half + 1);
+}
+
+bool Moved(const Pose2& a, const Pose2& b, double translation, double rotation) {
+  return Distance(a.position(), b.position()) > translation ||
+         std::abs(NormalizeAngle(a.yaw - b.yaw)) > rotation;
 }
 
 }  // namespace
@@ -88,25 +126,223 @@ RobotId Coordinator::Register(const RobotHello& hello) {
   robot.name = hello.name;
   robot.spec = hello.spec;
   robot.pose = hello.start_pose.value_or(Pose2{});
+  if (!hello.start_pose) {
+    robot.odom = true;
+    has_odom_robots_ = true;
+    const bool map_defined = std::any_of(robots_.begin(), robots_.end(), [](const auto& r) {
+      return !r.second.odom || r.second.defines_map;
+    });
+    if (!map_defined) {
+      robot.defines_map = true;
+      robot.alignment = {true, Pose2{}, 1.0, 1.0, 1, 0.0};
+      robot.alignment_reason = "defines map";
+    } else {
+      robot.alignment_reason = "not aligned yet: no scan";
+      if (!base_) {
+        base_ = merged_;  // so far only robots of certain frames have merged
+        base_box_ = merged_box_;
+      }
+    }
+  }
   robots_.emplace(id, std::move(robot));
   return id;
+}
+
+OdomAlignment Coordinator::alignment(RobotId id) const {
+  const auto it = robots_.find(id);
+  if (it == robots_.end()) throw std::out_of_range("unknown robot id " + ToString(id));
+  return it->second.alignment;
+}
+
+std::string Coordinator::alignment_reason(RobotId id) const {
+  const auto it = robots_.find(id);
+  if (it == robots_.end()) throw std::out_of_range("unknown robot id " + ToString(id));
+  return it->second.alignment_reason;
+}
+
+void Coordinator::IntegrateMerged(const Pose2& pose, const LaserScan& scan) {
+  merged_.Integrate(pose, scan);
+  // Integrate touches only cells within the beams' reach of the sensor (range_max, plus the
+  // 1 %-of-a-cell push of a hit, within one cell).
+  const CellBox touched = TouchedBy(merged_.geometry(), pose, scan);
+  dirty_ = dirty_.Union(touched);
+  merged_box_ = merged_box_.Union(touched);
 }
 
 void Coordinator::Observe(RobotId id, double stamp_s, const Pose2& pose, const LaserScan& scan) {
   Robot& robot = Get(id);
   if (first_stamp_s_ < 0.0) first_stamp_s_ = stamp_s;
-  robot.pose = pose;
   robot.last_scan = scan;
   robot.has_scan = true;
-  merged_.Integrate(pose, scan);
-  // Integrate touches only cells within the beams' reach of the sensor (range_max, plus the
-  // 1 %-of-a-cell push of a hit, within one cell).
-  const GridGeometry& geometry = merged_.geometry();
-  const CellBox touched =
-      std::isfinite(scan.range_max)
-          ? geometry.BoxAround(pose.position(), scan.range_max + geometry.resolution())
-          : CellBox{0, 0, geometry.width(), geometry.height()};
-  dirty_ = dirty_.Union(touched);
+  robot.last_stamp_s = stamp_s;
+  if (!robot.odom || robot.defines_map) {
+    robot.pose = pose;
+    IntegrateMerged(pose, scan);
+    if (base_) {
+      base_->Integrate(pose, scan);
+      base_box_ = base_box_.Union(TouchedBy(base_->geometry(), pose, scan));
+    }
+    return;
+  }
+  robot.odom_pose = pose;
+  robot.scan_log.emplace_back(pose, scan);
+  if (!robot.solo) {
+    // Its own map: the merged map's size, centred where the robot first saw from.
+    const GridGeometry& g = merged_.geometry();
+    CoordinatorConfig own = config_;
+    own.map_geometry = GridGeometry(
+        g.resolution(),
+        {pose.x - 0.5 * g.width() * g.resolution(), pose.y - 0.5 * g.height() * g.resolution()},
+        g.size());
+    own.seed = config_.seed + 7919ULL * static_cast<uint64_t>(id.value + 1);
+    own.done_known_share.reset();
+    robot.solo = std::make_unique<Coordinator>(
+        own, MakeStrategy(std::string(strategy_->Name()), StrategyOptions{config_.policy}));
+    robot.solo_id = robot.solo->Register(RobotHello{robot.name, robot.spec, pose});
+  }
+  robot.solo->Observe(robot.solo_id, stamp_s, pose, scan);
+  robot.own_box = robot.own_box.Union(TouchedBy(robot.solo->merged_map().geometry(), pose, scan));
+  if (robot.alignment.aligned) {
+    robot.pose = Compose(robot.alignment.map_from_odom, pose);
+    IntegrateMerged(robot.pose, scan);
+  }
+}
+
+void Coordinator::MergeOwnScans(Robot& robot) {
+  for (const auto& [pose, scan] : robot.scan_log) {
+    IntegrateMerged(Compose(robot.alignment.map_from_odom, pose), scan);
+  }
+  robot.pose = Compose(robot.alignment.map_from_odom, robot.odom_pose);
+}
+
+void Coordinator::UndoMerge(Robot& robot, const std::string& why) {
+  robot.alignment.aligned = false;
+  robot.alignment.map_from_odom = {};
+  ++robot.alignment.revision;
+  robot.alignment.stamp_s = robot.last_stamp_s;
+  robot.alignment_reason = "undone: " + why;
+  robot.known_at_attempt = robot.solo ? robot.solo->merged_map().CountKnown() : 0;
+  robot.goal.reset();
+  ++merges_undone_;
+  // The merged map again: the certain frames' map, and the scans of every robot still aligned
+  // by registration.
+  merged_ = *base_;
+  merged_box_ = base_box_;
+  for (auto& [other_id, other] : robots_) {
+    if (other.odom && !other.defines_map && other.alignment.aligned) MergeOwnScans(other);
+  }
+  has_costmap_ = false;
+  components_.reset();
+  dirty_ = {};
+}
+
+void Coordinator::UpdateAlignments() {
+  const double cell_area = merged_.geometry().resolution() * merged_.geometry().resolution();
+  const AlignmentParams& params = config_.alignment;
+  for (auto& [id, robot] : robots_) {
+    if (!robot.active || !robot.odom || robot.defines_map || !robot.solo) continue;
+    const int64_t known = robot.solo->merged_map().CountKnown();
+    if (!robot.alignment.aligned) {
+      if (static_cast<double>(known - robot.known_at_attempt) * cell_area <
+              params.attempt_every_m2 ||
+          merged_box_.empty()) {
+        continue;
+      }
+      robot.known_at_attempt = known;
+      ++registrations_;
+      const RegistrationResult result =
+          RegisterMaps(CropOf(merged_, SearchBox(merged_box_, robot.own_box)),
+                       CropOf(robot.solo->merged_map(), robot.own_box), params.registration);
+      if (!result.accepted) {
+        robot.alignment_reason = result.reason;
+        robot.candidate.reset();
+        continue;
+      }
+      if (!robot.candidate || Moved(result.transform, *robot.candidate, params.confirm_translation,
+                                    params.confirm_rotation)) {
+        robot.candidate = result.transform;
+        robot.alignment_reason = "matched once: waiting for the next registration to confirm it";
+        continue;
+      }
+      robot.candidate.reset();
+      robot.alignment = {true,
+                         result.transform,
+                         result.score,
+                         result.agreement,
+                         robot.alignment.revision + 1,
+                         robot.last_stamp_s};
+      robot.alignment_reason = "matched";
+      robot.known_at_verify = known;
+      MergeOwnScans(robot);
+      continue;
+    }
+    if (static_cast<double>(known - robot.known_at_verify) * cell_area < params.verify_every_m2 ||
+        base_box_.empty()) {
+      continue;
+    }
+    robot.known_at_verify = known;
+    const OccupancyGrid certain = CropOf(*base_, SearchBox(base_box_, robot.own_box));
+    const OccupancyGrid own = CropOf(robot.solo->merged_map(), robot.own_box);
+    const RegistrationResult refined =
+        RefineRegistration(certain, own, robot.alignment.map_from_odom, params.registration);
+    if (refined.overlap_cells >= params.registration.min_overlap_cells &&
+        refined.agreement < params.keep_agreement) {
+      char why[160];
+      std::snprintf(why, sizeof why, "%.1f %% of %lld cells known in both agree, below %.1f %%",
+                    100.0 * refined.agreement, static_cast<long long>(refined.overlap_cells),
+                    100.0 * params.keep_agreement);
+      UndoMerge(robot, why);
+      continue;
+    }
+    // A new estimate only for a clearly better match: on a partial overlap the best pose of the
+    // window wanders by a cell or two without any drift.
+    if (refined.accepted && refined.score >= params.update_gain * refined.best_search_score &&
+        Moved(refined.transform, robot.alignment.map_from_odom, params.update_translation,
+              params.update_rotation)) {
+      robot.alignment = {true,
+                         refined.transform,
+                         refined.score,
+                         refined.agreement,
+                         robot.alignment.revision + 1,
+                         robot.last_stamp_s};
+      robot.alignment_reason = "refined";
+    }
+    // A match of rooms alike can hold until the certain frames' map reaches the rooms the robot
+    // really saw: the global search again, against that map alone, and a distinct pose that
+    // scores better, found twice in a row, replaces the estimate.
+    if (static_cast<double>(known - robot.known_at_recheck) * cell_area < params.recheck_every_m2) {
+      continue;
+    }
+    robot.known_at_recheck = known;
+    ++registrations_;
+    const RegistrationResult global = RegisterMaps(certain, own, params.registration);
+    if (global.reason.rfind("ambiguous", 0) == 0) {
+      UndoMerge(robot, "no longer unique: " + global.reason);
+      continue;
+    }
+    if (!global.accepted || global.score <= refined.score ||
+        !Moved(global.transform, robot.alignment.map_from_odom, params.confirm_translation,
+               params.confirm_rotation)) {
+      robot.candidate.reset();
+      continue;
+    }
+    if (!robot.candidate || Moved(global.transform, *robot.candidate, params.confirm_translation,
+                                  params.confirm_rotation)) {
+      robot.candidate = global.transform;
+      continue;
+    }
+    robot.candidate.reset();
+    UndoMerge(robot, "matched elsewhere");
+    robot.alignment = {true,
+                       global.transform,
+                       global.score,
+                       global.agreement,
+                       robot.alignment.revision + 1,
+                       robot.last_stamp_s};
+    robot.alignment_reason = "matched elsewhere";
+    robot.known_at_attempt = known;
+    MergeOwnScans(robot);
+  }
 }
 
 namespace {
@@ -122,7 +358,71 @@ bool SameInflation(const InflationParams& a, const InflationParams& b) {
 std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, double stamp_s) {
   if (first_stamp_s_ < 0.0) first_stamp_s_ = stamp_s;
   for (RobotId id : ids) Get(id);  // validates every id before any state changes
+  if (has_odom_robots_) UpdateAlignments();
 
+  std::vector<RobotId> in_map;
+  for (RobotId id : ids) {
+    if (InMap(Get(id))) in_map.push_back(id);
+  }
+  std::vector<GoalReply> map_replies;
+  std::vector<AnsweredDecision> map_records;
+  if (!in_map.empty() || ids.empty()) {
+    DecideInMap(in_map, stamp_s, map_replies, map_records);
+  }
+
+  std::vector<GoalReply> replies;
+  replies.reserve(ids.size());
+  size_t next_map = 0;
+  for (RobotId id : ids) {
+    Robot& robot = Get(id);
+    GoalReply reply;
+    AnsweredDecision record;
+    if (InMap(robot)) {
+      reply = map_replies[next_map];
+      record = std::move(map_records[next_map]);
+      ++next_map;
+      robot.goal_in_odom = false;
+      if (robot.odom && reply.target) {
+        reply.odom_target = Apply(Inverse(robot.alignment.map_from_odom), *reply.target);
+      }
+    } else {
+      // Not aligned: decided on its own map, in its odom frame.
+      const std::array<RobotId, 1> solo_ids{robot.solo_id};
+      GoalReply own{id, 0, std::nullopt, NoTargetReason::kNoFrontier};
+      if (robot.solo) {
+        own = robot.solo->RequestGoals(solo_ids, stamp_s).front();
+        record = robot.solo->decisions().back();
+      } else {
+        record.no_target = NoTargetReason::kNoFrontier;  // no scan yet: nothing to decide on
+        record.pose = robot.odom_pose;
+      }
+      record.robot = id;
+      record.stamp_s = stamp_s;
+      reply.robot = id;
+      reply.target = own.target;
+      reply.no_target = own.no_target;
+      reply.frame = GoalFrame::kOdom;
+      reply.odom_target = own.target;
+      robot.goal_in_odom = true;
+      robot.goal.reset();
+      if (reply.target) {
+        ++robot.goals_issued;
+        step_ = std::max(step_, robot.goals_issued);
+      }
+      record.outcome = reply.target ? GoalStatus::kActive : GoalStatus::kUnreachable;
+    }
+    reply.step = ++robot.answers;
+    record.step = reply.step;
+    robot.open_decision = reply.target ? static_cast<int>(decisions_.size()) : -1;
+    decisions_.push_back(std::move(record));
+    replies.push_back(reply);
+  }
+  return replies;
+}
+
+void Coordinator::DecideInMap(std::span<const RobotId> ids, double stamp_s,
+                              std::vector<GoalReply>& replies,
+                              std::vector<AnsweredDecision>& records) {
   InflationParams inflation = config_.inflation;
   for (const auto& [id, robot] : robots_) {
     if (robot.active) {
@@ -153,7 +453,7 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
 
   std::vector<RobotView> views;
   for (const auto& [id, robot] : robots_) {
-    if (!robot.active) continue;
+    if (!robot.active || !InMap(robot)) continue;
     RobotView view;
     view.id = id;
     view.pose = robot.pose;
@@ -229,8 +529,8 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
     }
   }
 
-  std::vector<GoalReply> replies;
   replies.reserve(ids.size());
+  records.reserve(ids.size());
   for (RobotId id : ids) {
     Robot& robot = Get(id);
     AnsweredDecision& g = guarded[id];
@@ -244,21 +544,17 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
       robot.past_goals.push_back(*reply.target);
       ++robot.goals_issued;
     }
-    reply.step = ++robot.answers;
     step_ = std::max(step_, robot.goals_issued);
-    robot.open_decision = static_cast<int>(decisions_.size());
-    g.step = reply.step;
     g.stamp_s = stamp_s;
     g.outcome = reply.target ? GoalStatus::kActive : GoalStatus::kUnreachable;
-    decisions_.push_back(std::move(g));
-    if (!reply.target) robot.open_decision = -1;
+    records.push_back(std::move(g));
     replies.push_back(reply);
   }
-  return replies;
 }
 
 void Coordinator::ReportOutcome(RobotId id, GoalStatus status, double stamp_s) {
   Robot& robot = Get(id);
+  if (robot.goal_in_odom && robot.solo) robot.solo->ReportOutcome(robot.solo_id, status, stamp_s);
   if (robot.goal) {
     strategy_->OnOutcome(id, *robot.goal, status);
     // A goal that failed, or that was reached without the merged map learning anything
@@ -286,6 +582,7 @@ void Coordinator::Leave(RobotId id) {
   Robot& robot = Get(id);
   robot.active = false;
   robot.goal.reset();
+  if (robot.solo) robot.solo->Leave(robot.solo_id);
 }
 
 void Coordinator::SaveState(state::CoordinatorState& out) const {

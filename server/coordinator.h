@@ -16,6 +16,7 @@
 #include "core/costmap.h"
 #include "core/decision_record.h"
 #include "core/log_odds_map.h"
+#include "core/map_registration.h"
 #include "policy/strategy.h"
 
 namespace vorex {
@@ -45,6 +46,49 @@ struct TargetGuard {
   static TargetGuard Off() { return {0.0, false, ""}; }
 };
 
+// Odom robots (RobotHello without start pose, issue 14). Each keeps its own map, in its odom
+// frame, from its own scans, and is decided for on it (by its own instance of the strategy,
+// goals in GoalFrame::kOdom) until that map registers against the merged map
+// (core/map_registration.h, RegisterMaps: a global search, accepted only when unambiguous and
+// agreeing). Then its scans so far are merged under the transform, its later scans go into the
+// merged map as they come, and it is decided for with the fleet (goals in "map"). Its estimate
+// is then refined (RefineRegistration) against the map of the robots whose frames are certain
+// (start poses known, or the robot that defined "map"), following odometry drift; when that map
+// contradicts it (agreement below "keep_agreement" over enough overlap), the merge is undone:
+// the merged map is rebuilt without its scans and the robot goes back to its own map.
+struct AlignmentParams {
+  // Stricter than RegisterMaps' defaults: a merge waits for more evidence, since a wrong one is
+  // worse than none. A match is also taken only when the next registration, with more of the
+  // robot's map, confirms it (within confirm_translation and confirm_rotation): a building with
+  // rooms alike matches the first rooms a robot sees onto the wrong ones, and that match
+  // falls apart as the robot sees more.
+  RegistrationParams registration = [] {
+    RegistrationParams p;
+    p.min_points = 100;
+    p.min_agreement = 0.95;
+    // A search's cost grows with the points, the rotations (the map's extent) and the
+    // translations (the reference's): bounded, so that a round never waits seconds for one.
+    p.max_points = 300;
+    p.max_nodes = 150'000;
+    return p;
+  }();
+  double confirm_translation = 0.3;  // [m]
+  double confirm_rotation = 0.05;    // [rad]
+  // [m^2] an unaligned robot's map is registered again once it knows this much more area.
+  double attempt_every_m2 = 4.0;
+  // [m^2] an aligned robot's estimate is refined and checked once its map knows this much more.
+  double verify_every_m2 = 8.0;
+  // [m^2] ... and searched for globally again (a match elsewhere) once it knows this much more.
+  // A recheck that finds the match ambiguous (a distinct pose scoring nearly as well: rooms
+  // alike, both now in that map) undoes the merge: a wrong merge is worse than none.
+  double recheck_every_m2 = 60.0;
+  double keep_agreement = 0.9;  // [0, 1] below it, over min_overlap_cells, the merge is undone
+  // A refined estimate further than this from the current one is a new revision.
+  double update_translation = 0.03;  // [m]
+  double update_rotation = 0.01;     // [rad]
+  double update_gain = 1.1;          // ... and scoring this many times the current one
+};
+
 struct CoordinatorConfig {
   GridGeometry map_geometry;  // the extent and resolution of the merged map
   std::string strategy = "cost";
@@ -69,6 +113,7 @@ struct CoordinatorConfig {
   // the strategy is not asked. Unset: never (the caller ends the episode; what `vorex sim` and
   // vorexd do today).
   std::optional<double> done_known_share;
+  AlignmentParams alignment;  // odom robots
 };
 
 // Why the coordinator did not pass a strategy's target on (TargetGuard).
@@ -117,6 +162,19 @@ class Coordinator final : public DecisionService {
   std::vector<GoalReply> RequestGoals(std::span<const RobotId> robots, double stamp_s) override;
   void ReportOutcome(RobotId robot, GoalStatus status, double stamp_s) override;
   void Leave(RobotId robot) override;
+  // An odom robot's estimate of map -> odom (aligned, identity, for the one that defined
+  // "map"); aligned false for a robot with a start pose. Throws std::out_of_range for an
+  // unknown id.
+  OdomAlignment alignment(RobotId robot) const override;
+  // Why an odom robot's alignment is what it is, for logs: the last registration's reason
+  // ("ambiguous: ...", "matched", "defines map"). Empty for a robot with a start pose.
+  std::string alignment_reason(RobotId robot) const;
+  // Registration searches run so far (accepted or not), and merges undone.
+  int64_t registrations() const { return registrations_; }
+  int64_t merges_undone() const { return merges_undone_; }
+  // Whether any odom robot has registered (its episode is not checkpointed: its own map and
+  // scans are not in the checkpoint).
+  bool has_odom_robots() const { return has_odom_robots_; }
 
   // Takes a registered robot out of service (false) or back (true): out of service, it is left
   // out of every later decision's views (so of the Voronoi partition: its cell goes to the
@@ -169,7 +227,31 @@ class Coordinator final : public DecisionService {
     int open_decision = -1;     // index into decisions_ of the goal in progress
     int64_t known_at_goal = 0;  // merged-map known cells when its goal was decided
     bool active = true;
+    // Odom robots (AlignmentParams). "pose" is in "map" once aligned; before, it is not used.
+    bool odom = false;
+    bool defines_map = false;  // the first odom robot without any robot of known start
+    OdomAlignment alignment;
+    std::string alignment_reason;
+    Pose2 odom_pose;
+    double last_stamp_s = 0.0;
+    std::unique_ptr<Coordinator> solo;  // its own map and decisions (made at its first scan)
+    RobotId solo_id;
+    CellBox own_box;  // the cells of its own map its scans touched
+    std::vector<std::pair<Pose2, LaserScan>> scan_log;  // every scan, at its odom pose
+    int64_t known_at_attempt = 0, known_at_verify = 0, known_at_recheck = 0;  // own-map cells
+    bool goal_in_odom = false;       // its open goal was decided on its own map
+    std::optional<Pose2> candidate;  // an accepted match awaiting confirmation
   };
+  bool InMap(const Robot& robot) const { return !robot.odom || robot.alignment.aligned; }
+  void IntegrateMerged(const Pose2& pose, const LaserScan& scan);
+  // Registration attempts and checks of the odom robots (AlignmentParams), at "stamp_s".
+  void UpdateAlignments();
+  void MergeOwnScans(Robot& robot);
+  void UndoMerge(Robot& robot, const std::string& why);
+  // The decisions for "ids" (robots in "map"): replies and records, in the order of "ids",
+  // nothing kept in decisions_ yet.
+  void DecideInMap(std::span<const RobotId> ids, double stamp_s, std::vector<GoalReply>& replies,
+                   std::vector<AnsweredDecision>& records);
   Robot& Get(RobotId id);
   // The check "target" fails for a robot at "pose", or kNone. Labels components_ as needed.
   TargetRejection Check(const Pose2& pose, Point2 target);
@@ -198,6 +280,13 @@ class Coordinator final : public DecisionService {
   std::vector<AnsweredDecision> decisions_;
   int64_t out_of_time_rounds_ = 0;
   std::vector<Point2> failed_targets_;
+  // Odom robots: the map of the scans of the robots whose frames are certain (start pose
+  // known, or the robot defining "map"), kept once an odom robot may merge by registration;
+  // the boxes of "merged_" and of it that scans touched.
+  std::optional<LogOddsMap> base_;
+  CellBox merged_box_, base_box_;
+  bool has_odom_robots_ = false;
+  int64_t registrations_ = 0, merges_undone_ = 0;
   int next_id_ = 0;  // the next RobotId's value
   int step_ = 0;
   double first_stamp_s_ = -1.0;

@@ -4,6 +4,7 @@
 #include <cassert>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <span>
 #include <utility>
@@ -41,6 +42,23 @@ std::string_view ToString(Schedule schedule) {
   return schedule == Schedule::kSync ? "sync" : "async";
 }
 
+Pose2 InitialOdomPose(uint64_t seed, int index) {
+  std::mt19937_64 rng(seed * 7777777ULL + 31ULL * static_cast<uint64_t>(index) + 5ULL);
+  std::uniform_real_distribution<double> offset(-2.0, 2.0);
+  std::uniform_real_distribution<double> turn(-std::numbers::pi, std::numbers::pi);
+  const double x = offset(rng), y = offset(rng);
+  return {x, y, turn(rng)};
+}
+
+GridGeometry UnknownStartMapGeometry(const GridGeometry& world, uint64_t seed) {
+  const double diagonal =
+      std::hypot(world.width() * world.resolution(), world.height() * world.resolution());
+  const int side = static_cast<int>(std::ceil((2.0 * diagonal + 2.0) / world.resolution()));
+  const Pose2 start = InitialOdomPose(seed, 0);
+  const double half = 0.5 * side * world.resolution();
+  return GridGeometry(world.resolution(), {start.x - half, start.y - half}, {side, side});
+}
+
 namespace {
 
 // One simulated robot: its body in the world and the stack it runs.
@@ -56,6 +74,15 @@ struct SimRobot {
   RobotTrack track;
   int targets = 0;                                   // goals with a target it was given
   NoTargetReason no_target = NoTargetReason::kNone;  // of its last answer
+  // EpisodeConfig::unknown_start: what its odometry reads, the true pose it last integrated,
+  // its odometry's errors (a distance factor, a heading drift per metre), the last estimate.
+  Pose2 odom{};
+  Pose2 odom_true{};
+  double odom_scale = 1.0;
+  double odom_turn_per_m = 0.0;
+  int alignment_revision = 0;
+  // world <- odom now: where a point its odometry names lies in the world.
+  Pose2 WorldFromOdom() const { return Compose(body.pose(), Inverse(odom)); }
 };
 
 // How an episode ends when no robot got a target: the service's own reason when every robot
@@ -131,6 +158,10 @@ class Episode {
   [[gnu::noinline]] void Tick();
   // Fills in the result's totals, tracks and the union of the robots' maps.
   [[gnu::noinline]] EpisodeResult Finish(EpisodeEnd end);
+  // EpisodeConfig::unknown_start: the service's new alignment estimates, against the truth.
+  void TrackAlignments();
+  // EpisodeConfig::unknown_start: the robot's odometry after its body moved.
+  void UpdateOdometry(SimRobot& r);
   bool TargetReached() const { return metrics_.coverage() >= config_.target_coverage; }
   bool StepsCapped() const { return config_.max_steps && step_ >= *config_.max_steps; }
 
@@ -163,7 +194,8 @@ Episode::Episode(const World& world, const EpisodeConfig& config, DecisionServic
       config_(config),
       service_(service),
       wall_start_(std::chrono::steady_clock::now()),
-      starts_(world.SampleStarts(config.robots, config.spec.radius, config.seed)),
+      starts_(world.SampleStarts(config.robots, config.spec.radius, config.seed,
+                                 config.start_spread_m)),
       explorable_(world.truth(), PositionsOf(starts_)),
       metrics_(explorable_) {
   result_.world = world.name();
@@ -176,12 +208,22 @@ Episode::Episode(const World& world, const EpisodeConfig& config, DecisionServic
   robots_.reserve(starts.size());
   for (size_t i = 0; i < starts.size(); ++i) {
     RobotHello hello{"robot" + std::to_string(i), config.spec, starts[i]};
+    if (config.unknown_start) hello.start_pose.reset();
     const RobotId id = service.Register(hello);
     robots_.push_back(SimRobot{id, DiffDriveBody(config.spec, starts[i]),
                                RobotStack(world.geometry(), config.spec, stack_params),
                                std::mt19937_64(config.seed * 1000003ULL + i), starts[i], -1e9,
                                false, false, RobotTrack{hello.name, {}, {}, {}, 0.0}});
     robots_.back().track.poses.push_back(starts[i]);
+    if (config.unknown_start) {
+      SimRobot& r = robots_.back();
+      r.odom = InitialOdomPose(config.seed, static_cast<int>(i));
+      r.odom_true = starts[i];
+      std::mt19937_64 drift(config.seed * 4099ULL + 17ULL * i + 3ULL);
+      std::normal_distribution<double> normal(0.0, 1.0);
+      r.odom_scale = 1.0 + config.odom_drift * normal(drift);
+      r.odom_turn_per_m = 0.1 * config.odom_drift * normal(drift);
+    }
   }
   scan_every_ =
       std::max(1, static_cast<int>(std::lround(config.scan_period_s / config.control_period_s)));
@@ -207,7 +249,7 @@ void Episode::Scan(bool force) {
     const LaserScan scan = SimulateScan(world_, pose, config_.spec.lidar, DiscsExcept(i), r.rng);
     r.stack.IntegrateScan(pose, scan);
     metrics_.Add(r.stack.TakeNewlyKnownCells());
-    service_.Observe(r.id, now_, pose, scan);
+    service_.Observe(r.id, now_, config_.unknown_start ? r.odom : pose, scan);
     r.last_scan_pose = pose;
     r.last_scan_s = now_;
     ++result_.scans;
@@ -223,10 +265,15 @@ int Episode::Assign(const std::vector<size_t>& which) {
     SimRobot& r = robots_[which[k]];
     if (replies[k].target) {
       step_ = std::max(step_, ++r.targets);
-      r.stack.SetGoal(*replies[k].target, now_);
+      // An odom robot drives to its goal as its odometry names it.
+      const Point2 target =
+          config_.unknown_start
+              ? Apply(r.WorldFromOdom(), replies[k].odom_target.value_or(*replies[k].target))
+              : *replies[k].target;
+      r.stack.SetGoal(target, now_);
       r.has_goal = true;
       r.idle = false;
-      r.track.goals.push_back(*replies[k].target);
+      r.track.goals.push_back(target);
       ++given;
     } else {
       r.has_goal = false;
@@ -234,7 +281,41 @@ int Episode::Assign(const std::vector<size_t>& which) {
     }
     r.no_target = replies[k].no_target;
   }
+  if (config_.unknown_start) TrackAlignments();
   return given;
+}
+
+void Episode::TrackAlignments() {
+  const Pose2 world_from_map = robots_.front().WorldFromOdom();  // robot 0 defines "map"
+  for (SimRobot& r : robots_) {
+    const OdomAlignment a = service_.alignment(r.id);
+    if (a.revision == r.alignment_revision) continue;
+    r.alignment_revision = a.revision;
+    AlignmentTrack& t = r.track.alignment;
+    ++t.revisions;
+    if (!a.aligned) {
+      if (t.aligned_at_end) ++t.undone;
+      t.aligned_at_end = false;
+      continue;
+    }
+    if (!t.aligned_s) t.aligned_s = now_;
+    t.aligned_at_end = true;
+    const Pose2 truth = Compose(Inverse(world_from_map), r.WorldFromOdom());  // map <- odom
+    const Pose2 estimated = Compose(a.map_from_odom, r.odom);
+    const Pose2 actual = Compose(truth, r.odom);
+    t.error_m = Distance(estimated.position(), actual.position());
+    t.error_rad = std::abs(NormalizeAngle(estimated.yaw - actual.yaw));
+    if (t.error_m > 0.5 || t.error_rad > 5.0 * std::numbers::pi / 180.0) ++t.wrong;
+  }
+}
+
+void Episode::UpdateOdometry(SimRobot& r) {
+  const Pose2 now = r.body.pose();
+  const Pose2 step = Compose(Inverse(r.odom_true), now);  // in the robot's frame
+  const double distance = std::hypot(step.x, step.y);
+  r.odom = Compose(r.odom, Pose2{r.odom_scale * step.x, r.odom_scale * step.y,
+                                 step.yaw + r.odom_turn_per_m * distance});
+  r.odom_true = now;
 }
 
 void Episode::Tick() {
@@ -245,6 +326,7 @@ void Episode::Tick() {
     const VelocityCommand cmd = r.stack.Update(r.body.pose(), now_, dt);
     const StepResult moved = r.body.Step(cmd, dt, world_, DiscsExcept(i));
     r.track.path_m += moved.distance;
+    if (config_.unknown_start) UpdateOdometry(r);
   }
   now_ += dt;
   ++tick_;

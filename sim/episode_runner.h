@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "client/decision_service.h"
+#include "core/grid_geometry.h"
 #include "core/robot_spec.h"
 #include "sim/world.h"
 
@@ -52,6 +53,38 @@ struct EpisodeConfig {
   double scan_min_turn_rad = 0.2;    // [rad]
   double scan_max_interval_s = 5.0;  // [s]
   RobotSpec spec;
+  // Issue 14. The service is not told the start poses: each robot registers without one (an
+  // odom robot) and reports its poses in its own odometry frame, which starts at
+  // InitialOdomPose; goals come back in that frame (GoalReply::odom_target).
+  bool unknown_start = false;
+  // With unknown_start: each robot's odometry drifts: its distances are off by a factor drawn
+  // from N(1, odom_drift) and its heading turns by N(0, odom_drift / 10) rad per metre driven
+  // (a wheel radius and a wheel base off by that much); 0: exact odometry.
+  double odom_drift = 0.0;
+  // [m] robots start within this path distance of the first (World::SampleStarts).
+  double start_spread_m = World::kTeamSpread;
+};
+
+// With EpisodeConfig::unknown_start: the pose robot "index"'s odometry reads at its start (a
+// random offset of up to 2 m and any rotation, from the episode's seed), and the merged map a
+// service should hold: a square at the world's resolution centred on robot 0's odom start
+// (robot 0, the first to register, defines "map"), twice the world's diagonal plus 2 m wide,
+// so that the building fits however it lies. The service learns nothing else of the world.
+Pose2 InitialOdomPose(uint64_t seed, int index);
+GridGeometry UnknownStartMapGeometry(const GridGeometry& world, uint64_t seed);
+
+// How the service aligned an odom robot (EpisodeConfig::unknown_start), against the truth.
+struct AlignmentTrack {
+  std::optional<double> aligned_s;  // [s] simulated, when first aligned; 0 for robot 0
+  int revisions = 0;                // estimates received (DecisionService::alignment)
+  // Estimates accepted further than 0.5 m or 5 degrees from the truth (wrong merges).
+  int wrong = 0;
+  int undone = 0;  // estimates withdrawn (aligned, then not)
+  bool aligned_at_end = false;
+  // [m], [rad] of the last estimate, measured where the robot was when it came: the distance
+  // between the robot's position under the estimate and under the truth, and the heading error.
+  double error_m = 0.0;
+  double error_rad = 0.0;
 };
 
 struct RobotTrack {
@@ -60,6 +93,7 @@ struct RobotTrack {
   std::vector<Point2> goals;         // in the order given
   std::vector<GoalStatus> outcomes;  // one per goal
   double path_m = 0.0;               // [m] travelled
+  AlignmentTrack alignment{};        // with EpisodeConfig::unknown_start
 };
 
 struct EpisodeResult {

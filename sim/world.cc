@@ -469,7 +469,8 @@ bool World::IsFreeDisc(Point2 centre, double radius) const {
   return ExactClearance(centre, radius) >= radius;
 }
 
-std::vector<Pose2> World::SampleStarts(int n, double robot_radius, uint64_t seed) const {
+std::vector<Pose2> World::SampleStarts(int n, double robot_radius, uint64_t seed,
+                                       double team_spread) const {
   if (n < 0) throw std::invalid_argument("SampleStarts: negative robot count");
   if (n == 0) return {};
   const GridGeometry& g = geometry();
@@ -524,7 +525,7 @@ std::vector<Pose2> World::SampleStarts(int n, double robot_radius, uint64_t seed
   // A team that does not fit within kTeamSpread (a large fleet) gets twice the spread, up to
   // kMaxSpreadDoublings times; a team that fits is drawn exactly as before.
   constexpr int kMaxSpreadDoublings = 3;
-  double spread = kTeamSpread;
+  double spread = team_spread;
   for (int doubling = 0; doubling <= kMaxSpreadDoublings; ++doubling, spread *= 2.0) {
     const int spread_steps = g.FloorCells(spread);
     for (int attempt = 0; attempt < kTeamAttempts && !roomy.empty(); ++attempt) {
@@ -568,7 +569,7 @@ std::vector<Pose2> World::SampleStarts(int n, double robot_radius, uint64_t seed
   }
   throw std::runtime_error("world '" + name_ + "': no room for " + std::to_string(n) +
                            " robots of radius " + std::to_string(robot_radius) + " m within " +
-                           std::to_string(kTeamSpread * (1 << kMaxSpreadDoublings)) +
+                           std::to_string(team_spread * (1 << kMaxSpreadDoublings)) +
                            " m of each other");
 }
 

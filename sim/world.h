@@ -61,7 +61,10 @@ class World {
   static constexpr double kStartMargin = 0.15;  // [m]
   static constexpr double kStartSpacing = 1.0;  // [m]
   static constexpr double kTeamSpread = 3.0;    // [m]
-  std::vector<Pose2> SampleStarts(int n, double robot_radius, uint64_t seed) const;
+  // "team_spread" [m] in place of kTeamSpread: a team drawn within that path distance of its
+  // first robot (issue 14's robots up to 10 m apart, in different rooms).
+  std::vector<Pose2> SampleStarts(int n, double robot_radius, uint64_t seed,
+                                  double team_spread = kTeamSpread) const;
 
  private:
   // Distance [m] from the centre of in-grid cell "index" to the nearest obstacle cell centre.
