@@ -100,7 +100,22 @@ else()
 endif()
 target_compile_definitions(vorex_dds PRIVATE VOREX_DDS_SECURITY_DIR="${VOREX_DDS_SECURITY_DIR}")
 
-vorex_add_test(dds_convert_test dds/convert_test.cc vorex_dds)
+# Protocol version 1's robot types, frozen (dds/testdata/vorex_msgs_v1.idl), for
+# dds_convert_test to compare the current ones with; generated beside the others
+# ("proto/dds/vorex_msgs_v1.h"), whose ros2_types.h it includes.
+add_custom_command(
+  OUTPUT ${VOREX_DDS_GEN_DIR}/vorex_msgs_v1.c ${VOREX_DDS_GEN_DIR}/vorex_msgs_v1.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${VOREX_DDS_GEN_DIR}
+  COMMAND ${VOREX_IDLC} -x final -I ${CMAKE_CURRENT_SOURCE_DIR}/dds -o ${VOREX_DDS_GEN_DIR}
+          ${CMAKE_CURRENT_SOURCE_DIR}/dds/testdata/vorex_msgs_v1.idl
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dds/testdata/vorex_msgs_v1.idl
+          ${CMAKE_CURRENT_SOURCE_DIR}/dds/ros2_types.idl
+  COMMENT "idlc: proto/dds/testdata/vorex_msgs_v1.idl"
+  VERBATIM)
+add_library(vorex_dds_types_v1 ${VOREX_DDS_GEN_DIR}/vorex_msgs_v1.c)
+target_compile_options(vorex_dds_types_v1 PRIVATE -w)
+target_link_libraries(vorex_dds_types_v1 PUBLIC vorex_dds_types)
+vorex_add_test(dds_convert_test dds/convert_test.cc vorex_dds vorex_dds_types_v1)
 vorex_add_test(dds_participant_test dds/participant_test.cc vorex_dds)
 vorex_add_test(dds_ros2_msgs_test dds/ros2_msgs_test.cc)
 

@@ -210,6 +210,27 @@ TEST(Ros2MessagesTest, ExplorationMetricsIsTheCdrOfTheIdlType) {
             CycloneCdr(sample, vorex_msgs_msg_dds__ExplorationMetrics__desc));
 }
 
+TEST(Ros2MessagesTest, TfMessageIsTheCdrOfTheDdsLayersMapToOdomTransform) {
+  // An odom robot's alignment as the DDS layer publishes it on rt/tf, and the same transform
+  // as this file's encoder (the MCAP export's /tf) writes it: the same bytes.
+  wire::MapAlignment alignment;
+  alignment.set_aligned(true);
+  alignment.mutable_map_from_odom()->set_x(3.25);
+  alignment.mutable_map_from_odom()->set_y(-1.5);
+  alignment.mutable_map_from_odom()->set_yaw(0.75);
+  alignment.set_stamp_s(12.5);
+  const auto sample = dds::MapToOdomTf(alignment, "r1");
+  const dds::QuaternionMsg q = dds::YawToQuaternion(0.75);
+  TransformStamped t;
+  t.header = {TimeOfNs(12'500'000'000ull), "map"};
+  t.child_frame_id = "r1/odom";
+  t.x = 3.25;
+  t.y = -1.5;
+  t.rotation = {q.x, q.y, q.z, q.w};
+  EXPECT_EQ(Body(EncodeTfMessage(std::vector<TransformStamped>{t})),
+            CycloneCdr(sample.msg, tf2_msgs_msg_dds__TFMessage__desc));
+}
+
 // The fields (type and name, comments dropped) of a .msg text, up to its first "===" line.
 std::vector<std::string> MsgFields(const std::string& text) {
   std::vector<std::string> fields;

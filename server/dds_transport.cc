@@ -899,7 +899,7 @@ struct DdsTransport::Impl {
         auto topics = robot_topics.find(session.key.first);
         if (message.goal().has_target() && session.owns_robot_topics &&
             topics != robot_topics.end()) {
-          WriteSample(topics->second.goal_pose_writer, dds::GoalPose(message.goal()),
+          WriteSample(topics->second.goal_pose_writer, dds::GoalPose(message.goal(), to.robot),
                       "goal_pose of " + to.robot);
         }
         break;

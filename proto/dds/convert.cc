@@ -80,6 +80,78 @@ void SetAddress(Msg& msg, const Address& to) {
   msg.seq = to.seq;
 }
 
+// The fields Hello_ and OdomHello_ share (all of OdomHello_'s).
+template <class Msg>
+void SetHello(Msg& m, const wire::Hello& hello, uint32_t seq, bool await_discovery) {
+  m.robot_name = Dup(hello.robot_name());
+  m.seq = seq;
+  m.protocol_version = hello.protocol_version();
+  m.fleet_token = Dup(hello.fleet_token());
+  const wire::RobotSpec& spec = hello.spec();
+  m.spec.radius = spec.radius();
+  m.spec.max_linear_speed = spec.max_linear_speed();
+  m.spec.max_linear_accel = spec.max_linear_accel();
+  m.spec.max_angular_speed = spec.max_angular_speed();
+  m.spec.max_angular_accel = spec.max_angular_accel();
+  m.spec.lidar.beams = spec.lidar().beams();
+  m.spec.lidar.angle_min = spec.lidar().angle_min();
+  m.spec.lidar.range_min = spec.lidar().range_min();
+  m.spec.lidar.range_max = spec.lidar().range_max();
+  m.spec.lidar.range_noise_stddev = spec.lidar().range_noise_stddev();
+  m.fleet_size = hello.fleet_size();
+  SetGeometry(m.map_hint, hello.has_map_hint(), hello.map_hint());
+  m.episode_seed = hello.episode_seed();
+  m.await_discovery = await_discovery;
+}
+
+template <class Msg>
+void SetHello(wire::Hello* hello, const Msg& m) {
+  hello->set_protocol_version(m.protocol_version);
+  hello->set_fleet_token(Str(m.fleet_token));
+  hello->set_robot_name(Str(m.robot_name));
+  wire::RobotSpec* spec = hello->mutable_spec();
+  spec->set_radius(m.spec.radius);
+  spec->set_max_linear_speed(m.spec.max_linear_speed);
+  spec->set_max_linear_accel(m.spec.max_linear_accel);
+  spec->set_max_angular_speed(m.spec.max_angular_speed);
+  spec->set_max_angular_accel(m.spec.max_angular_accel);
+  wire::LidarSpec* lidar = spec->mutable_lidar();
+  lidar->set_beams(m.spec.lidar.beams);
+  lidar->set_angle_min(m.spec.lidar.angle_min);
+  lidar->set_range_min(m.spec.lidar.range_min);
+  lidar->set_range_max(m.spec.lidar.range_max);
+  lidar->set_range_noise_stddev(m.spec.lidar.range_noise_stddev);
+  hello->set_fleet_size(m.fleet_size);
+  if (m.map_hint.is_set) SetGeometry(hello->mutable_map_hint(), m.map_hint);
+  hello->set_episode_seed(m.episode_seed);
+}
+
+// The fields Goal_ and OdomGoal_ share: the address, the step, the target and the cell.
+template <class Msg>
+void SetGoal(Msg& m, const wire::Goal& goal, const Address& to) {
+  SetAddress(m, to);
+  m.robot_id = goal.robot_id();
+  m.step = goal.step();
+  m.has_target = goal.has_target();
+  SetPose2(m.target, goal.target());
+  std::vector<vorex_msgs_msg_dds__Point2_> cell;
+  cell.reserve(static_cast<size_t>(goal.cell_size()));
+  for (const wire::Point2& p : goal.cell()) cell.push_back({p.x(), p.y()});
+  SetSequence(m.cell, cell.data(), cell.size());
+}
+
+template <class Msg>
+void SetGoal(wire::Goal* goal, const Msg& m) {
+  goal->set_robot_id(m.robot_id);
+  goal->set_step(m.step);
+  if (m.has_target) SetPose2(goal->mutable_target(), m.target);
+  for (uint32_t i = 0; i < m.cell._length; ++i) {
+    wire::Point2* p = goal->add_cell();
+    p->set_x(m.cell._buffer[i].x);
+    p->set_y(m.cell._buffer[i].y);
+  }
+}
+
 }  // namespace
 
 std::string ScanTopic(std::string_view robot) { return "rt/" + std::string(robot) + "/scan"; }
@@ -87,6 +159,7 @@ std::string PoseTopic(std::string_view robot) { return "rt/" + std::string(robot
 std::string GoalPoseTopic(std::string_view robot) {
   return "rt/" + std::string(robot) + "/goal_pose";
 }
+std::string OdomFrame(std::string_view robot) { return std::string(robot) + "/odom"; }
 
 TimeMsg ToTime(double stamp_s) {
   constexpr TimeMsg kInvalid{0, 0xffffffffu};
@@ -154,27 +227,8 @@ double QuaternionToYaw(const QuaternionMsg& q) {
 
 Sample<HelloMsg> ToDds(const wire::Hello& hello, uint32_t seq, bool await_discovery) {
   Sample<HelloMsg> s(vorex_msgs_msg_dds__Hello__desc);
-  HelloMsg& m = s.msg;
-  m.robot_name = Dup(hello.robot_name());
-  m.seq = seq;
-  m.protocol_version = hello.protocol_version();
-  m.fleet_token = Dup(hello.fleet_token());
-  const wire::RobotSpec& spec = hello.spec();
-  m.spec.radius = spec.radius();
-  m.spec.max_linear_speed = spec.max_linear_speed();
-  m.spec.max_linear_accel = spec.max_linear_accel();
-  m.spec.max_angular_speed = spec.max_angular_speed();
-  m.spec.max_angular_accel = spec.max_angular_accel();
-  m.spec.lidar.beams = spec.lidar().beams();
-  m.spec.lidar.angle_min = spec.lidar().angle_min();
-  m.spec.lidar.range_min = spec.lidar().range_min();
-  m.spec.lidar.range_max = spec.lidar().range_max();
-  m.spec.lidar.range_noise_stddev = spec.lidar().range_noise_stddev();
-  SetPose2(m.start_pose, hello.start_pose());
-  m.fleet_size = hello.fleet_size();
-  SetGeometry(m.map_hint, hello.has_map_hint(), hello.map_hint());
-  m.episode_seed = hello.episode_seed();
-  m.await_discovery = await_discovery;
+  SetHello(s.msg, hello, seq, await_discovery);
+  SetPose2(s.msg.start_pose, hello.start_pose());
   return s;
 }
 
@@ -228,26 +282,8 @@ Sample<ByeMsg> ToDds(const wire::Bye& bye, std::string_view robot, Order order) 
 
 wire::ClientMessage FromDds(const HelloMsg& m) {
   wire::ClientMessage out;
-  wire::Hello* hello = out.mutable_hello();
-  hello->set_protocol_version(m.protocol_version);
-  hello->set_fleet_token(Str(m.fleet_token));
-  hello->set_robot_name(Str(m.robot_name));
-  wire::RobotSpec* spec = hello->mutable_spec();
-  spec->set_radius(m.spec.radius);
-  spec->set_max_linear_speed(m.spec.max_linear_speed);
-  spec->set_max_linear_accel(m.spec.max_linear_accel);
-  spec->set_max_angular_speed(m.spec.max_angular_speed);
-  spec->set_max_angular_accel(m.spec.max_angular_accel);
-  wire::LidarSpec* lidar = spec->mutable_lidar();
-  lidar->set_beams(m.spec.lidar.beams);
-  lidar->set_angle_min(m.spec.lidar.angle_min);
-  lidar->set_range_min(m.spec.lidar.range_min);
-  lidar->set_range_max(m.spec.lidar.range_max);
-  lidar->set_range_noise_stddev(m.spec.lidar.range_noise_stddev);
-  SetPose2(hello->mutable_start_pose(), m.start_pose);
-  hello->set_fleet_size(m.fleet_size);
-  if (m.map_hint.is_set) SetGeometry(hello->mutable_map_hint(), m.map_hint);
-  hello->set_episode_seed(m.episode_seed);
+  SetHello(out.mutable_hello(), m);
+  SetPose2(out.mutable_hello()->mutable_start_pose(), m.start_pose);
   return out;
 }
 
@@ -286,7 +322,8 @@ wire::ClientMessage FromDds(const ByeMsg& m) {
   return out;
 }
 
-ObservationSamples ToDds(const wire::Observation& observation, std::string_view robot) {
+ObservationSamples ToDds(const wire::Observation& observation, std::string_view robot,
+                         std::string_view pose_frame) {
   ObservationSamples out{Sample<LaserScanMsg>(sensor_msgs_msg_dds__LaserScan__desc),
                          Sample<PoseStampedMsg>(geometry_msgs_msg_dds__PoseStamped__desc)};
   const TimeMsg stamp = ToTime(observation.stamp_s());
@@ -307,7 +344,7 @@ ObservationSamples ToDds(const wire::Observation& observation, std::string_view 
 
   PoseStampedMsg& p = out.pose.msg;
   p.header.stamp = stamp;
-  p.header.frame_id = Dup("map");
+  p.header.frame_id = Dup(pose_frame);
   p.pose.position.x = observation.pose().x();
   p.pose.position.y = observation.pose().y();
   p.pose.position.z = 0.0;
@@ -359,11 +396,7 @@ Sample<WelcomeMsg> ToDds(const wire::Welcome& welcome, const Address& to) {
 
 Sample<GoalMsg> ToDds(const wire::Goal& goal, const Address& to) {
   Sample<GoalMsg> s(vorex_msgs_msg_dds__Goal__desc);
-  SetAddress(s.msg, to);
-  s.msg.robot_id = goal.robot_id();
-  s.msg.step = goal.step();
-  s.msg.has_target = goal.has_target();
-  SetPose2(s.msg.target, goal.target());
+  SetGoal(s.msg, goal, to);
   if (!goal.has_target()) {
     // The type stays version 1's (a member more would not match an older peer's final type):
     // a Goal without target, whose "target" older peers ignore, carries the no-target reason
@@ -371,10 +404,6 @@ Sample<GoalMsg> ToDds(const wire::Goal& goal, const Address& to) {
     s.msg.target = {static_cast<double>(goal.no_target_reason()),
                     static_cast<double>(goal.cell_kind()), 0.0};
   }
-  std::vector<vorex_msgs_msg_dds__Point2_> cell;
-  cell.reserve(static_cast<size_t>(goal.cell_size()));
-  for (const wire::Point2& p : goal.cell()) cell.push_back({p.x(), p.y()});
-  SetSequence(s.msg.cell, cell.data(), cell.size());
   return s;
 }
 
@@ -393,10 +422,10 @@ Sample<ServerByeMsg> ToDds(const wire::Bye& bye, const Address& to) {
   return s;
 }
 
-Sample<PoseStampedMsg> GoalPose(const wire::Goal& goal) {
+Sample<PoseStampedMsg> GoalPose(const wire::Goal& goal, std::string_view robot) {
   Sample<PoseStampedMsg> s(geometry_msgs_msg_dds__PoseStamped__desc);
   s.msg.header.stamp = TimeMsg{0, 0};
-  s.msg.header.frame_id = Dup("map");
+  s.msg.header.frame_id = Dup(goal.frame() == wire::Goal::ODOM ? OdomFrame(robot) : kMapFrame);
   s.msg.pose.position.x = goal.target().x();
   s.msg.pose.position.y = goal.target().y();
   s.msg.pose.position.z = 0.0;
@@ -421,11 +450,8 @@ wire::ServerMessage FromDds(const WelcomeMsg& m) {
 wire::ServerMessage FromDds(const GoalMsg& m) {
   wire::ServerMessage out;
   wire::Goal* goal = out.mutable_goal();
-  goal->set_robot_id(m.robot_id);
-  goal->set_step(m.step);
-  if (m.has_target) {
-    SetPose2(goal->mutable_target(), m.target);
-  } else {
+  SetGoal(goal, m);
+  if (!m.has_target) {
     // See ToDds: the reason and the cell kind, 0 (unspecified, none) from an older server.
     const auto code = [](double v) -> int {
       return std::isfinite(v) && v >= 0.0 && v <= 1000.0 && v == std::floor(v) ? static_cast<int>(v)
@@ -439,11 +465,6 @@ wire::ServerMessage FromDds(const GoalMsg& m) {
     if (wire::Goal::CellKind_IsValid(kind)) {
       goal->set_cell_kind(static_cast<wire::Goal::CellKind>(kind));
     }
-  }
-  for (uint32_t i = 0; i < m.cell._length; ++i) {
-    wire::Point2* p = goal->add_cell();
-    p->set_x(m.cell._buffer[i].x);
-    p->set_y(m.cell._buffer[i].y);
   }
   return out;
 }
@@ -465,6 +486,97 @@ bool AddressedTo(const char* robot_name, const uint8_t (&participant_guid)[16],
                  std::string_view robot, const Guid& participant) {
   return robot_name != nullptr && robot == robot_name &&
          std::memcmp(participant_guid, participant.data(), participant.size()) == 0;
+}
+
+// ---------------------------------------------------------------------------------------
+// Odom robots.
+
+QosPtr TfQos() {
+  QosPtr qos(dds_create_qos());
+  dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kTfDepth);
+  return qos;
+}
+
+Sample<OdomHelloMsg> OdomHello(const wire::Hello& hello, uint32_t seq, bool await_discovery) {
+  Sample<OdomHelloMsg> s(vorex_msgs_msg_dds__OdomHello__desc);
+  SetHello(s.msg, hello, seq, await_discovery);
+  return s;
+}
+
+wire::ClientMessage FromDds(const OdomHelloMsg& m) {
+  wire::ClientMessage out;
+  SetHello(out.mutable_hello(), m);
+  return out;
+}
+
+Sample<OdomGoalMsg> OdomGoal(const wire::Goal& goal, const Address& to) {
+  Sample<OdomGoalMsg> s(vorex_msgs_msg_dds__OdomGoal__desc);
+  SetGoal(s.msg, goal, to);
+  s.msg.no_target_reason = static_cast<uint32_t>(goal.no_target_reason());
+  s.msg.cell_kind = static_cast<uint32_t>(goal.cell_kind());
+  s.msg.frame = static_cast<uint32_t>(goal.frame());
+  s.msg.has_odom_target = goal.has_odom_target();
+  SetPose2(s.msg.odom_target, goal.odom_target());
+  return s;
+}
+
+wire::ServerMessage FromDds(const OdomGoalMsg& m) {
+  wire::ServerMessage out;
+  wire::Goal* goal = out.mutable_goal();
+  SetGoal(goal, m);
+  // Any value goes on, as over TCP: the robot's checks (wire::FromWire) answer one it does not
+  // know.
+  goal->set_no_target_reason(
+      static_cast<wire::Goal::NoTargetReason>(static_cast<int>(m.no_target_reason)));
+  goal->set_cell_kind(static_cast<wire::Goal::CellKind>(static_cast<int>(m.cell_kind)));
+  goal->set_frame(static_cast<wire::Goal::Frame>(static_cast<int>(m.frame)));
+  if (m.has_odom_target) SetPose2(goal->mutable_odom_target(), m.odom_target);
+  return out;
+}
+
+Sample<MapAlignmentMsg> ToDds(const wire::MapAlignment& alignment, const Address& to) {
+  Sample<MapAlignmentMsg> s(vorex_msgs_msg_dds__MapAlignment__desc);
+  SetAddress(s.msg, to);
+  s.msg.robot_id = alignment.robot_id();
+  s.msg.aligned = alignment.aligned();
+  s.msg.has_map_from_odom = alignment.has_map_from_odom();
+  SetPose2(s.msg.map_from_odom, alignment.map_from_odom());
+  s.msg.score = alignment.score();
+  s.msg.agreement = alignment.agreement();
+  s.msg.revision = alignment.revision();
+  s.msg.stamp_s = alignment.stamp_s();
+  s.msg.reason = Dup(alignment.reason());
+  return s;
+}
+
+wire::ServerMessage FromDds(const MapAlignmentMsg& m) {
+  wire::ServerMessage out;
+  wire::MapAlignment* alignment = out.mutable_alignment();
+  alignment->set_robot_id(m.robot_id);
+  alignment->set_aligned(m.aligned);
+  if (m.has_map_from_odom) SetPose2(alignment->mutable_map_from_odom(), m.map_from_odom);
+  alignment->set_score(m.score);
+  alignment->set_agreement(m.agreement);
+  alignment->set_revision(m.revision);
+  alignment->set_stamp_s(m.stamp_s);
+  alignment->set_reason(Str(m.reason));
+  return out;
+}
+
+Sample<TFMessageMsg> MapToOdomTf(const wire::MapAlignment& alignment, std::string_view robot) {
+  Sample<TFMessageMsg> s(tf2_msgs_msg_dds__TFMessage__desc);
+  TransformStampedMsg t{};
+  t.header.stamp = ToTime(alignment.stamp_s());
+  t.header.frame_id = Dup(kMapFrame);
+  t.child_frame_id = Dup(OdomFrame(robot));
+  const wire::Pose2& pose = alignment.map_from_odom();
+  t.transform.translation = {pose.x(), pose.y(), 0.0};
+  t.transform.rotation = YawToQuaternion(pose.yaw());
+  // The sequence owns the strings now (dds_sample_free frees them with it).
+  SetSequence(s.msg.transforms, &t, 1);
+  return s;
 }
 
 Sample<OccupancyGridMsg> ToDds(const OccupancyGrid& map, double stamp_s) {

@@ -124,13 +124,15 @@ wire::ClientMessage FromDds(const EpisodeReportMsg& report);
 wire::ClientMessage FromDds(const ByeMsg& bye);
 
 // An Observation as the two ROS 2 samples: the scan (frame "<robot>/base_link", angle_max =
-// angle_min + (n - 1) increment, no intensities) and the pose (frame "map", z = 0), both
-// stamped with the observation's stamp.
+// angle_min + (n - 1) increment, no intensities) and the pose (frame "pose_frame", z = 0),
+// both stamped with the observation's stamp.
 struct ObservationSamples {
   Sample<LaserScanMsg> scan;
   Sample<PoseStampedMsg> pose;
 };
-ObservationSamples ToDds(const wire::Observation& observation, std::string_view robot);
+// "pose_frame": the pose's frame_id, "map", or OdomFrame(robot) for an odom robot.
+ObservationSamples ToDds(const wire::Observation& observation, std::string_view robot,
+                         std::string_view pose_frame = "map");
 // The Observation of a scan and the pose at its stamp (the caller pairs them), for the robot
 // "robot_id" whose Hello declared "declared" (nullopt: not known, the floats are kept).
 wire::Observation FromDds(const LaserScanMsg& scan, const PoseStampedMsg& pose, uint32_t robot_id,
@@ -149,9 +151,9 @@ Sample<WelcomeMsg> ToDds(const wire::Welcome& welcome, const Address& to);
 Sample<GoalMsg> ToDds(const wire::Goal& goal, const Address& to);
 Sample<ErrorMsg> ToDds(const wire::Error& error, const Address& to);
 Sample<ServerByeMsg> ToDds(const wire::Bye& bye, const Address& to);
-// The goal for Nav2: frame "map", stamp 0 (tf2's "latest"), the target's position and yaw.
-// Only for a goal with a target.
-Sample<PoseStampedMsg> GoalPose(const wire::Goal& goal);
+// The goal for Nav2: stamp 0 (tf2's "latest"), the target's position and yaw, in frame "map",
+// or OdomFrame(robot) when the goal's frame is ODOM. Only for a goal with a target.
+Sample<PoseStampedMsg> GoalPose(const wire::Goal& goal, std::string_view robot);
 
 wire::ServerMessage FromDds(const WelcomeMsg& welcome);
 wire::ServerMessage FromDds(const GoalMsg& goal);
@@ -161,6 +163,47 @@ wire::ServerMessage FromDds(const ServerByeMsg& bye);
 // Whether a server message is addressed to (robot, participant).
 bool AddressedTo(const char* robot_name, const uint8_t (&participant_guid)[16],
                  std::string_view robot, const Guid& participant);
+
+// ---------------------------------------------------------------------------------------
+// Odom robots (protocol version 2): a Hello without start_pose travels as OdomHello_ on
+// rt/vorex/odom_hello, that robot's goals as OdomGoal_ on rt/vorex/odom_goal (every field of
+// vorex.wire.Goal) and the server's map -> odom estimate as MapAlignment_ on rt/vorex/alignment
+// and, when aligned, as tf2_msgs/TFMessage on rt/tf. Hello_ and Goal_ stay version 1's types.
+
+inline constexpr const char* kOdomHelloTopic = "rt/vorex/odom_hello";
+inline constexpr const char* kOdomGoalTopic = "rt/vorex/odom_goal";
+inline constexpr const char* kAlignmentTopic = "rt/vorex/alignment";
+inline constexpr const char* kTfTopic = "rt/tf";
+inline constexpr const char* kMapFrame = "map";
+std::string OdomFrame(std::string_view robot);  // "<robot>/odom"
+
+using OdomHelloMsg = vorex_msgs_msg_dds__OdomHello_;
+using OdomGoalMsg = vorex_msgs_msg_dds__OdomGoal_;
+using MapAlignmentMsg = vorex_msgs_msg_dds__MapAlignment_;
+using TFMessageMsg = tf2_msgs_msg_dds__TFMessage_;
+using TransformStampedMsg = geometry_msgs_msg_dds__TransformStamped_;
+
+// rt/tf: reliable, volatile, keep last kTfDepth, as ROS 2's tf2_ros::TransformBroadcaster
+// (tf2_ros::DynamicBroadcasterQoS) publishes /tf and its TransformListener subscribes.
+inline constexpr int kTfDepth = 100;
+QosPtr TfQos();
+
+// A Hello without start_pose (whatever it says otherwise) as OdomHello_.
+Sample<OdomHelloMsg> OdomHello(const wire::Hello& hello, uint32_t seq, bool await_discovery);
+// The Hello it says, without start_pose.
+wire::ClientMessage FromDds(const OdomHelloMsg& hello);
+
+// A Goal to an odom robot, every field.
+Sample<OdomGoalMsg> OdomGoal(const wire::Goal& goal, const Address& to);
+wire::ServerMessage FromDds(const OdomGoalMsg& goal);
+
+Sample<MapAlignmentMsg> ToDds(const wire::MapAlignment& alignment, const Address& to);
+wire::ServerMessage FromDds(const MapAlignmentMsg& alignment);
+
+// The alignment of "robot" as tf: one TransformStamped, parent "map", child OdomFrame(robot),
+// stamped alignment.stamp_s, translation (x, y, 0), rotation the yaw about z. Only for an
+// alignment with map_from_odom.
+Sample<TFMessageMsg> MapToOdomTf(const wire::MapAlignment& alignment, std::string_view robot);
 
 // The merged map as nav_msgs/OccupancyGrid: frame "map", stamped "stamp_s" (also the
 // map_load_time), origin orientation identity.

@@ -8,8 +8,11 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "proto/convert.h"
+#include "proto/dds/vorex_msgs_v1.h"
 #include "proto/framing.h"
 #include "proto/wire_samples.h"
 
@@ -97,6 +100,8 @@ TEST(DdsConvertTest, EveryFieldOfEveryMessageCrossesDds) {
   wire::ClientMessage m;
   FillEveryField(m.mutable_hello());
   check(m, FromDds(ToDds(m.hello(), 1, true).msg));
+  m.mutable_hello()->clear_start_pose();  // an odom robot's
+  check(m, FromDds(OdomHello(m.hello(), 1, true).msg));
   FillEveryField(m.mutable_goal_request());
   check(m, FromDds(ToDds(m.goal_request(), "r", order).msg));
   FillEveryField(m.mutable_goal_outcome());
@@ -114,11 +119,18 @@ TEST(DdsConvertTest, EveryFieldOfEveryMessageCrossesDds) {
   wire::ServerMessage s;
   FillEveryField(s.mutable_welcome());
   check(s, FromDds(ToDds(s.welcome(), to).msg));
+  // An odom robot's Goal (OdomGoal_): every field, with a target and without.
   FillEveryField(s.mutable_goal());
-  // A Goal with a target carries no reason (it has none) and, over DDS, no cell kind.
+  check(s, FromDds(OdomGoal(s.goal(), to).msg));
+  s.mutable_goal()->clear_target();
+  s.mutable_goal()->clear_odom_target();
+  check(s, FromDds(OdomGoal(s.goal(), to).msg));
+  // Goal_, version 1's type, for robots with a start pose: their goals are in "map" and have
+  // no odom target (vorex.proto), and a Goal with a target carries no reason (it has none)
+  // and, over Goal_, no cell kind.
+  FillEveryField(s.mutable_goal());
   s.mutable_goal()->clear_no_target_reason();
   s.mutable_goal()->clear_cell_kind();
-  // Not carried over DDS yet (issue 14, in progress): the frame and the odom target.
   s.mutable_goal()->clear_frame();
   s.mutable_goal()->clear_odom_target();
   check(s, FromDds(ToDds(s.goal(), to).msg));
@@ -126,6 +138,11 @@ TEST(DdsConvertTest, EveryFieldOfEveryMessageCrossesDds) {
   s.mutable_goal()->set_no_target_reason(wire::Goal::OUT_OF_TIME);
   s.mutable_goal()->set_cell_kind(wire::Goal::GEODESIC);
   check(s, FromDds(ToDds(s.goal(), to).msg));
+  FillEveryField(s.mutable_alignment());
+  check(s, FromDds(ToDds(s.alignment(), to).msg));
+  s.mutable_alignment()->set_aligned(false);
+  s.mutable_alignment()->clear_map_from_odom();
+  check(s, FromDds(ToDds(s.alignment(), to).msg));
   FillEveryField(s.mutable_error());
   // request_id answers an operator's command, and operators speak TCP only: DDS's Error_ stays
   // version 1's type and does not carry it.
@@ -149,6 +166,123 @@ struct GoalVersion1 {
 };
 static_assert(sizeof(GoalVersion1) == sizeof(GoalMsg));
 static_assert(offsetof(GoalVersion1, cell) == offsetof(GoalMsg, cell));
+static_assert(sizeof(vorex_msgs_v1_msg_dds__Goal_) == sizeof(GoalMsg));
+static_assert(sizeof(vorex_msgs_v1_msg_dds__Hello_) == sizeof(HelloMsg));
+static_assert(offsetof(vorex_msgs_v1_msg_dds__Hello_, await_discovery) ==
+              offsetof(HelloMsg, await_discovery));
+
+// The XTypes minimal TypeIdentifier (EK_MINIMAL, then the 14-byte hash of the minimal
+// TypeObject, which holds the members' types and name hashes but no type name) in the
+// TypeInformation Cyclone announces for the type of "descriptor": what a peer's type must equal
+// (or be assignable to) for its endpoints to match. Empty when the descriptor has none.
+std::vector<uint8_t> MinimalTypeId(const dds_topic_descriptor_t& descriptor) {
+  // TypeInformation (XCDR2, appendable): DHEADER, EMHEADER of "minimal" with NEXTINT, DHEADER
+  // of TypeIdentifierWithDependencies, DHEADER of TypeIdentifierWithSize, TypeIdentifier.
+  constexpr size_t kAt = 20, kSize = 15;
+  constexpr uint8_t kEkMinimal = 0xf1;
+  const dds_type_meta_ser& info = descriptor.type_information;
+  if (info.data == nullptr || info.sz < kAt + kSize || info.data[kAt] != kEkMinimal) return {};
+  return std::vector<uint8_t>(info.data + kAt, info.data + kAt + kSize);
+}
+
+TEST(DdsConvertTest, TheTypesOfVersion1RobotsAreUnchanged) {
+  // Every type a version-1 robot uses against the frozen copy of version 1's
+  // (testdata/vorex_msgs_v1.idl): the same minimal type, so an old robot's endpoints still
+  // match and its samples mean what they meant. Version 2 adds types on topics of their own.
+  const std::vector<std::pair<const dds_topic_descriptor_t*, const dds_topic_descriptor_t*>> pairs =
+      {
+          {&vorex_msgs_msg_dds__Hello__desc, &vorex_msgs_v1_msg_dds__Hello__desc},
+          {&vorex_msgs_msg_dds__GoalRequest__desc, &vorex_msgs_v1_msg_dds__GoalRequest__desc},
+          {&vorex_msgs_msg_dds__GoalOutcome__desc, &vorex_msgs_v1_msg_dds__GoalOutcome__desc},
+          {&vorex_msgs_msg_dds__EpisodeReport__desc, &vorex_msgs_v1_msg_dds__EpisodeReport__desc},
+          {&vorex_msgs_msg_dds__Bye__desc, &vorex_msgs_v1_msg_dds__Bye__desc},
+          {&vorex_msgs_msg_dds__Welcome__desc, &vorex_msgs_v1_msg_dds__Welcome__desc},
+          {&vorex_msgs_msg_dds__Goal__desc, &vorex_msgs_v1_msg_dds__Goal__desc},
+          {&vorex_msgs_msg_dds__Error__desc, &vorex_msgs_v1_msg_dds__Error__desc},
+          {&vorex_msgs_msg_dds__ServerBye__desc, &vorex_msgs_v1_msg_dds__ServerBye__desc},
+      };
+  for (const auto& [now, v1] : pairs) {
+    const std::vector<uint8_t> id = MinimalTypeId(*now);
+    ASSERT_FALSE(id.empty()) << now->m_typename << ": no type information";
+    EXPECT_EQ(id, MinimalTypeId(*v1)) << now->m_typename << " is not version 1's type";
+    EXPECT_EQ(now->m_size, v1->m_size) << now->m_typename;
+  }
+  // The check can tell types apart: a type with a member more (OdomGoal_ is Goal_ and five
+  // members) is another minimal type.
+  EXPECT_NE(MinimalTypeId(vorex_msgs_msg_dds__OdomGoal__desc),
+            MinimalTypeId(vorex_msgs_msg_dds__Goal__desc));
+  EXPECT_NE(MinimalTypeId(vorex_msgs_msg_dds__OdomHello__desc),
+            MinimalTypeId(vorex_msgs_msg_dds__Hello__desc));
+}
+
+TEST(DdsConvertTest, AnOdomRobotsHelloHasNoStartPoseAndItsPosesAreInItsOdomFrame) {
+  wire::ClientMessage hello = samples::SampleHello();
+  ASSERT_TRUE(hello.hello().has_start_pose());
+  const Sample<OdomHelloMsg> sample = OdomHello(hello.hello(), 1, true);
+  EXPECT_EQ(sample.msg.seq, 1u);
+  EXPECT_TRUE(sample.msg.await_discovery);
+  const wire::ClientMessage back = FromDds(sample.msg);
+  EXPECT_FALSE(back.hello().has_start_pose());
+  hello.mutable_hello()->clear_start_pose();
+  EXPECT_TRUE(MessageDifferencer::Equals(back, hello)) << back.DebugString();
+
+  const wire::ClientMessage observation = samples::SampleObservation();
+  const ObservationSamples s = ToDds(observation.observation(), "robot0", OdomFrame("robot0"));
+  EXPECT_STREQ(s.pose.msg.header.frame_id, "robot0/odom");
+  EXPECT_STREQ(s.scan.msg.header.frame_id, "robot0/base_link");
+}
+
+TEST(DdsConvertTest, AnOdomGoalsNavGoalIsInTheGoalsFrame) {
+  wire::Goal goal;
+  goal.set_robot_id(1);
+  goal.mutable_target()->set_x(2.0);
+  goal.mutable_target()->set_yaw(-0.5);
+  goal.set_frame(wire::Goal::ODOM);
+  *goal.mutable_odom_target() = goal.target();
+  const Sample<PoseStampedMsg> odom = GoalPose(goal, "robot1");
+  EXPECT_STREQ(odom.msg.header.frame_id, "robot1/odom");
+  EXPECT_EQ(odom.msg.pose.position.x, 2.0);
+  EXPECT_EQ(QuaternionToYaw(odom.msg.pose.orientation), -0.5);
+  goal.set_frame(wire::Goal::MAP);
+  EXPECT_STREQ(GoalPose(goal, "robot1").msg.header.frame_id, "map");
+
+  const Sample<OdomGoalMsg> sample = OdomGoal(goal, Address{"robot1", Guid{7}, 3});
+  EXPECT_TRUE(AddressedTo(sample.msg.robot_name, sample.msg.participant_guid, "robot1", Guid{7}));
+  EXPECT_EQ(sample.msg.seq, 3u);
+  EXPECT_EQ(sample.msg.frame, 0u);
+  EXPECT_TRUE(sample.msg.has_odom_target);
+  const wire::Decoded<wire::GoalInfo> info = wire::FromWire(FromDds(sample.msg).goal());
+  ASSERT_TRUE(info.ok()) << info.error().ToString();
+  EXPECT_EQ(info.value().frame, GoalFrame::kMap);
+  ASSERT_TRUE(info.value().odom_target.has_value());
+  EXPECT_EQ(info.value().odom_target->x, 2.0);
+}
+
+TEST(DdsConvertTest, AnAlignmentIsTheTfFromMapToTheRobotsOdomFrame) {
+  wire::MapAlignment alignment;
+  alignment.set_robot_id(2);
+  alignment.set_aligned(true);
+  alignment.mutable_map_from_odom()->set_x(3.25);
+  alignment.mutable_map_from_odom()->set_y(-1.5);
+  alignment.mutable_map_from_odom()->set_yaw(std::numbers::pi / 2);
+  alignment.set_score(0.75);
+  alignment.set_stamp_s(12.5);
+  const Sample<TFMessageMsg> tf = MapToOdomTf(alignment, "robot2");
+  ASSERT_EQ(tf.msg.transforms._length, 1u);
+  const TransformStampedMsg& t = tf.msg.transforms._buffer[0];
+  EXPECT_STREQ(t.header.frame_id, "map");
+  EXPECT_STREQ(t.child_frame_id, "robot2/odom");
+  EXPECT_EQ(t.header.stamp.sec, 12);
+  EXPECT_EQ(t.header.stamp.nanosec, 500000000u);
+  EXPECT_EQ(t.transform.translation.x, 3.25);
+  EXPECT_EQ(t.transform.translation.y, -1.5);
+  EXPECT_EQ(t.transform.translation.z, 0.0);
+  EXPECT_EQ(t.transform.rotation.x, 0.0);
+  EXPECT_EQ(t.transform.rotation.y, 0.0);
+  EXPECT_NEAR(t.transform.rotation.z, std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(t.transform.rotation.w, std::sqrt(0.5), 1e-15);
+  EXPECT_EQ(QuaternionToYaw(t.transform.rotation), std::numbers::pi / 2);
+}
 
 TEST(DdsConvertTest, AGoalWithoutTargetCarriesItsReasonWhereOlderPeersIgnoreIt) {
   wire::Goal goal;
@@ -353,7 +487,7 @@ TEST(DdsConvertTest, ServerMessagesRoundTripWithTheirAddress) {
     p->set_y(y);
   }
   EXPECT_TRUE(MessageDifferencer::Equals(FromDds(ToDds(goal.goal(), to).msg), goal));
-  const Sample<PoseStampedMsg> pose = GoalPose(goal.goal());
+  const Sample<PoseStampedMsg> pose = GoalPose(goal.goal(), "robot0");
   EXPECT_STREQ(pose.msg.header.frame_id, "map");
   EXPECT_EQ(pose.msg.pose.position.x, 1.25);
   EXPECT_EQ(QuaternionToYaw(pose.msg.pose.orientation), 0.75);

@@ -25,6 +25,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   msg/OperatorCommand.msg
   msg/CommandAnswer.msg
   msg/FleetEvent.msg
+  msg/OdomHello.msg
+  msg/OdomGoal.msg
+  msg/MapAlignment.msg
   DEPENDENCIES geometry_msgs std_msgs
 )
 ament_export_dependencies(rosidl_default_runtime)
