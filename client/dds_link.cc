@@ -1,5 +1,6 @@
 #include "client/dds_link.h"
 
+#include <algorithm>
 #include <map>
 #include <optional>
 #include <thread>
@@ -42,9 +43,7 @@ class DdsLink : public RobotLink {
       server_bye_reader_ = reader(vorex_msgs_msg_dds__ServerBye__desc, dds::kServerByeTopic);
       waitset_ = dds::Check(dds_create_waitset(p), "dds_create_waitset");
       for (dds_entity_t r : {welcome_reader_, goal_reader_, error_reader_, server_bye_reader_}) {
-        const dds_entity_t c =
-            dds::Check(dds_create_readcondition(r, DDS_ANY_STATE), "dds_create_readcondition");
-        dds::Check(dds_waitset_attach(waitset_, c, 0), "dds_waitset_attach");
+        Watch(r);
       }
     } catch (const dds::DdsError& e) {
       participant_.reset();
@@ -150,29 +149,88 @@ class DdsLink : public RobotLink {
         scan_writer_ = pose_writer_ = 0;
       }
     }
+    // A Hello without start pose is an odom robot's (protocol version 2): OdomHello_, and its
+    // poses are in "<robot>/odom".
+    odom_ = !hello.has_start_pose();
+    if (odom_) MakeOdomEndpoints();
     AwaitServer();
-    Write(hello_writer_, dds::ToDds(hello, ++seq_, /*await_discovery=*/true).msg);
+    if (odom_) {
+      Write(odom_hello_writer_, dds::OdomHello(hello, ++seq_, /*await_discovery=*/true).msg);
+    } else {
+      Write(hello_writer_, dds::ToDds(hello, ++seq_, /*await_discovery=*/true).msg);
+    }
   }
 
-  // Waits until this link and vorexd have discovered each other's session endpoints.
+  void Watch(dds_entity_t reader) {
+    const dds_entity_t c =
+        dds::Check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
+    dds::Check(dds_waitset_attach(waitset_, c, 0), "dds_waitset_attach");
+  }
+
+  // An odom robot's endpoints, made with its first Hello without start pose (so that a robot
+  // with one needs no permission for them under DDS Security).
+  void MakeOdomEndpoints() {
+    if (odom_hello_writer_ != 0) return;
+    const dds_entity_t p = participant_->handle();
+    const dds::QosPtr qos = dds::SessionQos();
+    try {
+      odom_hello_writer_ = dds::Check(
+          dds_create_writer(
+              p, dds::MakeTopic(p, vorex_msgs_msg_dds__OdomHello__desc, dds::kOdomHelloTopic),
+              qos.get(), nullptr),
+          dds::kOdomHelloTopic);
+      odom_goal_reader_ = dds::Check(
+          dds_create_reader(
+              p, dds::MakeTopic(p, vorex_msgs_msg_dds__OdomGoal__desc, dds::kOdomGoalTopic),
+              qos.get(), nullptr),
+          dds::kOdomGoalTopic);
+      alignment_reader_ = dds::Check(
+          dds_create_reader(
+              p, dds::MakeTopic(p, vorex_msgs_msg_dds__MapAlignment__desc, dds::kAlignmentTopic),
+              qos.get(), nullptr),
+          dds::kAlignmentTopic);
+      Watch(odom_goal_reader_);
+      Watch(alignment_reader_);
+    } catch (const dds::DdsError& e) {
+      for (dds_entity_t* entity : {&odom_hello_writer_, &odom_goal_reader_, &alignment_reader_}) {
+        if (*entity > 0) dds_delete(*entity);  // deleting a reader deletes its condition
+        *entity = 0;
+      }
+      throw LinkError(describe_ + ": a Hello without start pose (an odom robot) needs " +
+                      dds::kOdomHelloTopic + ", " + dds::kOdomGoalTopic + " and " +
+                      dds::kAlignmentTopic + ": " + e.what());
+    }
+  }
+
+  // Waits until this link and vorexd have discovered each other's session endpoints (an odom
+  // robot's: OdomHello_, OdomGoal_ and MapAlignment_ instead of Hello_ and Goal_).
   void AwaitServer() {
     const Clock::time_point deadline = Clock::now() + options_.discovery_timeout;
+    std::vector<dds_entity_t> writers = {request_writer_, outcome_writer_, report_writer_,
+                                         bye_writer_};
+    std::vector<dds_entity_t> readers = {welcome_reader_, error_reader_, server_bye_reader_};
+    if (odom_) {
+      writers.push_back(odom_hello_writer_);
+      readers.insert(readers.end(), {odom_goal_reader_, alignment_reader_});
+    } else {
+      writers.push_back(hello_writer_);
+      readers.push_back(goal_reader_);
+    }
     for (;;) {
-      bool all = true;
-      for (dds_entity_t w :
-           {hello_writer_, request_writer_, outcome_writer_, report_writer_, bye_writer_}) {
-        all = all && dds::MatchedCount(w, true) > 0;
-      }
-      for (dds_entity_t r : {welcome_reader_, goal_reader_, error_reader_, server_bye_reader_}) {
-        all = all && dds::MatchedCount(r, false) > 0;
-      }
+      const bool all = std::all_of(writers.begin(), writers.end(),
+                                   [](dds_entity_t w) { return dds::MatchedCount(w, true) > 0; }) &&
+                       std::all_of(readers.begin(), readers.end(),
+                                   [](dds_entity_t r) { return dds::MatchedCount(r, false) > 0; });
       if (all) {
         server_seen_ = true;
         return;
       }
       if (Clock::now() >= deadline) {
         throw LinkError(describe_ + ": no vorexd found on the domain within " +
-                        std::to_string(options_.discovery_timeout.count()) + " ms");
+                        std::to_string(options_.discovery_timeout.count()) + " ms" +
+                        (odom_ ? " that serves odom robots (Hello without start_pose, on " +
+                                     std::string(dds::kOdomHelloTopic) + ")"
+                               : std::string()));
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
@@ -202,7 +260,8 @@ class DdsLink : public RobotLink {
       }
       observation_topics_matched_ = true;
     }
-    const dds::ObservationSamples samples = dds::ToDds(observation, robot_);
+    const dds::ObservationSamples samples =
+        dds::ToDds(observation, robot_, odom_ ? dds::OdomFrame(robot_) : dds::kMapFrame);
     Write(scan_writer_, samples.scan.msg);
     Write(pose_writer_, samples.pose.msg);
     ++observations_sent_;
@@ -216,6 +275,10 @@ class DdsLink : public RobotLink {
   void TakeAll() {
     Take<dds::WelcomeMsg>(welcome_reader_);
     Take<dds::GoalMsg>(goal_reader_);
+    if (odom_hello_writer_ != 0) {
+      Take<dds::OdomGoalMsg>(odom_goal_reader_);
+      Take<dds::MapAlignmentMsg>(alignment_reader_);
+    }
     Take<dds::ErrorMsg>(error_reader_);
     Take<dds::ServerByeMsg>(server_bye_reader_);
   }
@@ -251,12 +314,14 @@ class DdsLink : public RobotLink {
   DdsLinkOptions options_;
   std::string describe_;
   std::optional<dds::Participant> participant_;
-  dds_entity_t hello_writer_ = 0, request_writer_ = 0, outcome_writer_ = 0, report_writer_ = 0,
-               bye_writer_ = 0, scan_writer_ = 0, pose_writer_ = 0;
-  dds_entity_t welcome_reader_ = 0, goal_reader_ = 0, error_reader_ = 0, server_bye_reader_ = 0;
+  dds_entity_t hello_writer_ = 0, odom_hello_writer_ = 0, request_writer_ = 0, outcome_writer_ = 0,
+               report_writer_ = 0, bye_writer_ = 0, scan_writer_ = 0, pose_writer_ = 0;
+  dds_entity_t welcome_reader_ = 0, goal_reader_ = 0, odom_goal_reader_ = 0, alignment_reader_ = 0,
+               error_reader_ = 0, server_bye_reader_ = 0;
   dds_entity_t waitset_ = 0;
 
   std::string robot_;  // from the Hello; "" before it
+  bool odom_ = false;  // the Hello had no start pose
   uint32_t seq_ = 0;   // vorex messages sent
   uint32_t observations_sent_ = 0;
   bool observation_topics_matched_ = false;

@@ -7,6 +7,11 @@
 // wire::ServerMessage built from the samples vorexd addressed to this robot (by name until
 // the Welcome, then by name and id). proto/README.md, section DDS, has the topics and QoS.
 //
+// A Hello without start_pose (protocol version 2, an odom robot) goes out as OdomHello_ on
+// rt/vorex/odom_hello, the robot's poses then in frame "<robot>/odom"; its Goals arrive as
+// OdomGoal_ (every field of wire::Goal) and the server's MapAlignments as MapAlignment_, both
+// returned by Receive as the wire::ServerMessage they say, in the server's order.
+//
 // Timing: Send(Hello) first waits (at most DdsLinkOptions::discovery_timeout) until the link
 // and the server have discovered each other; with no vorexd on the domain it throws LinkError.
 // The first Send(Observation) after the Welcome likewise waits until the server's readers of

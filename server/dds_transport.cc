@@ -156,6 +156,12 @@ struct Session {
   std::optional<wire::LidarSpec> declared_lidar;
   uint32_t robot_id = 0;  // from the Welcome the hub sent
   bool welcomed = false;
+  // Set by the session's first Hello: true when it was an OdomHello_ (protocol version 2, no
+  // start pose): the robot reads OdomGoal_ and MapAlignment_ instead of Goal_.
+  std::optional<bool> odom;
+  // An odom robot's latest MapAlignment while it says aligned: each of the robot's later
+  // observations republishes it on rt/tf stamped with the observation's stamp.
+  std::optional<wire::MapAlignment> alignment;
   // Messages to the robot wait until the server has discovered the robot's endpoints.
   bool ready = true;
   Clock::time_point hello_time;
@@ -208,6 +214,7 @@ struct DdsTransport::Impl {
       return dds::Check(dds_create_writer(p, dds::MakeTopic(p, d, name), qos, nullptr), name);
     };
     hello_reader = reader(vorex_msgs_msg_dds__Hello__desc, dds::kHelloTopic);
+    odom_hello_reader = reader(vorex_msgs_msg_dds__OdomHello__desc, dds::kOdomHelloTopic);
     request_reader = reader(vorex_msgs_msg_dds__GoalRequest__desc, dds::kGoalRequestTopic);
     outcome_reader = reader(vorex_msgs_msg_dds__GoalOutcome__desc, dds::kGoalOutcomeTopic);
     report_reader = reader(vorex_msgs_msg_dds__EpisodeReport__desc, dds::kEpisodeReportTopic);
@@ -215,6 +222,11 @@ struct DdsTransport::Impl {
     welcome_writer =
         writer(vorex_msgs_msg_dds__Welcome__desc, dds::kWelcomeTopic, session_qos.get());
     goal_writer = writer(vorex_msgs_msg_dds__Goal__desc, dds::kGoalTopic, session_qos.get());
+    odom_goal_writer =
+        writer(vorex_msgs_msg_dds__OdomGoal__desc, dds::kOdomGoalTopic, session_qos.get());
+    alignment_writer =
+        writer(vorex_msgs_msg_dds__MapAlignment__desc, dds::kAlignmentTopic, session_qos.get());
+    tf_writer = writer(tf2_msgs_msg_dds__TFMessage__desc, dds::kTfTopic, dds::TfQos().get());
     error_writer = writer(vorex_msgs_msg_dds__Error__desc, dds::kErrorTopic, session_qos.get());
     server_bye_writer =
         writer(vorex_msgs_msg_dds__ServerBye__desc, dds::kServerByeTopic, session_qos.get());
@@ -233,8 +245,8 @@ struct DdsTransport::Impl {
     waitset = dds::Check(dds_create_waitset(p), "dds_create_waitset");
     mailbox->wakeup = dds::Check(dds_create_guardcondition(p), "dds_create_guardcondition");
     dds::Check(dds_waitset_attach(waitset, mailbox->wakeup, 0), "dds_waitset_attach");
-    for (dds_entity_t r : {hello_reader, request_reader, outcome_reader, report_reader, bye_reader,
-                           participants_reader, command_reader}) {
+    for (dds_entity_t r : {hello_reader, odom_hello_reader, request_reader, outcome_reader,
+                           report_reader, bye_reader, participants_reader, command_reader}) {
       Watch(r);
     }
 
@@ -370,6 +382,7 @@ struct DdsTransport::Impl {
       }
     }
     for (auto [reader, topic] : {std::pair{hello_reader, dds::kHelloTopic},
+                                 {odom_hello_reader, dds::kOdomHelloTopic},
                                  {request_reader, dds::kGoalRequestTopic},
                                  {outcome_reader, dds::kGoalOutcomeTopic},
                                  {report_reader, dds::kEpisodeReportTopic},
@@ -406,8 +419,8 @@ struct DdsTransport::Impl {
   // Remembers the participant of every writer matched with the session readers.
   void LearnWriters() {
     std::vector<dds_instance_handle_t> handles(256);
-    for (dds_entity_t reader :
-         {hello_reader, request_reader, outcome_reader, report_reader, bye_reader}) {
+    for (dds_entity_t reader : {hello_reader, odom_hello_reader, request_reader, outcome_reader,
+                                report_reader, bye_reader}) {
       dds_return_t n = dds_get_matched_publications(reader, handles.data(), handles.size());
       if (n > static_cast<dds_return_t>(handles.size())) {
         handles.resize(static_cast<size_t>(n));
@@ -432,28 +445,38 @@ struct DdsTransport::Impl {
   }
 
   void TakeHellos() {
-    dds::TakeAll<dds::HelloMsg>(
-        hello_reader, [&](const dds::HelloMsg& m, const dds_sample_info_t& info) {
-          if (!info.valid_data) return;
-          const std::optional<Guid> guid = Sender(hello_reader, info);
-          if (!guid) return;  // the robot is gone already
-          SessionKey key{m.robot_name == nullptr ? "" : m.robot_name, *guid};
-          closed_keys.erase(key);
-          Session* session = Find(key);
-          if (session == nullptr) {
-            session = &OpenSession(key, m.seq);
-            session->declared_lidar = dds::FromDds(m).hello().spec().lidar();
-            session->ready = !m.await_discovery;
-            session->hello_time = Clock::now();
-            if (!robot_topics.contains(key.first)) MakeRobotTopics(*session);
-            if (!options.security_enclave.empty()) {
-              session->held_hello.emplace(dds::FromDds(m), dds::Order{m.seq, 0});
-              return;
-            }
-          }
-          if (session->held_hello) return;  // a repeated Hello while the first is held
-          Deliver(*session, dds::FromDds(m), {m.seq, 0});
-        });
+    TakeHellos<dds::HelloMsg>(hello_reader, false);
+    TakeHellos<dds::OdomHelloMsg>(odom_hello_reader, true);
+  }
+
+  // Hello_ from "reader", or OdomHello_ (an odom robot's Hello, "odom") from it.
+  template <class Msg>
+  void TakeHellos(dds_entity_t reader, bool odom) {
+    dds::TakeAll<Msg>(reader, [&](const Msg& m, const dds_sample_info_t& info) {
+      if (!info.valid_data) return;
+      const std::optional<Guid> guid = Sender(reader, info);
+      if (!guid) return;  // the robot is gone already
+      SessionKey key{m.robot_name == nullptr ? "" : m.robot_name, *guid};
+      closed_keys.erase(key);
+      Session* session = Find(key);
+      const wire::ClientMessage hello = dds::FromDds(m);
+      if (session == nullptr) {
+        session = &OpenSession(key, m.seq);
+        session->declared_lidar = hello.hello().spec().lidar();
+        session->ready = !m.await_discovery;
+        session->hello_time = Clock::now();
+        session->odom = odom;
+        if (!robot_topics.contains(key.first)) MakeRobotTopics(*session);
+        if (!options.security_enclave.empty()) {
+          session->held_hello.emplace(hello, dds::Order{m.seq, 0});
+          return;
+        }
+      }
+      // The first Hello of a session says which kind of robot it is (a second one is refused).
+      if (!session->odom) session->odom = odom;
+      if (session->held_hello) return;  // a repeated Hello while the first is held
+      Deliver(*session, hello, {m.seq, 0});
+    });
   }
 
   // Each command is a session of its own on the hub: opened, said hello with the command's
@@ -566,6 +589,13 @@ struct DdsTransport::Impl {
         *o->mutable_scan() = RestoreDeclared(std::move(scan), session.declared_lidar);
         PostReceive(session, std::move(message));
         ++session.observations_delivered;
+        if (session.alignment) {
+          // tf lookups need map -> odom at the robot's own stamps (its odom -> base_link's):
+          // the estimate again, at this observation's, as a localizer republishes it.
+          WriteSample(tf_writer,
+                      dds::MapToOdomTf(*session.alignment, session.key.first, scan_stamp),
+                      "tf of " + session.key.first);
+        }
         Release(session);
       }
       topics.scans.pop_front();
@@ -845,9 +875,12 @@ struct DdsTransport::Impl {
       session.matched.insert(endpoint);
       return true;
     };
-    for (dds_entity_t w : {welcome_writer, goal_writer, error_writer, server_bye_writer}) {
+    const bool odom = session.odom.value_or(false);
+    for (dds_entity_t w :
+         {welcome_writer, odom ? odom_goal_writer : goal_writer, error_writer, server_bye_writer}) {
       if (!matched(w, true)) return false;
     }
+    if (odom && !matched(alignment_writer, true)) return false;
     if (session.writers_only) return true;
     // Not report_reader: rt/vorex/episode_report is for simulators, and a real robot has no
     // writer on it (a simulator sends its one report long after discovery is over).
@@ -895,12 +928,35 @@ struct DdsTransport::Impl {
         WriteSample(welcome_writer, dds::ToDds(message.welcome(), to), "welcome to " + to.robot);
         break;
       case wire::ServerMessage::kGoal: {
-        WriteSample(goal_writer, dds::ToDds(message.goal(), to), "goal to " + to.robot);
+        const wire::Goal& goal = message.goal();
+        if (session.odom.value_or(false)) {
+          WriteSample(odom_goal_writer, dds::OdomGoal(goal, to), "goal to " + to.robot);
+        } else {
+          // A robot with a start pose: its goals are in "map" and have no odom target, which
+          // is all Goal_ (version 1's type) can say.
+          WriteSample(goal_writer, dds::ToDds(goal, to), "goal to " + to.robot);
+        }
         auto topics = robot_topics.find(session.key.first);
-        if (message.goal().has_target() && session.owns_robot_topics &&
-            topics != robot_topics.end()) {
-          WriteSample(topics->second.goal_pose_writer, dds::GoalPose(message.goal(), to.robot),
+        if (goal.has_target() && session.owns_robot_topics && topics != robot_topics.end()) {
+          WriteSample(topics->second.goal_pose_writer, dds::GoalPose(goal, to.robot),
                       "goal_pose of " + to.robot);
+        }
+        break;
+      }
+      case wire::ServerMessage::kAlignment: {
+        if (!session.odom.value_or(false)) {
+          // Only odom robots read rt/vorex/alignment; the hub sends none to another.
+          Log("robot \"" + to.robot + "\": a MapAlignment for a robot with a start pose not sent");
+          --session.out_seq;
+          break;
+        }
+        const wire::MapAlignment& alignment = message.alignment();
+        WriteSample(alignment_writer, dds::ToDds(alignment, to), "alignment to " + to.robot);
+        if (alignment.aligned() && alignment.has_map_from_odom()) {
+          WriteSample(tf_writer, dds::MapToOdomTf(alignment, to.robot), "tf of " + to.robot);
+          session.alignment = alignment;
+        } else {
+          session.alignment.reset();
         }
         break;
       }
@@ -916,7 +972,6 @@ struct DdsTransport::Impl {
       case wire::ServerMessage::kEvent:
         // Operator messages: a DDS robot session never says OperatorHello, so the hub sends
         // it none of these.
-      case wire::ServerMessage::kAlignment:  // not carried over DDS yet (issue 14, in progress)
       case wire::ServerMessage::MESSAGE_NOT_SET:
         --session.out_seq;  // nothing to send
         break;
@@ -931,10 +986,10 @@ struct DdsTransport::Impl {
   std::atomic<bool> stop = false;
   std::thread thread;
 
-  dds_entity_t hello_reader = 0, request_reader = 0, outcome_reader = 0, report_reader = 0,
-               bye_reader = 0, participants_reader = 0;
+  dds_entity_t hello_reader = 0, odom_hello_reader = 0, request_reader = 0, outcome_reader = 0,
+               report_reader = 0, bye_reader = 0, participants_reader = 0;
   dds_entity_t welcome_writer = 0, goal_writer = 0, error_writer = 0, server_bye_writer = 0,
-               map_writer = 0;
+               map_writer = 0, odom_goal_writer = 0, alignment_writer = 0, tf_writer = 0;
   dds_entity_t command_reader = 0, answer_writer = 0, events_writer = 0;
   std::shared_ptr<HubSide> events_session = std::make_shared<HubSide>();
   dds_entity_t waitset = 0;

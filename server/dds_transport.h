@@ -21,6 +21,14 @@
 //   robot's endpoints, rt/vorex/episode_report (simulators only) not among them;
 // - what the hub sends on a session's SessionSink goes out as vorex samples addressed to that
 //   robot's participant (a Goal also as a PoseStamped on rt/<robot>/goal_pose);
+// - odom robots (protocol version 2): a Hello on rt/vorex/odom_hello (OdomHello_, no start
+//   pose) opens a session as one on rt/vorex/hello does; that session's Goals go out as
+//   OdomGoal_ on rt/vorex/odom_goal (every field, the frame and the odom target among them;
+//   goal_pose in the goal's frame) and its MapAlignments as MapAlignment_ on
+//   rt/vorex/alignment and, when aligned, as tf2_msgs/TFMessage "map" -> "<robot>/odom" on
+//   rt/tf, stamped MapAlignment.stamp_s, and again with each later observation of the robot
+//   at its stamp, until an alignment says not aligned. The other sessions' Goals go out as
+//   Goal_ (version 1's type), and a MapAlignment for one of them is logged and not sent;
 // - scans and poses are observations only once the hub has welcomed the robot (a ROS 2 driver
 //   streams regardless of any session);
 // - the map given to the hub's MapListener goes out on rt/map (transient local);

@@ -97,6 +97,7 @@ class FakeHub : public FleetHub {
       if (in_use) return Refuse(s, wire::Error::ALREADY_REGISTERED, "hello.robot_name: in use");
       s.name = name;
       s.robot = next_robot_++;
+      s.odom = !message.hello().has_start_pose();
       wire::ServerMessage welcome;
       welcome.mutable_welcome()->set_robot_id(static_cast<uint32_t>(s.robot));
       welcome.mutable_welcome()->set_protocol_version(1);
@@ -118,6 +119,12 @@ class FakeHub : public FleetHub {
         p->set_x(x);
         p->set_y(y);
       }
+      if (s.odom) {  // an odom robot not aligned: its goal in its own odom frame
+        g->set_frame(wire::Goal::ODOM);
+        *g->mutable_odom_target() = g->target();
+        g->set_cell_kind(wire::Goal::EUCLIDEAN);
+      }
+      sent_goals_.push_back(goal);
       s.sink->Send(goal);
     }
   }
@@ -138,6 +145,18 @@ class FakeHub : public FleetHub {
   void SetMapListener(MapListener listener) override {
     std::lock_guard lock(mutex_);
     listener_ = std::move(listener);
+  }
+
+  // On the hub's thread: "message" to the session "id" (a MapAlignment, as the hub sends one).
+  void SendTo(SessionId id, const wire::ServerMessage& message) {
+    std::lock_guard lock(mutex_);
+    sessions_.at(id).sink->Send(message);
+  }
+
+  // The Goals the hub sent, in order.
+  std::vector<wire::ServerMessage> SentGoals() {
+    std::lock_guard lock(mutex_);
+    return sent_goals_;
   }
 
   // On the hub's thread: what the hub does after a decision round.
@@ -168,6 +187,7 @@ class FakeHub : public FleetHub {
     int robot = -1;
     int step = 0;
     bool closed = false;
+    bool odom = false;  // its Hello had no start pose
   };
 
   void Refuse(SessionState& s, wire::Error::Code code, const std::string& text) {
@@ -187,6 +207,7 @@ class FakeHub : public FleetHub {
   SessionId next_id_ = 1;
   int next_robot_ = 0;
   MapListener listener_;
+  std::vector<wire::ServerMessage> sent_goals_;
 };
 
 wire::ClientMessage Hello(const std::string& name) {
@@ -423,6 +444,244 @@ TEST_F(DdsTransportTest, MapIsTransientLocalForALateReader) {
   EXPECT_EQ(got->data(), map.data());
   EXPECT_EQ(got->geometry().width(), 40);
   EXPECT_EQ(got->geometry().origin().x, -2.0);
+}
+
+// An odom robot's Hello (protocol version 2, no start pose).
+wire::ClientMessage OdomHello(const std::string& name) {
+  wire::ClientMessage m = Hello(name);
+  m.mutable_hello()->set_protocol_version(2);
+  m.mutable_hello()->clear_start_pose();
+  return m;
+}
+
+// The hub's estimate of map -> odom for "robot", revision "revision"; without a transform when
+// not "aligned".
+wire::ServerMessage Alignment(uint32_t robot, bool aligned, uint32_t revision) {
+  wire::ServerMessage m;
+  wire::MapAlignment* a = m.mutable_alignment();
+  a->set_robot_id(robot);
+  a->set_aligned(aligned);
+  if (aligned) {
+    a->mutable_map_from_odom()->set_x(3.25 + revision);
+    a->mutable_map_from_odom()->set_y(-1.5);
+    a->mutable_map_from_odom()->set_yaw(0.75);
+  }
+  a->set_score(0.8125);
+  a->set_agreement(0.9375);
+  a->set_revision(revision);
+  a->set_stamp_s(10.5 + revision);
+  a->set_reason(aligned ? "matched" : "undone: contradicted");
+  return m;
+}
+
+TEST_F(DdsTransportTest, AnOdomRobotIsServedWithoutStartPoseAndItsGoalsSayTheirFrame) {
+  const std::string name = RobotName(0);
+  std::unique_ptr<RobotLink> link = Link();
+  link->Send(OdomHello(name));
+  std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
+  ASSERT_TRUE(welcome && welcome->has_welcome()) << (welcome ? welcome->DebugString() : "none");
+  const uint32_t robot = welcome->welcome().robot_id();
+  const SessionId session = WaitSession(name);
+  const wire::ClientMessage observation = Observation(robot, 1.0, 3);
+  link->Send(observation);
+  link->Send(GoalRequest(robot, 1.0));
+  std::optional<wire::ServerMessage> goal = link->Receive(kReceive);
+  ASSERT_TRUE(goal && goal->has_goal()) << (goal ? goal->DebugString() : "none");
+  // Every field of the hub's Goal, the frame and the odom target among them.
+  const std::vector<wire::ServerMessage> sent = hub_.SentGoals();
+  ASSERT_EQ(sent.size(), 1u);
+  EXPECT_TRUE(MessageDifferencer::Equals(*goal, sent[0])) << goal->DebugString();
+  EXPECT_EQ(goal->goal().frame(), wire::Goal::ODOM);
+  EXPECT_TRUE(goal->goal().has_odom_target());
+
+  const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), session);
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_TRUE(MessageDifferencer::Equals(got[0], OdomHello(name))) << got[0].DebugString();
+  EXPECT_FALSE(got[0].hello().has_start_pose());
+  EXPECT_TRUE(MessageDifferencer::Equals(got[1], observation));
+  EXPECT_TRUE(got[2].has_goal_request());
+
+  // Nav2's goal is in the goal's frame, the robot's odom.
+  dds::Participant nav2(domain_, Config());
+  const dds_entity_t reader =
+      dds_create_reader(nav2.handle(),
+                        dds::MakeTopic(nav2.handle(), geometry_msgs_msg_dds__PoseStamped__desc,
+                                       dds::GoalPoseTopic(name)),
+                        dds::GoalPoseQos().get(), nullptr);
+  ASSERT_GT(reader, 0);
+  std::string frame;
+  const auto deadline = std::chrono::steady_clock::now() + kWait;
+  while (frame.empty() && std::chrono::steady_clock::now() < deadline) {
+    dds::TakeAll<dds::PoseStampedMsg>(
+        reader, [&](const dds::PoseStampedMsg& m, const dds_sample_info_t& info) {
+          if (info.valid_data) frame = m.header.frame_id;
+        });
+    std::this_thread::sleep_for(10ms);
+  }
+  EXPECT_EQ(frame, name + "/odom");
+}
+
+TEST_F(DdsTransportTest, AMapAlignmentReachesTheOdomRobotAsTheSameServerMessage) {
+  const std::string name = RobotName(0);
+  std::unique_ptr<RobotLink> link = Link();
+  link->Send(OdomHello(name));
+  std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
+  ASSERT_TRUE(welcome && welcome->has_welcome());
+  const uint32_t robot = welcome->welcome().robot_id();
+  const SessionId session = WaitSession(name);
+  for (const wire::ServerMessage& sent : {Alignment(robot, true, 1), Alignment(robot, false, 2)}) {
+    hub_thread_.Post([&, sent] { hub_.SendTo(session, sent); });
+    const std::optional<wire::ServerMessage> got = link->Receive(kReceive);
+    ASSERT_TRUE(got.has_value());
+    EXPECT_TRUE(MessageDifferencer::Equals(*got, sent)) << got->DebugString();
+  }
+  // The session goes on in order.
+  link->Send(GoalRequest(robot, 2.0));
+  const std::optional<wire::ServerMessage> goal = link->Receive(kReceive);
+  ASSERT_TRUE(goal && goal->has_goal()) << (goal ? goal->DebugString() : "none");
+}
+
+// One transform of a TFMessage on rt/tf, as a ROS 2 reader decodes it.
+struct Tf {
+  std::string parent, child;
+  int32_t sec = 0;
+  uint32_t nanosec = 0;
+  double x = 0, y = 0, z = 0, yaw = 0;
+  dds::QuaternionMsg q{};
+};
+
+// RViz's tf2_ros::TransformListener: a reader of rt/tf with tf2_ros::DynamicListenerQoS
+// (reliable, volatile, keep last 100), matched with the server's writer.
+class TfListener {
+ public:
+  explicit TfListener(uint32_t domain) : participant_(domain, Config()) {
+    dds::QosPtr qos(dds_create_qos());
+    dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+    dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 100);
+    const dds_entity_t p = participant_.handle();
+    reader_ = dds_create_reader(p, dds::MakeTopic(p, tf2_msgs_msg_dds__TFMessage__desc, "rt/tf"),
+                                qos.get(), nullptr);
+  }
+
+  bool Matched() const { return reader_ > 0 && WaitMatched(reader_, false); }
+
+  // Every transform received so far, once there are at least "n" (or after kWait).
+  const std::vector<Tf>& AtLeast(size_t n) {
+    const auto deadline = std::chrono::steady_clock::now() + kWait;
+    while (tfs_.size() < n && std::chrono::steady_clock::now() < deadline) {
+      dds::TakeAll<dds::TFMessageMsg>(
+          reader_, [&](const dds::TFMessageMsg& m, const dds_sample_info_t& info) {
+            if (!info.valid_data) return;
+            for (uint32_t i = 0; i < m.transforms._length; ++i) {
+              const dds::TransformStampedMsg& t = m.transforms._buffer[i];
+              tfs_.push_back({t.header.frame_id, t.child_frame_id, t.header.stamp.sec,
+                              t.header.stamp.nanosec, t.transform.translation.x,
+                              t.transform.translation.y, t.transform.translation.z,
+                              dds::QuaternionToYaw(t.transform.rotation), t.transform.rotation});
+            }
+          });
+      std::this_thread::sleep_for(10ms);
+    }
+    return tfs_;
+  }
+
+ private:
+  dds::Participant participant_;
+  dds_entity_t reader_ = 0;
+  std::vector<Tf> tfs_;
+};
+
+// Whether "tf" is Alignment(robot, true, revision)'s transform of "robot" at sec.nanosec.
+void ExpectAlignmentTf(const Tf& tf, const std::string& robot, uint32_t revision, int32_t sec,
+                       uint32_t nanosec) {
+  EXPECT_EQ(tf.parent, "map");
+  EXPECT_EQ(tf.child, robot + "/odom");
+  EXPECT_EQ(tf.sec, sec);
+  EXPECT_EQ(tf.nanosec, nanosec);
+  EXPECT_EQ(tf.x, 3.25 + revision);
+  EXPECT_EQ(tf.y, -1.5);
+  EXPECT_EQ(tf.z, 0.0);
+  EXPECT_EQ(tf.yaw, 0.75);
+  EXPECT_EQ(tf.q.x, 0.0);
+  EXPECT_EQ(tf.q.y, 0.0);
+  EXPECT_NEAR(tf.q.z, std::sin(0.375), 1e-15);
+  EXPECT_NEAR(tf.q.w, std::cos(0.375), 1e-15);
+}
+
+TEST_F(DdsTransportTest, AnAlignmentIsOnTfAsTheTfMessageRos2Reads) {
+  const std::string name = RobotName(0);
+  std::unique_ptr<RobotLink> link = Link();
+  link->Send(OdomHello(name));
+  std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
+  ASSERT_TRUE(welcome && welcome->has_welcome());
+  const uint32_t robot = welcome->welcome().robot_id();
+  const SessionId session = WaitSession(name);
+  TfListener rviz(domain_);
+  ASSERT_TRUE(rviz.Matched());
+
+  // Not aligned: nothing on tf. Aligned (revisions 2 and 3): map -> <robot>/odom, stamped
+  // 10.5 + revision. One writer writes them in order, so the first transform is revision 2's.
+  for (uint32_t revision : {1u, 2u, 3u}) {
+    const wire::ServerMessage sent = Alignment(robot, revision > 1, revision);
+    hub_thread_.Post([&, sent] { hub_.SendTo(session, sent); });
+    ASSERT_TRUE(link->Receive(kReceive).has_value());
+    if (revision > 1) {
+      ASSERT_GE(rviz.AtLeast(revision - 1).size(), revision - 1);
+    }
+  }
+  const std::vector<Tf>& tfs = rviz.AtLeast(2);
+  ASSERT_EQ(tfs.size(), 2u);
+  ExpectAlignmentTf(tfs[0], name, 2, 12, 500000000u);
+  ExpectAlignmentTf(tfs[1], name, 3, 13, 500000000u);
+}
+
+TEST_F(DdsTransportTest, AnAlignedOdomRobotsObservationsRepublishTheTfAtTheirStamps) {
+  const std::string name = RobotName(0);
+  std::unique_ptr<RobotLink> link = Link();
+  link->Send(OdomHello(name));
+  std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
+  ASSERT_TRUE(welcome && welcome->has_welcome());
+  const uint32_t robot = welcome->welcome().robot_id();
+  const SessionId session = WaitSession(name);
+  TfListener rviz(domain_);
+  ASSERT_TRUE(rviz.Matched());
+  auto send_alignment = [&](bool aligned, uint32_t revision) {
+    const wire::ServerMessage sent = Alignment(robot, aligned, revision);
+    hub_thread_.Post([&, sent] { hub_.SendTo(session, sent); });
+    ASSERT_TRUE(link->Receive(kReceive).has_value());
+  };
+  auto observe = [&](double stamp_s, size_t received) {
+    link->Send(Observation(robot, stamp_s, received));
+    ASSERT_TRUE(hub_.WaitFor(
+        [&](const std::vector<Event>& e) { return ReceivedBy(e, session).size() == received; }));
+  };
+  observe(5.0, 2);  // before any alignment: no tf
+  send_alignment(true, 1);
+  observe(20.25, 3);
+  send_alignment(false, 2);
+  observe(21.5, 4);  // not aligned any more: no tf
+  send_alignment(true, 3);
+  const std::vector<Tf>& tfs = rviz.AtLeast(3);
+  ASSERT_EQ(tfs.size(), 3u);
+  ExpectAlignmentTf(tfs[0], name, 1, 11, 500000000u);
+  ExpectAlignmentTf(tfs[1], name, 1, 20, 250000000u);
+  ExpectAlignmentTf(tfs[2], name, 3, 13, 500000000u);
+}
+
+TEST_F(DdsTransportTest, ARobotWithAStartPoseGetsNoAlignmentAndItsSessionGoesOn) {
+  const std::string name = RobotName(0);
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot);
+  const SessionId session = WaitSession(name);
+  hub_thread_.Post([&] { hub_.SendTo(session, Alignment(robot, true, 1)); });
+  link->Send(GoalRequest(robot, 1.0));
+  // The alignment is not sent, and leaves no gap in the messages' numbers: the Goal comes next,
+  // as Goal_ (version 1's type).
+  const std::optional<wire::ServerMessage> goal = link->Receive(kReceive);
+  ASSERT_TRUE(goal && goal->has_goal()) << (goal ? goal->DebugString() : "none");
+  EXPECT_EQ(goal->goal().frame(), wire::Goal::MAP);
+  EXPECT_TRUE(Logged("a MapAlignment for a robot with a start pose not sent"));
 }
 
 TEST_F(DdsTransportTest, OrderHoldsUnderABurstOfObservationsThenARequest) {

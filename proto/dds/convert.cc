@@ -565,10 +565,11 @@ wire::ServerMessage FromDds(const MapAlignmentMsg& m) {
   return out;
 }
 
-Sample<TFMessageMsg> MapToOdomTf(const wire::MapAlignment& alignment, std::string_view robot) {
+Sample<TFMessageMsg> MapToOdomTf(const wire::MapAlignment& alignment, std::string_view robot,
+                                 std::optional<TimeMsg> stamp) {
   Sample<TFMessageMsg> s(tf2_msgs_msg_dds__TFMessage__desc);
   TransformStampedMsg t{};
-  t.header.stamp = ToTime(alignment.stamp_s());
+  t.header.stamp = stamp.value_or(ToTime(alignment.stamp_s()));
   t.header.frame_id = Dup(kMapFrame);
   t.child_frame_id = Dup(OdomFrame(robot));
   const wire::Pose2& pose = alignment.map_from_odom();

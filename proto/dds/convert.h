@@ -201,9 +201,10 @@ Sample<MapAlignmentMsg> ToDds(const wire::MapAlignment& alignment, const Address
 wire::ServerMessage FromDds(const MapAlignmentMsg& alignment);
 
 // The alignment of "robot" as tf: one TransformStamped, parent "map", child OdomFrame(robot),
-// stamped alignment.stamp_s, translation (x, y, 0), rotation the yaw about z. Only for an
-// alignment with map_from_odom.
-Sample<TFMessageMsg> MapToOdomTf(const wire::MapAlignment& alignment, std::string_view robot);
+// stamped "stamp" (nullopt: alignment.stamp_s), translation (x, y, 0), rotation the yaw about
+// z. Only for an alignment with map_from_odom.
+Sample<TFMessageMsg> MapToOdomTf(const wire::MapAlignment& alignment, std::string_view robot,
+                                 std::optional<TimeMsg> stamp = std::nullopt);
 
 // The merged map as nav_msgs/OccupancyGrid: frame "map", stamped "stamp_s" (also the
 // map_load_time), origin orientation identity.
