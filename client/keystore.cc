@@ -292,13 +292,16 @@ TopicPermissions PermittedTopics(const std::string& name, EnclaveRole role) {
       p.subscribe = {"*"};
       break;
     case EnclaveRole::kRobot:
-      p.publish = {"rt/" + name + "/scan",  "rt/" + name + "/pose",  "rt/vorex/hello",
-                   "rt/vorex/goal_request", "rt/vorex/goal_outcome", "rt/vorex/episode_report",
-                   "rt/vorex/bye",          "ros_discovery_info"};
+      // rt/vorex/odom_*, rt/vorex/alignment: an odom robot's (protocol version 2).
+      p.publish = {"rt/" + name + "/scan",    "rt/" + name + "/pose",  "rt/vorex/hello",
+                   "rt/vorex/odom_hello",     "rt/vorex/goal_request", "rt/vorex/goal_outcome",
+                   "rt/vorex/episode_report", "rt/vorex/bye",          "ros_discovery_info"};
       p.subscribe = {"rt/" + name + "/goal_pose",
                      "rt/map",
                      "rt/vorex/welcome",
                      "rt/vorex/goal",
+                     "rt/vorex/odom_goal",
+                     "rt/vorex/alignment",
                      "rt/vorex/error",
                      "rt/vorex/server_bye",
                      "rt/vorex/events",

@@ -202,6 +202,26 @@ TEST_F(DdsSecurityTest, ARobotsPermissionsKeepItOffAnotherRobotsTopics) {
   EXPECT_FALSE(may_write(dds::ScanTopic("robot1")));
 }
 
+TEST_F(DdsSecurityTest, ARobotsPermissionsAllowAnOdomRobotsTopics) {
+  // Protocol version 2's odom robot (a Hello without start pose) says OdomHello_ and reads
+  // OdomGoal_ and MapAlignment_.
+  dds::Participant robot0(domain_, LoopbackConfig(), (ks() / "enclaves" / "robot0").string());
+  const dds::QosPtr qos = dds::SessionQos();
+  const dds_entity_t p = robot0.handle();
+  EXPECT_GT(dds_create_writer(
+                p, dds::MakeTopic(p, vorex_msgs_msg_dds__OdomHello__desc, dds::kOdomHelloTopic),
+                qos.get(), nullptr),
+            0);
+  EXPECT_GT(dds_create_reader(
+                p, dds::MakeTopic(p, vorex_msgs_msg_dds__OdomGoal__desc, dds::kOdomGoalTopic),
+                qos.get(), nullptr),
+            0);
+  EXPECT_GT(dds_create_reader(
+                p, dds::MakeTopic(p, vorex_msgs_msg_dds__MapAlignment__desc, dds::kAlignmentTopic),
+                qos.get(), nullptr),
+            0);
+}
+
 TEST_F(DdsSecurityTest, ASecondIdentityInOneProcessIsRefusedWithTheReason) {
   dds::Participant robot0(domain_, LoopbackConfig(), (ks() / "enclaves" / "robot0").string());
   try {
