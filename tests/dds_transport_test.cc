@@ -234,6 +234,14 @@ wire::ClientMessage Hello(const std::string& name) {
   return m;
 }
 
+// An odom robot's Hello (protocol version 2, no start pose).
+wire::ClientMessage OdomHello(const std::string& name) {
+  wire::ClientMessage m = Hello(name);
+  m.mutable_hello()->set_protocol_version(2);
+  m.mutable_hello()->clear_start_pose();
+  return m;
+}
+
 // A 720-beam observation whose LiDAR matches Hello(), with random ranges.
 wire::ClientMessage Observation(uint32_t robot, double stamp_s, uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -302,10 +310,12 @@ class DdsTransportTest : public ::testing::Test {
     return MakeDdsLink(domain_, options);
   }
 
-  // A link that has said Hello as "name" and been welcomed; its robot id in "robot".
-  std::unique_ptr<RobotLink> Welcomed(const std::string& name, uint32_t* robot = nullptr) {
+  // A link that has said Hello as "name" (without start pose when "odom") and been welcomed;
+  // its robot id in "robot".
+  std::unique_ptr<RobotLink> Welcomed(const std::string& name, uint32_t* robot = nullptr,
+                                      bool odom = false) {
     std::unique_ptr<RobotLink> link = Link();
-    link->Send(Hello(name));
+    link->Send(odom ? OdomHello(name) : Hello(name));
     std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
     EXPECT_TRUE(welcome && welcome->has_welcome()) << (welcome ? welcome->DebugString() : "none");
     if (robot != nullptr && welcome) *robot = welcome->welcome().robot_id();
@@ -446,14 +456,6 @@ TEST_F(DdsTransportTest, MapIsTransientLocalForALateReader) {
   EXPECT_EQ(got->geometry().origin().x, -2.0);
 }
 
-// An odom robot's Hello (protocol version 2, no start pose).
-wire::ClientMessage OdomHello(const std::string& name) {
-  wire::ClientMessage m = Hello(name);
-  m.mutable_hello()->set_protocol_version(2);
-  m.mutable_hello()->clear_start_pose();
-  return m;
-}
-
 // The hub's estimate of map -> odom for "robot", revision "revision"; without a transform when
 // not "aligned".
 wire::ServerMessage Alignment(uint32_t robot, bool aligned, uint32_t revision) {
@@ -476,11 +478,8 @@ wire::ServerMessage Alignment(uint32_t robot, bool aligned, uint32_t revision) {
 
 TEST_F(DdsTransportTest, AnOdomRobotIsServedWithoutStartPoseAndItsGoalsSayTheirFrame) {
   const std::string name = RobotName(0);
-  std::unique_ptr<RobotLink> link = Link();
-  link->Send(OdomHello(name));
-  std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
-  ASSERT_TRUE(welcome && welcome->has_welcome()) << (welcome ? welcome->DebugString() : "none");
-  const uint32_t robot = welcome->welcome().robot_id();
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot, /*odom=*/true);
   const SessionId session = WaitSession(name);
   const wire::ClientMessage observation = Observation(robot, 1.0, 3);
   link->Send(observation);
@@ -523,11 +522,8 @@ TEST_F(DdsTransportTest, AnOdomRobotIsServedWithoutStartPoseAndItsGoalsSayTheirF
 
 TEST_F(DdsTransportTest, AMapAlignmentReachesTheOdomRobotAsTheSameServerMessage) {
   const std::string name = RobotName(0);
-  std::unique_ptr<RobotLink> link = Link();
-  link->Send(OdomHello(name));
-  std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
-  ASSERT_TRUE(welcome && welcome->has_welcome());
-  const uint32_t robot = welcome->welcome().robot_id();
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot, /*odom=*/true);
   const SessionId session = WaitSession(name);
   for (const wire::ServerMessage& sent : {Alignment(robot, true, 1), Alignment(robot, false, 2)}) {
     hub_thread_.Post([&, sent] { hub_.SendTo(session, sent); });
@@ -609,40 +605,13 @@ void ExpectAlignmentTf(const Tf& tf, const std::string& robot, uint32_t revision
   EXPECT_NEAR(tf.q.w, std::cos(0.375), 1e-15);
 }
 
-TEST_F(DdsTransportTest, AnAlignmentIsOnTfAsTheTfMessageRos2Reads) {
+// rt/tf as a ROS 2 reader (RViz's tf listener) gets it: map -> <robot>/odom at each aligned
+// MapAlignment's stamp, and again at each later observation's, none while not aligned. One
+// writer writes them all, in order.
+TEST_F(DdsTransportTest, AnAlignmentIsOnTfAsRos2ReadsItAndLaterObservationsRestampIt) {
   const std::string name = RobotName(0);
-  std::unique_ptr<RobotLink> link = Link();
-  link->Send(OdomHello(name));
-  std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
-  ASSERT_TRUE(welcome && welcome->has_welcome());
-  const uint32_t robot = welcome->welcome().robot_id();
-  const SessionId session = WaitSession(name);
-  TfListener rviz(domain_);
-  ASSERT_TRUE(rviz.Matched());
-
-  // Not aligned: nothing on tf. Aligned (revisions 2 and 3): map -> <robot>/odom, stamped
-  // 10.5 + revision. One writer writes them in order, so the first transform is revision 2's.
-  for (uint32_t revision : {1u, 2u, 3u}) {
-    const wire::ServerMessage sent = Alignment(robot, revision > 1, revision);
-    hub_thread_.Post([&, sent] { hub_.SendTo(session, sent); });
-    ASSERT_TRUE(link->Receive(kReceive).has_value());
-    if (revision > 1) {
-      ASSERT_GE(rviz.AtLeast(revision - 1).size(), revision - 1);
-    }
-  }
-  const std::vector<Tf>& tfs = rviz.AtLeast(2);
-  ASSERT_EQ(tfs.size(), 2u);
-  ExpectAlignmentTf(tfs[0], name, 2, 12, 500000000u);
-  ExpectAlignmentTf(tfs[1], name, 3, 13, 500000000u);
-}
-
-TEST_F(DdsTransportTest, AnAlignedOdomRobotsObservationsRepublishTheTfAtTheirStamps) {
-  const std::string name = RobotName(0);
-  std::unique_ptr<RobotLink> link = Link();
-  link->Send(OdomHello(name));
-  std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
-  ASSERT_TRUE(welcome && welcome->has_welcome());
-  const uint32_t robot = welcome->welcome().robot_id();
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot, /*odom=*/true);
   const SessionId session = WaitSession(name);
   TfListener rviz(domain_);
   ASSERT_TRUE(rviz.Matched());
