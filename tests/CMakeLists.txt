@@ -34,7 +34,9 @@ target_compile_definitions(storage_process_test PRIVATE VOREX_CLI="$<TARGET_FILE
 vorex_add_integration_test(soak_test soak_test.cc vorex_connect vorex_sim)
 add_dependencies(soak_test vorexd)
 target_compile_definitions(soak_test PRIVATE VOREXD="$<TARGET_FILE:vorexd>")
-vorex_add_integration_test(dds_transport_test dds_transport_test.cc vorex_dds_transport vorex_dds_link)
+# vorex_dds_types_v1: protocol version 1's frozen types, for a robot built against them.
+vorex_add_integration_test(dds_transport_test dds_transport_test.cc vorex_dds_transport vorex_dds_link
+  vorex_dds_types_v1)
 target_compile_definitions(dds_transport_test PRIVATE
   VOREX_CYCLONE_LOOPBACK="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
 vorex_add_integration_test(dds_loopback_test dds_loopback_test.cc vorex_dds_transport vorex_daemon

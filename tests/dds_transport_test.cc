@@ -36,6 +36,7 @@
 #include "client/dds_link.h"
 #include "proto/dds/convert.h"
 #include "proto/dds/participant.h"
+#include "proto/dds/vorex_msgs_v1.h"
 #include "proto/framing.h"
 #include "tests/dds_domain.h"
 #include "tests/dds_test_support.h"
@@ -636,6 +637,150 @@ TEST_F(DdsTransportTest, AnAlignmentIsOnTfAsRos2ReadsItAndLaterObservationsResta
   ExpectAlignmentTf(tfs[0], name, 1, 11, 500000000u);
   ExpectAlignmentTf(tfs[1], name, 1, 20, 250000000u);
   ExpectAlignmentTf(tfs[2], name, 3, 13, 500000000u);
+}
+
+// A type as a robot built against another IDL has it: "d"'s members (its serialization and
+// XTypes type information) under the type name "name" it has on the wire. Not movable: the
+// descriptor points to the name.
+class ForeignType {
+ public:
+  ForeignType(const dds_topic_descriptor_t& d, std::string name)
+      : name_(std::move(name)), descriptor_{d.m_size,       d.m_align,
+                                            d.m_flagset,    d.m_nkeys,
+                                            name_.c_str(),  d.m_keys,
+                                            d.m_nops,       d.m_ops,
+                                            d.m_meta,       d.type_information,
+                                            d.type_mapping, d.restrict_data_representation} {}
+  ForeignType(const ForeignType&) = delete;
+  ForeignType& operator=(const ForeignType&) = delete;
+  const dds_topic_descriptor_t& operator*() const { return descriptor_; }
+
+ private:
+  std::string name_;
+  dds_topic_descriptor_t descriptor_;
+};
+
+TEST_F(DdsTransportTest, AVersion1RobotBuiltAgainstTheOldTypesIsServedAsBefore) {
+  // The robot's types are protocol version 1's (proto/dds/testdata/vorex_msgs_v1.idl, frozen,
+  // whose module vorex_msgs_v1 is vorex_msgs on the wire), its samples filled field by field
+  // as such a robot does.
+  const std::string name = RobotName(0);
+  dds::Participant old_robot(domain_, Config());
+  const dds_entity_t p = old_robot.handle();
+  const dds::QosPtr qos = dds::SessionQos();
+  std::deque<ForeignType> types;  // outliving the topics
+  auto v1 = [&](const dds_topic_descriptor_t& d, const std::string& topic) {
+    const std::string frozen = d.m_typename;  // "vorex_msgs_v1::msg::dds_::Hello_"
+    types.emplace_back(d, "vorex_msgs" + frozen.substr(frozen.find("::")));
+    return dds::MakeTopic(p, *types.back(), topic);
+  };
+  auto writer = [&](dds_entity_t topic) { return dds_create_writer(p, topic, qos.get(), nullptr); };
+  auto reader = [&](dds_entity_t topic) { return dds_create_reader(p, topic, qos.get(), nullptr); };
+  const dds_entity_t hello_w = writer(v1(vorex_msgs_v1_msg_dds__Hello__desc, dds::kHelloTopic));
+  const dds_entity_t request_w =
+      writer(v1(vorex_msgs_v1_msg_dds__GoalRequest__desc, dds::kGoalRequestTopic));
+  const dds_entity_t welcome_r =
+      reader(v1(vorex_msgs_v1_msg_dds__Welcome__desc, dds::kWelcomeTopic));
+  const dds_entity_t goal_r = reader(v1(vorex_msgs_v1_msg_dds__Goal__desc, dds::kGoalTopic));
+  // The rest of what its Hello's await_discovery says it has: the server answers once it has
+  // discovered them all, so that nothing it writes is lost to discovery.
+  const dds_entity_t outcome_w =
+      writer(v1(vorex_msgs_v1_msg_dds__GoalOutcome__desc, dds::kGoalOutcomeTopic));
+  const dds_entity_t bye_w = writer(v1(vorex_msgs_v1_msg_dds__Bye__desc, dds::kByeTopic));
+  const dds_entity_t error_r = reader(v1(vorex_msgs_v1_msg_dds__Error__desc, dds::kErrorTopic));
+  const dds_entity_t server_bye_r =
+      reader(v1(vorex_msgs_v1_msg_dds__ServerBye__desc, dds::kServerByeTopic));
+  const dds_entity_t scan_w =
+      writer(dds::MakeTopic(p, sensor_msgs_msg_dds__LaserScan__desc, dds::ScanTopic(name)));
+  const dds_entity_t pose_w =
+      writer(dds::MakeTopic(p, geometry_msgs_msg_dds__PoseStamped__desc, dds::PoseTopic(name)));
+  for (dds_entity_t endpoint : {outcome_w, bye_w, scan_w, pose_w, error_r, server_bye_r}) {
+    ASSERT_GT(endpoint, 0);
+  }
+  for (auto [endpoint, is_writer] :
+       {std::pair{hello_w, true}, {request_w, true}, {welcome_r, false}, {goal_r, false}}) {
+    ASSERT_GT(endpoint, 0);
+    ASSERT_TRUE(WaitMatched(endpoint, is_writer));
+  }
+
+  const wire::ClientMessage hello = Hello(name);
+  const wire::RobotSpec& spec = hello.hello().spec();
+  std::string robot_name = name, token;
+  vorex_msgs_v1_msg_dds__Hello_ h{};
+  h.robot_name = robot_name.data();
+  h.seq = 0;
+  h.protocol_version = 1;
+  h.fleet_token = token.data();
+  h.spec = {spec.radius(),
+            spec.max_linear_speed(),
+            spec.max_linear_accel(),
+            spec.max_angular_speed(),
+            spec.max_angular_accel(),
+            {spec.lidar().beams(), spec.lidar().angle_min(), spec.lidar().range_min(),
+             spec.lidar().range_max(), spec.lidar().range_noise_stddev()}};
+  h.start_pose = {1.0, 2.0, 0.25};
+  h.fleet_size = 2;
+  h.episode_seed = 5;
+  h.await_discovery = true;
+  ASSERT_EQ(dds_write(hello_w, &h), DDS_RETCODE_OK);
+  uint32_t robot = 0;
+  bool welcomed = false;
+  const auto deadline = std::chrono::steady_clock::now() + kWait;
+  while (!welcomed && std::chrono::steady_clock::now() < deadline) {
+    dds::TakeAll<vorex_msgs_v1_msg_dds__Welcome_>(
+        welcome_r, [&](const vorex_msgs_v1_msg_dds__Welcome_& w, const dds_sample_info_t& info) {
+          if (!info.valid_data || name != w.robot_name) return;
+          robot = w.robot_id;
+          EXPECT_EQ(w.run_id, 7u);
+          welcomed = true;
+        });
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_TRUE(welcomed);
+  const SessionId session = WaitSession(name);
+  // The hub got the Hello a version-1 robot says over TCP, every field.
+  const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), session);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_TRUE(MessageDifferencer::Equals(got[0], hello)) << got[0].DebugString();
+
+  vorex_msgs_v1_msg_dds__GoalRequest_ request{};
+  request.robot_name = robot_name.data();
+  request.robot_id = robot;
+  request.stamp_s = 1.0;
+  ASSERT_EQ(dds_write(request_w, &request), DDS_RETCODE_OK);
+  bool goal = false;
+  while (!goal && std::chrono::steady_clock::now() < deadline) {
+    dds::TakeAll<vorex_msgs_v1_msg_dds__Goal_>(
+        goal_r, [&](const vorex_msgs_v1_msg_dds__Goal_& g, const dds_sample_info_t& info) {
+          if (!info.valid_data || name != g.robot_name) return;
+          EXPECT_EQ(g.robot_id, robot);
+          EXPECT_EQ(g.step, 1u);
+          EXPECT_TRUE(g.has_target);
+          EXPECT_EQ(g.target.x, 2.5);
+          EXPECT_EQ(g.target.y, -0.25);
+          EXPECT_EQ(g.target.theta, 0.3);
+          EXPECT_EQ(g.cell._length, 3u);
+          goal = true;
+        });
+    std::this_thread::sleep_for(5ms);
+  }
+  EXPECT_TRUE(goal);
+
+  // What the check above stands on: a type with members more under Goal_'s name (OdomGoal_'s)
+  // is another type, which Cyclone refuses to match with the server's Goal_ writer.
+  const ForeignType bigger(vorex_msgs_msg_dds__OdomGoal__desc, "vorex_msgs::msg::dds_::Goal_");
+  dds::Participant other(domain_, Config());
+  const dds_entity_t bigger_r = dds_create_reader(
+      other.handle(), dds::MakeTopic(other.handle(), *bigger, dds::kGoalTopic), qos.get(), nullptr);
+  ASSERT_GT(bigger_r, 0);
+  std::optional<dds::IncompatibleQos> refused;
+  while (!refused && std::chrono::steady_clock::now() < deadline) {
+    refused = dds::TakeIncompatibleQos(bigger_r);
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_EQ(refused->policy, "TYPE_CONSISTENCY_ENFORCEMENT");
+  EXPECT_EQ(dds::MatchedCount(bigger_r, false), 0u);
 }
 
 TEST_F(DdsTransportTest, ARobotWithAStartPoseGetsNoAlignmentAndItsSessionGoesOn) {
