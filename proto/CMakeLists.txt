@@ -117,7 +117,8 @@ target_compile_options(vorex_dds_types_v1 PRIVATE -w)
 target_link_libraries(vorex_dds_types_v1 PUBLIC vorex_dds_types)
 vorex_add_test(dds_convert_test dds/convert_test.cc vorex_dds vorex_dds_types_v1)
 vorex_add_test(dds_participant_test dds/participant_test.cc vorex_dds)
-vorex_add_test(dds_ros2_msgs_test dds/ros2_msgs_test.cc)
+# Also checks ros2_types.idl against ROS 2's .msg files, as ros2_messages.h has them.
+vorex_add_test(dds_ros2_msgs_test dds/ros2_msgs_test.cc vorex_ros2_messages)
 
 # The one topic table for everything that leaves the server as ROS 2 data (ros2_messages.h):
 # topic names, frames, ROS 2 type names, ros2msg schema texts and CDR encoders, used by the live
