@@ -94,6 +94,9 @@ void CheckServerMessage(const wire::ServerMessage& m) {
     case wire::ServerMessage::kGoal:
       (void)wire::FromWire(m.goal());
       break;
+    case wire::ServerMessage::kAlignment:
+      (void)wire::FromWire(m.alignment());
+      break;
     default:
       break;
   }
@@ -110,6 +113,18 @@ void FuzzHello(const uint8_t* data, size_t size, bool bswap) {
   VOREX_FUZZ_CHECK(m.has_hello(), "a Hello sample that is no Hello");
   CheckClientMessage(m);
   CheckRoundTrip(m, dds::FromDds(dds::ToDds(m.hello(), s->msg.seq, s->msg.await_discovery).msg));
+}
+
+// An odom robot's Hello (protocol version 2): as Hello_, and never with a start pose.
+void FuzzOdomHello(const uint8_t* data, size_t size, bool bswap) {
+  auto s = Read<dds::OdomHelloMsg>(vorex_msgs_msg_dds__OdomHello__desc, data, size, bswap);
+  if (!s) return;
+  const wire::ClientMessage m = dds::FromDds(s->msg);
+  VOREX_FUZZ_CHECK(m.has_hello() && !m.hello().has_start_pose(),
+                   "an OdomHello sample that is no Hello without start pose");
+  CheckClientMessage(m);
+  CheckRoundTrip(m,
+                 dds::FromDds(dds::OdomHello(m.hello(), s->msg.seq, s->msg.await_discovery).msg));
 }
 
 template <class T, class WireOf>
@@ -156,6 +171,33 @@ void FuzzServerMessage(const dds_topic_descriptor_t& descriptor, const uint8_t* 
   (void)dds::AddressedTo(s->msg.robot_name, s->msg.participant_guid, "robot0", dds::Guid{});
 }
 
+// An odom robot's Goal and MapAlignment, and the tf of an alignment: every field comes back
+// through ToDds and FromDds.
+void FuzzOdomGoal(const uint8_t* data, size_t size, bool bswap) {
+  auto s = Read<dds::OdomGoalMsg>(vorex_msgs_msg_dds__OdomGoal__desc, data, size, bswap);
+  if (!s) return;
+  const wire::ServerMessage m = dds::FromDds(s->msg);
+  CheckServerMessage(m);
+  const dds::Address to{"robot0", dds::Guid{}, s->msg.seq};
+  VOREX_FUZZ_CHECK(Same(m, dds::FromDds(dds::OdomGoal(m.goal(), to).msg)),
+                   "an odom robot's Goal changed through ToDds and FromDds");
+  if (m.goal().has_target()) (void)dds::GoalPose(m.goal(), "robot0");
+}
+
+void FuzzAlignment(const uint8_t* data, size_t size, bool bswap) {
+  auto s = Read<dds::MapAlignmentMsg>(vorex_msgs_msg_dds__MapAlignment__desc, data, size, bswap);
+  if (!s) return;
+  const wire::ServerMessage m = dds::FromDds(s->msg);
+  CheckServerMessage(m);
+  const dds::Address to{"robot0", dds::Guid{}, s->msg.seq};
+  VOREX_FUZZ_CHECK(Same(m, dds::FromDds(dds::ToDds(m.alignment(), to).msg)),
+                   "a MapAlignment changed through ToDds and FromDds");
+  if (m.alignment().has_map_from_odom()) {
+    const auto tf = dds::MapToOdomTf(m.alignment(), "robot0");
+    VOREX_FUZZ_CHECK(tf.msg.transforms._length == 1, "a map -> odom tf of no single transform");
+  }
+}
+
 void FuzzMap(const uint8_t* data, size_t size, bool bswap) {
   auto s = Read<dds::OccupancyGridMsg>(nav_msgs_msg_dds__OccupancyGrid__desc, data, size, bswap);
   if (!s) return;
@@ -182,7 +224,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const bool bswap = (selector & 0x80) != 0;
   const uint8_t* payload = data + 1;
   const size_t n = size - 1;
-  switch ((selector & 0x7f) % 12) {
+  switch ((selector & 0x7f) % 15) {
     case 0:
       FuzzHello(payload, n, bswap);
       break;
@@ -223,8 +265,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     case 10:
       FuzzServerMessage<dds::ServerByeMsg>(vorex_msgs_msg_dds__ServerBye__desc, payload, n, bswap);
       break;
-    default:
+    case 11:
       FuzzMap(payload, n, bswap);
+      break;
+    case 12:
+      FuzzOdomHello(payload, n, bswap);
+      break;
+    case 13:
+      FuzzOdomGoal(payload, n, bswap);
+      break;
+    default:
+      FuzzAlignment(payload, n, bswap);
       break;
   }
   return 0;

@@ -155,6 +155,31 @@ void WriteDdsSeeds(const fs::path& out, const vorex::OccupancyGrid& map) {
   Write(dir / "server_bye", DdsSeed(10, dds::ToDds(samples::SampleServerBye().bye(), to),
                                     vorex_msgs_msg_dds__ServerBye__desc));
   Write(dir / "map", DdsSeed(11, dds::ToDds(map, 12.5), nav_msgs_msg_dds__OccupancyGrid__desc));
+  // An odom robot's (protocol version 2): its Hello, a Goal in its odom frame, an alignment.
+  wire::Hello odom_hello = samples::SampleHello().hello();
+  odom_hello.set_protocol_version(2);
+  odom_hello.clear_start_pose();
+  Write(dir / "odom_hello",
+        DdsSeed(12, dds::OdomHello(odom_hello, 1, true), vorex_msgs_msg_dds__OdomHello__desc));
+  wire::Goal odom_goal = samples::SampleGoal().goal();
+  odom_goal.set_frame(wire::Goal::ODOM);
+  odom_goal.set_cell_kind(wire::Goal::EUCLIDEAN);
+  *odom_goal.mutable_odom_target() = odom_goal.target();
+  Write(dir / "odom_goal",
+        DdsSeed(13, dds::OdomGoal(odom_goal, to), vorex_msgs_msg_dds__OdomGoal__desc));
+  wire::MapAlignment alignment;
+  alignment.set_robot_id(3);
+  alignment.set_aligned(true);
+  alignment.mutable_map_from_odom()->set_x(4.5);
+  alignment.mutable_map_from_odom()->set_y(-2.0);
+  alignment.mutable_map_from_odom()->set_yaw(0.5);
+  alignment.set_score(0.82);
+  alignment.set_agreement(0.95);
+  alignment.set_revision(1);
+  alignment.set_stamp_s(31.5);
+  alignment.set_reason("matched");
+  Write(dir / "alignment",
+        DdsSeed(14, dds::ToDds(alignment, to), vorex_msgs_msg_dds__MapAlignment__desc));
 }
 
 void WriteMapSeeds(const fs::path& out, const fs::path& nav2, const vorex::OccupancyGrid& crop,
