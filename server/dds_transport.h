@@ -24,7 +24,7 @@
 // - odom robots (protocol version 2): a Hello on rt/vorex/odom_hello (OdomHello_, no start
 //   pose) opens a session as one on rt/vorex/hello does; that session's Goals go out as
 //   OdomGoal_ on rt/vorex/odom_goal (every field, the frame and the odom target among them;
-//   goal_pose in the goal's frame) and its MapAlignments as MapAlignment_ on
+//   goal_pose the odom target in "<robot>/odom") and its MapAlignments as MapAlignment_ on
 //   rt/vorex/alignment and, when aligned, as tf2_msgs/TFMessage "map" -> "<robot>/odom" on
 //   rt/tf, stamped MapAlignment.stamp_s, and again with each later observation of the robot
 //   at its stamp, until an alignment says not aligned. The other sessions' Goals go out as

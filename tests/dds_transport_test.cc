@@ -501,7 +501,7 @@ TEST_F(DdsTransportTest, AnOdomRobotIsServedWithoutStartPoseAndItsGoalsSayTheirF
   EXPECT_TRUE(MessageDifferencer::Equals(got[1], observation));
   EXPECT_TRUE(got[2].has_goal_request());
 
-  // Nav2's goal is in the goal's frame, the robot's odom.
+  // Nav2's goal is the odom target, in the robot's odom frame.
   dds::Participant nav2(domain_, Config());
   const dds_entity_t reader =
       dds_create_reader(nav2.handle(),

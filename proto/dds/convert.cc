@@ -425,11 +425,13 @@ Sample<ServerByeMsg> ToDds(const wire::Bye& bye, const Address& to) {
 Sample<PoseStampedMsg> GoalPose(const wire::Goal& goal, std::string_view robot) {
   Sample<PoseStampedMsg> s(geometry_msgs_msg_dds__PoseStamped__desc);
   s.msg.header.stamp = TimeMsg{0, 0};
-  s.msg.header.frame_id = Dup(goal.frame() == wire::Goal::ODOM ? OdomFrame(robot) : kMapFrame);
-  s.msg.pose.position.x = goal.target().x();
-  s.msg.pose.position.y = goal.target().y();
+  const bool odom = goal.has_odom_target() || goal.frame() == wire::Goal::ODOM;
+  const wire::Pose2& target = goal.has_odom_target() ? goal.odom_target() : goal.target();
+  s.msg.header.frame_id = Dup(odom ? OdomFrame(robot) : kMapFrame);
+  s.msg.pose.position.x = target.x();
+  s.msg.pose.position.y = target.y();
   s.msg.pose.position.z = 0.0;
-  s.msg.pose.orientation = YawToQuaternion(goal.target().yaw());
+  s.msg.pose.orientation = YawToQuaternion(target.yaw());
   return s;
 }
 

@@ -151,8 +151,10 @@ Sample<WelcomeMsg> ToDds(const wire::Welcome& welcome, const Address& to);
 Sample<GoalMsg> ToDds(const wire::Goal& goal, const Address& to);
 Sample<ErrorMsg> ToDds(const wire::Error& error, const Address& to);
 Sample<ServerByeMsg> ToDds(const wire::Bye& bye, const Address& to);
-// The goal for Nav2: stamp 0 (tf2's "latest"), the target's position and yaw, in frame "map",
-// or OdomFrame(robot) when the goal's frame is ODOM. Only for a goal with a target.
+// The goal for Nav2: stamp 0 (tf2's "latest"), the target's position and yaw in frame "map";
+// an odom robot's in its own OdomFrame(robot): the odom target (the target in its odom frame
+// by the estimate the goal was decided with, so that its navigation needs no map -> odom), or
+// the target when the goal's frame is ODOM. Only for a goal with a target.
 Sample<PoseStampedMsg> GoalPose(const wire::Goal& goal, std::string_view robot);
 
 wire::ServerMessage FromDds(const WelcomeMsg& welcome);

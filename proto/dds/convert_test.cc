@@ -232,7 +232,7 @@ TEST(DdsConvertTest, AnOdomRobotsHelloHasNoStartPoseAndItsPosesAreInItsOdomFrame
   EXPECT_STREQ(s.scan.msg.header.frame_id, "robot0/base_link");
 }
 
-TEST(DdsConvertTest, AnOdomGoalsNavGoalIsInTheGoalsFrame) {
+TEST(DdsConvertTest, AnOdomRobotsNavGoalIsItsOdomTargetInItsOdomFrame) {
   wire::Goal goal;
   goal.set_robot_id(1);
   goal.mutable_target()->set_x(2.0);
@@ -243,8 +243,21 @@ TEST(DdsConvertTest, AnOdomGoalsNavGoalIsInTheGoalsFrame) {
   EXPECT_STREQ(odom.msg.header.frame_id, "robot1/odom");
   EXPECT_EQ(odom.msg.pose.position.x, 2.0);
   EXPECT_EQ(QuaternionToYaw(odom.msg.pose.orientation), -0.5);
+  // Aligned: the target is in "map", Nav2's goal still the odom target in its odom frame.
   goal.set_frame(wire::Goal::MAP);
-  EXPECT_STREQ(GoalPose(goal, "robot1").msg.header.frame_id, "map");
+  goal.mutable_target()->set_x(7.0);
+  goal.mutable_target()->set_yaw(1.0);
+  const Sample<PoseStampedMsg> aligned = GoalPose(goal, "robot1");
+  EXPECT_STREQ(aligned.msg.header.frame_id, "robot1/odom");
+  EXPECT_EQ(aligned.msg.pose.position.x, 2.0);
+  EXPECT_EQ(QuaternionToYaw(aligned.msg.pose.orientation), -0.5);
+  // A robot with a start pose: the target, in "map".
+  const wire::Goal odom_target = goal;
+  goal.clear_odom_target();
+  const Sample<PoseStampedMsg> map = GoalPose(goal, "robot1");
+  EXPECT_STREQ(map.msg.header.frame_id, "map");
+  EXPECT_EQ(map.msg.pose.position.x, 7.0);
+  goal = odom_target;
 
   const Sample<OdomGoalMsg> sample = OdomGoal(goal, Address{"robot1", Guid{7}, 3});
   EXPECT_TRUE(AddressedTo(sample.msg.robot_name, sample.msg.participant_guid, "robot1", Guid{7}));

@@ -1,6 +1,6 @@
 # vorex.wire.Goal to an odom robot (one that said OdomHello), on /vorex/odom_goal, instead of
-# Goal on /vorex/goal. Its target also goes out as a PoseStamped on /<robot>/goal_pose, in
-# the frame of "frame".
+# Goal on /vorex/goal. Its odom_target also goes out as a PoseStamped on /<robot>/goal_pose,
+# frame "<robot>/odom".
 string robot_name
 uint8[16] participant_guid
 uint32 seq  # this message's number among the server's to this robot (1, 2, ...)
