@@ -36,6 +36,7 @@
 #include "client/dds_link.h"
 #include "proto/dds/convert.h"
 #include "proto/dds/participant.h"
+#include "proto/dds/vorex_msgs_v1.h"
 #include "proto/framing.h"
 #include "tests/dds_domain.h"
 #include "tests/dds_test_support.h"
@@ -97,6 +98,7 @@ class FakeHub : public FleetHub {
       if (in_use) return Refuse(s, wire::Error::ALREADY_REGISTERED, "hello.robot_name: in use");
       s.name = name;
       s.robot = next_robot_++;
+      s.odom = !message.hello().has_start_pose();
       wire::ServerMessage welcome;
       welcome.mutable_welcome()->set_robot_id(static_cast<uint32_t>(s.robot));
       welcome.mutable_welcome()->set_protocol_version(1);
@@ -118,6 +120,12 @@ class FakeHub : public FleetHub {
         p->set_x(x);
         p->set_y(y);
       }
+      if (s.odom) {  // an odom robot not aligned: its goal in its own odom frame
+        g->set_frame(wire::Goal::ODOM);
+        *g->mutable_odom_target() = g->target();
+        g->set_cell_kind(wire::Goal::EUCLIDEAN);
+      }
+      sent_goals_.push_back(goal);
       s.sink->Send(goal);
     }
   }
@@ -138,6 +146,18 @@ class FakeHub : public FleetHub {
   void SetMapListener(MapListener listener) override {
     std::lock_guard lock(mutex_);
     listener_ = std::move(listener);
+  }
+
+  // On the hub's thread: "message" to the session "id" (a MapAlignment, as the hub sends one).
+  void SendTo(SessionId id, const wire::ServerMessage& message) {
+    std::lock_guard lock(mutex_);
+    sessions_.at(id).sink->Send(message);
+  }
+
+  // The Goals the hub sent, in order.
+  std::vector<wire::ServerMessage> SentGoals() {
+    std::lock_guard lock(mutex_);
+    return sent_goals_;
   }
 
   // On the hub's thread: what the hub does after a decision round.
@@ -168,6 +188,7 @@ class FakeHub : public FleetHub {
     int robot = -1;
     int step = 0;
     bool closed = false;
+    bool odom = false;  // its Hello had no start pose
   };
 
   void Refuse(SessionState& s, wire::Error::Code code, const std::string& text) {
@@ -187,6 +208,7 @@ class FakeHub : public FleetHub {
   SessionId next_id_ = 1;
   int next_robot_ = 0;
   MapListener listener_;
+  std::vector<wire::ServerMessage> sent_goals_;
 };
 
 wire::ClientMessage Hello(const std::string& name) {
@@ -210,6 +232,14 @@ wire::ClientMessage Hello(const std::string& name) {
   h->mutable_start_pose()->set_x(1.0);
   h->mutable_start_pose()->set_y(2.0);
   h->mutable_start_pose()->set_yaw(0.25);
+  return m;
+}
+
+// An odom robot's Hello (protocol version 2, no start pose).
+wire::ClientMessage OdomHello(const std::string& name) {
+  wire::ClientMessage m = Hello(name);
+  m.mutable_hello()->set_protocol_version(2);
+  m.mutable_hello()->clear_start_pose();
   return m;
 }
 
@@ -281,10 +311,12 @@ class DdsTransportTest : public ::testing::Test {
     return MakeDdsLink(domain_, options);
   }
 
-  // A link that has said Hello as "name" and been welcomed; its robot id in "robot".
-  std::unique_ptr<RobotLink> Welcomed(const std::string& name, uint32_t* robot = nullptr) {
+  // A link that has said Hello as "name" (without start pose when "odom") and been welcomed;
+  // its robot id in "robot".
+  std::unique_ptr<RobotLink> Welcomed(const std::string& name, uint32_t* robot = nullptr,
+                                      bool odom = false) {
     std::unique_ptr<RobotLink> link = Link();
-    link->Send(Hello(name));
+    link->Send(odom ? OdomHello(name) : Hello(name));
     std::optional<wire::ServerMessage> welcome = link->Receive(kReceive);
     EXPECT_TRUE(welcome && welcome->has_welcome()) << (welcome ? welcome->DebugString() : "none");
     if (robot != nullptr && welcome) *robot = welcome->welcome().robot_id();
@@ -423,6 +455,347 @@ TEST_F(DdsTransportTest, MapIsTransientLocalForALateReader) {
   EXPECT_EQ(got->data(), map.data());
   EXPECT_EQ(got->geometry().width(), 40);
   EXPECT_EQ(got->geometry().origin().x, -2.0);
+}
+
+// The hub's estimate of map -> odom for "robot", revision "revision"; without a transform when
+// not "aligned".
+wire::ServerMessage Alignment(uint32_t robot, bool aligned, uint32_t revision) {
+  wire::ServerMessage m;
+  wire::MapAlignment* a = m.mutable_alignment();
+  a->set_robot_id(robot);
+  a->set_aligned(aligned);
+  if (aligned) {
+    a->mutable_map_from_odom()->set_x(3.25 + revision);
+    a->mutable_map_from_odom()->set_y(-1.5);
+    a->mutable_map_from_odom()->set_yaw(0.75);
+  }
+  a->set_score(0.8125);
+  a->set_agreement(0.9375);
+  a->set_revision(revision);
+  a->set_stamp_s(10.5 + revision);
+  a->set_reason(aligned ? "matched" : "undone: contradicted");
+  return m;
+}
+
+TEST_F(DdsTransportTest, AnOdomRobotIsServedWithoutStartPoseAndItsGoalsSayTheirFrame) {
+  const std::string name = RobotName(0);
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot, /*odom=*/true);
+  const SessionId session = WaitSession(name);
+  const wire::ClientMessage observation = Observation(robot, 1.0, 3);
+  link->Send(observation);
+  link->Send(GoalRequest(robot, 1.0));
+  std::optional<wire::ServerMessage> goal = link->Receive(kReceive);
+  ASSERT_TRUE(goal && goal->has_goal()) << (goal ? goal->DebugString() : "none");
+  // Every field of the hub's Goal, the frame and the odom target among them.
+  const std::vector<wire::ServerMessage> sent = hub_.SentGoals();
+  ASSERT_EQ(sent.size(), 1u);
+  EXPECT_TRUE(MessageDifferencer::Equals(*goal, sent[0])) << goal->DebugString();
+  EXPECT_EQ(goal->goal().frame(), wire::Goal::ODOM);
+  EXPECT_TRUE(goal->goal().has_odom_target());
+
+  const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), session);
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_TRUE(MessageDifferencer::Equals(got[0], OdomHello(name))) << got[0].DebugString();
+  EXPECT_FALSE(got[0].hello().has_start_pose());
+  EXPECT_TRUE(MessageDifferencer::Equals(got[1], observation));
+  EXPECT_TRUE(got[2].has_goal_request());
+
+  // Nav2's goal is the odom target, in the robot's odom frame.
+  dds::Participant nav2(domain_, Config());
+  const dds_entity_t reader =
+      dds_create_reader(nav2.handle(),
+                        dds::MakeTopic(nav2.handle(), geometry_msgs_msg_dds__PoseStamped__desc,
+                                       dds::GoalPoseTopic(name)),
+                        dds::GoalPoseQos().get(), nullptr);
+  ASSERT_GT(reader, 0);
+  std::string frame;
+  const auto deadline = std::chrono::steady_clock::now() + kWait;
+  while (frame.empty() && std::chrono::steady_clock::now() < deadline) {
+    dds::TakeAll<dds::PoseStampedMsg>(
+        reader, [&](const dds::PoseStampedMsg& m, const dds_sample_info_t& info) {
+          if (info.valid_data) frame = m.header.frame_id;
+        });
+    std::this_thread::sleep_for(10ms);
+  }
+  EXPECT_EQ(frame, name + "/odom");
+}
+
+TEST_F(DdsTransportTest, AMapAlignmentReachesTheOdomRobotAsTheSameServerMessage) {
+  const std::string name = RobotName(0);
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot, /*odom=*/true);
+  const SessionId session = WaitSession(name);
+  for (const wire::ServerMessage& sent : {Alignment(robot, true, 1), Alignment(robot, false, 2)}) {
+    hub_thread_.Post([&, sent] { hub_.SendTo(session, sent); });
+    const std::optional<wire::ServerMessage> got = link->Receive(kReceive);
+    ASSERT_TRUE(got.has_value());
+    EXPECT_TRUE(MessageDifferencer::Equals(*got, sent)) << got->DebugString();
+  }
+  // The session goes on in order.
+  link->Send(GoalRequest(robot, 2.0));
+  const std::optional<wire::ServerMessage> goal = link->Receive(kReceive);
+  ASSERT_TRUE(goal && goal->has_goal()) << (goal ? goal->DebugString() : "none");
+}
+
+// One transform of a TFMessage on rt/tf, as a ROS 2 reader decodes it.
+struct Tf {
+  std::string parent, child;
+  int32_t sec = 0;
+  uint32_t nanosec = 0;
+  double x = 0, y = 0, z = 0, yaw = 0;
+  dds::QuaternionMsg q{};
+};
+
+// RViz's tf2_ros::TransformListener: a reader of rt/tf with tf2_ros::DynamicListenerQoS
+// (reliable, volatile, keep last 100), matched with the server's writer.
+class TfListener {
+ public:
+  explicit TfListener(uint32_t domain) : participant_(domain, Config()) {
+    dds::QosPtr qos(dds_create_qos());
+    dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+    dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 100);
+    const dds_entity_t p = participant_.handle();
+    reader_ = dds_create_reader(p, dds::MakeTopic(p, tf2_msgs_msg_dds__TFMessage__desc, "rt/tf"),
+                                qos.get(), nullptr);
+  }
+
+  bool Matched() const { return reader_ > 0 && WaitMatched(reader_, false); }
+
+  // Every transform received so far, once there are at least "n" (or after kWait).
+  const std::vector<Tf>& AtLeast(size_t n) {
+    const auto deadline = std::chrono::steady_clock::now() + kWait;
+    while (tfs_.size() < n && std::chrono::steady_clock::now() < deadline) {
+      dds::TakeAll<dds::TFMessageMsg>(
+          reader_, [&](const dds::TFMessageMsg& m, const dds_sample_info_t& info) {
+            if (!info.valid_data) return;
+            for (uint32_t i = 0; i < m.transforms._length; ++i) {
+              const dds::TransformStampedMsg& t = m.transforms._buffer[i];
+              tfs_.push_back({t.header.frame_id, t.child_frame_id, t.header.stamp.sec,
+                              t.header.stamp.nanosec, t.transform.translation.x,
+                              t.transform.translation.y, t.transform.translation.z,
+                              dds::QuaternionToYaw(t.transform.rotation), t.transform.rotation});
+            }
+          });
+      std::this_thread::sleep_for(10ms);
+    }
+    return tfs_;
+  }
+
+ private:
+  dds::Participant participant_;
+  dds_entity_t reader_ = 0;
+  std::vector<Tf> tfs_;
+};
+
+// Whether "tf" is Alignment(robot, true, revision)'s transform of "robot" at sec.nanosec.
+void ExpectAlignmentTf(const Tf& tf, const std::string& robot, uint32_t revision, int32_t sec,
+                       uint32_t nanosec) {
+  EXPECT_EQ(tf.parent, "map");
+  EXPECT_EQ(tf.child, robot + "/odom");
+  EXPECT_EQ(tf.sec, sec);
+  EXPECT_EQ(tf.nanosec, nanosec);
+  EXPECT_EQ(tf.x, 3.25 + revision);
+  EXPECT_EQ(tf.y, -1.5);
+  EXPECT_EQ(tf.z, 0.0);
+  EXPECT_EQ(tf.yaw, 0.75);
+  EXPECT_EQ(tf.q.x, 0.0);
+  EXPECT_EQ(tf.q.y, 0.0);
+  EXPECT_NEAR(tf.q.z, std::sin(0.375), 1e-15);
+  EXPECT_NEAR(tf.q.w, std::cos(0.375), 1e-15);
+}
+
+// rt/tf as a ROS 2 reader (RViz's tf listener) gets it: map -> <robot>/odom at each aligned
+// MapAlignment's stamp, and again at each later observation's, none while not aligned. One
+// writer writes them all, in order.
+TEST_F(DdsTransportTest, AnAlignmentIsOnTfAsRos2ReadsItAndLaterObservationsRestampIt) {
+  const std::string name = RobotName(0);
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot, /*odom=*/true);
+  const SessionId session = WaitSession(name);
+  TfListener rviz(domain_);
+  ASSERT_TRUE(rviz.Matched());
+  auto send_alignment = [&](bool aligned, uint32_t revision) {
+    const wire::ServerMessage sent = Alignment(robot, aligned, revision);
+    hub_thread_.Post([&, sent] { hub_.SendTo(session, sent); });
+    ASSERT_TRUE(link->Receive(kReceive).has_value());
+  };
+  auto observe = [&](double stamp_s, size_t received) {
+    link->Send(Observation(robot, stamp_s, received));
+    ASSERT_TRUE(hub_.WaitFor(
+        [&](const std::vector<Event>& e) { return ReceivedBy(e, session).size() == received; }));
+  };
+  observe(5.0, 2);  // before any alignment: no tf
+  send_alignment(true, 1);
+  observe(20.25, 3);
+  send_alignment(false, 2);
+  observe(21.5, 4);  // not aligned any more: no tf
+  send_alignment(true, 3);
+  const std::vector<Tf>& tfs = rviz.AtLeast(3);
+  ASSERT_EQ(tfs.size(), 3u);
+  ExpectAlignmentTf(tfs[0], name, 1, 11, 500000000u);
+  ExpectAlignmentTf(tfs[1], name, 1, 20, 250000000u);
+  ExpectAlignmentTf(tfs[2], name, 3, 13, 500000000u);
+}
+
+// A type as a robot built against another IDL has it: "d"'s members (its serialization and
+// XTypes type information) under the type name "name" it has on the wire. Not movable: the
+// descriptor points to the name.
+class ForeignType {
+ public:
+  ForeignType(const dds_topic_descriptor_t& d, std::string name)
+      : name_(std::move(name)), descriptor_{d.m_size,       d.m_align,
+                                            d.m_flagset,    d.m_nkeys,
+                                            name_.c_str(),  d.m_keys,
+                                            d.m_nops,       d.m_ops,
+                                            d.m_meta,       d.type_information,
+                                            d.type_mapping, d.restrict_data_representation} {}
+  ForeignType(const ForeignType&) = delete;
+  ForeignType& operator=(const ForeignType&) = delete;
+  const dds_topic_descriptor_t& operator*() const { return descriptor_; }
+
+ private:
+  std::string name_;
+  dds_topic_descriptor_t descriptor_;
+};
+
+TEST_F(DdsTransportTest, AVersion1RobotBuiltAgainstTheOldTypesIsServedAsBefore) {
+  // The robot's types are protocol version 1's (proto/dds/testdata/vorex_msgs_v1.idl, frozen,
+  // whose module vorex_msgs_v1 is vorex_msgs on the wire), its samples filled field by field
+  // as such a robot does.
+  const std::string name = RobotName(0);
+  dds::Participant old_robot(domain_, Config());
+  const dds_entity_t p = old_robot.handle();
+  const dds::QosPtr qos = dds::SessionQos();
+  std::deque<ForeignType> types;  // outliving the topics
+  auto v1 = [&](const dds_topic_descriptor_t& d, const std::string& topic) {
+    const std::string frozen = d.m_typename;  // "vorex_msgs_v1::msg::dds_::Hello_"
+    types.emplace_back(d, "vorex_msgs" + frozen.substr(frozen.find("::")));
+    return dds::MakeTopic(p, *types.back(), topic);
+  };
+  auto writer = [&](dds_entity_t topic) { return dds_create_writer(p, topic, qos.get(), nullptr); };
+  auto reader = [&](dds_entity_t topic) { return dds_create_reader(p, topic, qos.get(), nullptr); };
+  const dds_entity_t hello_w = writer(v1(vorex_msgs_v1_msg_dds__Hello__desc, dds::kHelloTopic));
+  const dds_entity_t request_w =
+      writer(v1(vorex_msgs_v1_msg_dds__GoalRequest__desc, dds::kGoalRequestTopic));
+  const dds_entity_t welcome_r =
+      reader(v1(vorex_msgs_v1_msg_dds__Welcome__desc, dds::kWelcomeTopic));
+  const dds_entity_t goal_r = reader(v1(vorex_msgs_v1_msg_dds__Goal__desc, dds::kGoalTopic));
+  // The rest of what its Hello's await_discovery says it has: the server answers once it has
+  // discovered them all, so that nothing it writes is lost to discovery.
+  const dds_entity_t outcome_w =
+      writer(v1(vorex_msgs_v1_msg_dds__GoalOutcome__desc, dds::kGoalOutcomeTopic));
+  const dds_entity_t bye_w = writer(v1(vorex_msgs_v1_msg_dds__Bye__desc, dds::kByeTopic));
+  const dds_entity_t error_r = reader(v1(vorex_msgs_v1_msg_dds__Error__desc, dds::kErrorTopic));
+  const dds_entity_t server_bye_r =
+      reader(v1(vorex_msgs_v1_msg_dds__ServerBye__desc, dds::kServerByeTopic));
+  const dds_entity_t scan_w =
+      writer(dds::MakeTopic(p, sensor_msgs_msg_dds__LaserScan__desc, dds::ScanTopic(name)));
+  const dds_entity_t pose_w =
+      writer(dds::MakeTopic(p, geometry_msgs_msg_dds__PoseStamped__desc, dds::PoseTopic(name)));
+  for (dds_entity_t endpoint : {outcome_w, bye_w, scan_w, pose_w, error_r, server_bye_r}) {
+    ASSERT_GT(endpoint, 0);
+  }
+  for (auto [endpoint, is_writer] :
+       {std::pair{hello_w, true}, {request_w, true}, {welcome_r, false}, {goal_r, false}}) {
+    ASSERT_GT(endpoint, 0);
+    ASSERT_TRUE(WaitMatched(endpoint, is_writer));
+  }
+
+  const wire::ClientMessage hello = Hello(name);
+  const wire::RobotSpec& spec = hello.hello().spec();
+  std::string robot_name = name, token;
+  vorex_msgs_v1_msg_dds__Hello_ h{};
+  h.robot_name = robot_name.data();
+  h.seq = 0;
+  h.protocol_version = 1;
+  h.fleet_token = token.data();
+  h.spec = {spec.radius(),
+            spec.max_linear_speed(),
+            spec.max_linear_accel(),
+            spec.max_angular_speed(),
+            spec.max_angular_accel(),
+            {spec.lidar().beams(), spec.lidar().angle_min(), spec.lidar().range_min(),
+             spec.lidar().range_max(), spec.lidar().range_noise_stddev()}};
+  h.start_pose = {1.0, 2.0, 0.25};
+  h.fleet_size = 2;
+  h.episode_seed = 5;
+  h.await_discovery = true;
+  ASSERT_EQ(dds_write(hello_w, &h), DDS_RETCODE_OK);
+  uint32_t robot = 0;
+  bool welcomed = false;
+  const auto deadline = std::chrono::steady_clock::now() + kWait;
+  while (!welcomed && std::chrono::steady_clock::now() < deadline) {
+    dds::TakeAll<vorex_msgs_v1_msg_dds__Welcome_>(
+        welcome_r, [&](const vorex_msgs_v1_msg_dds__Welcome_& w, const dds_sample_info_t& info) {
+          if (!info.valid_data || name != w.robot_name) return;
+          robot = w.robot_id;
+          EXPECT_EQ(w.run_id, 7u);
+          welcomed = true;
+        });
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_TRUE(welcomed);
+  const SessionId session = WaitSession(name);
+  // The hub got the Hello a version-1 robot says over TCP, every field.
+  const std::vector<wire::ClientMessage> got = ReceivedBy(hub_.Events(), session);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_TRUE(MessageDifferencer::Equals(got[0], hello)) << got[0].DebugString();
+
+  vorex_msgs_v1_msg_dds__GoalRequest_ request{};
+  request.robot_name = robot_name.data();
+  request.robot_id = robot;
+  request.stamp_s = 1.0;
+  ASSERT_EQ(dds_write(request_w, &request), DDS_RETCODE_OK);
+  bool goal = false;
+  while (!goal && std::chrono::steady_clock::now() < deadline) {
+    dds::TakeAll<vorex_msgs_v1_msg_dds__Goal_>(
+        goal_r, [&](const vorex_msgs_v1_msg_dds__Goal_& g, const dds_sample_info_t& info) {
+          if (!info.valid_data || name != g.robot_name) return;
+          EXPECT_EQ(g.robot_id, robot);
+          EXPECT_EQ(g.step, 1u);
+          EXPECT_TRUE(g.has_target);
+          EXPECT_EQ(g.target.x, 2.5);
+          EXPECT_EQ(g.target.y, -0.25);
+          EXPECT_EQ(g.target.theta, 0.3);
+          EXPECT_EQ(g.cell._length, 3u);
+          goal = true;
+        });
+    std::this_thread::sleep_for(5ms);
+  }
+  EXPECT_TRUE(goal);
+
+  // What the check above stands on: a type with members more under Goal_'s name (OdomGoal_'s)
+  // is another type, which Cyclone refuses to match with the server's Goal_ writer.
+  const ForeignType bigger(vorex_msgs_msg_dds__OdomGoal__desc, "vorex_msgs::msg::dds_::Goal_");
+  dds::Participant other(domain_, Config());
+  const dds_entity_t bigger_r = dds_create_reader(
+      other.handle(), dds::MakeTopic(other.handle(), *bigger, dds::kGoalTopic), qos.get(), nullptr);
+  ASSERT_GT(bigger_r, 0);
+  std::optional<dds::IncompatibleQos> refused;
+  while (!refused && std::chrono::steady_clock::now() < deadline) {
+    refused = dds::TakeIncompatibleQos(bigger_r);
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_EQ(refused->policy, "TYPE_CONSISTENCY_ENFORCEMENT");
+  EXPECT_EQ(dds::MatchedCount(bigger_r, false), 0u);
+}
+
+TEST_F(DdsTransportTest, ARobotWithAStartPoseGetsNoAlignmentAndItsSessionGoesOn) {
+  const std::string name = RobotName(0);
+  uint32_t robot = 0;
+  std::unique_ptr<RobotLink> link = Welcomed(name, &robot);
+  const SessionId session = WaitSession(name);
+  hub_thread_.Post([&] { hub_.SendTo(session, Alignment(robot, true, 1)); });
+  link->Send(GoalRequest(robot, 1.0));
+  // The alignment is not sent, and leaves no gap in the messages' numbers: the Goal comes next,
+  // as Goal_ (version 1's type).
+  const std::optional<wire::ServerMessage> goal = link->Receive(kReceive);
+  ASSERT_TRUE(goal && goal->has_goal()) << (goal ? goal->DebugString() : "none");
+  EXPECT_EQ(goal->goal().frame(), wire::Goal::MAP);
+  EXPECT_TRUE(Logged("a MapAlignment for a robot with a start pose not sent"));
 }
 
 TEST_F(DdsTransportTest, OrderHoldsUnderABurstOfObservationsThenARequest) {
