@@ -184,9 +184,20 @@ std::vector<GoalReply> RemoteFleet::RequestGoals(std::span<const RobotId> robots
     reply.step = goal.step;
     if (goal.target) reply.target = goal.target->position();
     reply.no_target = goal.no_target;
+    reply.frame = goal.frame;
+    if (goal.odom_target) reply.odom_target = goal.odom_target->position();
     replies.push_back(reply);
   }
   return replies;
+}
+
+OdomAlignment RemoteFleet::alignment(RobotId id) const {
+  for (const Robot& robot : robots_) {
+    if (robot.id == id && robot.client && robot.client->alignment()) {
+      return robot.client->alignment()->alignment;
+    }
+  }
+  return {};
 }
 
 void RemoteFleet::ReportOutcome(RobotId robot, GoalStatus status, double stamp_s) {

@@ -55,6 +55,8 @@ class RemoteFleet final : public DecisionService {
   std::vector<GoalReply> RequestGoals(std::span<const RobotId> robots, double stamp_s) override;
   void ReportOutcome(RobotId robot, GoalStatus status, double stamp_s) override;
   void Leave(RobotId robot) override;
+  // An odom robot's latest MapAlignment from the server (none: aligned false).
+  OdomAlignment alignment(RobotId robot) const override;
 
   // Sends the episode's summary (from the first robot still connected), then says Bye for
   // every robot.

@@ -1,6 +1,7 @@
 #include "client/robot_client.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <thread>
 
 namespace vorex {
@@ -10,6 +11,24 @@ RobotClient::RobotClient(std::unique_ptr<RobotLink> link, std::chrono::milliseco
 
 wire::ServerMessage RobotClient::Next(const char* waiting_for) {
   std::optional<wire::ServerMessage> message = link_->Receive(timeout_);
+  // A MapAlignment (an odom robot's, version 2) may come at any time: kept, and the wait goes on.
+  while (message && message->has_alignment()) {
+    wire::Decoded<wire::MapAlignmentInfo> alignment = wire::FromWire(message->alignment());
+    if (!alignment.ok()) {
+      throw LinkError(link_->Describe() + ": bad alignment: " + alignment.error().ToString());
+    }
+    if (log_) {
+      const OdomAlignment& a = alignment.value().alignment;
+      char line[200];
+      std::snprintf(line, sizeof line,
+                    ": map -> odom %s (%.3f m, %.3f m, %.3f rad), score %.3f, revision %d: ",
+                    a.aligned ? "aligned" : "not aligned", a.map_from_odom.x, a.map_from_odom.y,
+                    a.map_from_odom.yaw, a.score, a.revision);
+      log_("robot " + ToString(robot_id_) + line + alignment.value().reason);
+    }
+    alignment_ = std::move(alignment).value();
+    message = link_->Receive(timeout_);
+  }
   if (!message) {
     throw LinkError(link_->Describe() + ": no " + waiting_for + " within " +
                     std::to_string(timeout_.count()) + " ms");

@@ -60,6 +60,9 @@ class RobotClient {
   RobotId robot_id() const { return robot_id_; }
   const wire::WelcomeInfo& welcome() const { return welcome_; }
   RobotLink& link() { return *link_; }
+  // An odom robot's (Hello without start pose) latest MapAlignment from the server, received
+  // while waiting for other messages; nullopt before the first.
+  const std::optional<wire::MapAlignmentInfo>& alignment() const { return alignment_; }
 
  private:
   // The next message, or LinkError after the timeout; an Error becomes ServerError, a Bye
@@ -77,6 +80,7 @@ class RobotClient {
   double last_request_stamp_s_ = 0.0;  // what AwaitGoal sends again on STORAGE_UNAVAILABLE
   std::function<void(const std::string&)> log_;
   NoTargetReason last_no_target_ = NoTargetReason::kNone;  // of the last Goal received
+  std::optional<wire::MapAlignmentInfo> alignment_;
 };
 
 }  // namespace vorex

@@ -893,6 +893,7 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
   Episode& episode = *episode_;
   Coordinator& coordinator = *episode.coordinator;
   const std::vector<GoalReply> replies = coordinator.RequestGoals(robots, stamp_s);
+  SendAlignments();  // before the Goals that may depend on them
   ++episode.rounds;
   episode.last_stamp_s = std::max(episode.last_stamp_s, stamp_s);
   if (config_.return_home && !episode.homing) {
@@ -955,10 +956,19 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
     goal.no_target = record.no_target;
     goal.cell_kind = record.cell.kind;
     goal.cell = record.cell.polygon;
+    goal.frame = reply.frame;
+    if (reply.odom_target && goal.target) {
+      // The same goal in the robot's odom frame: its heading turned by the estimate's.
+      const double turn = reply.frame == GoalFrame::kOdom
+                              ? 0.0
+                              : coordinator.alignment(reply.robot).map_from_odom.yaw;
+      goal.odom_target = Pose2{reply.odom_target->x, reply.odom_target->y,
+                               NormalizeAngle(goal.target->yaw - turn)};
+    }
     robot.open_decision.reset();
     NewDecision decision =
         ToNewDecision(episode.stored.value_or(EpisodeId{}), goal.step, stamp_s, record, geometry);
-    if (live_view_) {
+    if (live_view_ && reply.frame == GoalFrame::kMap) {  // (an odom frame is not the view's)
       live_view_->OnDecision(reply.robot, stamp_s, goal.target, record.cell, geometry);
     }
     robot.current_goal = goal.target;
@@ -1015,6 +1025,30 @@ void DecisionHub::Decide(const std::vector<RobotId>& robots, double stamp_s) {
     Emit(std::move(event));
   }
   FlushObservations(episode);  // last: a refused write fails nothing else of the round
+}
+
+void DecisionHub::SendAlignments() {
+  Episode& episode = *episode_;
+  for (auto& [id, robot] : episode.robots) {
+    if (!robot.odom || !robot.active) continue;
+    const OdomAlignment alignment = episode.coordinator->alignment(id);
+    if (alignment.revision == robot.alignment_revision) continue;
+    robot.alignment_revision = alignment.revision;
+    const std::string reason = episode.coordinator->alignment_reason(id);
+    spdlog::info(
+        "episode {}: robot {} ({}) {}: map -> odom ({:.3f} m, {:.3f} m, {:.3f} rad), "
+        "score {:.3f}, agreement {:.3f}, revision {}",
+        EpisodeLabel(episode), ToString(id), robot.name,
+        alignment.aligned ? "aligned" : "not aligned", alignment.map_from_odom.x,
+        alignment.map_from_odom.y, alignment.map_from_odom.yaw, alignment.score,
+        alignment.agreement, alignment.revision);
+    if (!robot.connected) continue;
+    const auto session = sessions_.find(robot.session);
+    if (session == sessions_.end()) continue;
+    wire::ServerMessage message;
+    *message.mutable_alignment() = wire::ToWire(wire::MapAlignmentInfo{id, alignment, reason});
+    session->second.sink->Send(message);
+  }
 }
 
 void DecisionHub::FlushObservations(Episode& episode) {

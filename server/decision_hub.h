@@ -272,9 +272,10 @@ class DecisionHub final : public FleetHub {
     // A resumed robot not back by then is dropped (else the silence timeout counts).
     std::optional<std::chrono::steady_clock::time_point> drop_at;
     // Operator state (server/operator_commands.cc).
-    Pose2 start_pose;        // its Hello.start_pose: "home" (an odom robot's: its odom origin)
-    bool odom = false;       // an odom robot: its Hello had no start pose (version 2)
-    bool in_service = true;  // false: retired by an operator
+    Pose2 start_pose;            // its Hello.start_pose: "home" (an odom robot's: its odom origin)
+    bool odom = false;           // an odom robot: its Hello had no start pose (version 2)
+    int alignment_revision = 0;  // of the last MapAlignment sent to it
+    bool in_service = true;      // false: retired by an operator
     enum class Home { kNotAsked, kDriving, kHome } home = Home::kNotAsked;
     int home_attempts = 0;              // home goals given since the return home began
     std::optional<Pose2> current_goal;  // its last Goal's target, until its outcome
@@ -386,6 +387,8 @@ class DecisionHub final : public FleetHub {
   void ApplyPending();
   void TryRound();
   void Decide(const std::vector<RobotId>& robots, double stamp_s);
+  // Sends each odom robot of the open episode whose alignment changed its MapAlignment.
+  void SendAlignments();
   // Stores the episode's buffered poses and scans (StoreSafely: refused, they are dropped).
   void FlushObservations(Episode& episode);
   // Stores the robots' decisions (and robots rows still missing) together with the episode's

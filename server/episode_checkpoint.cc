@@ -70,6 +70,9 @@ std::vector<uint8_t> DecisionHub::EncodeEpisodeState(const Episode& episode) con
 
 void DecisionHub::WriteCheckpoint(bool with_map) {
   const Episode& episode = *episode_;
+  // Odom robots' own maps and scans are not in a checkpoint (proto/episode_state.proto): an
+  // episode with any is not checkpointed, and a daemon restarted marks it interrupted.
+  if (episode.coordinator->has_odom_robots()) return;
   const std::vector<uint8_t> state = EncodeEpisodeState(episode);
   if (!with_map) {
     store_->SaveEpisodeCheckpoint(*episode.stored, episode.rounds, state);
