@@ -80,3 +80,8 @@ vorex_add_integration_test(large_fleet_test large_fleet_test.cc vorex_storage
 add_dependencies(large_fleet_test vorex vorexd)
 target_compile_definitions(large_fleet_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
   VOREXD="$<TARGET_FILE:vorexd>")
+vorex_add_integration_test(unknown_start_test unknown_start_test.cc vorex_connect
+  nlohmann_json::nlohmann_json)
+add_dependencies(unknown_start_test vorex vorexd)
+target_compile_definitions(unknown_start_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
+  VOREXD="$<TARGET_FILE:vorexd>")
