@@ -6,6 +6,7 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <numbers>
 #include <optional>
 #include <sstream>
 #include <thread>
@@ -87,6 +88,92 @@ void AddEvalOptions(CLI::App& app, EvalOptions& o) {
   AddRecordFlags(app, o.record);
 }
 
+namespace {
+
+// --unknown-start: per world and strategy, how the robots were aligned (sim/episode_runner.h
+// AlignmentTrack; robot 0, which defines "map", left out) and what not knowing the starts
+// cost: the exploration time against the twin episode with the start poses known ("results"
+// [i + unknown_jobs] is the twin of results[i]).
+template <class KeyOf>
+void PrintAlignmentTable(const EvalOptions& o, const std::vector<World>& worlds,
+                         const std::vector<std::string>& strategies,
+                         const std::vector<EpisodeResult>& results,
+                         const std::vector<std::vector<AlignmentTrack>>& alignments,
+                         size_t unknown_jobs, const KeyOf& key_of) {
+  const BootstrapOptions bootstrap;
+  if (!o.json) {
+    std::printf(
+        "\nunknown start poses (odom drift %.3g): robots other than robot0 (which defines "
+        "map); errors of the last estimate; wrong: estimates accepted > 0.5 m or 5 deg off\n",
+        o.episode.odom_drift);
+    std::printf("%-12s %-9s %7s %9s %9s %15s %15s %6s %6s %6s %10s %10s %29s\n", "world",
+                "strategy", "robots", "aligned", "at [s]", "error [m]", "error [deg]", "wrong",
+                "undone", "wr.end", "known [s]", "unknown", "unknown - known [s]");
+  }
+  for (size_t w = 0; w < worlds.size(); ++w) {
+    for (size_t s = 0; s < strategies.size(); ++s) {
+      int robots = 0, aligned = 0, wrong = 0, undone = 0, wrong_at_end = 0;
+      std::vector<double> at, error_m, error_deg, known_time, unknown_time, diff;
+      for (size_t i = 0; i < unknown_jobs; ++i) {
+        if (key_of(i) != std::make_pair(w, s)) continue;
+        unknown_time.push_back(results[i].time_s);
+        known_time.push_back(results[i + unknown_jobs].time_s);
+        diff.push_back(results[i].time_s - results[i + unknown_jobs].time_s);
+        for (size_t r = 1; r < alignments[i].size(); ++r) {
+          const AlignmentTrack& a = alignments[i][r];
+          ++robots;
+          wrong += a.wrong;
+          undone += a.undone;
+          if (a.aligned_s) at.push_back(*a.aligned_s);
+          if (!a.aligned_at_end) continue;
+          ++aligned;
+          error_m.push_back(a.error_m);
+          error_deg.push_back(a.error_rad * 180.0 / std::numbers::pi);
+          if (a.error_m > 0.5 || a.error_rad > 5.0 * std::numbers::pi / 180.0) ++wrong_at_end;
+        }
+      }
+      const auto mean = [](const std::vector<double>& v) { return StatsOf(v).mean; };
+      const auto max = [](const std::vector<double>& v) {
+        return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
+      };
+      const MeanInterval d = BootstrapMeanInterval(diff, bootstrap);
+      if (o.json) {
+        std::cout << nlohmann::json{{"world", worlds[w].name()},
+                                    {"strategy", strategies[s]},
+                                    {"unknown_start", true},
+                                    {"odom_drift", o.episode.odom_drift},
+                                    {"robots", robots},
+                                    {"aligned_at_end", aligned},
+                                    {"aligned_s_mean", mean(at)},
+                                    {"error_m_mean", mean(error_m)},
+                                    {"error_m_max", max(error_m)},
+                                    {"error_deg_mean", mean(error_deg)},
+                                    {"error_deg_max", max(error_deg)},
+                                    {"wrong", wrong},
+                                    {"undone", undone},
+                                    {"wrong_at_end", wrong_at_end},
+                                    {"time_s_known", mean(known_time)},
+                                    {"time_s_unknown", mean(unknown_time)},
+                                    {"mean_diff_time_s", d.mean},
+                                    {"ci_time_lo", d.lo},
+                                    {"ci_time_hi", d.hi}}
+                         .dump()
+                  << std::endl;
+        continue;
+      }
+      std::printf(
+          "%-12s %-9s %7d %8.0f%% %9.1f %6.3f / %6.3f %6.2f / %6.2f %6d %6d %6d %10.1f %10.1f "
+          "%+9.1f [%+8.1f, %+8.1f] %s\n",
+          worlds[w].name().c_str(), strategies[s].c_str(), robots,
+          robots ? 100.0 * aligned / robots : 0.0, mean(at), mean(error_m), max(error_m),
+          mean(error_deg), max(error_deg), wrong, undone, wrong_at_end, mean(known_time),
+          mean(unknown_time), d.mean, d.lo, d.hi, d.ExcludesZero() ? "*" : " ");
+    }
+  }
+}
+
+}  // namespace
+
 int RunEval(const EvalOptions& o) {
   const std::vector<std::string> world_specs = SplitCommaList(o.worlds);
   const std::vector<std::string> strategies = SplitCommaList(o.strategies);
@@ -136,6 +223,7 @@ int RunEval(const EvalOptions& o) {
     size_t world;
     size_t strategy;
     uint64_t seed;
+    bool known = false;  // --unknown-start's twin episode with the start poses known
   };
   std::vector<Job> jobs;
   for (size_t w = 0; w < worlds.size(); ++w) {
@@ -143,6 +231,17 @@ int RunEval(const EvalOptions& o) {
       for (int k = 0; k < o.seeds; ++k) jobs.push_back({w, s, o.first_seed + k});
     }
   }
+  // --unknown-start: every episode again with its start poses known, after the others (so the
+  // first jobs keep their nested order), for the exploration time they cost.
+  const size_t unknown_jobs = jobs.size();
+  if (o.episode.unknown_start) {
+    for (size_t i = 0; i < unknown_jobs; ++i) {
+      Job twin = jobs[i];
+      twin.known = true;
+      jobs.push_back(twin);
+    }
+  }
+  std::vector<std::vector<AlignmentTrack>> alignments(jobs.size());
   // One run for the whole evaluation; each episode names its strategy and world.
   std::optional<RunStore> store;
   RunId run{};
@@ -169,7 +268,11 @@ int RunEval(const EvalOptions& o) {
   auto worker = [&] {
     for (size_t i = next++; i < jobs.size(); i = next++) {
       const Job& job = jobs[i];
-      const EpisodeConfig config = MakeEpisodeConfig(o.episode, job.seed);
+      EpisodeConfig config = MakeEpisodeConfig(o.episode, job.seed);
+      if (job.known) {
+        config.unknown_start = false;
+        config.odom_drift = 0.0;
+      }
       const std::string& strategy = strategies[job.strategy];
       EpisodeDone record = nullptr;
       if (store) {
@@ -189,6 +292,7 @@ int RunEval(const EvalOptions& o) {
       results[i] = RunInProcess(worlds[job.world], strategy, config, record, policy(strategy),
                                 store ? &recording : nullptr);
       results[i].explored = {};  // keep memory flat over many episodes
+      for (const RobotTrack& t : results[i].tracks) alignments[i].push_back(t.alignment);
       results[i].tracks.clear();
       const int d = ++done;
       std::lock_guard lock(progress_mutex);
@@ -239,7 +343,7 @@ int RunEval(const EvalOptions& o) {
       std::vector<double> steps, time, overlap, coverage;
       int successes = 0;
       for (size_t i = 0; i < jobs.size(); ++i) {
-        if (jobs[i].world != w || jobs[i].strategy != s) continue;
+        if (jobs[i].world != w || jobs[i].strategy != s || jobs[i].known) continue;
         steps.push_back(results[i].steps);
         time.push_back(results[i].time_s);
         overlap.push_back(100.0 * results[i].overlap);
@@ -278,6 +382,11 @@ int RunEval(const EvalOptions& o) {
         std::printf("\n");
       }
     }
+  }
+
+  if (o.episode.unknown_start) {
+    PrintAlignmentTable(o, worlds, strategies, results, alignments, unknown_jobs,
+                        [&](size_t i) { return std::make_pair(jobs[i].world, jobs[i].strategy); });
   }
 
   // Paired differences A - B per world, on the same seeds.
