@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -14,6 +15,8 @@
 
 #include "core/log_odds_map.h"
 #include "core/map_registration.h"
+#include "server/coordinator.h"
+#include "sim/episode_runner.h"
 #include "sim/lidar.h"
 #include "sim/world.h"
 
@@ -128,6 +131,67 @@ INSTANTIATE_TEST_SUITE_P(
       for (char& ch : name) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
       return name;
     });
+
+// The coordinator's odom robots (server/coordinator.h AlignmentParams), in process, on a world
+// of rows of rooms alike: the hall, three robots up to 10 m apart, seed 1 (its trajectory is
+// deterministic). robot1's first rooms match onto the wrong ones, the merge is undone once the
+// certain robot's map shows it is no longer unique, and robot1 ends aligned within 0.1 m.
+TEST(OdomRobotTest, AWrongMergeIsUndoneAndTheRobotEndsAlignedRight) {
+  const World world = MakeWorld("hall");
+  EpisodeConfig config;
+  config.robots = 3;
+  config.seed = 1;
+  config.unknown_start = true;
+  config.start_spread_m = 10.0;
+  CoordinatorConfig coordinator_config;
+  coordinator_config.map_geometry = UnknownStartMapGeometry(world.geometry(), config.seed);
+  coordinator_config.strategy = "cost";
+  coordinator_config.seed = config.seed;
+  Coordinator coordinator(coordinator_config);
+  const EpisodeResult result = RunEpisode(world, config, coordinator);
+  EXPECT_TRUE(result.success);
+  ASSERT_EQ(result.tracks.size(), 3u);
+  const AlignmentTrack& robot1 = result.tracks[1].alignment;
+  EXPECT_GE(robot1.wrong, 1);
+  EXPECT_GE(robot1.undone, 1);
+  EXPECT_GE(coordinator.merges_undone(), 1);
+  EXPECT_TRUE(robot1.aligned_at_end);
+  EXPECT_LE(robot1.error_m, 0.1);
+  EXPECT_LE(robot1.error_rad, 2.0 * std::numbers::pi / 180.0);
+}
+
+// Before it is aligned an odom robot is decided for on its own map: its goals are in its odom
+// frame (and its odom target is that same goal); once aligned, in "map" with the odom target
+// the estimate gives.
+TEST(OdomRobotTest, GoalsAreInTheRobotsOwnFrameUntilItIsAligned) {
+  const World world = MakeWorld("office");
+  CoordinatorConfig coordinator_config;
+  coordinator_config.map_geometry = UnknownStartMapGeometry(world.geometry(), 3);
+  coordinator_config.strategy = "cost";
+  Coordinator coordinator(coordinator_config);
+  const std::vector<Pose2> starts = world.SampleStarts(2, 0.105, 3, 10.0);
+  RobotSpec spec;
+  const RobotId first = coordinator.Register({"robot0", spec, std::nullopt});
+  const RobotId second = coordinator.Register({"robot1", spec, std::nullopt});
+  EXPECT_TRUE(coordinator.alignment(first).aligned);  // it defines "map"
+  EXPECT_FALSE(coordinator.alignment(second).aligned);
+  std::mt19937_64 rng(5);
+  // Each robot's odometry starts at its own origin: poses relative to its start.
+  for (int k = 0; k < 2; ++k) {
+    const RobotId id = k == 0 ? first : second;
+    const LaserScan scan = SimulateScan(world, starts[k], spec.lidar, {}, rng);
+    coordinator.Observe(id, 0.0, Pose2{}, scan);
+  }
+  const std::array<RobotId, 2> ids{first, second};
+  const std::vector<GoalReply> replies = coordinator.RequestGoals(ids, 0.0);
+  ASSERT_EQ(replies.size(), 2u);
+  EXPECT_EQ(replies[0].frame, GoalFrame::kMap);
+  ASSERT_TRUE(replies[1].target.has_value());
+  EXPECT_EQ(replies[1].frame, GoalFrame::kOdom);
+  EXPECT_EQ(replies[1].odom_target, replies[1].target);
+  EXPECT_EQ(coordinator.decisions().size(), 2u);
+  EXPECT_EQ(coordinator.decisions()[1].robot, second);
+}
 
 }  // namespace
 }  // namespace vorex
