@@ -288,6 +288,43 @@ void CountAgreement(const OccupancyGrid& reference, const std::vector<float>& di
   out.agreement = overlap > 0 ? 1.0 - static_cast<double>(conflicts) / overlap : 0.0;
 }
 
+// Fills in "accepted" or, naming the first check that failed, "reason" (RegistrationParams).
+void Decide(const RegistrationParams& params, bool check_ambiguity, RegistrationResult& result) {
+  char why[256];
+  if (result.score < params.min_score) {
+    std::snprintf(why, sizeof why, "weak match: score %.3f below %.3f", result.score,
+                  params.min_score);
+  } else if (check_ambiguity &&
+             result.second_score > params.max_second_ratio * result.best_search_score) {
+    std::snprintf(
+        why, sizeof why,
+        "ambiguous: a distinct pose scores %.3f against the best's %.3f (ratio %.2f above "
+        "%.2f)",
+        result.second_score, result.best_search_score,
+        result.second_score / result.best_search_score, params.max_second_ratio);
+  } else if (result.overlap_cells < params.min_overlap_cells) {
+    std::snprintf(why, sizeof why, "too little overlap: %lld cells known in both, fewer than %lld",
+                  static_cast<long long>(result.overlap_cells),
+                  static_cast<long long>(params.min_overlap_cells));
+  } else if (result.agreement < params.min_agreement) {
+    std::snprintf(why, sizeof why,
+                  "the maps disagree: %.1f %% of the overlap agrees, below %.1f %%",
+                  100.0 * result.agreement, 100.0 * params.min_agreement);
+  } else {
+    result.accepted = true;
+    return;
+  }
+  result.reason = why;
+}
+
+// The transform of a local map whose points, relative to "centroid", are rotated by "angle" with
+// the centroid at "t".
+Pose2 TransformOf(double angle, Point2 t, Point2 centroid) {
+  return {t.x - (std::cos(angle) * centroid.x - std::sin(angle) * centroid.y),
+          t.y - (std::sin(angle) * centroid.x + std::cos(angle) * centroid.y),
+          NormalizeAngle(angle)};
+}
+
 RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyGrid& local,
                                 const RegistrationParams& params) {
   RegistrationResult result;
@@ -385,10 +422,7 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
   const double best_angle = best.node.angle * step;
   const Point2 best_centre = centre(best.node.x, best.node.y);
   result.best_search_score = best.node.bound;
-  result.transform = {
-      best_centre.x - (std::cos(best_angle) * centroid.x - std::sin(best_angle) * centroid.y),
-      best_centre.y - (std::sin(best_angle) * centroid.x + std::cos(best_angle) * centroid.y),
-      NormalizeAngle(best_angle)};
+  result.transform = TransformOf(best_angle, best_centre, centroid);
 
   // Refined at the reference's resolution around the best pose.
   const FineReference fine = MakeFineReference(reference);
@@ -406,9 +440,7 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
   const double angle = refined.angle;
   const Point2 t = refined.t;
   result.score = refined.score;
-  result.transform = {t.x - (std::cos(angle) * centroid.x - std::sin(angle) * centroid.y),
-                      t.y - (std::sin(angle) * centroid.x + std::cos(angle) * centroid.y),
-                      NormalizeAngle(angle)};
+  result.transform = TransformOf(angle, t, centroid);
 
   // The best distinct hypothesis, if any scores above the ratio of the best.
   const double dt_cells = params.distinct_translation / res;
@@ -431,34 +463,8 @@ RegistrationResult RegisterMaps(const OccupancyGrid& reference, const OccupancyG
 
   // Agreement of the cells known in both maps at the refined pose.
   CountAgreement(reference, fine.distance, local, result.transform, result);
-  const int64_t overlap = result.overlap_cells;
 
-  char why[256];
-  if (result.score < params.min_score) {
-    std::snprintf(why, sizeof why, "weak match: score %.3f below %.3f", result.score,
-                  params.min_score);
-    result.reason = why;
-  } else if (result.second_score > params.max_second_ratio * result.best_search_score) {
-    std::snprintf(
-        why, sizeof why,
-        "ambiguous: a distinct pose scores %.3f against the best's %.3f (ratio %.2f above "
-        "%.2f)",
-        result.second_score, result.best_search_score,
-        result.second_score / result.best_search_score, params.max_second_ratio);
-    result.reason = why;
-  } else if (overlap < params.min_overlap_cells) {
-    std::snprintf(why, sizeof why, "too little overlap: %lld cells known in both, fewer than %lld",
-                  static_cast<long long>(overlap),
-                  static_cast<long long>(params.min_overlap_cells));
-    result.reason = why;
-  } else if (result.agreement < params.min_agreement) {
-    std::snprintf(why, sizeof why,
-                  "the maps disagree: %.1f %% of the overlap agrees, below %.1f %%",
-                  100.0 * result.agreement, 100.0 * params.min_agreement);
-    result.reason = why;
-  } else {
-    result.accepted = true;
-  }
+  Decide(params, /*check_ambiguity=*/true, result);
   return result;
 }
 
@@ -492,27 +498,9 @@ RegistrationResult RefineRegistration(const OccupancyGrid& reference, const Occu
       RefineAround(rg, fine.field, points, start, 0.0, 0.0, r_max).score;  // at "initial"
   const double angle = refined.angle;
   const Point2 t = refined.t;
-  result.transform = {t.x - (std::cos(angle) * centroid.x - std::sin(angle) * centroid.y),
-                      t.y - (std::sin(angle) * centroid.x + std::cos(angle) * centroid.y),
-                      NormalizeAngle(angle)};
+  result.transform = TransformOf(angle, t, centroid);
   CountAgreement(reference, fine.distance, local, result.transform, result);
-  char why[256];
-  if (result.overlap_cells < params.min_overlap_cells) {
-    std::snprintf(why, sizeof why, "too little overlap: %lld cells known in both",
-                  static_cast<long long>(result.overlap_cells));
-    result.reason = why;
-  } else if (result.agreement < params.min_agreement) {
-    std::snprintf(why, sizeof why,
-                  "the maps disagree: %.1f %% of the overlap agrees, below %.1f %%",
-                  100.0 * result.agreement, 100.0 * params.min_agreement);
-    result.reason = why;
-  } else if (result.score < params.min_score) {
-    std::snprintf(why, sizeof why, "weak match: score %.3f below %.3f", result.score,
-                  params.min_score);
-    result.reason = why;
-  } else {
-    result.accepted = true;
-  }
+  Decide(params, /*check_ambiguity=*/false, result);
   return result;
 }
 

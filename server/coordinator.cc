@@ -208,6 +208,16 @@ void Coordinator::Observe(RobotId id, double stamp_s, const Pose2& pose, const L
   }
 }
 
+void Coordinator::SetAlignment(Robot& robot, const RegistrationResult& match, const char* reason) {
+  robot.alignment = {true,
+                     match.transform,
+                     match.score,
+                     match.agreement,
+                     robot.alignment.revision + 1,
+                     robot.last_stamp_s};
+  robot.alignment_reason = reason;
+}
+
 void Coordinator::MergeOwnScans(Robot& robot) {
   for (const auto& [pose, scan] : robot.scan_log) {
     IntegrateMerged(Compose(robot.alignment.map_from_odom, pose), scan);
@@ -265,13 +275,7 @@ void Coordinator::UpdateAlignments() {
         continue;
       }
       robot.candidate.reset();
-      robot.alignment = {true,
-                         result.transform,
-                         result.score,
-                         result.agreement,
-                         robot.alignment.revision + 1,
-                         robot.last_stamp_s};
-      robot.alignment_reason = "matched";
+      SetAlignment(robot, result, "matched");
       robot.known_at_verify = known;
       MergeOwnScans(robot);
       continue;
@@ -299,13 +303,7 @@ void Coordinator::UpdateAlignments() {
     if (refined.accepted && refined.score >= params.update_gain * refined.best_search_score &&
         Moved(refined.transform, robot.alignment.map_from_odom, params.update_translation,
               params.update_rotation)) {
-      robot.alignment = {true,
-                         refined.transform,
-                         refined.score,
-                         refined.agreement,
-                         robot.alignment.revision + 1,
-                         robot.last_stamp_s};
-      robot.alignment_reason = "refined";
+      SetAlignment(robot, refined, "refined");
     }
     // A match of rooms alike can hold until the certain frames' map reaches the rooms the robot
     // really saw: the global search again, against that map alone, and a distinct pose that
@@ -333,13 +331,7 @@ void Coordinator::UpdateAlignments() {
     }
     robot.candidate.reset();
     UndoMerge(robot, "matched elsewhere");
-    robot.alignment = {true,
-                       global.transform,
-                       global.score,
-                       global.agreement,
-                       robot.alignment.revision + 1,
-                       robot.last_stamp_s};
-    robot.alignment_reason = "matched elsewhere";
+    SetAlignment(robot, global, "matched elsewhere");
     robot.known_at_attempt = known;
     MergeOwnScans(robot);
   }

@@ -246,6 +246,8 @@ class Coordinator final : public DecisionService {
   void IntegrateMerged(const Pose2& pose, const LaserScan& scan);
   // Registration attempts and checks of the odom robots (AlignmentParams), at "stamp_s".
   void UpdateAlignments();
+  // "robot" is aligned by "match" (its transform, score, agreement): a new revision.
+  void SetAlignment(Robot& robot, const RegistrationResult& match, const char* reason);
   void MergeOwnScans(Robot& robot);
   void UndoMerge(Robot& robot, const std::string& why);
   // The decisions for "ids" (robots in "map"): replies and records, in the order of "ids",
