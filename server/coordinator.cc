@@ -259,7 +259,6 @@ void Coordinator::UpdateAlignments() {
         continue;
       }
       robot.known_at_attempt = known;
-      ++registrations_;
       const RegistrationResult result =
           RegisterMaps(CropOf(merged_, SearchBox(merged_box_, robot.own_box)),
                        CropOf(robot.solo->merged_map(), robot.own_box), params.registration);
@@ -312,7 +311,6 @@ void Coordinator::UpdateAlignments() {
       continue;
     }
     robot.known_at_recheck = known;
-    ++registrations_;
     const RegistrationResult global = RegisterMaps(certain, own, params.registration);
     if (global.reason.rfind("ambiguous", 0) == 0) {
       UndoMerge(robot, "no longer unique: " + global.reason);

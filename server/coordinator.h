@@ -169,8 +169,7 @@ class Coordinator final : public DecisionService {
   // Why an odom robot's alignment is what it is, for logs: the last registration's reason
   // ("ambiguous: ...", "matched", "defines map"). Empty for a robot with a start pose.
   std::string alignment_reason(RobotId robot) const;
-  // Registration searches run so far (accepted or not), and merges undone.
-  int64_t registrations() const { return registrations_; }
+  // Merges undone so far.
   int64_t merges_undone() const { return merges_undone_; }
   // Whether any odom robot has registered (its episode is not checkpointed: its own map and
   // scans are not in the checkpoint).
@@ -288,7 +287,7 @@ class Coordinator final : public DecisionService {
   std::optional<LogOddsMap> base_;
   CellBox merged_box_, base_box_;
   bool has_odom_robots_ = false;
-  int64_t registrations_ = 0, merges_undone_ = 0;
+  int64_t merges_undone_ = 0;
   int next_id_ = 0;  // the next RobotId's value
   int step_ = 0;
   double first_stamp_s_ = -1.0;
