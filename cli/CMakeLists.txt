@@ -5,6 +5,7 @@
 add_library(vorex_training
   train_command.cc
   training_env.cc
+  wall_train.cc
 )
 target_include_directories(vorex_training PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_training PUBLIC vorex_learned vorex_sim vorex_server vorex_storage

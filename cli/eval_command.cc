@@ -56,10 +56,13 @@ void AddEvalOptions(CLI::App& app, EvalOptions& o) {
                  "Comma-separated strategies; known: " + names +
                      ", and oracle (sees the ground truth: the limit, for evaluation only) and "
                      "planner[:options=N:rounds=N:...] (sees it too, and plans each round "
-                     "jointly with a lookahead; sim/planner_oracle.h). Parameters: "
-                     "utility|voronoi[:w_gain=X:w_distance=X:w_overlap=X], "
-                     "joint|planner[:options=N:rollout_options=N:rounds=N:target=X:"
-                     "path_spacing=X:coarse=X:overhead=S:depth=M] (policy/joint_planner.h), "
+                     "jointly with a lookahead; sim/planner_oracle.h) and peek[:band=M] (joint "
+                     "told the true walls within M metres of the known space; sim/wall_peek.h). "
+                     "Parameters: utility|voronoi[:w_gain=X:w_distance=X:w_overlap=X], "
+                     "joint|planner|peek[:options=N:rollout_options=N:rounds=N:target=X:"
+                     "path_spacing=X:coarse=X:overhead=S:depth=M:free_path=K:walls=P] "
+                     "(policy/joint_planner.h; walls=P: the learned wall predictor's walls at "
+                     "probability P, policy/wall_prediction.h), "
                      "vrptr[:search=N] "
                      "(N proposals per robot for joint's round search, default 3; 0: the "
                      "network's argmax alone)")

@@ -72,8 +72,10 @@ TrainPaths PathsOf(const TrainOptions& o) {
 }  // namespace
 
 void AddTrainOptions(CLI::App& app, TrainOptions& o) {
-  app.add_option("--algo", o.algo, "vrptr, vrmatd3, rmatd3, matd3 or mappo")
-      ->check(CLI::IsMember({"vrptr", "vrmatd3", "rmatd3", "matd3", "mappo"}))
+  app.add_option("--algo", o.algo,
+                 "vrptr, vrmatd3, rmatd3, matd3, mappo, or walls (the wall predictor of the "
+                 "round search: --out is the model, default walls.pt)")
+      ->check(CLI::IsMember({"vrptr", "vrmatd3", "rmatd3", "matd3", "mappo", "walls"}))
       ->capture_default_str();
   app.add_option("--world", o.world,
                  "Comma-separated training worlds, used in turn: corridor, hall, office, "
@@ -111,6 +113,9 @@ void AddTrainOptions(CLI::App& app, TrainOptions& o) {
       ->capture_default_str();
   app.add_option("--save-every", o.save_every, "Write the checkpoints every this many episodes")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--epochs", o.epochs, "walls: passes over the collected crops")
+      ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   app.add_flag("-q,--quiet", o.quiet, "No progress bar");
 }
@@ -225,6 +230,7 @@ int RunPointerTrain(const TrainOptions& o) {
 
 int RunTrain(const TrainOptions& o) {
   if (o.algo == "vrptr") return RunPointerTrain(o);
+  if (o.algo == "walls") return RunWallTrain(o);
   const std::optional<Algo> algo = ParseAlgo(o.algo);
   if (!algo) throw UsageError("--algo: unknown algorithm " + o.algo);
   SetTorchThreads(o.threads);

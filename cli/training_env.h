@@ -125,9 +125,12 @@ struct TrainOptions {
   int jobs = 2;       // vrptr: episodes acted at once
   int updates_per_episode = 10;
   int save_every = 50;
+  int epochs = 8;  // walls: passes over the collected crops
   bool quiet = false;
 };
 void AddTrainOptions(CLI::App& app, TrainOptions& options);
 int RunTrain(const TrainOptions& options);
+// `vorex train --algo walls` (cli/wall_train.cc): the wall predictor of the round search.
+int RunWallTrain(const TrainOptions& options);
 
 }  // namespace vorex

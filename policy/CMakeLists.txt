@@ -5,6 +5,7 @@ add_library(vorex_policy
   exploration_snapshot.cc
   information_gain.cc
   joint_planner.cc
+  wall_prediction.cc
   nearest_strategy.cc
   observation.cc
   reward.cc
@@ -29,4 +30,5 @@ vorex_add_test(strategy_factory_test strategy_factory_test.cc vorex_policy)
 vorex_add_test(rrt_strategy_test rrt_strategy_test.cc vorex_policy)
 vorex_add_test(utility_strategy_test utility_strategy_test.cc vorex_policy)
 vorex_add_test(voronoi_strategy_test voronoi_strategy_test.cc vorex_policy)
+vorex_add_test(wall_prediction_test wall_prediction_test.cc vorex_policy)
 add_subdirectory(learned)

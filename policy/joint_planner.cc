@@ -18,6 +18,7 @@
 #include "core/costmap.h"
 #include "core/coverage.h"
 #include "policy/exploration_snapshot.h"
+#include "policy/wall_prediction.h"
 
 namespace vorex {
 namespace {
@@ -151,10 +152,13 @@ JointPlannerParams ParseJointPlannerParams(std::string_view spec, std::string_vi
     } else if (key == "depth") {
       if (!(v >= 0.0)) throw std::invalid_argument(who + ": depth must be >= 0");
       p.unknown_depth = v;
+    } else if (key == "walls") {
+      if (!(v >= 0.0 && v <= 1.0)) throw std::invalid_argument(who + ": walls must be in [0, 1]");
+      p.wall_threshold = v;
     } else {
       throw std::invalid_argument(who + ": unknown parameter \"" + std::string(key) +
                                   "\" (known: options, rollout_options, rounds, target, "
-                                  "path_spacing, coarse, overhead, depth, free_path)");
+                                  "path_spacing, coarse, overhead, depth, free_path, walls)");
     }
   }
   return p;
@@ -904,15 +908,32 @@ JointPlannerParams JointStrategy::DefaultParams() {
   return p;
 }
 
-JointStrategy::JointStrategy(JointPlannerParams params) : planner_(params) {}
+OccupancyGrid ModelOf(const OccupancyGrid& map, double wall_threshold,
+                      std::shared_ptr<const WallPredictor>& predictor) {
+  if (!(wall_threshold > 0.0)) return OptimisticModel(map);
+  if (!predictor) predictor = ShippedWallPredictor();
+  return PredictedWallsModel(map, *predictor, wall_threshold);
+}
+
+JointStrategy::JointStrategy(JointPlannerParams params) : params_(params), planner_(params) {}
 
 void JointStrategy::Reset(uint64_t /*seed*/) { planner_.Reset(); }
 
 std::vector<DecisionRecord> JointStrategy::Decide(const DecisionContext& context,
                                                   Deadline deadline) {
   if (deadline.Expired()) return CompleteOutOfTime(context, {});
-  model_ = OptimisticModel(context.map);
-  return planner_.Plan(model_, /*same_model=*/false, context, deadline);
+  model_ = ModelOf(context.map, params_.wall_threshold, walls_);
+  std::vector<DecisionRecord> decisions =
+      planner_.Plan(model_, /*same_model=*/false, context, deadline);
+  // Predicted walls may close every frontier a robot could reach: never let a guess end the
+  // exploration; such a round is planned on the optimistic model instead.
+  if (params_.wall_threshold > 0.0 && !deadline.Expired() &&
+      std::any_of(decisions.begin(), decisions.end(),
+                  [](const DecisionRecord& d) { return !d.target && !d.out_of_time; })) {
+    model_ = OptimisticModel(context.map);
+    decisions = planner_.Plan(model_, /*same_model=*/false, context, deadline);
+  }
+  return decisions;
 }
 
 }  // namespace vorex

@@ -78,6 +78,12 @@ struct JointPlannerParams {
   // built: an unknown part of a building is taken to be as open, each way, as the known part.
   // 0: unknown_depth as given.
   double free_path_depth = 0.0;
+  // > 0: the model is PredictedWallsModel (policy/wall_prediction.h) of the shipped wall
+  // predictor at this threshold: unknown cells just beyond the known space that it thinks
+  // walls with at least this probability are walls; a round in which a robot would get no
+  // target on that model is planned on the optimistic one, so a guess never ends an
+  // exploration. 0: the optimistic model.
+  double wall_threshold = 0.0;
   int root_options = 6;          // viewpoints per asking robot considered jointly, >= 1
   int rollout_options = 4;       // viewpoints per robot in a simulated round, >= 1
   int rollout_rounds = 2;        // simulated rounds after the decided one, >= 0
@@ -97,7 +103,8 @@ struct JointPlannerParams {
 // The parameters of "NAME[:key=value...]" where NAME is "name" ("planner" or "joint"); keys:
 // options (root_options), rollout_options, rounds (rollout_rounds), target (target_coverage),
 // path_spacing (path_sense_spacing), coarse (coarse_size), overhead (goal_overhead_s, [s]),
-// depth (unknown_depth, [m], >= 0), free_path (free_path_depth, >= 0). Starts from "defaults".
+// depth (unknown_depth, [m], >= 0), free_path (free_path_depth, >= 0), walls (wall_threshold,
+// [0, 1]). Starts from "defaults".
 // Throws std::invalid_argument naming the bad key or value.
 JointPlannerParams ParseJointPlannerParams(std::string_view spec, std::string_view name,
                                            JointPlannerParams defaults = {});
@@ -145,6 +152,13 @@ inline constexpr int8_t kModelUnknown = 1;
 // unknown, kFree everywhere else.
 OccupancyGrid OptimisticModel(const OccupancyGrid& map);
 
+class WallPredictor;
+// The model `joint` plans on: OptimisticModel, or with "wall_threshold" > 0 the predicted walls
+// of "predictor" (ShippedWallPredictor() is loaded into it when it is empty). Throws
+// std::runtime_error when the shipped predictor cannot be loaded.
+OccupancyGrid ModelOf(const OccupancyGrid& map, double wall_threshold,
+                      std::shared_ptr<const WallPredictor>& predictor);
+
 // `joint`: the joint round planner on the merged map (OptimisticModel), rebuilt at each
 // decision. Defaults differ from the planner oracle's in three places: no simulated rounds
 // after the decided one (rollout_rounds 0), which measured better on the belief than 2; known
@@ -160,8 +174,10 @@ class JointStrategy final : public Strategy {
   std::vector<DecisionRecord> Decide(const DecisionContext& context, Deadline deadline) override;
 
  private:
+  JointPlannerParams params_;
   JointPlanner planner_;
   OccupancyGrid model_;
+  std::shared_ptr<const WallPredictor> walls_;
 };
 
 }  // namespace vorex

@@ -5,6 +5,7 @@ add_library(vorex_sim
   lidar.cc
   oracle_strategy.cc
   planner_oracle.cc
+  wall_peek.cc
   truth_strategies.cc
   world.cc
 )

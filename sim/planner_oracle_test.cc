@@ -10,6 +10,7 @@
 #include "sim/oracle_strategy.h"
 #include "sim/truth_strategies.h"
 #include "sim/truth_test_worlds.h"
+#include "sim/wall_peek.h"
 
 namespace vorex {
 namespace {
@@ -147,6 +148,35 @@ TEST(PlannerOracleTest, TheGroundTruthStrategiesAreKnownByName) {
             kPlannerOracleStrategyName);
   EXPECT_THROW(MakeGroundTruthStrategy("oracle:x=1", world), std::invalid_argument);
   EXPECT_THROW(MakeGroundTruthStrategy("planner:x=1", world), std::invalid_argument);
+  EXPECT_TRUE(IsGroundTruthStrategy("peek:band=2"));
+  EXPECT_EQ(MakeGroundTruthStrategy("peek", world)->Name(), kWallPeekStrategyName);
+  EXPECT_THROW(MakeGroundTruthStrategy("peek:band=0", world), std::invalid_argument);
+}
+
+TEST(WallPeekTest, ParsesItsBandAndJointsKeys) {
+  const WallPeekParams p = ParseWallPeekParams("peek:band=2.5:options=3");
+  EXPECT_DOUBLE_EQ(p.band_m, 2.5);
+  EXPECT_EQ(p.joint.root_options, 3);
+  EXPECT_EQ(p.joint.rollout_rounds, 0);  // joint's defaults, not the planner's
+  EXPECT_DOUBLE_EQ(ParseWallPeekParams("peek").band_m, 1.0);
+  for (const char* bad :
+       {"peek:band=", "peek:band=-1", "peek:band=2x", "peek:bogus=1", "peek:walls=0.5"}) {
+    EXPECT_THROW(ParseWallPeekParams(bad), std::invalid_argument) << bad;
+  }
+}
+
+TEST(WallPeekTest, TheModelHasTheTruthsWallsWithinTheBandOnly) {
+  const GridGeometry g(0.1, {0.0, 0.0}, {10, 1});
+  OccupancyGrid map(g, kUnknown), truth(g, kOccupied);
+  map.Set({0, 0}, kFree);
+  truth.Set({0, 0}, kFree);
+  truth.Set({1, 0}, kFree);
+  const OccupancyGrid model = WallPeekModel(map, truth, 0.3);
+  EXPECT_EQ(model.At({0, 0}), kFree);
+  EXPECT_EQ(model.At({1, 0}), kModelUnknown);  // truly free: stays unknown
+  EXPECT_EQ(model.At({2, 0}), kOccupied);
+  EXPECT_EQ(model.At({3, 0}), kOccupied);
+  EXPECT_EQ(model.At({4, 0}), kModelUnknown);  // beyond 0.3 m
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include "sim/oracle_strategy.h"
 #include "sim/planner_oracle.h"
+#include "sim/wall_peek.h"
 
 namespace vorex {
 
@@ -14,6 +15,8 @@ void CheckGroundTruthStrategy(std::string_view name) {
     if (name != base) {
       throw std::invalid_argument("oracle takes no parameters: \"" + std::string(name) + "\"");
     }
+  } else if (base == kWallPeekStrategyName) {
+    ParseWallPeekParams(name);
   } else if (base == kPlannerOracleStrategyName) {
     ParsePlannerOracleParams(name);
   } else {
@@ -25,6 +28,9 @@ std::unique_ptr<Strategy> MakeGroundTruthStrategy(std::string_view name, const W
   CheckGroundTruthStrategy(name);
   if (GroundTruthStrategyBase(name) == kOracleStrategyName) {
     return std::make_unique<OracleStrategy>(world);
+  }
+  if (GroundTruthStrategyBase(name) == kWallPeekStrategyName) {
+    return std::make_unique<WallPeekStrategy>(world, ParseWallPeekParams(name));
   }
   return std::make_unique<PlannerOracleStrategy>(world, ParsePlannerOracleParams(name));
 }

@@ -1,6 +1,7 @@
 #pragma once
 // The evaluation-only strategies that see the ground truth: `oracle` (greedy viewpoints,
-// sim/oracle_strategy.h) and `planner` (joint rounds with a lookahead, sim/planner_oracle.h).
+// sim/oracle_strategy.h), `planner` (joint rounds with a lookahead, sim/planner_oracle.h) and
+// `peek` (joint told the true walls next to the known space, sim/wall_peek.h).
 // `vorex sim` and `vorex eval` build them with the episode's World; `vorexd`, which has no
 // ground truth, refuses every name IsGroundTruthStrategy accepts. Header-only on purpose: the
 // daemon asks the question without linking the simulator.
@@ -19,10 +20,11 @@ inline std::string_view GroundTruthStrategyBase(std::string_view name) {
   return name.substr(0, name.find(':'));
 }
 
-// True for "oracle" and for "planner" with or without ":key=value" parameters.
+// True for "oracle", and for "planner" and "peek" (sim/wall_peek.h) with or without
+// ":key=value" parameters.
 inline bool IsGroundTruthStrategy(std::string_view name) {
   const std::string_view base = GroundTruthStrategyBase(name);
-  return base == "oracle" || base == "planner";
+  return base == "oracle" || base == "planner" || base == "peek";
 }
 
 // Throws std::invalid_argument naming what is wrong with "name" (IsGroundTruthStrategy must

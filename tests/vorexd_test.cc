@@ -699,9 +699,9 @@ TEST(VorexdCommandTest, TheOracleIsRefusedFromTheFlagAndFromTheConfigFile) {
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "runs.db"));
 }
 
-TEST(VorexdCommandTest, ThePlannerOracleIsRefusedWithOrWithoutParameters) {
+TEST(VorexdCommandTest, ThePlannerOracleAndTheWallPeekAreRefusedWithOrWithoutParameters) {
   TempDir dir("planner");
-  for (const std::string strategy : {"planner", "planner:rounds=1"}) {
+  for (const std::string strategy : {"planner", "planner:rounds=1", "peek", "peek:band=2"}) {
     const auto [out, code] =
         RunCommand(std::string(VOREXD) + " --listen 127.0.0.1:0 --strategy " + strategy + " --db " +
                    (dir.path() / "runs.db").string() + " 2>&1");

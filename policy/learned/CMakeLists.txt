@@ -11,6 +11,7 @@ add_library(vorex_learned
   pointer_network.cc
   pointer_trainer.cc
   trainer.cc
+  wall_model.cc
 )
 target_include_directories(vorex_learned PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vorex_learned PUBLIC vorex_policy PRIVATE ${TORCH_LIBRARIES}
@@ -36,3 +37,7 @@ target_link_libraries(learned_test PRIVATE ${TORCH_LIBRARIES})
 vorex_add_torch_test(pointer_test pointer_test.cc vorex_learned)
 target_include_directories(pointer_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(pointer_test PRIVATE ${TORCH_LIBRARIES})
+
+vorex_add_torch_test(wall_model_test wall_model_test.cc vorex_learned)
+target_include_directories(wall_model_test SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(wall_model_test PRIVATE ${TORCH_LIBRARIES})

@@ -10,6 +10,7 @@
 #include "policy/learned/learned_strategies.h"
 #include "policy/learned/networks.h"
 #include "policy/learned/pointer_trainer.h"
+#include "policy/learned/wall_model.h"
 
 #ifndef VOREX_POLICY_DIR
 #define VOREX_POLICY_DIR "policies"
@@ -134,6 +135,7 @@ void RegisterLearnedStrategies() {
     threads_set = true;
     learned::ApplyThreads(1);
   }
+  SetWallPredictorLoader(LoadShippedWallPredictor);
   // "vrptr" searches the round jointly with kServedSearchProposals proposals per robot;
   // "vrptr:search=N" with N (0: the network's argmax alone, as trained); joint's keys
   // ("vrptr:depth=2") set the search's parameters.

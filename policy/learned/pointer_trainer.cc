@@ -100,6 +100,7 @@ class PointerStrategy final : public Strategy {
         rng_(seed),
         privileged_(privileged),
         record_(record),
+        search_params_(search),
         joint_(search) {
     actor_->eval();
   }
@@ -212,7 +213,7 @@ class PointerStrategy final : public Strategy {
     }
     if (search && !decisions.empty()) {
       proposals.resize(decisions.size());
-      model_ = OptimisticModel(context.map);
+      model_ = ModelOf(context.map, search_params_.wall_threshold, walls_);
       const std::vector<DecisionRecord> planned =
           joint_.Plan(model_, /*same_model=*/false, context, deadline, proposals);
       for (DecisionRecord& d : decisions) {
@@ -243,8 +244,10 @@ class PointerStrategy final : public Strategy {
   std::map<RobotId, double> last_known_;
   std::map<RobotId, Sequence> sequences_;
   int search_ = 0;  // proposals per robot for the joint search (SetSearch); 0: none
+  JointPlannerParams search_params_;
   JointPlanner joint_;
   OccupancyGrid model_;
+  std::shared_ptr<const WallPredictor> walls_;  // the search's, with wall_threshold > 0
 };
 
 class RecordedEpisode final : public PointerEpisode {
