@@ -120,6 +120,14 @@ Pose2 Coordinator::robot_pose(RobotId id) const {
   return it->second.pose;
 }
 
+std::optional<Coordinator::OdomPoses> Coordinator::odom_poses(RobotId id) const {
+  const auto it = robots_.find(id);
+  if (it == robots_.end()) throw std::out_of_range("unknown robot id " + ToString(id));
+  const Robot& robot = it->second;
+  if (!robot.odom) return std::nullopt;
+  return OdomPoses{robot.first_odom_pose.value_or(Pose2{}), robot.odom_pose};
+}
+
 RobotId Coordinator::Register(const RobotHello& hello) {
   const RobotId id(next_id_++);
   Robot robot;
@@ -175,6 +183,10 @@ void Coordinator::Observe(RobotId id, double stamp_s, const Pose2& pose, const L
   robot.last_scan = scan;
   robot.has_scan = true;
   robot.last_stamp_s = stamp_s;
+  if (robot.odom) {
+    robot.odom_pose = pose;
+    if (!robot.first_odom_pose) robot.first_odom_pose = pose;
+  }
   if (!robot.odom || robot.defines_map) {
     robot.pose = pose;
     IntegrateMerged(pose, scan);
@@ -184,7 +196,6 @@ void Coordinator::Observe(RobotId id, double stamp_s, const Pose2& pose, const L
     }
     return;
   }
-  robot.odom_pose = pose;
   robot.scan_log.emplace_back(pose, scan);
   if (!robot.solo) {
     // Its own map: the merged map's size, centred where the robot first saw from.

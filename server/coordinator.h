@@ -210,6 +210,14 @@ class Coordinator final : public DecisionService {
   // The latest pose of a registered robot (its start pose before any scan). Throws
   // std::out_of_range for an unknown id.
   Pose2 robot_pose(RobotId robot) const;
+  // Where an odom robot started and where it is, in its own odom frame: the pose of its first
+  // observation and its latest (before any observation both are the odom origin); nullopt
+  // for a robot with a start pose, whose poses are in map. What a return home compares and
+  // drives to. Throws std::out_of_range for an unknown id.
+  struct OdomPoses {
+    Pose2 start, latest;
+  };
+  std::optional<OdomPoses> odom_poses(RobotId robot) const;
   std::string_view strategy_name() const { return strategy_->Name(); }
 
  private:
@@ -232,6 +240,7 @@ class Coordinator final : public DecisionService {
     OdomAlignment alignment;
     std::string alignment_reason;
     Pose2 odom_pose;
+    std::optional<Pose2> first_odom_pose;  // an odom robot's first observation's
     double last_stamp_s = 0.0;
     std::unique_ptr<Coordinator> solo;  // its own map and decisions (made at its first scan)
     RobotId solo_id;

@@ -272,8 +272,8 @@ class DecisionHub final : public FleetHub {
     // A resumed robot not back by then is dropped (else the silence timeout counts).
     std::optional<std::chrono::steady_clock::time_point> drop_at;
     // Operator state (server/operator_commands.cc).
-    Pose2 start_pose;            // its Hello.start_pose: "home" (an odom robot's: its odom origin)
-    bool odom = false;           // an odom robot: its Hello had no start pose (version 2)
+    Pose2 start_pose;   // its Hello.start_pose: "home" (an odom robot's: Coordinator::odom_poses)
+    bool odom = false;  // an odom robot: its Hello had no start pose (version 2)
     int alignment_revision = 0;  // of the last MapAlignment sent to it
     bool in_service = true;      // false: retired by an operator
     enum class Home { kNotAsked, kDriving, kHome } home = Home::kNotAsked;

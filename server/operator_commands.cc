@@ -379,9 +379,13 @@ bool DecisionHub::AnswerForOperator(RobotId id, EpisodeRobot& robot, double stam
   }
   if (!episode.homing) return false;
   apply_pending();
-  const Pose2 pose = episode.coordinator->robot_pose(id);
+  // Home and where the robot is, in the frame it reports its poses in: map, or for an odom
+  // robot its own odom frame, whose origin need not be where it started.
+  const std::optional<Coordinator::OdomPoses> odom = episode.coordinator->odom_poses(id);
+  const Pose2 home = odom ? odom->start : robot.start_pose;
+  const Pose2 pose = odom ? odom->latest : episode.coordinator->robot_pose(id);
   if (robot.home != EpisodeRobot::Home::kHome &&
-      Distance(pose.position(), robot.start_pose.position()) <= kHomeTolerance) {
+      Distance(pose.position(), home.position()) <= kHomeTolerance) {
     robot.home = EpisodeRobot::Home::kHome;
   }
   if (robot.home == EpisodeRobot::Home::kHome) {
@@ -396,18 +400,26 @@ bool DecisionHub::AnswerForOperator(RobotId id, EpisodeRobot& robot, double stam
   }
   ++robot.home_attempts;
   robot.home = EpisodeRobot::Home::kDriving;
-  // A decision like the strategy's, stored before it is sent: the start pose as the target.
+  // A decision like the strategy's, stored before it is sent: the start pose as the target,
+  // in map; for an odom robot not aligned yet in its odom frame, as its other goals are.
+  const OdomAlignment alignment = odom ? episode.coordinator->alignment(id) : OdomAlignment{};
+  const bool in_odom = odom && !alignment.aligned;
+  const Pose2 target = odom && alignment.aligned ? Compose(alignment.map_from_odom, home) : home;
   DecisionRecord record;
   record.robot = id;
-  record.target = robot.start_pose.position();
-  record.pose = pose;
+  record.target = target.position();
+  record.pose = in_odom ? pose : episode.coordinator->robot_pose(id);
   wire::GoalInfo goal;
   goal.robot = id;
   goal.step = ++robot.goals_answered;
-  goal.target = robot.start_pose;
+  goal.target = target;
+  if (odom) {
+    goal.frame = in_odom ? GoalFrame::kOdom : GoalFrame::kMap;
+    goal.odom_target = home;
+  }
   robot.pending_request.reset();
   robot.last_goal_empty = false;
-  robot.current_goal = robot.start_pose;
+  robot.current_goal = target;
   robot.last_no_target = NoTargetReason::kNone;
   episode.last_stamp_s = std::max(episode.last_stamp_s, stamp_s);
   NewDecision decision = ToNewDecision(episode.stored.value_or(EpisodeId{}), goal.step, stamp_s,
@@ -418,8 +430,8 @@ bool DecisionHub::AnswerForOperator(RobotId id, EpisodeRobot& robot, double stam
     event.set_robot_id(static_cast<uint32_t>(id.value));
     event.set_robot_name(robot.name);
     event.set_step(static_cast<uint32_t>(goal.step));
-    *event.mutable_goal() = wire::ToWire(robot.start_pose);
-    event.set_detail("home");
+    *event.mutable_goal() = wire::ToWire(target);
+    event.set_detail(in_odom ? "home (odom frame)" : "home");
     Emit(std::move(event));
   }
   const WriteBatch batch(*this);

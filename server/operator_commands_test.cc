@@ -260,6 +260,57 @@ TEST(OperatorTest, ReturnHomeSendsEachRobotToItsStartPoseThenSaysReturnedHome) {
   EXPECT_EQ(done.goal().no_target_reason(), wire::Goal::RETURNED_HOME);
 }
 
+TEST(OperatorTest, OdomRobotsAreSentHomeToTheirFirstPoseInTheFrameTheyAreIn) {
+  // Two robots without start poses: "o" defines map (its odom frame is map), "p" is not
+  // aligned (open scans give the registration no obstacle to match). Neither started at its
+  // odom origin.
+  DecisionHub hub(Config(), nullptr, std::nullopt);
+  const auto o = std::make_shared<FakeSink>(), p = std::make_shared<FakeSink>();
+  const auto op = std::make_shared<FakeSink>();
+  const SessionId so = hub.Open(o), sp = hub.Open(p), sop = hub.Open(op);
+  hub.Receive(sop, OperatorHello());
+  wire::ClientMessage hello_o = Hello("o"), hello_p = Hello("p");
+  hello_o.mutable_hello()->clear_start_pose();
+  hello_p.mutable_hello()->clear_start_pose();
+  hub.Receive(so, hello_o);
+  hub.Receive(sp, hello_p);
+  ASSERT_TRUE(o->Take().has_welcome());
+  ASSERT_TRUE(p->Take().has_welcome());
+  hub.Receive(so, Observation(0, 0.0, {3.0, 2.0, 0.5}));
+  hub.Receive(sp, Observation(1, 0.0, {-4.0, 1.0, 0.3}));
+  hub.Receive(so, Observation(0, 1.0, {5.0, 2.0, 0.0}));
+  hub.Receive(sp, Observation(1, 1.0, {-2.0, 1.0, 0.0}));
+  hub.Receive(sop, Command(wire::OperatorCommand::RETURN_HOME));
+  hub.Receive(so, Request(0, 1.5));
+  hub.Receive(sp, Request(1, 1.5));
+  const auto goal_of = [](FakeSink& sink) {
+    for (const wire::ServerMessage& m : sink.sent) {
+      if (m.has_goal()) return m.goal();
+    }
+    ADD_FAILURE() << "no goal";
+    return wire::Goal();
+  };
+  const wire::Goal home_o = goal_of(*o), home_p = goal_of(*p);
+  ASSERT_TRUE(home_o.has_target());
+  EXPECT_EQ(home_o.frame(), wire::Goal::MAP);
+  EXPECT_DOUBLE_EQ(home_o.target().x(), 3.0);
+  EXPECT_DOUBLE_EQ(home_o.target().y(), 2.0);
+  EXPECT_DOUBLE_EQ(home_o.odom_target().x(), 3.0);
+  ASSERT_TRUE(home_p.has_target());
+  EXPECT_EQ(home_p.frame(), wire::Goal::ODOM);
+  EXPECT_DOUBLE_EQ(home_p.target().x(), -4.0);
+  EXPECT_DOUBLE_EQ(home_p.target().y(), 1.0);
+  EXPECT_DOUBLE_EQ(home_p.odom_target().x(), -4.0);
+  // Back at its first pose, in its own frame: home.
+  o->sent.clear();
+  hub.Receive(so, Observation(0, 2.0, {3.05, 2.0, 0.0}));
+  hub.Receive(so, Outcome(0, GoalStatus::kReached, 2.0));
+  hub.Receive(so, Request(0, 2.1));
+  const wire::Goal done = goal_of(*o);
+  EXPECT_FALSE(done.has_target());
+  EXPECT_EQ(done.no_target_reason(), wire::Goal::RETURNED_HOME);
+}
+
 TEST(OperatorTest, ARetiredRobotGetsOutOfServiceAndTheRoundGoesOnWithoutIt) {
   Fleet f;
   f.hub.Receive(f.sa, Request(0, 1.0));

@@ -569,5 +569,35 @@ TEST(OperatorProcessTest, ReturnHomeEndsEveryEpisodeWithTheRobotsAtTheirStartPos
   }
 }
 
+TEST(OperatorProcessTest, OdomRobotsReturnHomeToWhereTheyStartedInTheirOwnFrames) {
+  // Robots without start poses report odom poses whose origin is not where they started
+  // (--unknown-start offsets it). Home is the first pose each reported: an aligned robot's goal
+  // is in map, with the same place in its odom frame beside it; an unaligned one's in odom.
+  TempDir dir("operator-odom-home");
+  std::string fleet_out;
+  int fleet_code = -1;
+  {
+    // The map of an unknown-start fleet is twice the world's diagonal wide: 4 % of it known is
+    // about half the office.
+    Daemon d(dir.path(), {"--strategy", "cost", "--return-home", "--target-coverage", "0.04"});
+    std::tie(fleet_out, fleet_code) =
+        RunCommand(std::string(VOREX_CLI) + " fleet --server " + d.url() +
+                   " --world office --robots 3 --seed 3 --unknown-start --start-spread 10 "
+                   "--target-coverage 1 --json 2>/dev/null");
+    EXPECT_EQ(d.Stop(), 0);
+  }
+  ASSERT_EQ(fleet_code, 0) << fleet_out;
+  const nlohmann::json result = nlohmann::json::parse(fleet_out.substr(0, fleet_out.find('\n')));
+  EXPECT_EQ(result["end"], "returned_home") << fleet_out;
+  RunStore store(dir.path() / "vorex.db", RunStoreOptions{.read_only = true});
+  const EpisodeId episode{static_cast<int64_t>(result["server"]["episode"].get<uint64_t>())};
+  std::map<int, std::vector<StoredDecision>> by_robot;
+  for (const StoredDecision& d : store.ListDecisions(episode)) by_robot[d.robot_index].push_back(d);
+  ASSERT_EQ(by_robot.size(), 3u);
+  for (const auto& [robot, rows] : by_robot) {
+    EXPECT_EQ(rows.back().no_target, NoTargetReason::kReturnedHome) << "robot " << robot;
+  }
+}
+
 }  // namespace
 }  // namespace vorex
