@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/grid_geometry.h"
+#include "core/odom_alignment.h"
 #include "core/pose.h"
 #include "core/robot_id.h"
 
@@ -106,6 +107,9 @@ struct DecisionRecord {
   // The decision's deadline passed before this robot's decision was complete: its target (if
   // any) is the best found by then, or it has none with no_target kOutOfTime.
   bool out_of_time = false;
+  // The frame of "target", "pose" and "cell": "map", or for an odom robot not aligned yet its
+  // own "<robot>/odom" (it is decided for on its own map; core/odom_alignment.h).
+  GoalFrame frame = GoalFrame::kMap;
 
   friend bool operator==(const DecisionRecord&, const DecisionRecord&) = default;
 };

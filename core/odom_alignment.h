@@ -12,6 +12,11 @@ namespace vorex {
 // robot not aligned yet, whose goals are chosen on its own map).
 enum class GoalFrame { kMap, kOdom };
 
+// "map" or "odom", as storage/SCHEMA.md stores it.
+constexpr const char* ToString(GoalFrame frame) {
+  return frame == GoalFrame::kOdom ? "odom" : "map";
+}
+
 // The server's estimate of map -> <robot>/odom.
 struct OdomAlignment {
   bool aligned = false;    // false: no estimate (yet, or any more: a merge undone)

@@ -399,6 +399,7 @@ std::vector<GoalReply> Coordinator::RequestGoals(std::span<const RobotId> ids, d
       }
       record.robot = id;
       record.stamp_s = stamp_s;
+      record.frame = GoalFrame::kOdom;
       reply.robot = id;
       reply.target = own.target;
       reply.no_target = own.no_target;

@@ -409,6 +409,7 @@ bool DecisionHub::AnswerForOperator(RobotId id, EpisodeRobot& robot, double stam
   record.robot = id;
   record.target = target.position();
   record.pose = in_odom ? pose : episode.coordinator->robot_pose(id);
+  record.frame = in_odom ? GoalFrame::kOdom : GoalFrame::kMap;
   wire::GoalInfo goal;
   goal.robot = id;
   goal.step = ++robot.goals_answered;

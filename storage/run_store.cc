@@ -683,6 +683,7 @@ NewDecision ToNewDecision(EpisodeId episode, int step, double stamp_s, const Dec
   if (record.cell.kind == CellKind::kGeodesic) d.cell_geometry = geometry;
   d.no_target = record.no_target;
   d.out_of_time = record.out_of_time;
+  d.frame = record.frame;
   return d;
 }
 
@@ -721,8 +722,8 @@ DecisionId RunStore::RecordDecision(const NewDecision& d) {
   Statement insert = db_.Prepare(R"sql(
 INSERT INTO decisions (episode_id, robot_id, step, stamp_s, pose_x, pose_y, pose_yaw,
                        target_x, target_y, cell, decided_at, no_target_reason, cell_kind,
-                       out_of_time)
-SELECT ?1, r.id, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14
+                       out_of_time, frame)
+SELECT ?1, r.id, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15
 FROM robots r JOIN episodes e ON e.id = r.episode_id
 WHERE r.episode_id = ?1 AND r.robot_index = ?2 AND e.status = 'running'
 )sql");
@@ -740,6 +741,7 @@ WHERE r.episode_id = ?1 AND r.robot_index = ?2 AND e.status = 'running'
       .BindOptionalText(12, d.target ? std::nullopt : std::optional(std::string(ToString(reason))))
       .BindText(13, ToString(kind))
       .BindInt(14, d.out_of_time ? 1 : 0)
+      .BindText(15, ToString(d.frame))
       .Run();
   if (db_.Changes() != 1) {
     const auto episode = GetEpisode(d.episode);
@@ -778,7 +780,7 @@ std::vector<StoredDecision> RunStore::ListDecisions(EpisodeId episode) {
   Statement q = db_.Prepare(R"sql(
 SELECT d.id, r.robot_index, r.name, d.step, d.stamp_s, d.pose_x, d.pose_y, d.pose_yaw,
        d.target_x, d.target_y, d.cell, d.outcome, d.outcome_stamp_s, d.decided_at,
-       d.no_target_reason, d.cell_kind, d.out_of_time
+       d.no_target_reason, d.cell_kind, d.out_of_time, d.frame
 FROM decisions d JOIN robots r ON r.id = d.robot_id
 WHERE d.episode_id = ?1 ORDER BY d.id
 )sql");
@@ -812,6 +814,13 @@ WHERE d.episode_id = ?1 ORDER BY d.id
       d.no_target = ParseOrThrow(ParseNoTargetReason(*reason), *reason, "no-target reason");
     }
     d.out_of_time = q.ColumnInt(16) != 0;
+    const std::string frame = q.ColumnText(17);
+    if (frame != "map" && frame != "odom") {
+      throw StorageError("database " + path().string() + ": decision " +
+                         std::to_string(d.id.value) + " has frame '" + frame +
+                         "', neither 'map' nor 'odom'");
+    }
+    d.frame = frame == "odom" ? GoalFrame::kOdom : GoalFrame::kMap;
     decisions.push_back(std::move(d));
   }
   return decisions;

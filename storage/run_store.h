@@ -159,6 +159,9 @@ struct NewDecision {
   // target with a reason and a cell that contradicts its kind (StorageError).
   NoTargetReason no_target = NoTargetReason::kNone;
   bool out_of_time = false;
+  // Schema 8: the frame of "pose", "target" and "cell": "map", or an unaligned odom robot's own
+  // "<robot>/odom" (core/odom_alignment.h). Rows of earlier schemas read as map.
+  GoalFrame frame = GoalFrame::kMap;
 };
 
 // The stored form of "record" (core/decision_record.h), decided in round "step" at "stamp_s"
@@ -181,6 +184,7 @@ struct StoredDecision {
   GridGeometry cell_geometry{};
   NoTargetReason no_target = NoTargetReason::kNone;
   bool out_of_time = false;
+  GoalFrame frame = GoalFrame::kMap;        // as NewDecision
   std::optional<GoalStatus> outcome{};      // none until SetDecisionOutcome
   std::optional<double> outcome_stamp_s{};  // [s]
   std::string decided_at{};                 // ISO 8601 UTC, wall clock

@@ -311,10 +311,17 @@ CREATE TABLE episode_checkpoints (
 );
 )sql";
 
+// Version 8: the frame a decision's pose, target and cell are in (issue 14): "map", or an odom
+// robot's own "<robot>/odom" while it was not aligned. Earlier rows are all in map.
+constexpr std::string_view kSchemaV8 = R"sql(
+ALTER TABLE decisions ADD COLUMN frame TEXT NOT NULL DEFAULT 'map'
+  CHECK (frame IN ('map', 'odom'));
+)sql";
+
 constexpr std::array kMigrations = {
     Migration{1, kSchemaV1}, Migration{2, kSchemaV2}, Migration{3, kSchemaV3},
     Migration{4, kSchemaV4}, Migration{5, kSchemaV5}, Migration{6, kSchemaV6},
-    Migration{7, kSchemaV7},
+    Migration{7, kSchemaV7}, Migration{8, kSchemaV8},
 };
 
 // Foreign key enforcement off for the lifetime of this object (it cannot change inside a

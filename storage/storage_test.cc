@@ -1218,6 +1218,39 @@ TEST_F(StorageTest, DecisionRecordsKeepTheirReasonCellKindAndGeodesicCell) {
   EXPECT_THROW(store.RecordDecision(bad), StorageError);
 }
 
+TEST_F(StorageTest, ADecisionKeepsItsFrameAndASchema7DatabaseReadsAsMap) {
+  const fs::path path = Path("v7.db");
+  {
+    Database db(path);
+    EnsureSchema(db, VorexMigrations().first(7));
+    ASSERT_EQ(db.QueryInt("PRAGMA user_version"), 7);
+    db.Execute(R"sql(
+INSERT INTO runs VALUES (1, '2025-01-01T00:00:00.000Z', NULL, 'cost', 'office', '{}', 'lab',
+                         'running');
+INSERT INTO episodes (id, run_id, episode_index, seed, started_at, status)
+  VALUES (1, 1, 0, 5, '2025-01-01T00:00:01.000Z', 'running');
+INSERT INTO robots VALUES (1, 1, 0, 'robot0', '{}');
+INSERT INTO decisions (episode_id, robot_id, step, stamp_s, pose_x, pose_y, pose_yaw, target_x,
+                       target_y, decided_at)
+  VALUES (1, 1, 1, 0.5, 0.0, 0.0, 0.0, 1.0, 2.0, '2025-01-01T00:00:02.000Z');
+)sql");
+  }
+  RunStore store(path);
+  EXPECT_EQ(store.database().QueryInt("PRAGMA user_version"), LatestSchemaVersion());
+  DecisionRecord odom;
+  odom.robot = RobotId(0);
+  odom.target = Point2{-1.0, 3.0};
+  odom.frame = GoalFrame::kOdom;
+  store.RecordDecision(ToNewDecision(EpisodeId{1}, 2, 1.0, odom, GridGeometry()));
+  const std::vector<StoredDecision> stored = store.ListDecisions(EpisodeId{1});
+  ASSERT_EQ(stored.size(), 2u);
+  EXPECT_EQ(stored[0].frame, GoalFrame::kMap);
+  EXPECT_EQ(stored[1].frame, GoalFrame::kOdom);
+  EXPECT_EQ(store.database().QueryText("SELECT frame FROM decisions WHERE id = 2"), "odom");
+  EXPECT_THROW(store.database().Execute("UPDATE decisions SET frame = 'base_link' WHERE id = 2"),
+               StorageError);
+}
+
 TEST_F(StorageTest, RecordDecisionRejectsBadDecisionsWithClearErrors) {
   RunStore store(Path("v.db"));
   const Fixture f = MakeRunningEpisode(store);

@@ -70,7 +70,7 @@ vorex_add_integration_test(fleet_membership_test fleet_membership_test.cc vorex_
 add_dependencies(fleet_membership_test vorex vorexd)
 target_compile_definitions(fleet_membership_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"
   VOREXD="$<TARGET_FILE:vorexd>")
-vorex_add_integration_test(registration_test registration_test.cc vorex_server vorex_sim vorex_core)
+vorex_add_integration_test(registration_test registration_test.cc vorex_server vorex_sim vorex_storage vorex_core)
 vorex_add_integration_test(resume_test resume_test.cc vorex_storage nlohmann_json::nlohmann_json)
 add_dependencies(resume_test vorex vorexd)
 target_compile_definitions(resume_test PRIVATE VOREX_CLI="$<TARGET_FILE:vorex>"

@@ -19,6 +19,7 @@
 #include "sim/episode_runner.h"
 #include "sim/lidar.h"
 #include "sim/world.h"
+#include "storage/run_store.h"
 
 namespace vorex {
 namespace {
@@ -191,6 +192,13 @@ TEST(OdomRobotTest, GoalsAreInTheRobotsOwnFrameUntilItIsAligned) {
   EXPECT_EQ(replies[1].odom_target, replies[1].target);
   EXPECT_EQ(coordinator.decisions().size(), 2u);
   EXPECT_EQ(coordinator.decisions()[1].robot, second);
+  // The records say so too, and are stored so (storage/SCHEMA.md, decisions.frame).
+  EXPECT_EQ(coordinator.decisions()[0].frame, GoalFrame::kMap);
+  EXPECT_EQ(coordinator.decisions()[1].frame, GoalFrame::kOdom);
+  EXPECT_EQ(ToNewDecision(EpisodeId{1}, 1, 0.0, coordinator.decisions()[1],
+                          coordinator.merged_map().geometry())
+                .frame,
+            GoalFrame::kOdom);
 }
 
 }  // namespace

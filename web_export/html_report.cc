@@ -124,7 +124,8 @@ ReportInput LoadReportInput(RunStore& store, RunId run) {
       r.index = robot.index;
       r.name = robot.name;
       for (const StoredDecision& d : decisions) {
-        if (d.robot_index != robot.index) continue;
+        // An unaligned odom robot's decisions are in its own odom frame: not on this map.
+        if (d.robot_index != robot.index || d.frame != GoalFrame::kMap) continue;
         r.decisions.push_back({d.step, d.stamp_s, d.pose, d.target, d.cell, d.outcome, d.cell_kind,
                                d.cell_runs, d.cell_geometry});
       }

@@ -111,26 +111,30 @@ McapExportSummary ExportEpisodeMcap(RunStore& store, EpisodeId episode_id,
   for (const StoredDecision& d : decisions) {
     const uint64_t ns = NsOf(d.stamp_s);
     note(d.stamp_s);
+    // An unaligned odom robot's decision is in its own odom frame (REP-105), not in map.
+    const std::string frame =
+        d.frame == GoalFrame::kOdom ? d.robot_name + "/odom" : std::string(ros2::kMapFrame);
     if (d.target) {
       const Point2 delta = *d.target - d.pose.position();
       const double yaw =
           (delta.x == 0.0 && delta.y == 0.0) ? d.pose.yaw : std::atan2(delta.y, delta.x);
       const Pose2 goal{d.target->x, d.target->y, yaw};
-      events.push_back({ns, ros2::GoalPoseTopic(d.robot_name), ros2::kPoseStampedType,
-                        [ns, goal] { return ros2::EncodePoseStamped(PoseStampedOf(ns, goal)); }});
+      events.push_back(
+          {ns, ros2::GoalPoseTopic(d.robot_name), ros2::kPoseStampedType, [ns, goal, frame] {
+             return ros2::EncodePoseStamped({HeaderAt(ns, frame), ros2::PoseOf(goal)});
+           }});
     }
     if (!d.cell.empty()) {
-      events.push_back({ns, ros2::CellTopic(d.robot_name), ros2::kPolygonStampedType, [ns, &d] {
-                          return ros2::EncodePolygonStamped(
-                              HeaderAt(ns, std::string(ros2::kMapFrame)), d.cell);
-                        }});
+      events.push_back(
+          {ns, ros2::CellTopic(d.robot_name), ros2::kPolygonStampedType,
+           [ns, &d, frame] { return ros2::EncodePolygonStamped(HeaderAt(ns, frame), d.cell); }});
     }
     if (d.cell_kind == CellKind::kGeodesic && CellGridOf(d.cell_runs, d.cell_geometry)) {
-      events.push_back({ns, ros2::CellGridTopic(d.robot_name), ros2::kOccupancyGridType, [ns, &d] {
-                          return ros2::EncodeOccupancyGrid(
-                              HeaderAt(ns, std::string(ros2::kMapFrame)),
-                              *CellGridOf(d.cell_runs, d.cell_geometry));
-                        }});
+      events.push_back(
+          {ns, ros2::CellGridTopic(d.robot_name), ros2::kOccupancyGridType, [ns, &d, frame] {
+             return ros2::EncodeOccupancyGrid(HeaderAt(ns, frame),
+                                              *CellGridOf(d.cell_runs, d.cell_geometry));
+           }});
     }
   }
 
