@@ -2,14 +2,38 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <mutex>
 #include <stdexcept>
 #include <utility>
 
+#include "core/grid_search.h"
 #include "policy/joint_planner.h"
 
 namespace vorex {
+
+int64_t WithinSteps(GridSize size, const std::function<bool(int)>& is_seed, int steps,
+                    const std::function<void(int)>& reached) {
+  std::vector<int> step(static_cast<size_t>(size.width) * size.height, -1);
+  std::vector<int> queue;
+  for (int i = 0; i < static_cast<int>(step.size()); ++i) {
+    if (is_seed(i)) {
+      step[i] = 0;
+      queue.push_back(i);
+    }
+  }
+  int64_t count = 0;
+  grid_search::FloodFill(
+      size, queue,
+      [&](int i, int j) {
+        if (step[j] >= 0 || step[i] >= steps) return false;
+        step[j] = step[i] + 1;
+        reached(j);
+        ++count;
+        return true;
+      },
+      grid_search::kEightNeighbours);
+  return count;
+}
 
 CoarseMap::CoarseMap(const OccupancyGrid& map, int band_cells, int margin_cells) {
   const GridGeometry& g = map.geometry();
@@ -50,32 +74,9 @@ CoarseMap::CoarseMap(const OccupancyGrid& map, int band_cells, int margin_cells)
   }
   // The band: unknown cells within band_cells 8-connected steps of a known one.
   band_.assign(state_.size(), 0);
-  std::vector<int> steps(state_.size(), -1);
-  std::deque<int> queue;
-  for (int i = 0; i < static_cast<int>(state_.size()); ++i) {
-    if (state_[i] != kUnknownState) {
-      steps[i] = 0;
-      queue.push_back(i);
-    }
-  }
-  while (!queue.empty()) {
-    const int i = queue.front();
-    queue.pop_front();
-    if (steps[i] >= band_cells) continue;
-    const int x = i % width_, y = i / width_;
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int nx = x + dx, ny = y + dy;
-        if (nx < 0 || ny < 0 || nx >= width_ || ny >= height_) continue;
-        const int j = ny * width_ + nx;
-        if (steps[j] >= 0) continue;
-        steps[j] = steps[i] + 1;
-        band_[j] = 1;
-        ++band_count_;
-        queue.push_back(j);
-      }
-    }
-  }
+  band_count_ = WithinSteps(
+      GridSize{width_, height_}, [&](int i) { return state_[i] != kUnknownState; }, band_cells,
+      [&](int j) { band_[j] = 1; });
 }
 
 int64_t CoarseMap::CoarseIndexOf(int x, int y) const {

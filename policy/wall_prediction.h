@@ -24,6 +24,11 @@
 
 namespace vorex {
 
+// Calls "reached" for every cell of a grid of "size" (row-major indices) that is no seed and
+// lies within "steps" 8-connected steps of one ("is_seed"), once each; returns how many.
+int64_t WithinSteps(GridSize size, const std::function<bool(int)>& is_seed, int steps,
+                    const std::function<void(int)>& reached);
+
 // The coarse view of a map the wall predictor reads, cropped to the known part grown by a
 // margin. States: kUnknownState, kFreeState, kOccupiedState.
 class CoarseMap {

@@ -1,9 +1,10 @@
 #include "sim/wall_peek.h"
 
 #include <cmath>
-#include <deque>
 #include <stdexcept>
 #include <string>
+
+#include "policy/wall_prediction.h"
 
 namespace vorex {
 
@@ -46,36 +47,15 @@ OccupancyGrid WallPeekModel(const OccupancyGrid& map, const OccupancyGrid& truth
     throw std::invalid_argument("WallPeekModel: the truth's grid differs from the map's");
   }
   OccupancyGrid model = OptimisticModel(map);
-  const int w = g.width(), h = g.height();
   const int steps = static_cast<int>(std::floor(band_m / g.resolution() + 1e-9));
-  std::vector<int> dist(static_cast<size_t>(w) * h, -1);
-  std::deque<int> queue;
   const std::vector<int8_t>& in = map.data();
-  for (int i = 0; i < w * h; ++i) {
-    if (in[i] >= 0) {
-      dist[i] = 0;
-      queue.push_back(i);
-    }
-  }
   const std::vector<int8_t>& walls = truth.data();
   std::vector<int8_t>& out = model.mutable_data();
-  while (!queue.empty()) {
-    const int i = queue.front();
-    queue.pop_front();
-    if (dist[i] >= steps) continue;
-    const int x = i % w, y = i / w;
-    for (int dy = -1; dy <= 1; ++dy) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int nx = x + dx, ny = y + dy;
-        if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-        const int j = ny * w + nx;
-        if (dist[j] >= 0) continue;
-        dist[j] = dist[i] + 1;
+  WithinSteps(
+      g.size(), [&](int i) { return in[i] >= 0; }, steps,
+      [&](int j) {
         if (walls[j] >= OccupancyGrid::kObstacleThreshold) out[j] = kOccupied;
-        queue.push_back(j);
-      }
-    }
-  }
+      });
   return model;
 }
 
