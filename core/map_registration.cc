@@ -61,7 +61,7 @@ Field LikelihoodField(const std::vector<uint8_t>& obstacle, int width, int heigh
 // [-pad, width), y in [-pad, height), pad = 2^levels - 1: one grid per level h.
 class MaxGrids {
  public:
-  MaxGrids(const Field& field, int levels) : pad_((1 << levels) - 1) {
+  MaxGrids(const Field& field, int levels) : pad_((1 << levels) - 1), grids_(std::move(Pool())) {
     w_ = field.width + pad_;
     h_ = field.height + pad_;
     grids_.resize(static_cast<size_t>(levels) + 1);
@@ -74,7 +74,7 @@ class MaxGrids {
       const int half = 1 << (level - 1);
       const std::vector<float>& prev = grids_[static_cast<size_t>(level) - 1];
       std::vector<float>& g = grids_[static_cast<size_t>(level)];
-      g.assign(prev.size(), 0.0f);
+      g.resize(prev.size());  // every cell is written below
       for (int y = -pad_; y < field.height; ++y) {
         for (int x = -pad_; x < field.width; ++x) {
           g[Index(x, y)] =
@@ -84,10 +84,25 @@ class MaxGrids {
       }
     }
   }
+  // The buffers go back to this thread's pool: a registration runs often, on grids of megabytes,
+  // and fresh pages would cost more than the search.
+  ~MaxGrids() { Pool() = std::move(grids_); }
+  MaxGrids(const MaxGrids&) = delete;
+  MaxGrids& operator=(const MaxGrids&) = delete;
   float At(int level, int x, int y) const { return Get(grids_[static_cast<size_t>(level)], x, y); }
+  // The row-major layout, for sums over many cells: level "level"'s value at (x, y) is
+  // Data(level)[Index(x, y)] for x in [-pad, width), y in [-pad, height).
+  const float* Data(int level) const { return grids_[static_cast<size_t>(level)].data(); }
+  int pad() const { return pad_; }
+  int stride() const { return w_; }
+  int rows() const { return h_; }
+  size_t Index(int x, int y) const { return static_cast<size_t>(y + pad_) * w_ + (x + pad_); }
 
  private:
-  size_t Index(int x, int y) const { return static_cast<size_t>(y + pad_) * w_ + (x + pad_); }
+  static std::vector<std::vector<float>>& Pool() {
+    thread_local std::vector<std::vector<float>> pool;
+    return pool;
+  }
   float Get(const std::vector<float>& g, int x, int y) const {
     if (x < -pad_ || y < -pad_ || x >= w_ - pad_ || y >= h_ - pad_) return 0.0f;
     return g[Index(x, y)];
@@ -126,8 +141,34 @@ SearchHit Search(const MaxGrids& grids, int levels, int width, int height,
                  int64_t max_nodes, int64_t& nodes, Excluded excluded, Inside inside) {
   const int n_angles = static_cast<int>(offsets.size());
   const float inv = 1.0f / static_cast<float>(offsets[0].size());
+  // Per angle the points' offsets in the grids' row-major layout and their extent: a node whose
+  // points all fall inside the grids sums by index, the others cell by cell (outside is 0). The
+  // same values in the same order: the same sums.
+  struct Linear {
+    std::vector<ptrdiff_t> index;
+    int min_x = 0, max_x = 0, min_y = 0, max_y = 0;
+  };
+  std::vector<Linear> linear(offsets.size());
+  for (size_t a = 0; a < offsets.size(); ++a) {
+    Linear& l = linear[a];
+    l.index.reserve(offsets[a].size());
+    for (const auto& [ox, oy] : offsets[a]) {
+      l.index.push_back(static_cast<ptrdiff_t>(oy) * grids.stride() + ox);
+      l.min_x = std::min(l.min_x, ox);
+      l.max_x = std::max(l.max_x, ox);
+      l.min_y = std::min(l.min_y, oy);
+      l.max_y = std::max(l.max_y, oy);
+    }
+  }
+  const int pad = grids.pad(), right = grids.stride() - pad, end_y = grids.rows() - pad;
   const auto bound = [&](int a, int x, int y, int level) {
+    const Linear& l = linear[static_cast<size_t>(a)];
     float sum = 0.0f;
+    if (x + l.min_x >= -pad && y + l.min_y >= -pad && x + l.max_x < right && y + l.max_y < end_y) {
+      const float* g = grids.Data(level) + grids.Index(x, y);
+      for (const ptrdiff_t i : l.index) sum += g[i];
+      return sum * inv;
+    }
     for (const auto& [ox, oy] : offsets[static_cast<size_t>(a)]) {
       sum += grids.At(level, x + ox, y + oy);
     }
