@@ -30,6 +30,7 @@ struct EpisodeFlags {
   bool unknown_start = false;  // issue 14
   double odom_drift = 0.0;
   double start_spread_m = 3.0;
+  int alignment_confirmations = 1;
 };
 void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags);
 // --world, --seed and --episodes, as `vorex sim` and `vorex fleet` take them.

@@ -57,6 +57,13 @@ void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags) {
                  "factor (0.01: 1 %); the heading drifts a tenth of it in rad per metre")
       ->check(CLI::Range(0.0, 0.2))
       ->capture_default_str();
+  app.add_option("--confirmations", flags.alignment_confirmations,
+                 "With --unknown-start: registrations after the first that must find the same "
+                 "match before the server takes it (more: fewer wrong merges, later alignment). "
+                 "vorex sim and eval only: vorex fleet's server has vorexd "
+                 "--alignment-confirmations")
+      ->check(CLI::Range(1, 20))
+      ->capture_default_str();
   app.add_option("--start-spread", flags.start_spread_m,
                  "Robots start within this path distance of the first [m]")
       ->check(CLI::Range(1.0, 100.0))

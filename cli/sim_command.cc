@@ -24,6 +24,7 @@ EpisodeConfig MakeEpisodeConfig(const EpisodeFlags& flags, uint64_t seed) {
   config.unknown_start = flags.unknown_start;
   config.odom_drift = flags.odom_drift;
   config.start_spread_m = flags.start_spread_m;
+  config.alignment_confirmations = flags.alignment_confirmations;
   return config;
 }
 

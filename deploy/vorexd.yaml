@@ -94,6 +94,11 @@ return_home: false
 # episode's.
 # target_coverage: 0.9
 
+# Robots without start poses (protocol version 2, README "Robots whose start poses nobody
+# knows"): registrations after the first that must find the same match before the server takes
+# it (flag --alignment-confirmations). More accept fewer wrong merges and align later.
+alignment_confirmations: 1
+
 # Store a merged-map snapshot every this many rounds (and always at the end of an episode);
 # 0: only at the end.
 snapshot_every_steps: 0

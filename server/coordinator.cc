@@ -281,7 +281,14 @@ void Coordinator::UpdateAlignments() {
       if (!robot.candidate || Moved(result.transform, *robot.candidate, params.confirm_translation,
                                     params.confirm_rotation)) {
         robot.candidate = result.transform;
+        robot.confirmations = 0;
         robot.alignment_reason = "matched once: waiting for the next registration to confirm it";
+        continue;
+      }
+      if (++robot.confirmations < params.confirmations) {
+        robot.candidate = result.transform;
+        robot.alignment_reason = "matched " + std::to_string(robot.confirmations + 1) +
+                                 " times: waiting for more registrations to confirm it";
         continue;
       }
       robot.candidate.reset();

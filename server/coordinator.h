@@ -72,6 +72,10 @@ struct AlignmentParams {
     p.max_nodes = 150'000;
     return p;
   }();
+  // Registrations after the first that must find the same match before it is taken. More
+  // accept fewer wrong merges and align later (README, "Robots whose start poses nobody
+  // knows": on the hall 2 instead of 10 wrong estimates in 10 seeds, 75 % aligned instead of 90 %).
+  int confirmations = 1;
   double confirm_translation = 0.3;  // [m]
   double confirm_rotation = 0.05;    // [rad]
   // [m^2] an unaligned robot's map is registered again once it knows this much more area.
@@ -249,6 +253,7 @@ class Coordinator final : public DecisionService {
     int64_t known_at_attempt = 0, known_at_verify = 0, known_at_recheck = 0;  // own-map cells
     bool goal_in_odom = false;       // its open goal was decided on its own map
     std::optional<Pose2> candidate;  // an accepted match awaiting confirmation
+    int confirmations = 0;           // ... by this many registrations since
   };
   bool InMap(const Robot& robot) const { return !robot.odom || robot.alignment.aligned; }
   void IntegrateMerged(const Pose2& pose, const LaserScan& scan);

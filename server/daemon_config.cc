@@ -112,6 +112,7 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
              "return_home",
              "target_coverage",
              "resume_grace_s",
+             "alignment_confirmations",
              "tls"},
             file);
   const auto at = [&](const std::string& key) { return file + ": " + key; };
@@ -144,6 +145,10 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
       throw ConfigError(at("resume_grace_s") + ": must be from 0 to 86400 [s]");
     }
     c.resume_grace_s = v;
+  }
+  if (root["alignment_confirmations"]) {
+    c.hub.alignment_confirmations = static_cast<int>(
+        WholeNumber(root["alignment_confirmations"], at("alignment_confirmations"), 1, 20));
   }
   if (root["target_coverage"]) {
     const double x = Get<double>(root["target_coverage"], at("target_coverage"));

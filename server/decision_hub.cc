@@ -587,6 +587,7 @@ CoordinatorConfig DecisionHub::CoordinatorConfigFor(const GridGeometry& map, uin
   cc.seed = seed;
   cc.decision_budget = config_.decision_budget;
   cc.done_known_share = config_.target_coverage;
+  cc.alignment.confirmations = config_.alignment_confirmations;
   return cc;
 }
 

@@ -132,6 +132,9 @@ struct HubConfig {
   // every robot is answered done. Unset: none (the fleet ends its episodes). An operator's
   // SET_TARGET_COVERAGE changes the open episode's.
   std::optional<double> target_coverage;
+  // AlignmentParams::confirmations of every episode's coordinator (--alignment-confirmations,
+  // key alignment_confirmations): registrations after the first an odom robot's match needs.
+  int alignment_confirmations = 1;
   // vorexd --return-home (key return_home): when a sync round answers every robot no target
   // (done, or no reachable frontier for any of them), the robots are sent home instead, as by
   // an operator's RETURN_HOME: each robot's next goal is its start pose, then returned_home.

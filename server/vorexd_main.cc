@@ -64,6 +64,7 @@ struct Flags {
   bool return_home = false;
   std::optional<double> target_coverage;
   std::optional<double> resume_grace_s;
+  std::optional<int> alignment_confirmations;
 };
 
 // The database could not be opened for this daemon (owned by another process, corrupt, not a
@@ -121,6 +122,7 @@ int Serve(const DaemonConfig& config) {
        std::chrono::duration_cast<std::chrono::milliseconds>(config.hub.decision_budget).count()},
       {"silence_timeout_s", config.hub.silence_timeout_s},
       {"return_home", config.hub.return_home},
+      {"alignment_confirmations", config.hub.alignment_confirmations},
       {"target_coverage", config.hub.target_coverage ? nlohmann::json(*config.hub.target_coverage)
                                                      : nlohmann::json(nullptr)},
       {"listen", config.tcp.host + ":" + std::to_string(config.tcp.port)},
@@ -342,6 +344,11 @@ int main(int argc, char** argv) {
                  "was killed or lost power) and give its robots this many seconds to reconnect; "
                  "0: mark it interrupted instead (config key resume_grace_s, default 60)")
       ->check(CLI::Range(0.0, 86400.0));
+  app.add_option("--alignment-confirmations", f.alignment_confirmations,
+                 "Robots without start poses: registrations after the first that must find "
+                 "the same match before it is taken; more accept fewer wrong merges and align "
+                 "later (config key alignment_confirmations, default 1)")
+      ->check(CLI::Range(1, 20));
   app.add_option("--max-robots", f.max_robots, "Robots per episode (default 64)")
       ->check(CLI::Range(1, 1024));
   app.add_option("--silence-timeout", f.silence_timeout_s,
@@ -402,6 +409,7 @@ int main(int argc, char** argv) {
     if (f.max_robots) config.hub.max_robots = *f.max_robots;
     if (f.return_home) config.hub.return_home = true;
     if (f.resume_grace_s) config.resume_grace_s = *f.resume_grace_s;
+    if (f.alignment_confirmations) config.hub.alignment_confirmations = *f.alignment_confirmations;
     if (f.target_coverage) {
       if (*f.target_coverage <= 0.0) {
         throw ConfigError("--target-coverage: 0 is not a coverage in (0, 1] (0.9 is 90 %)");

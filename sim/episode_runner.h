@@ -61,6 +61,9 @@ struct EpisodeConfig {
   // from N(1, odom_drift) and its heading turns by N(0, odom_drift / 10) rad per metre driven
   // (a wheel radius and a wheel base off by that much); 0: exact odometry.
   double odom_drift = 0.0;
+  // With unknown_start, for the in-process coordinator RunInProcess builds (cli/episodes.cc):
+  // AlignmentParams::confirmations. `vorex fleet` uses its server's.
+  int alignment_confirmations = 1;
   // [m] robots start within this path distance of the first (World::SampleStarts).
   double start_spread_m = World::kTeamSpread;
 };

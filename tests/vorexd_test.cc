@@ -735,6 +735,8 @@ TEST(VorexdCommandTest, TheReliabilityLimitsAreValidated) {
       {"storage:\n  busy_timeot_ms: 5\n", "busy_timeot_ms"},
       {"storage:\n  keep_runs: -1\n", "storage.keep_runs"},
       {"storage:\n  max_age_days: 0\n", "storage.max_age_days"},
+      {"alignment_confirmations: 0\n", "alignment_confirmations"},
+      {"alignment_confirmations: 2.5\n", "alignment_confirmations"},
   };
   for (const auto& [yaml, key] : cases) {
     const std::string file = ConfigFile(dir.path(), "listen: 127.0.0.1:0\n" + yaml);
