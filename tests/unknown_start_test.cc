@@ -60,6 +60,26 @@ TEST(UnknownStartTest, AFleetOverTcpIsAlignedAndExploresAsInProcess) {
       << d.process().Log();
 }
 
+TEST(UnknownStartTest, MoreConfirmationsAlignLaterOnTheServerAsInProcess) {
+  // Each robot waits for two more registrations to find its match: later, and the same on the
+  // server as in process.
+  TempDir dir("unknown-start-confirm");
+  Daemon d(dir.path(), {"--strategy", "cost", "--alignment-confirmations", "3"});
+  const nlohmann::json fleet = RunJson(VOREX_CLI, "fleet --server " + d.url() + " " + kEpisode);
+  const nlohmann::json sim =
+      RunJson(VOREX_CLI, "sim --strategy cost --confirmations 3 " + kEpisode);
+  const nlohmann::json once = RunJson(VOREX_CLI, "sim --strategy cost " + kEpisode);
+  EXPECT_EQ(WithoutWall(fleet), WithoutWall(sim));
+  EXPECT_EQ(d.Stop(), 0) << d.process().Log();
+  for (const int robot : {1, 2}) {
+    const nlohmann::json& later = sim["alignment"][robot];
+    const nlohmann::json& first = once["alignment"][robot];
+    ASSERT_TRUE(first["aligned_s"].is_number()) << once.dump();
+    ASSERT_TRUE(later["aligned_s"].is_number()) << sim.dump();
+    EXPECT_GT(later["aligned_s"].get<double>(), first["aligned_s"].get<double>()) << robot;
+  }
+}
+
 TEST(UnknownStartTest, AFleetOverDdsIsAlignedAndExploresAsInProcess) {
   TempDir dir("unknown-start-dds");
   const std::string domain = std::to_string(testing::LeaseDdsDomain());
