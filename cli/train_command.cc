@@ -92,7 +92,8 @@ void AddTrainOptions(CLI::App& app, TrainOptions& o) {
   app.add_option("--actor-out", o.actor_out,
                  "Actor-only checkpoint, what `--policy` and policies/ use [default: --out "
                  "with .pt]");
-  app.add_option("--resume", o.resume, "Continue from this full training checkpoint");
+  app.add_option("--resume", o.resume,
+                 "Continue from this full training checkpoint (walls: start from this model)");
   app.add_option("--csv", o.csv, "Training curve, one row per episode [default: --out with .csv]");
   app.add_option("--db", o.db, "Also store the final checkpoint in this SQLite file");
   app.add_option("--threads", o.threads, "Torch intra-op threads (1: deterministic)")

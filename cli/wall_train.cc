@@ -120,10 +120,22 @@ int RunWallTrain(const TrainOptions& o) {
       train.size(), held_out.size(), kCrop, kCrop, o.episodes, elapsed());
   if (train.empty()) throw UsageError("no training crops: the episodes met no band cell");
 
-  WallModel model(config);
+  // --resume starts from a trained model (fine-tuning; its "before" line scores it on the
+  // held-out crops of these worlds); otherwise from fresh weights.
+  std::unique_ptr<WallModel> resumed;
+  if (!o.resume.empty()) {
+    try {
+      resumed = WallModel::Load(o.resume);
+    } catch (const std::exception& e) {
+      throw UsageError(std::string("--resume: ") + e.what());
+    }
+  }
+  std::unique_ptr<WallModel> fresh = resumed ? nullptr : std::make_unique<WallModel>(config);
+  WallModel& model = resumed ? *resumed : *fresh;
   std::mt19937_64 rng(o.seed);
   const WallScores before = model.Score(held_out, 0.5);
-  std::printf("before: held-out loss %.4f\n", before.loss);
+  std::printf("before: held-out loss %.4f, at 0.5 precision %.3f recall %.3f\n", before.loss,
+              before.precision(), before.recall());
   for (int epoch = 1; epoch <= o.epochs; ++epoch) {
     const double lr = epoch <= (o.epochs * 2 + 2) / 3 ? 2e-3 : 5e-4;
     const double loss = model.TrainEpoch(train, 16, lr, rng);
