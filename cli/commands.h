@@ -31,6 +31,7 @@ struct EpisodeFlags {
   double odom_drift = 0.0;
   double start_spread_m = 3.0;
   int alignment_confirmations = 1;
+  int alignment_witnesses = 2;
 };
 void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags);
 // --world, --seed and --episodes, as `vorex sim` and `vorex fleet` take them.

@@ -64,6 +64,13 @@ void AddEpisodeFlags(CLI::App& app, EpisodeFlags& flags) {
                  "--alignment-confirmations")
       ->check(CLI::Range(1, 20))
       ->capture_default_str();
+  app.add_option("--witnesses", flags.alignment_witnesses,
+                 "With --unknown-start: scans of other robots that must have seen through where "
+                 "a robot would stand before its match is refused or its estimate undone (the "
+                 "robots see each other on their LiDAR); 0: no such check. vorex sim and eval "
+                 "only: vorex fleet's server has vorexd --alignment-witnesses")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
   app.add_option("--start-spread", flags.start_spread_m,
                  "Robots start within this path distance of the first [m]")
       ->check(CLI::Range(1.0, 100.0))

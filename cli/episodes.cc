@@ -69,6 +69,7 @@ EpisodeResult RunInProcess(const World& world, const std::string& strategy,
   coordinator_config.seed = config.seed;
   coordinator_config.inflation.robot_radius = config.spec.radius;
   coordinator_config.alignment.confirmations = config.alignment_confirmations;
+  coordinator_config.alignment.witness_scans = config.alignment_witnesses;
   // The oracle sees the ground truth, so it is made here with the world, not by name.
   Coordinator coordinator =
       IsGroundTruthStrategy(strategy)

@@ -25,6 +25,7 @@ EpisodeConfig MakeEpisodeConfig(const EpisodeFlags& flags, uint64_t seed) {
   config.odom_drift = flags.odom_drift;
   config.start_spread_m = flags.start_spread_m;
   config.alignment_confirmations = flags.alignment_confirmations;
+  config.alignment_witnesses = flags.alignment_witnesses;
   return config;
 }
 

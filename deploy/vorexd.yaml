@@ -98,6 +98,10 @@ return_home: false
 # knows"): registrations after the first that must find the same match before the server takes
 # it (flag --alignment-confirmations). More accept fewer wrong merges and align later.
 alignment_confirmations: 1
+# Scans of other robots that saw through where such a robot would stand (the robots see each
+# other on their LiDAR) that refuse its match or undo its estimate (flag
+# --alignment-witnesses); 0 turns the check off, for robots the others' LiDAR cannot see.
+alignment_witnesses: 2
 
 # Store a merged-map snapshot every this many rounds (and always at the end of an episode);
 # 0: only at the end.

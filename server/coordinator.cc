@@ -5,6 +5,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <stdexcept>
 
 #include "core/astar.h"
@@ -193,10 +194,18 @@ void Coordinator::Observe(RobotId id, double stamp_s, const Pose2& pose, const L
     if (base_) {
       base_->Integrate(pose, scan);
       base_box_ = base_box_.Union(TouchedBy(base_->geometry(), pose, scan));
+      if (config_.alignment.witness_scans > 0) {
+        witnesses_.push_back({stamp_s, pose, scan});
+        while (!witnesses_.empty() &&
+               witnesses_.front().stamp_s < stamp_s - config_.alignment.witness_window_s) {
+          witnesses_.pop_front();
+        }
+      }
     }
     return;
   }
   robot.scan_log.emplace_back(pose, scan);
+  robot.scan_stamps.push_back(stamp_s);
   if (!robot.solo) {
     // Its own map: the merged map's size, centred where the robot first saw from.
     const GridGeometry& g = merged_.geometry();
@@ -220,6 +229,7 @@ void Coordinator::Observe(RobotId id, double stamp_s, const Pose2& pose, const L
 }
 
 void Coordinator::SetAlignment(Robot& robot, const RegistrationResult& match, const char* reason) {
+  if (std::string_view(reason) != "refined") robot.seen_at.clear();
   robot.alignment = {true,
                      match.transform,
                      match.score,
@@ -242,6 +252,7 @@ void Coordinator::UndoMerge(Robot& robot, const std::string& why) {
   ++robot.alignment.revision;
   robot.alignment.stamp_s = robot.last_stamp_s;
   robot.alignment_reason = "undone: " + why;
+  robot.seen_at.clear();
   robot.known_at_attempt = robot.solo ? robot.solo->merged_map().CountKnown() : 0;
   robot.goal.reset();
   ++merges_undone_;
@@ -255,6 +266,77 @@ void Coordinator::UndoMerge(Robot& robot, const std::string& why) {
   has_costmap_ = false;
   components_.reset();
   dirty_ = {};
+}
+
+Coordinator::WitnessCount Coordinator::Witnessed(const Robot& robot,
+                                                 const Pose2& map_from_odom) const {
+  const AlignmentParams& params = config_.alignment;
+  const std::vector<double>& stamps = robot.scan_stamps;
+  WitnessCount count;
+  if (params.witness_scans <= 0 || stamps.empty()) return count;
+  const double radius = robot.spec.radius;
+  for (const Witness& w : witnesses_) {
+    // Where the robot was at the witness's stamp, in its odom frame: its scan pose of that
+    // stamp, or between the two around it (linearly, when at most witness_gap_s apart), or the
+    // nearest within witness_time_s when there is only one side.
+    const auto after = std::lower_bound(stamps.begin(), stamps.end(), w.stamp_s);
+    const auto k = static_cast<size_t>(after - stamps.begin());
+    std::optional<Point2> odom;
+    if (k < stamps.size() && stamps[k] == w.stamp_s) {
+      odom = robot.scan_log[k].first.position();
+    } else if (k > 0 && k < stamps.size() && stamps[k] - stamps[k - 1] <= params.witness_gap_s) {
+      const double f = (w.stamp_s - stamps[k - 1]) / (stamps[k] - stamps[k - 1]);
+      const Point2 a = robot.scan_log[k - 1].first.position();
+      const Point2 b = robot.scan_log[k].first.position();
+      odom = Point2{a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)};
+    } else if (k > 0 && k == stamps.size() && w.stamp_s - stamps[k - 1] <= params.witness_time_s) {
+      odom = robot.scan_log[k - 1].first.position();
+    } else if (k == 0 && stamps[0] - w.stamp_s <= params.witness_time_s) {
+      odom = robot.scan_log[0].first.position();
+    }
+    if (!odom) continue;
+    const Point2 p = Apply(map_from_odom, *odom);
+    const double dx = p.x - w.pose.x, dy = p.y - w.pose.y;
+    const double d = std::hypot(dx, dy);
+    const LaserScan& scan = w.scan;
+    const double far_side = d + radius + params.witness_margin_m;
+    if (d < 3.0 * radius || !(far_side < scan.range_max) || scan.ranges.empty() ||
+        !(scan.angle_increment > 0.0)) {
+      continue;
+    }
+    // The beams through the core of its disc: within asin(radius / 2 / d) of its bearing.
+    const double half = std::asin(0.5 * radius / d);
+    const double bearing = std::atan2(dy, dx) - w.pose.yaw;
+    const auto n = static_cast<int64_t>(scan.ranges.size());
+    const bool full_turn =
+        static_cast<double>(n) * scan.angle_increment >= 2.0 * std::numbers::pi - 1e-6;
+    const double from = NormalizeAngle(bearing - half - scan.angle_min);  // (-pi, pi]
+    const double start = from < 0.0 && full_turn ? from + 2.0 * std::numbers::pi : from;
+    const auto j0 = static_cast<int64_t>(std::ceil(start / scan.angle_increment));
+    const auto j1 = static_cast<int64_t>(std::floor((start + 2.0 * half) / scan.angle_increment));
+    int through = 0;
+    bool seen = false;
+    for (int64_t j = j0; j <= j1; ++j) {
+      const int64_t i = full_turn ? ((j % n) + n) % n : j;
+      if (i < 0 || i >= n) continue;
+      const double r = scan.ranges[static_cast<size_t>(i)];
+      if (std::isnan(r) || r < scan.range_min) continue;
+      if (r >= far_side) {
+        ++through;
+      } else if (r >= d - radius - params.witness_margin_m) {
+        seen = true;  // it ends on the robot (or about): nothing contradicts it there
+        break;
+      }  // else stopped short by something nearer: no word on the robot
+    }
+    if (!seen && through >= 2) ++count.unseen;
+    if (seen && std::none_of(count.seen_at.begin(), count.seen_at.end(), [&](Point2 q) {
+          return Distance(q, *odom) < params.witness_spacing_m;
+        })) {
+      count.seen_at.push_back(*odom);
+      ++count.seen;
+    }
+  }
+  return count;
 }
 
 void Coordinator::UpdateAlignments() {
@@ -292,6 +374,12 @@ void Coordinator::UpdateAlignments() {
         continue;
       }
       robot.candidate.reset();
+      if (const int unseen = Witnessed(robot, result.transform).unseen;
+          unseen >= params.witness_scans && params.witness_scans > 0) {
+        robot.alignment_reason = "refused: " + std::to_string(unseen) +
+                                 " scans of other robots saw through where it would have been";
+        continue;
+      }
       SetAlignment(robot, result, "matched");
       robot.known_at_verify = known;
       MergeOwnScans(robot);
@@ -302,6 +390,18 @@ void Coordinator::UpdateAlignments() {
       continue;
     }
     robot.known_at_verify = known;
+    const WitnessCount witnessed = Witnessed(robot, robot.alignment.map_from_odom);
+    if (witnessed.unseen >= params.witness_scans && params.witness_scans > 0) {
+      UndoMerge(robot, std::to_string(witnessed.unseen) +
+                           " scans of other robots saw through where it would have been");
+      continue;
+    }
+    for (const Point2& q : witnessed.seen_at) {
+      if (std::none_of(robot.seen_at.begin(), robot.seen_at.end(),
+                       [&](Point2 o) { return Distance(o, q) < params.witness_spacing_m; })) {
+        robot.seen_at.push_back(q);
+      }
+    }
     const OccupancyGrid certain = CropOf(*base_, SearchBox(base_box_, robot.own_box));
     const OccupancyGrid own = CropOf(robot.solo->merged_map(), robot.own_box);
     const RegistrationResult refined =
@@ -331,8 +431,14 @@ void Coordinator::UpdateAlignments() {
     robot.known_at_recheck = known;
     const RegistrationResult global = RegisterMaps(certain, own, params.registration);
     if (global.reason.rfind("ambiguous", 0) == 0) {
-      UndoMerge(robot, "no longer unique: " + global.reason);
-      continue;
+      // Rooms alike, both in the certain map now: kept only when the other robots' scans saw
+      // the robot where the estimate puts it, at witness_scans places, and never saw through
+      // it (witnesses; AlignmentParams).
+      if (params.witness_scans <= 0 || witnessed.unseen > 0 ||
+          static_cast<int>(robot.seen_at.size()) < params.witness_scans) {
+        UndoMerge(robot, "no longer unique: " + global.reason);
+        continue;
+      }
     }
     if (!global.accepted || global.score <= refined.score ||
         !Moved(global.transform, robot.alignment.map_from_odom, params.confirm_translation,
@@ -346,6 +452,10 @@ void Coordinator::UpdateAlignments() {
       continue;
     }
     robot.candidate.reset();
+    if (params.witness_scans > 0 &&
+        Witnessed(robot, global.transform).unseen >= params.witness_scans) {
+      continue;  // the better pose elsewhere is contradicted by what the others saw
+    }
     UndoMerge(robot, "matched elsewhere");
     SetAlignment(robot, global, "matched elsewhere");
     robot.known_at_attempt = known;

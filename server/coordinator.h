@@ -4,6 +4,7 @@
 // simulator and the trainer all call it through DecisionService. It never sees ground truth.
 
 #include <chrono>
+#include <deque>
 #include <map>
 #include <memory>
 #include <optional>
@@ -91,6 +92,26 @@ struct AlignmentParams {
   double update_translation = 0.03;  // [m]
   double update_rotation = 0.01;     // [rad]
   double update_gain = 1.1;          // ... and scoring this many times the current one
+  // Witnesses. The robots see each other on their LiDAR, so a robot of a certain frame whose
+  // scan passed clearly through the place an odom robot would have stood at that moment, under
+  // an estimate, saw that it was not there. A match that this many such scans contradict is
+  // refused, and an estimate they contradict later is undone (Coordinator::Witnessed); 0: no
+  // witness check (robots invisible to each other's LiDAR, whose scans would contradict every
+  // right match). A periodic building (the hall's pillar field and rows of booths) matches a
+  // robot's map onto a copy of the rooms it really is in, which no comparison of the two maps
+  // can refuse while the rooms it really is in are unseen; the others' scans can. And a recheck
+  // that finds an estimate ambiguous (rooms alike, both in the map now) keeps it when witnesses
+  // saw the robot where it puts it at witness_scans places since it was matched, and none in
+  // the window saw through it. Witnesses need the robots' stamps on one clock.
+  int witness_scans = 2;
+  double witness_window_s = 120.0;  // [s] the certain robots' scans kept as witnesses
+  // [s] a witness is compared with the odom robot's pose interpolated between its scans around
+  // the witness's stamp when those are at most witness_gap_s apart, else with its nearest scan
+  // pose when that is within witness_time_s (the first or the last).
+  double witness_gap_s = 1.0;
+  double witness_time_s = 0.1;
+  double witness_margin_m = 0.3;   // [m] a beam passed "clearly" beyond the robot's far side
+  double witness_spacing_m = 0.5;  // [m] between the places where witnesses saw it
 };
 
 struct CoordinatorConfig {
@@ -250,10 +271,14 @@ class Coordinator final : public DecisionService {
     RobotId solo_id;
     CellBox own_box;  // the cells of its own map its scans touched
     std::vector<std::pair<Pose2, LaserScan>> scan_log;  // every scan, at its odom pose
+    std::vector<double> scan_stamps;                    // ... and its stamp [s]
     int64_t known_at_attempt = 0, known_at_verify = 0, known_at_recheck = 0;  // own-map cells
     bool goal_in_odom = false;       // its open goal was decided on its own map
     std::optional<Pose2> candidate;  // an accepted match awaiting confirmation
     int confirmations = 0;           // ... by this many registrations since
+    // The places (odom frame), witness_spacing_m apart, where witnesses saw it under its
+    // estimate since that was matched (refinements keep them; an undo clears them).
+    std::vector<Point2> seen_at;
   };
   bool InMap(const Robot& robot) const { return !robot.odom || robot.alignment.aligned; }
   void IntegrateMerged(const Pose2& pose, const LaserScan& scan);
@@ -263,6 +288,18 @@ class Coordinator final : public DecisionService {
   void SetAlignment(Robot& robot, const RegistrationResult& match, const char* reason);
   void MergeOwnScans(Robot& robot);
   void UndoMerge(Robot& robot, const std::string& why);
+  // What the witnesses (AlignmentParams::witness_scans) say of "robot" (an odom robot) under
+  // "map_from_odom": the scans of other robots of certain frames stamped within reach of one of
+  // its poses (witness_gap_s, witness_time_s) whose beams through the core of its disc there
+  // (half its radius) all ran past its far side by witness_margin_m or more (at least two
+  // beams, none ending on or before it but those stopped short by something nearer): "unseen";
+  // and the places, witness_spacing_m apart, where such a beam ended on it: "seen".
+  struct WitnessCount {
+    int unseen = 0;
+    int seen = 0;
+    std::vector<Point2> seen_at;  // those places, in its odom frame
+  };
+  WitnessCount Witnessed(const Robot& robot, const Pose2& map_from_odom) const;
   // The decisions for "ids" (robots in "map"): replies and records, in the order of "ids",
   // nothing kept in decisions_ yet.
   void DecideInMap(std::span<const RobotId> ids, double stamp_s, std::vector<GoalReply>& replies,
@@ -299,6 +336,14 @@ class Coordinator final : public DecisionService {
   // known, or the robot defining "map"), kept once an odom robot may merge by registration;
   // the boxes of "merged_" and of it that scans touched.
   std::optional<LogOddsMap> base_;
+  // The scans of the robots of certain frames within AlignmentParams::witness_window_s of the
+  // newest, kept with base_ (Witnessed).
+  struct Witness {
+    double stamp_s;
+    Pose2 pose;  // in "map"
+    LaserScan scan;
+  };
+  std::deque<Witness> witnesses_;
   CellBox merged_box_, base_box_;
   bool has_odom_robots_ = false;
   int64_t merges_undone_ = 0;

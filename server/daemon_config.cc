@@ -113,6 +113,7 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
              "target_coverage",
              "resume_grace_s",
              "alignment_confirmations",
+             "alignment_witnesses",
              "tls"},
             file);
   const auto at = [&](const std::string& key) { return file + ": " + key; };
@@ -149,6 +150,10 @@ DaemonConfig LoadDaemonConfig(const std::filesystem::path& path) {
   if (root["alignment_confirmations"]) {
     c.hub.alignment_confirmations = static_cast<int>(
         WholeNumber(root["alignment_confirmations"], at("alignment_confirmations"), 1, 20));
+  }
+  if (root["alignment_witnesses"]) {
+    c.hub.alignment_witnesses = static_cast<int>(
+        WholeNumber(root["alignment_witnesses"], at("alignment_witnesses"), 0, 100));
   }
   if (root["target_coverage"]) {
     const double x = Get<double>(root["target_coverage"], at("target_coverage"));

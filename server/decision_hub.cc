@@ -588,6 +588,7 @@ CoordinatorConfig DecisionHub::CoordinatorConfigFor(const GridGeometry& map, uin
   cc.decision_budget = config_.decision_budget;
   cc.done_known_share = config_.target_coverage;
   cc.alignment.confirmations = config_.alignment_confirmations;
+  cc.alignment.witness_scans = config_.alignment_witnesses;
   return cc;
 }
 

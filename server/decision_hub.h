@@ -135,6 +135,10 @@ struct HubConfig {
   // AlignmentParams::confirmations of every episode's coordinator (--alignment-confirmations,
   // key alignment_confirmations): registrations after the first an odom robot's match needs.
   int alignment_confirmations = 1;
+  // AlignmentParams::witness_scans (--alignment-witnesses, key alignment_witnesses): scans of
+  // other robots that saw through where an odom robot would stand that refuse its match or
+  // undo its estimate; 0: no witness check (robots invisible to each other's LiDAR).
+  int alignment_witnesses = 2;
   // vorexd --return-home (key return_home): when a sync round answers every robot no target
   // (done, or no reachable frontier for any of them), the robots are sent home instead, as by
   // an operator's RETURN_HOME: each robot's next goal is its start pose, then returned_home.

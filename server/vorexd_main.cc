@@ -65,6 +65,7 @@ struct Flags {
   std::optional<double> target_coverage;
   std::optional<double> resume_grace_s;
   std::optional<int> alignment_confirmations;
+  std::optional<int> alignment_witnesses;
 };
 
 // The database could not be opened for this daemon (owned by another process, corrupt, not a
@@ -123,6 +124,7 @@ int Serve(const DaemonConfig& config) {
       {"silence_timeout_s", config.hub.silence_timeout_s},
       {"return_home", config.hub.return_home},
       {"alignment_confirmations", config.hub.alignment_confirmations},
+      {"alignment_witnesses", config.hub.alignment_witnesses},
       {"target_coverage", config.hub.target_coverage ? nlohmann::json(*config.hub.target_coverage)
                                                      : nlohmann::json(nullptr)},
       {"listen", config.tcp.host + ":" + std::to_string(config.tcp.port)},
@@ -349,6 +351,12 @@ int main(int argc, char** argv) {
                  "the same match before it is taken; more accept fewer wrong merges and align "
                  "later (config key alignment_confirmations, default 1)")
       ->check(CLI::Range(1, 20));
+  app.add_option("--alignment-witnesses", f.alignment_witnesses,
+                 "Robots without start poses: scans of other robots that saw through where a "
+                 "robot would stand (robots see each other on their LiDAR) that refuse its match "
+                 "or undo its estimate; 0: no such check, for robots the others' LiDAR cannot see "
+                 "(config key alignment_witnesses, default 2)")
+      ->check(CLI::Range(0, 100));
   app.add_option("--max-robots", f.max_robots, "Robots per episode (default 64)")
       ->check(CLI::Range(1, 1024));
   app.add_option("--silence-timeout", f.silence_timeout_s,
@@ -410,6 +418,7 @@ int main(int argc, char** argv) {
     if (f.return_home) config.hub.return_home = true;
     if (f.resume_grace_s) config.resume_grace_s = *f.resume_grace_s;
     if (f.alignment_confirmations) config.hub.alignment_confirmations = *f.alignment_confirmations;
+    if (f.alignment_witnesses) config.hub.alignment_witnesses = *f.alignment_witnesses;
     if (f.target_coverage) {
       if (*f.target_coverage <= 0.0) {
         throw ConfigError("--target-coverage: 0 is not a coverage in (0, 1] (0.9 is 90 %)");

@@ -64,6 +64,8 @@ struct EpisodeConfig {
   // With unknown_start, for the in-process coordinator RunInProcess builds (cli/episodes.cc):
   // AlignmentParams::confirmations. `vorex fleet` uses its server's.
   int alignment_confirmations = 1;
+  // ... and AlignmentParams::witness_scans (0: no witness check).
+  int alignment_witnesses = 2;
   // [m] robots start within this path distance of the first (World::SampleStarts).
   double start_spread_m = World::kTeamSpread;
 };

@@ -133,32 +133,64 @@ INSTANTIATE_TEST_SUITE_P(
       return name;
     });
 
-// The coordinator's odom robots (server/coordinator.h AlignmentParams), in process, on a world
-// of rows of rooms alike: the hall, three robots up to 10 m apart, seed 1 (its trajectory is
-// deterministic). robot1's first rooms match onto the wrong ones, the merge is undone once the
-// certain robot's map shows it is no longer unique, and robot1 ends aligned within 0.1 m.
-TEST(OdomRobotTest, AWrongMergeIsUndoneAndTheRobotEndsAlignedRight) {
+// The hall's episode of three odom robots up to 10 m apart with "cost", in process: the
+// coordinator's odom robots (server/coordinator.h AlignmentParams) with "witness_scans".
+EpisodeResult HallOdomEpisode(uint64_t seed, int witness_scans, int64_t* undone = nullptr) {
   const World world = MakeWorld("hall");
   EpisodeConfig config;
   config.robots = 3;
-  config.seed = 1;
+  config.seed = seed;
   config.unknown_start = true;
   config.start_spread_m = 10.0;
   CoordinatorConfig coordinator_config;
   coordinator_config.map_geometry = UnknownStartMapGeometry(world.geometry(), config.seed);
   coordinator_config.strategy = "cost";
   coordinator_config.seed = config.seed;
+  coordinator_config.alignment.witness_scans = witness_scans;
   Coordinator coordinator(coordinator_config);
-  const EpisodeResult result = RunEpisode(world, config, coordinator);
+  EpisodeResult result = RunEpisode(world, config, coordinator);
+  if (undone) *undone = coordinator.merges_undone();
+  return result;
+}
+
+// The maps alone, without witnesses, on a world of rows of rooms alike: the hall, seed 1 (its
+// trajectory is deterministic). robot1's first rooms match onto the wrong ones, the merge is
+// undone once the certain robot's map shows it is no longer unique, and robot1 ends aligned
+// within 0.1 m.
+TEST(OdomRobotTest, AWrongMergeIsUndoneAndTheRobotEndsAlignedRight) {
+  int64_t undone = 0;
+  const EpisodeResult result = HallOdomEpisode(1, /*witness_scans=*/0, &undone);
   EXPECT_TRUE(result.success);
   ASSERT_EQ(result.tracks.size(), 3u);
   const AlignmentTrack& robot1 = result.tracks[1].alignment;
   EXPECT_GE(robot1.wrong, 1);
   EXPECT_GE(robot1.undone, 1);
-  EXPECT_GE(coordinator.merges_undone(), 1);
+  EXPECT_GE(undone, 1);
   EXPECT_TRUE(robot1.aligned_at_end);
   EXPECT_LE(robot1.error_m, 0.1);
   EXPECT_LE(robot1.error_rad, 2.0 * std::numbers::pi / 180.0);
+}
+
+// Hall seed 4: robot2's map matches onto a copy of its rooms 5.2 m from the truth (the booths'
+// period), and nothing in the two maps ever contradicts it: without witnesses the wrong merge
+// is accepted and still stands at the end. With them (the default), robot0's scans ran through
+// the place robot2 would have stood, the match is refused, and every robot ends aligned right.
+TEST(OdomRobotTest, WitnessesRefuseAMatchTheMapsCannot) {
+  const EpisodeResult blind = HallOdomEpisode(4, /*witness_scans=*/0);
+  ASSERT_EQ(blind.tracks.size(), 3u);
+  EXPECT_GE(blind.tracks[2].alignment.wrong, 1);
+  EXPECT_TRUE(blind.tracks[2].alignment.aligned_at_end);
+  EXPECT_GT(blind.tracks[2].alignment.error_m, 1.0);
+
+  const EpisodeResult witnessed = HallOdomEpisode(4, AlignmentParams{}.witness_scans);
+  EXPECT_TRUE(witnessed.success);
+  ASSERT_EQ(witnessed.tracks.size(), 3u);
+  for (const RobotTrack& track : witnessed.tracks) {
+    EXPECT_EQ(track.alignment.wrong, 0) << track.name;
+    EXPECT_TRUE(track.alignment.aligned_at_end) << track.name;
+    EXPECT_LE(track.alignment.error_m, 0.1) << track.name;
+    EXPECT_LE(track.alignment.error_rad, 2.0 * std::numbers::pi / 180.0) << track.name;
+  }
 }
 
 // Before it is aligned an odom robot is decided for on its own map: its goals are in its odom

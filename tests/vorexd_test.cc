@@ -737,6 +737,8 @@ TEST(VorexdCommandTest, TheReliabilityLimitsAreValidated) {
       {"storage:\n  max_age_days: 0\n", "storage.max_age_days"},
       {"alignment_confirmations: 0\n", "alignment_confirmations"},
       {"alignment_confirmations: 2.5\n", "alignment_confirmations"},
+      {"alignment_witnesses: -1\n", "alignment_witnesses"},
+      {"alignment_witnesses: 101\n", "alignment_witnesses"},
   };
   for (const auto& [yaml, key] : cases) {
     const std::string file = ConfigFile(dir.path(), "listen: 127.0.0.1:0\n" + yaml);
