@@ -268,6 +268,13 @@ void Coordinator::UndoMerge(Robot& robot, const std::string& why) {
   dirty_ = {};
 }
 
+Coordinator::WitnessCount Coordinator::witnesses(RobotId id, const Pose2& map_from_odom) const {
+  const auto it = robots_.find(id);
+  if (it == robots_.end()) throw std::out_of_range("unknown robot id " + ToString(id));
+  if (!it->second.odom || it->second.defines_map) return {};
+  return Witnessed(it->second, map_from_odom);
+}
+
 Coordinator::WitnessCount Coordinator::Witnessed(const Robot& robot,
                                                  const Pose2& map_from_odom) const {
   const AlignmentParams& params = config_.alignment;
@@ -301,32 +308,49 @@ Coordinator::WitnessCount Coordinator::Witnessed(const Robot& robot,
     const LaserScan& scan = w.scan;
     const double far_side = d + radius + params.witness_margin_m;
     if (d < 3.0 * radius || !(far_side < scan.range_max) || scan.ranges.empty() ||
-        !(scan.angle_increment > 0.0)) {
+        !(std::abs(scan.angle_increment) > 0.0)) {
       continue;
     }
-    // The beams through the core of its disc: within asin(radius / 2 / d) of its bearing.
+    // The beams through the core of its disc: within asin(radius / 2 / d) of its bearing. By
+    // ascending angle (a LiDAR may number its beams clockwise): "v" counts |angle_increment|
+    // steps from the smallest beam angle.
     const double half = std::asin(0.5 * radius / d);
-    const double bearing = std::atan2(dy, dx) - w.pose.yaw;
     const auto n = static_cast<int64_t>(scan.ranges.size());
-    const bool full_turn =
-        static_cast<double>(n) * scan.angle_increment >= 2.0 * std::numbers::pi - 1e-6;
-    const double from = NormalizeAngle(bearing - half - scan.angle_min);  // (-pi, pi]
-    const double start = from < 0.0 && full_turn ? from + 2.0 * std::numbers::pi : from;
-    const auto j0 = static_cast<int64_t>(std::ceil(start / scan.angle_increment));
-    const auto j1 = static_cast<int64_t>(std::floor((start + 2.0 * half) / scan.angle_increment));
+    const double step = std::abs(scan.angle_increment);
+    const bool clockwise = scan.angle_increment < 0.0;
+    const double lowest = clockwise
+                              ? scan.angle_min + static_cast<double>(n - 1) * scan.angle_increment
+                              : scan.angle_min;
+    const double turn = 2.0 * std::numbers::pi;
+    const bool full_turn = static_cast<double>(n) * step >= turn - 1e-6;
+    double start = std::fmod(std::atan2(dy, dx) - w.pose.yaw - half - lowest, turn);  // [0, 2 pi)
+    if (start < 0.0) start += turn;
     int through = 0;
     bool seen = false;
-    for (int64_t j = j0; j <= j1; ++j) {
-      const int64_t i = full_turn ? ((j % n) + n) % n : j;
-      if (i < 0 || i >= n) continue;
-      const double r = scan.ranges[static_cast<size_t>(i)];
-      if (std::isnan(r) || r < scan.range_min) continue;
+    // One beam: true when the look is over (the beam ended on the robot).
+    const auto look = [&](int64_t v) {
+      if (full_turn) v = ((v % n) + n) % n;
+      if (v < 0 || v >= n) return false;
+      const double r = scan.ranges[static_cast<size_t>(clockwise ? n - 1 - v : v)];
+      if (std::isnan(r) || r < scan.range_min) return false;
       if (r >= far_side) {
         ++through;
-      } else if (r >= d - radius - params.witness_margin_m) {
+        return false;
+      }
+      if (r >= d - radius - params.witness_margin_m) {
         seen = true;  // it ends on the robot (or about): nothing contradicts it there
-        break;
-      }  // else stopped short by something nearer: no word on the robot
+        return true;
+      }
+      return false;  // stopped short by something nearer: no word on the robot
+    };
+    const auto v0 = static_cast<int64_t>(std::ceil(start / step));
+    const auto v1 = static_cast<int64_t>(std::floor((start + 2.0 * half) / step));
+    bool done = false;
+    for (int64_t v = v0; v <= v1 && !done; ++v) done = look(v);
+    // A window across the lowest angle: its far part is at the scan's first beams.
+    if (!full_turn && start + 2.0 * half >= turn) {
+      const auto v2 = static_cast<int64_t>(std::floor((start + 2.0 * half - turn) / step));
+      for (int64_t v = 0; v <= v2 && !done; ++v) done = look(v);
     }
     if (!seen && through >= 2) ++count.unseen;
     if (seen && std::none_of(count.seen_at.begin(), count.seen_at.end(), [&](Point2 q) {

@@ -243,6 +243,22 @@ class Coordinator final : public DecisionService {
     Pose2 start, latest;
   };
   std::optional<OdomPoses> odom_poses(RobotId robot) const;
+
+  // What the witnesses (AlignmentParams::witness_scans) say of odom robot "robot" under
+  // "map_from_odom": the scans of other robots of certain frames stamped within reach of one of
+  // its poses (witness_gap_s, witness_time_s) whose beams through the core of its disc there
+  // (half its radius) all ran past its far side by witness_margin_m or more (at least two
+  // beams, none ending on or before it but those stopped short by something nearer): "unseen";
+  // and the places, witness_spacing_m apart, where such a beam ended on it: "seen".
+  struct WitnessCount {
+    int unseen = 0;
+    int seen = 0;
+    std::vector<Point2> seen_at;  // those places, in its odom frame
+  };
+  // Throws std::out_of_range for an unknown robot; all zero for one that is not an odom robot
+  // (or the one defining "map").
+  WitnessCount witnesses(RobotId robot, const Pose2& map_from_odom) const;
+
   std::string_view strategy_name() const { return strategy_->Name(); }
 
  private:
@@ -288,17 +304,7 @@ class Coordinator final : public DecisionService {
   void SetAlignment(Robot& robot, const RegistrationResult& match, const char* reason);
   void MergeOwnScans(Robot& robot);
   void UndoMerge(Robot& robot, const std::string& why);
-  // What the witnesses (AlignmentParams::witness_scans) say of "robot" (an odom robot) under
-  // "map_from_odom": the scans of other robots of certain frames stamped within reach of one of
-  // its poses (witness_gap_s, witness_time_s) whose beams through the core of its disc there
-  // (half its radius) all ran past its far side by witness_margin_m or more (at least two
-  // beams, none ending on or before it but those stopped short by something nearer): "unseen";
-  // and the places, witness_spacing_m apart, where such a beam ended on it: "seen".
-  struct WitnessCount {
-    int unseen = 0;
-    int seen = 0;
-    std::vector<Point2> seen_at;  // those places, in its odom frame
-  };
+  // witnesses() of "robot", an odom robot.
   WitnessCount Witnessed(const Robot& robot, const Pose2& map_from_odom) const;
   // The decisions for "ids" (robots in "map"): replies and records, in the order of "ids",
   // nothing kept in decisions_ yet.

@@ -395,5 +395,83 @@ TEST(CoordinatorTest, AStrategyWithoutACellLeavesTheRecordsCellNone) {
   EXPECT_EQ(c.decisions().back().cell, DecisionCell{});
 }
 
+// Witnesses (AlignmentParams::witness_scans): robot0 (start pose known) looks from (1, 3); the
+// odom robot stood still at its odom origin. Under an estimate that puts it 2 m away at a
+// bearing of 0.5 rad from robot0, a scan whose beams ran on to range_max there saw through it
+// ("unseen"); one whose beams ended on it saw it ("seen"). A LiDAR that numbers its beams clockwise
+// says the same; a scan stamped far from any of its poses, or one that did not look that way, says
+// nothing.
+LaserScan WitnessScan(float ahead, double angle_min = -std::numbers::pi,
+                      double increment = 2.0 * std::numbers::pi / 720, int beams = 720) {
+  LaserScan scan;
+  scan.angle_min = angle_min;
+  scan.angle_increment = increment;
+  scan.range_min = 0.12;
+  scan.range_max = 5.0;
+  for (int i = 0; i < beams; ++i) {
+    const double a = NormalizeAngle(scan.AngleOf(i));
+    // "ahead" around the bearing 0.5 rad, 1 m elsewhere (a wall)
+    scan.ranges.push_back(std::abs(a - 0.5) < 0.2 ? ahead : 1.0f);
+  }
+  return scan;
+}
+
+TEST(CoordinatorTest, WitnessesSayWhetherTheyCouldHaveSeenAnOdomRobotThere) {
+  Coordinator c(Config());
+  const RobotId seer = c.Register({"seer", RobotSpec{}, Pose2{1.0, 3.0, 0.0}});
+  const RobotId odom = c.Register({"odom", RobotSpec{}, std::nullopt});
+  // map <- odom: the odom robot 2 m from robot0 at a bearing of 0.5 rad
+  const Pose2 in_front{1.0 + 2.0 * std::cos(0.5), 3.0 + 2.0 * std::sin(0.5), 0.0};
+  const Pose2 aside{3.0, 5.5, 0.0};  // ... or at (3, 5.5), where robot0 did not look
+  for (const double t : {1.0, 2.0, 3.0}) c.Observe(odom, t, Pose2{}, RoomScan(Pose2{}));
+  EXPECT_EQ(c.witnesses(odom, in_front).unseen, 0);  // no witness yet
+
+  c.Observe(seer, 1.0, Pose2{1.0, 3.0, 0.0}, WitnessScan(5.0f));
+  c.Observe(seer, 1.5, Pose2{1.0, 3.0, 0.0}, WitnessScan(4.0f));
+  EXPECT_EQ(c.witnesses(odom, in_front).unseen, 2);
+  EXPECT_EQ(c.witnesses(odom, in_front).seen, 0);
+  EXPECT_EQ(c.witnesses(odom, aside).unseen, 0);
+
+  // Beams that end on its disc (2 m ahead, its near side at 1.9 m) saw it; one place, however
+  // many scans, since it stood still.
+  c.Observe(seer, 2.0, Pose2{1.0, 3.0, 0.0}, WitnessScan(1.92f));
+  c.Observe(seer, 2.5, Pose2{1.0, 3.0, 0.0}, WitnessScan(1.95f));
+  EXPECT_EQ(c.witnesses(odom, in_front).seen, 1);
+  EXPECT_EQ(c.witnesses(odom, in_front).unseen, 2);
+  // Beams stopped short by something nearer say nothing of it.
+  c.Observe(seer, 2.8, Pose2{1.0, 3.0, 0.0}, WitnessScan(1.2f));
+  EXPECT_EQ(c.witnesses(odom, in_front).unseen, 2);
+
+  // Clockwise beam order (angle_min +pi, negative increment): the same beams, the same word.
+  c.Observe(seer, 3.0, Pose2{1.0, 3.0, 0.0},
+            WitnessScan(5.0f, std::numbers::pi, -2.0 * std::numbers::pi / 720));
+  EXPECT_EQ(c.witnesses(odom, in_front).unseen, 3);
+  // A scan that looked backwards only (a 90-degree field of view around -x) says nothing.
+  // (A beam order mixed up would read there: the bearing -0.5 rad holds 1 m walls.)
+  c.Observe(seer, 3.0, Pose2{1.0, 3.0, 0.0},
+            WitnessScan(5.0f, 0.75 * std::numbers::pi, std::numbers::pi / 360, 180));
+  EXPECT_EQ(c.witnesses(odom, in_front).unseen, 3);
+  // Stamped long after the odom robot's last pose: nothing is known of where it was then.
+  c.Observe(seer, 10.0, Pose2{1.0, 3.0, 0.0}, WitnessScan(5.0f));
+  EXPECT_EQ(c.witnesses(odom, in_front).unseen, 3);
+
+  // Not an odom robot, or unknown.
+  EXPECT_EQ(c.witnesses(seer, in_front).unseen, 0);
+  EXPECT_THROW(c.witnesses(RobotId(99), in_front), std::out_of_range);
+}
+
+// With witness_scans 0 no scan is kept as a witness.
+TEST(CoordinatorTest, NoWitnessesWhenTheCheckIsOff) {
+  CoordinatorConfig config = Config();
+  config.alignment.witness_scans = 0;
+  Coordinator c(config);
+  const RobotId seer = c.Register({"seer", RobotSpec{}, Pose2{1.0, 3.0, 0.0}});
+  const RobotId odom = c.Register({"odom", RobotSpec{}, std::nullopt});
+  c.Observe(odom, 1.0, Pose2{}, RoomScan(Pose2{}));
+  c.Observe(seer, 1.0, Pose2{1.0, 3.0, 0.0}, WitnessScan(5.0f));
+  c.Observe(seer, 1.0, Pose2{1.0, 3.0, 0.0}, WitnessScan(5.0f));
+  EXPECT_EQ(c.witnesses(odom, Pose2{3.0, 3.0, 0.0}).unseen, 0);
+}
+
 }  // namespace
 }  // namespace vorex
