@@ -121,7 +121,11 @@ void RecordEpisode(RunStore& store, int64_t run, int index, const EpisodeConfig&
   Transaction transaction(store.database());
   const EpisodeId episode = store.BeginEpisode(RunId{run}, index, result.seed, strategy, world);
   for (size_t r = 0; r < result.tracks.size(); ++r) {
-    store.AddRobot(episode, static_cast<int>(r), result.tracks[r].name, config.spec);
+    store.AddRobot(episode, static_cast<int>(r), result.tracks[r].name, config.spec,
+                   config.unknown_start ? GoalFrame::kOdom : GoalFrame::kMap);
+  }
+  for (const auto& [robot, alignment] : coordinator.alignment_log()) {
+    store.RecordAlignment(episode, {robot.value, alignment});
   }
   const GridGeometry& geometry = coordinator.merged_map().geometry();
   for (const AnsweredDecision& d : coordinator.decisions()) {

@@ -132,6 +132,7 @@ std::optional<Coordinator::OdomPoses> Coordinator::odom_poses(RobotId id) const 
 RobotId Coordinator::Register(const RobotHello& hello) {
   const RobotId id(next_id_++);
   Robot robot;
+  robot.id = id;
   robot.name = hello.name;
   robot.spec = hello.spec;
   robot.pose = hello.start_pose.value_or(Pose2{});
@@ -145,6 +146,7 @@ RobotId Coordinator::Register(const RobotHello& hello) {
       robot.defines_map = true;
       robot.alignment = {true, Pose2{}, 1.0, 1.0, 1, 0.0};
       robot.alignment_reason = "defines map";
+      alignment_log_.emplace_back(id, robot.alignment);
     } else {
       robot.alignment_reason = "not aligned yet: no scan";
       if (!base_) {
@@ -237,6 +239,7 @@ void Coordinator::SetAlignment(Robot& robot, const RegistrationResult& match, co
                      robot.alignment.revision + 1,
                      robot.last_stamp_s};
   robot.alignment_reason = reason;
+  alignment_log_.emplace_back(robot.id, robot.alignment);
 }
 
 void Coordinator::MergeOwnScans(Robot& robot) {
@@ -252,6 +255,7 @@ void Coordinator::UndoMerge(Robot& robot, const std::string& why) {
   ++robot.alignment.revision;
   robot.alignment.stamp_s = robot.last_stamp_s;
   robot.alignment_reason = "undone: " + why;
+  alignment_log_.emplace_back(robot.id, robot.alignment);
   robot.seen_at.clear();
   robot.known_at_attempt = robot.solo ? robot.solo->merged_map().CountKnown() : 0;
   robot.goal.reset();
@@ -770,6 +774,7 @@ void Coordinator::RestoreState(const state::CoordinatorState& saved,
                                   " is repeated or not below next_id");
     }
     Robot robot;
+    robot.id = id;
     robot.name = r.name();
     robot.spec = wire::FromWire(r.spec(), "coordinator.robots.spec").ValueOrThrow();
     robot.pose = wire::FromWire(r.pose(), "coordinator.robots.pose").ValueOrThrow();

@@ -258,11 +258,18 @@ class Coordinator final : public DecisionService {
   // Throws std::out_of_range for an unknown robot; all zero for one that is not an odom robot
   // (or the one defining "map").
   WitnessCount witnesses(RobotId robot, const Pose2& map_from_odom) const;
+  // Every estimate of the odom robots' frames so far, in the order made (a new revision each:
+  // aligned, refined, matched elsewhere, undone; the robot defining "map" has its identity at
+  // registration): what storage's alignments table keeps (storage/SCHEMA.md).
+  const std::vector<std::pair<RobotId, OdomAlignment>>& alignment_log() const {
+    return alignment_log_;
+  }
 
   std::string_view strategy_name() const { return strategy_->Name(); }
 
  private:
   struct Robot {
+    RobotId id;
     std::string name;
     RobotSpec spec;
     Pose2 pose;
@@ -353,6 +360,7 @@ class Coordinator final : public DecisionService {
   CellBox merged_box_, base_box_;
   bool has_odom_robots_ = false;
   int64_t merges_undone_ = 0;
+  std::vector<std::pair<RobotId, OdomAlignment>> alignment_log_;
   int next_id_ = 0;  // the next RobotId's value
   int step_ = 0;
   double first_stamp_s_ = -1.0;

@@ -558,8 +558,10 @@ void DecisionHub::OnHello(SessionId id, Session& session, const wire::Hello& hel
   er.last_heard = session.last_heard;
   // Stored now if the database takes it, else before its first decision (Deliver).
   er.stored =
-      StoreSafely("add robot " + ToString(robot) + " to episode " + EpisodeLabel(episode),
-                  [&] { store_->AddRobot(*episode.stored, robot.value, h.robot_name, h.spec); });
+      StoreSafely("add robot " + ToString(robot) + " to episode " + EpisodeLabel(episode), [&] {
+        store_->AddRobot(*episode.stored, robot.value, h.robot_name, h.spec,
+                         er.odom ? GoalFrame::kOdom : GoalFrame::kMap);
+      });
   episode.robots[robot] = er;
   SendWelcome(session, episode, robot, h.protocol_version);
   spdlog::info("robot {} \"{}\" joined episode {} ({})", robot, h.robot_name, EpisodeLabel(episode),
@@ -1051,6 +1053,21 @@ void DecisionHub::SendAlignments() {
     *message.mutable_alignment() = wire::ToWire(wire::MapAlignmentInfo{id, alignment, reason});
     session->second.sink->Send(message);
   }
+  // Every estimate, into the alignments table, in the order made; those of a robot not stored
+  // yet wait for it (it is stored before its first decision).
+  const auto& log = episode.coordinator->alignment_log();
+  if (!store_ || !episode.stored || episode.alignments_stored >= log.size()) return;
+  StoreSafely("record the alignments of episode " + EpisodeLabel(episode), [&] {
+    Transaction transaction(store_->database());
+    size_t next = episode.alignments_stored;
+    for (; next < log.size(); ++next) {
+      const auto robot = episode.robots.find(log[next].first);
+      if (robot == episode.robots.end() || !robot->second.stored) break;
+      store_->RecordAlignment(*episode.stored, {log[next].first.value, log[next].second});
+    }
+    transaction.Commit();
+    episode.alignments_stored = next;
+  });
 }
 
 void DecisionHub::FlushObservations(Episode& episode) {
@@ -1103,7 +1120,8 @@ void DecisionHub::Deliver(std::vector<std::pair<RobotId, EpisodeRobot::Unsent>> 
         EpisodeRobot& robot = episode.robots.at(id);
         const NewDecision& d = goal.decision;
         if (!robot.stored) {
-          store_->AddRobot(d.episode, d.robot_index, robot.name, robot.spec);
+          store_->AddRobot(d.episode, d.robot_index, robot.name, robot.spec,
+                           robot.odom ? GoalFrame::kOdom : GoalFrame::kMap);
           robot.stored = true;
         }
         const DecisionId decision = store_->RecordDecision(d);

@@ -304,6 +304,7 @@ class DecisionHub final : public FleetHub {
     uint64_t next_seq = 0;
     int rounds = 0;
     int64_t out_of_time_rounds = 0;  // the coordinator's count, as last logged
+    size_t alignments_stored = 0;    // entries of the coordinator's alignment_log() stored
     double last_stamp_s = 0.0;
     std::optional<wire::EpisodeReport> report;
     std::chrono::steady_clock::time_point started_at;

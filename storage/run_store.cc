@@ -642,13 +642,16 @@ std::optional<StoredEpisode> RunStore::GetEpisode(EpisodeId episode) {
 }
 
 StoredRobotId RunStore::AddRobot(EpisodeId episode, int index, std::string_view name,
-                                 const RobotSpec& spec) {
+                                 const RobotSpec& spec, GoalFrame frame) {
   Transaction transaction(db_);
-  db_.Prepare("INSERT INTO robots (episode_id, robot_index, name, spec) VALUES (?1, ?2, ?3, ?4)")
+  db_.Prepare(
+         "INSERT INTO robots (episode_id, robot_index, name, spec, frame) VALUES (?1, ?2, ?3, "
+         "?4, ?5)")
       .BindInt(1, episode.value)
       .BindInt(2, index)
       .BindText(3, name)
       .BindText(4, SpecToJson(spec))
+      .BindText(5, ToString(frame))
       .Run();
   const StoredRobotId id{db_.LastInsertRowId()};
   transaction.Commit();
@@ -657,15 +660,80 @@ StoredRobotId RunStore::AddRobot(EpisodeId episode, int index, std::string_view 
 
 std::vector<StoredRobot> RunStore::ListRobots(EpisodeId episode) {
   Statement q = db_.Prepare(
-      "SELECT id, robot_index, name, spec FROM robots WHERE episode_id = ?1 "
+      "SELECT id, robot_index, name, spec, frame FROM robots WHERE episode_id = ?1 "
       "ORDER BY robot_index");
   q.BindInt(1, episode.value);
   std::vector<StoredRobot> robots;
   while (q.Step()) {
     robots.push_back({StoredRobotId{q.ColumnInt(0)}, episode, static_cast<int>(q.ColumnInt(1)),
-                      q.ColumnText(2), SpecFromJson(q.ColumnText(3), path())});
+                      q.ColumnText(2), SpecFromJson(q.ColumnText(3), path()),
+                      q.ColumnText(4) == "odom" ? GoalFrame::kOdom : GoalFrame::kMap});
   }
   return robots;
+}
+
+void RunStore::RecordAlignment(EpisodeId episode, const StoredAlignment& a) {
+  const OdomAlignment& e = a.alignment;
+  RequireFinite(e.stamp_s, "alignment stamp");
+  RequireFinite(e.map_from_odom.x, "alignment x");
+  RequireFinite(e.map_from_odom.y, "alignment y");
+  RequireFinite(e.map_from_odom.yaw, "alignment yaw");
+  RequireFinite(e.score, "alignment score");
+  RequireFinite(e.agreement, "alignment agreement");
+  Transaction transaction(db_);
+  // As RecordDecision: no row unless the robot is registered in the running episode.
+  db_.Prepare(R"sql(
+INSERT INTO alignments (episode_id, robot_id, stamp_s, revision, aligned, x, y, yaw, score,
+                        agreement)
+SELECT ?1, r.id, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10
+FROM robots r JOIN episodes e ON e.id = r.episode_id
+WHERE r.episode_id = ?1 AND r.robot_index = ?2 AND e.status = 'running'
+)sql")
+      .BindInt(1, episode.value)
+      .BindInt(2, a.robot_index)
+      .BindDouble(3, e.stamp_s)
+      .BindInt(4, e.revision)
+      .BindInt(5, e.aligned ? 1 : 0)
+      .BindDouble(6, e.map_from_odom.x)
+      .BindDouble(7, e.map_from_odom.y)
+      .BindDouble(8, e.map_from_odom.yaw)
+      .BindDouble(9, e.score)
+      .BindDouble(10, e.agreement)
+      .Run();
+  if (db_.Changes() != 1) {
+    const auto stored = GetEpisode(episode);
+    const std::string which = "episode " + std::to_string(episode.value);
+    if (!stored) throw StorageError("cannot record an alignment: no " + which);
+    if (stored->status != EpisodeStatus::kRunning) {
+      throw StorageError("cannot record an alignment: " + which + " is " +
+                         std::string(ToString(stored->status)));
+    }
+    throw StorageError("cannot record an alignment: robot " + std::to_string(a.robot_index) +
+                       " is not registered in " + which);
+  }
+  transaction.Commit();
+}
+
+std::vector<StoredAlignment> RunStore::ListAlignments(EpisodeId episode) {
+  Statement q = db_.Prepare(R"sql(
+SELECT r.robot_index, a.stamp_s, a.revision, a.aligned, a.x, a.y, a.yaw, a.score, a.agreement
+FROM alignments a JOIN robots r ON r.id = a.robot_id
+WHERE a.episode_id = ?1 ORDER BY a.stamp_s, a.revision, r.robot_index
+)sql");
+  q.BindInt(1, episode.value);
+  std::vector<StoredAlignment> out;
+  while (q.Step()) {
+    StoredAlignment a;
+    a.robot_index = static_cast<int>(q.ColumnInt(0));
+    a.alignment.stamp_s = q.ColumnDouble(1);
+    a.alignment.revision = static_cast<int>(q.ColumnInt(2));
+    a.alignment.aligned = q.ColumnInt(3) != 0;
+    a.alignment.map_from_odom = {q.ColumnDouble(4), q.ColumnDouble(5), q.ColumnDouble(6)};
+    a.alignment.score = q.ColumnDouble(7);
+    a.alignment.agreement = q.ColumnDouble(8);
+    out.push_back(a);
+  }
+  return out;
 }
 
 NewDecision ToNewDecision(EpisodeId episode, int step, double stamp_s, const DecisionRecord& record,

@@ -34,6 +34,7 @@
 #include "core/goal_status.h"
 #include "core/laser_scan.h"
 #include "core/occupancy_grid.h"
+#include "core/odom_alignment.h"
 #include "core/pose.h"
 #include "core/robot_spec.h"
 #include "storage/owner_lock.h"
@@ -136,6 +137,16 @@ struct StoredRobot {
   int index = 0;  // the decision service's RobotId within the episode
   std::string name{};
   RobotSpec spec{};
+  // kOdom: an odom robot (no start pose, issue 14): its poses and scans are in its own
+  // "<robot>/odom" frame; where that lies in map is in ListAlignments. Rows before schema 9: map.
+  GoalFrame frame = GoalFrame::kMap;
+};
+
+// One estimate of map -> <robot>/odom of an odom robot (core/odom_alignment.h), as the server
+// made it: "alignment.aligned" false for a merge undone (its transform then identity).
+struct StoredAlignment {
+  int robot_index = 0;
+  OdomAlignment alignment{};  // its stamp_s: the robot's stamp the estimate is from
 };
 
 // One answered goal request.
@@ -369,10 +380,17 @@ class RunStore {
   // running.
   void InterruptEpisode(EpisodeId episode);
 
-  // Registers robot "index" (unique within the episode) under "name".
-  StoredRobotId AddRobot(EpisodeId episode, int index, std::string_view name,
-                         const RobotSpec& spec);
+  // Registers robot "index" (unique within the episode) under "name"; "frame" kOdom for a robot
+  // without start pose (StoredRobot::frame).
+  StoredRobotId AddRobot(EpisodeId episode, int index, std::string_view name, const RobotSpec& spec,
+                         GoalFrame frame = GoalFrame::kMap);
   std::vector<StoredRobot> ListRobots(EpisodeId episode);  // by index
+
+  // Stores one estimate of an odom robot's frame (its revision unique per robot). Throws
+  // StorageError when the robot is not registered in the episode, the episode is not running,
+  // or a value is not finite.
+  void RecordAlignment(EpisodeId episode, const StoredAlignment& alignment);
+  std::vector<StoredAlignment> ListAlignments(EpisodeId episode);  // by stamp, then revision
 
   // Stores one decision; committed when this returns (unless inside a caller's Transaction).
   // Throws StorageError when the robot is not registered in the episode, the episode is not

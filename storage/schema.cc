@@ -318,10 +318,33 @@ ALTER TABLE decisions ADD COLUMN frame TEXT NOT NULL DEFAULT 'map'
   CHECK (frame IN ('map', 'odom'));
 )sql";
 
+// Version 9: odom robots in the stored run (issue 14). "robots.frame" says which frame a robot's
+// poses and scans are in ("odom": its own "<robot>/odom", a robot without start pose), and
+// "alignments" holds every estimate the server made of where such a frame lies in map.
+constexpr std::string_view kSchemaV9 = R"sql(
+ALTER TABLE robots ADD COLUMN frame TEXT NOT NULL DEFAULT 'map' CHECK (frame IN ('map', 'odom'));
+CREATE TABLE alignments (
+  id          INTEGER PRIMARY KEY,
+  episode_id  INTEGER NOT NULL REFERENCES episodes(id) ON DELETE CASCADE,
+  robot_id    INTEGER NOT NULL,
+  stamp_s     REAL NOT NULL,
+  revision    INTEGER NOT NULL CHECK (revision >= 1),
+  aligned     INTEGER NOT NULL CHECK (aligned IN (0, 1)),
+  x           REAL NOT NULL,
+  y           REAL NOT NULL,
+  yaw         REAL NOT NULL,
+  score       REAL NOT NULL,
+  agreement   REAL NOT NULL,
+  UNIQUE (robot_id, revision),
+  FOREIGN KEY (robot_id, episode_id) REFERENCES robots(id, episode_id) ON DELETE CASCADE
+);
+CREATE INDEX alignments_by_episode ON alignments(episode_id, stamp_s);
+)sql";
+
 constexpr std::array kMigrations = {
     Migration{1, kSchemaV1}, Migration{2, kSchemaV2}, Migration{3, kSchemaV3},
     Migration{4, kSchemaV4}, Migration{5, kSchemaV5}, Migration{6, kSchemaV6},
-    Migration{7, kSchemaV7}, Migration{8, kSchemaV8},
+    Migration{7, kSchemaV7}, Migration{8, kSchemaV8}, Migration{9, kSchemaV9},
 };
 
 // Foreign key enforcement off for the lifetime of this object (it cannot change inside a

@@ -1251,6 +1251,59 @@ INSERT INTO decisions (episode_id, robot_id, step, stamp_s, pose_x, pose_y, pose
                StorageError);
 }
 
+// Schema 9 (issue 14): a robot's frame (an odom robot's poses are in its own odom frame) and
+// the server's estimates of that frame; robots of a schema 8 file read as map, and an estimate
+// goes only to a robot of the running episode, with finite values.
+TEST_F(StorageTest, ARobotKeepsItsFrameAndItsAlignmentsAndASchema8DatabaseReadsAsMap) {
+  const fs::path path = Path("v8.db");
+  {
+    Database db(path);
+    EnsureSchema(db, VorexMigrations().first(8));
+    ASSERT_EQ(db.QueryInt("PRAGMA user_version"), 8);
+    db.Execute(R"sql(
+INSERT INTO runs VALUES (1, '2025-01-01T00:00:00.000Z', NULL, 'cost', 'office', '{}', 'lab',
+                         'running');
+INSERT INTO episodes (id, run_id, episode_index, seed, started_at, status)
+  VALUES (1, 1, 0, 5, '2025-01-01T00:00:01.000Z', 'running');
+INSERT INTO robots VALUES (1, 1, 0, 'robot0', '{}');
+)sql");
+  }
+  RunStore store(path);
+  EXPECT_EQ(store.database().QueryInt("PRAGMA user_version"), LatestSchemaVersion());
+  store.AddRobot(EpisodeId{1}, 1, "robot1", RobotSpec{}, GoalFrame::kOdom);
+  const std::vector<StoredRobot> robots = store.ListRobots(EpisodeId{1});
+  ASSERT_EQ(robots.size(), 2u);
+  EXPECT_EQ(robots[0].frame, GoalFrame::kMap);
+  EXPECT_EQ(robots[1].frame, GoalFrame::kOdom);
+
+  store.RecordAlignment(EpisodeId{1}, {1, {true, {3.0, -1.0, 0.5}, 0.7, 0.98, 1, 12.5}});
+  store.RecordAlignment(EpisodeId{1}, {1, {false, {}, 0.0, 0.0, 2, 20.0}});
+  const std::vector<StoredAlignment> alignments = store.ListAlignments(EpisodeId{1});
+  ASSERT_EQ(alignments.size(), 2u);
+  EXPECT_EQ(alignments[0].robot_index, 1);
+  EXPECT_TRUE(alignments[0].alignment.aligned);
+  EXPECT_EQ(alignments[0].alignment.map_from_odom.x, 3.0);
+  EXPECT_EQ(alignments[0].alignment.map_from_odom.yaw, 0.5);
+  EXPECT_EQ(alignments[0].alignment.stamp_s, 12.5);
+  EXPECT_EQ(alignments[0].alignment.revision, 1);
+  EXPECT_FALSE(alignments[1].alignment.aligned);
+  // The same revision twice, an unknown robot, a value that is not finite.
+  EXPECT_THROW(store.RecordAlignment(EpisodeId{1}, {1, {true, {}, 0.5, 0.9, 2, 21.0}}),
+               StorageError);
+  try {
+    store.RecordAlignment(EpisodeId{1}, {7, {true, {}, 0.5, 0.9, 1, 21.0}});
+    FAIL();
+  } catch (const StorageError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("robot 7 is not registered"));
+  }
+  EXPECT_THROW(
+      store.RecordAlignment(EpisodeId{1}, {1, {true, {std::nan(""), 0, 0}, 0.5, 0.9, 3, 21.0}}),
+      StorageError);
+  EXPECT_THROW(store.database().Execute("UPDATE robots SET frame = 'base_link' WHERE id = 1"),
+               StorageError);
+  EXPECT_EQ(store.ListAlignments(EpisodeId{1}).size(), 2u);
+}
+
 TEST_F(StorageTest, RecordDecisionRejectsBadDecisionsWithClearErrors) {
   RunStore store(Path("v.db"));
   const Fixture f = MakeRunningEpisode(store);

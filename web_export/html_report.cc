@@ -23,14 +23,30 @@ namespace {
 
 // The trajectory of "robot" in "episode": its stored pose stream (RunStore::ListPoses, schema 3),
 // in stamp order. An episode stored before the pose stream (schema 1 and 2) has none; then the
-// poses the robot was decided from, in the order decided (one per goal request).
+// poses the robot was decided from, in the order decided (one per goal request). An odom
+// robot's poses are in its own odom frame: each is placed in map by the server's latest
+// estimate at its stamp ("alignments", by stamp), and left out while there was none.
 std::vector<ReportPose> TrajectoryOf(const std::vector<StoredPose>& poses, const StoredRobot& robot,
-                                     const std::vector<ReportDecision>& decisions) {
+                                     const std::vector<ReportDecision>& decisions,
+                                     const std::vector<StoredAlignment>& alignments) {
   std::vector<ReportPose> trajectory;
+  const bool odom = robot.frame == GoalFrame::kOdom;
+  size_t next = 0;  // the first of "alignments" after the current pose's stamp
+  std::optional<Pose2> map_from_odom;
   for (const StoredPose& p : poses) {
-    if (p.robot == robot.id) trajectory.push_back({p.stamp_s, p.pose});
+    if (p.robot != robot.id) continue;
+    if (!odom) {
+      trajectory.push_back({p.stamp_s, p.pose});
+      continue;
+    }
+    for (; next < alignments.size() && alignments[next].alignment.stamp_s <= p.stamp_s; ++next) {
+      if (alignments[next].robot_index != robot.index) continue;
+      const OdomAlignment& a = alignments[next].alignment;
+      map_from_odom = a.aligned ? std::optional(a.map_from_odom) : std::nullopt;
+    }
+    if (map_from_odom) trajectory.push_back({p.stamp_s, Compose(*map_from_odom, p.pose)});
   }
-  if (!trajectory.empty()) return trajectory;
+  if (!trajectory.empty() || odom) return trajectory;
   trajectory.reserve(decisions.size());
   for (const ReportDecision& d : decisions) trajectory.push_back({d.stamp_s, d.pose});
   return trajectory;
@@ -119,6 +135,7 @@ ReportInput LoadReportInput(RunStore& store, RunId run) {
     e.maps = MapsOf(store, stored.id);
     const std::vector<StoredDecision> decisions = store.ListDecisions(stored.id);
     const std::vector<StoredPose> poses = store.ListPoses(stored.id);
+    const std::vector<StoredAlignment> alignments = store.ListAlignments(stored.id);
     for (const StoredRobot& robot : store.ListRobots(stored.id)) {
       ReportRobot r;
       r.index = robot.index;
@@ -129,7 +146,7 @@ ReportInput LoadReportInput(RunStore& store, RunId run) {
         r.decisions.push_back({d.step, d.stamp_s, d.pose, d.target, d.cell, d.outcome, d.cell_kind,
                                d.cell_runs, d.cell_geometry});
       }
-      r.trajectory = TrajectoryOf(poses, robot, r.decisions);
+      r.trajectory = TrajectoryOf(poses, robot, r.decisions, alignments);
       e.robots.push_back(std::move(r));
     }
     FillTimeTo90(e, target);

@@ -23,8 +23,14 @@ ros2::Header HeaderAt(uint64_t ns, std::string frame) {
   return {ros2::TimeOfNs(ns), std::move(frame)};
 }
 
-ros2::PoseStamped PoseStampedOf(uint64_t ns, const Pose2& pose) {
-  return {HeaderAt(ns, std::string(ros2::kMapFrame)), ros2::PoseOf(pose)};
+ros2::PoseStamped PoseStampedOf(uint64_t ns, const Pose2& pose, const std::string& frame) {
+  return {HeaderAt(ns, frame), ros2::PoseOf(pose)};
+}
+
+// The frame a robot's poses and scans are stored in: map, or an odom robot's own
+// "<robot>/odom" (REP-105; StoredRobot::frame).
+std::string PoseFrameOf(const StoredRobot& robot) {
+  return robot.frame == GoalFrame::kOdom ? robot.name + "/odom" : std::string(ros2::kMapFrame);
 }
 
 // One message to write: encoded when written, so that only one map is in memory at a time.
@@ -52,6 +58,7 @@ McapExportSummary ExportEpisodeMcap(RunStore& store, EpisodeId episode_id,
   const std::vector<StoredScan> scans = store.ListScans(episode_id);
   const std::vector<StoredDecision> decisions = store.ListDecisions(episode_id);
   const std::vector<StepMetrics> metrics = store.ListStepMetrics(episode_id);
+  const std::vector<StoredAlignment> alignments = store.ListAlignments(episode_id);
   const std::vector<int> snapshot_steps = store.ListMapSnapshotSteps(episode_id);
 
   std::vector<Event> events;
@@ -63,48 +70,77 @@ McapExportSummary ExportEpisodeMcap(RunStore& store, EpisodeId episode_id,
     size_t end = begin;
     while (end < poses.size() && poses[end].robot == poses[begin].robot) ++end;
     const StoredRobot* robot = robot_of.at(poses[begin].robot);
+    const std::string frame = PoseFrameOf(*robot);
     double last_path_s = -std::numeric_limits<double>::infinity();
     for (size_t i = begin; i < end; ++i) {
       const StoredPose& p = poses[i];
       const uint64_t ns = NsOf(p.stamp_s);
       note(p.stamp_s);
       events.push_back(
-          {ns, ros2::PoseTopic(robot->name), ros2::kPoseStampedType,
-           [ns, pose = p.pose] { return ros2::EncodePoseStamped(PoseStampedOf(ns, pose)); }});
+          {ns, ros2::PoseTopic(robot->name), ros2::kPoseStampedType, [ns, pose = p.pose, frame] {
+             return ros2::EncodePoseStamped(PoseStampedOf(ns, pose, frame));
+           }});
       if (i + 1 == end || p.stamp_s - last_path_s >= options.path_period_s) {
         last_path_s = p.stamp_s;
         events.push_back(
-            {ns, ros2::PathTopic(robot->name), ros2::kPathType, [ns, &poses, begin, i] {
+            {ns, ros2::PathTopic(robot->name), ros2::kPathType, [ns, &poses, begin, i, frame] {
                std::vector<ros2::PoseStamped> path;
                path.reserve(i + 1 - begin);
                for (size_t k = begin; k <= i; ++k) {
-                 path.push_back(PoseStampedOf(NsOf(poses[k].stamp_s), poses[k].pose));
+                 path.push_back(PoseStampedOf(NsOf(poses[k].stamp_s), poses[k].pose, frame));
                }
-               return ros2::EncodePath(HeaderAt(ns, std::string(ros2::kMapFrame)), path);
+               return ros2::EncodePath(HeaderAt(ns, frame), path);
              }});
       }
     }
     begin = end;
   }
 
-  // Scans, each with the transform that places it.
+  // Scans, each with the transform that places it (from the frame its pose is in).
   for (const StoredScan& s : scans) {
-    const std::string& name = robot_of.at(s.robot)->name;
+    const StoredRobot& robot = *robot_of.at(s.robot);
+    const std::string& name = robot.name;
+    const std::string parent = PoseFrameOf(robot);
     const uint64_t ns = NsOf(s.stamp_s);
     note(s.stamp_s);
     events.push_back({ns, ros2::ScanTopic(name), ros2::kLaserScanType, [ns, &s, name] {
                         return ros2::EncodeLaserScan(HeaderAt(ns, ros2::BaseLinkFrame(name)),
                                                      s.scan);
                       }});
-    events.push_back({ns, std::string(ros2::kTfTopic), ros2::kTfMessageType, [ns, &s, name] {
-                        ros2::TransformStamped t;
-                        t.header = HeaderAt(ns, std::string(ros2::kMapFrame));
-                        t.child_frame_id = ros2::BaseLinkFrame(name);
-                        t.x = s.pose.x;
-                        t.y = s.pose.y;
-                        t.rotation = ros2::YawToQuaternion(s.pose.yaw);
-                        return ros2::EncodeTfMessage(std::span(&t, 1));
-                      }});
+    events.push_back(
+        {ns, std::string(ros2::kTfTopic), ros2::kTfMessageType, [ns, &s, name, parent] {
+           ros2::TransformStamped t;
+           t.header = HeaderAt(ns, parent);
+           t.child_frame_id = ros2::BaseLinkFrame(name);
+           t.x = s.pose.x;
+           t.y = s.pose.y;
+           t.rotation = ros2::YawToQuaternion(s.pose.yaw);
+           return ros2::EncodeTfMessage(std::span(&t, 1));
+         }});
+  }
+
+  // The odom robots' frames in map: each estimate the server made (map -> <robot>/odom, as it
+  // sent it on rt/tf). An estimate withdrawn (a merge undone) is not: /tf has no way to take
+  // a transform back, and the robot's last one stays until the next.
+  std::map<int, const StoredRobot*> robot_at;
+  for (const StoredRobot& r : robots) robot_at[r.index] = &r;
+  for (const StoredAlignment& a : alignments) {
+    if (!a.alignment.aligned) continue;
+    const auto robot = robot_at.find(a.robot_index);
+    if (robot == robot_at.end()) continue;
+    const uint64_t ns = NsOf(a.alignment.stamp_s);
+    note(a.alignment.stamp_s);
+    events.push_back(
+        {ns, std::string(ros2::kTfTopic), ros2::kTfMessageType,
+         [ns, pose = a.alignment.map_from_odom, child = robot->second->name + "/odom"] {
+           ros2::TransformStamped t;
+           t.header = HeaderAt(ns, std::string(ros2::kMapFrame));
+           t.child_frame_id = child;
+           t.x = pose.x;
+           t.y = pose.y;
+           t.rotation = ros2::YawToQuaternion(pose.yaw);
+           return ros2::EncodeTfMessage(std::span(&t, 1));
+         }});
   }
 
   // Decisions: goals and cells.

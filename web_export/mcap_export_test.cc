@@ -119,6 +119,34 @@ TEST_F(McapExportTest, AGeodesicCellIsAnOccupancyGridOnTheCellGridTopic) {
   EXPECT_THAT(bytes, HasSubstr("nav_msgs/msg/OccupancyGrid"));
 }
 
+// An odom robot (issue 14): its poses, path and scan transform are in its own "<robot>/odom"
+// frame, and each estimate the server made of that frame is a map -> <robot>/odom transform on
+// /tf at its stamp; an estimate withdrawn (aligned false) is not.
+TEST_F(McapExportTest, AnOdomRobotsPosesAreInItsOdomFrameAndItsAlignmentsOnTf) {
+  RunStore store(dir_ / "r.db");
+  const RunId run = store.CreateRun({.strategy = "cost", .world = "hall"});
+  const EpisodeId episode = store.BeginEpisode(run, 0, 3);
+  store.AddRobot(episode, 0, "robot0", RobotSpec{});
+  store.AddRobot(episode, 1, "robot1", RobotSpec{}, GoalFrame::kOdom);
+  const std::vector<NewPose> poses = {{0, 0.5, {1, 2, 0}}, {1, 0.5, {0, 0, 0}}};
+  store.RecordPoses(episode, poses);
+  NewScan scan{.robot_index = 1, .stamp_s = 0.5, .pose = {0.0, 0.0, 0.0}};
+  scan.scan = {-1.0, 0.5, 0.1, 5.0, {1.0f, 2.0f, 3.0f, 4.0f, 5.0f}};
+  store.RecordScan(episode, scan);
+  store.RecordAlignment(episode, {1, {true, {3.0, -1.0, 0.5}, 0.7, 0.98, 1, 1.0}});
+  store.RecordAlignment(episode, {1, {false, {}, 0.0, 0.0, 2, 2.0}});
+  ASSERT_EQ(store.ListAlignments(episode).size(), 2u);
+  ASSERT_EQ(store.ListRobots(episode)[1].frame, GoalFrame::kOdom);
+  McapExportOptions options;
+  options.writer.compression = mcap::Compression::kNone;
+  const McapExportSummary summary = ExportEpisodeMcap(store, episode, dir_ / "e.mcap", options);
+  EXPECT_EQ(summary.messages_by_topic.at("/tf"), 2);  // the scan's and the one estimate
+  std::ifstream in(dir_ / "e.mcap", std::ios::binary);
+  const std::string bytes(std::istreambuf_iterator<char>(in), {});
+  EXPECT_THAT(bytes, HasSubstr("robot1/odom"));
+  EXPECT_THAT(bytes, ::testing::Not(HasSubstr("robot0/odom")));
+}
+
 TEST_F(McapExportTest, AnUnknownEpisodeOrAnUnwritableFileIsAnErrorNamingIt) {
   RunStore store(dir_ / "r.db");
   const EpisodeId episode = StoreEpisode(store);
