@@ -310,15 +310,17 @@ Coordinator::WitnessCount Coordinator::Witnessed(const Robot& robot,
     const double dx = p.x - w.pose.x, dy = p.y - w.pose.y;
     const double d = std::hypot(dx, dy);
     const LaserScan& scan = w.scan;
-    const double far_side = d + radius + params.witness_margin_m;
-    if (d < 3.0 * radius || !(far_side < scan.range_max) || scan.ranges.empty() ||
+    // The robot was within witness_tolerance_m of "p" (odometry drifts, an estimate is a few
+    // centimetres off): a disc of radius "reach" around it.
+    const double reach = radius + params.witness_tolerance_m;
+    const double far_side = d + reach + params.witness_margin_m;
+    if (d < reach + 2.0 * radius || !(far_side < scan.range_max) || scan.ranges.empty() ||
         !(std::abs(scan.angle_increment) > 0.0)) {
       continue;
     }
-    // The beams through the core of its disc: within asin(radius / 2 / d) of its bearing. By
-    // ascending angle (a LiDAR may number its beams clockwise): "v" counts |angle_increment|
-    // steps from the smallest beam angle.
-    const double half = std::asin(0.5 * radius / d);
+    // By ascending angle (a LiDAR may number its beams clockwise): "v" counts |angle_increment|
+    // steps from the smallest beam angle; "each(half, f)" calls f(range) for every valid beam
+    // within "half" of the bearing to "p" until f returns false.
     const auto n = static_cast<int64_t>(scan.ranges.size());
     const double step = std::abs(scan.angle_increment);
     const bool clockwise = scan.angle_increment < 0.0;
@@ -327,36 +329,49 @@ Coordinator::WitnessCount Coordinator::Witnessed(const Robot& robot,
                               : scan.angle_min;
     const double turn = 2.0 * std::numbers::pi;
     const bool full_turn = static_cast<double>(n) * step >= turn - 1e-6;
-    double start = std::fmod(std::atan2(dy, dx) - w.pose.yaw - half - lowest, turn);  // [0, 2 pi)
-    if (start < 0.0) start += turn;
+    const double bearing = std::atan2(dy, dx) - w.pose.yaw;
+    const auto each = [&](double half, const auto& f) {
+      double start = std::fmod(bearing - half - lowest, turn);  // [0, 2 pi)
+      if (start < 0.0) start += turn;
+      const auto look = [&](int64_t v) {
+        if (full_turn) v = ((v % n) + n) % n;
+        if (v < 0 || v >= n) return true;
+        const double r = scan.ranges[static_cast<size_t>(clockwise ? n - 1 - v : v)];
+        if (std::isnan(r) || r < scan.range_min) return true;
+        return f(r);
+      };
+      const auto v0 = static_cast<int64_t>(std::ceil(start / step));
+      const auto v1 = static_cast<int64_t>(std::floor((start + 2.0 * half) / step));
+      bool going = true;
+      for (int64_t v = v0; v <= v1 && going; ++v) going = look(v);
+      // A window across the lowest angle: its far part is at the scan's first beams.
+      if (!full_turn && start + 2.0 * half >= turn) {
+        const auto v2 = static_cast<int64_t>(std::floor((start + 2.0 * half - turn) / step));
+        for (int64_t v = 0; v <= v2 && going; ++v) going = look(v);
+      }
+    };
+    // Unseen: every beam across the whole disc ran on past its far side (none stopped on or
+    // before it, where the robot could have been), at least two.
     int through = 0;
-    bool seen = false;
-    // One beam: true when the look is over (the beam ended on the robot).
-    const auto look = [&](int64_t v) {
-      if (full_turn) v = ((v % n) + n) % n;
-      if (v < 0 || v >= n) return false;
-      const double r = scan.ranges[static_cast<size_t>(clockwise ? n - 1 - v : v)];
-      if (std::isnan(r) || r < scan.range_min) return false;
+    bool blocked = false;
+    each(std::asin(reach / d), [&](double r) {
       if (r >= far_side) {
         ++through;
-        return false;
-      }
-      if (r >= d - radius - params.witness_margin_m) {
-        seen = true;  // it ends on the robot (or about): nothing contradicts it there
         return true;
       }
-      return false;  // stopped short by something nearer: no word on the robot
-    };
-    const auto v0 = static_cast<int64_t>(std::ceil(start / step));
-    const auto v1 = static_cast<int64_t>(std::floor((start + 2.0 * half) / step));
-    bool done = false;
-    for (int64_t v = v0; v <= v1 && !done; ++v) done = look(v);
-    // A window across the lowest angle: its far part is at the scan's first beams.
-    if (!full_turn && start + 2.0 * half >= turn) {
-      const auto v2 = static_cast<int64_t>(std::floor((start + 2.0 * half - turn) / step));
-      for (int64_t v = 0; v <= v2 && !done; ++v) done = look(v);
-    }
-    if (!seen && through >= 2) ++count.unseen;
+      blocked = true;
+      return false;
+    });
+    // Seen: a beam through the core of its disc (half its radius around "p") ended on it.
+    bool seen = false;
+    each(std::asin(0.5 * radius / d), [&](double r) {
+      if (r >= d - radius - params.witness_margin_m && r < d + radius + params.witness_margin_m) {
+        seen = true;
+        return false;
+      }
+      return true;
+    });
+    if (!blocked && through >= 2) ++count.unseen;
     if (seen && std::none_of(count.seen_at.begin(), count.seen_at.end(), [&](Point2 q) {
           return Distance(q, *odom) < params.witness_spacing_m;
         })) {

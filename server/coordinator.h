@@ -110,7 +110,10 @@ struct AlignmentParams {
   // pose when that is within witness_time_s (the first or the last).
   double witness_gap_s = 1.0;
   double witness_time_s = 0.1;
-  double witness_margin_m = 0.3;   // [m] a beam passed "clearly" beyond the robot's far side
+  double witness_margin_m = 0.3;  // [m] a beam passed "clearly" beyond the robot's far side
+  // [m] how far from where an estimate puts it the robot may have been (odometry drift): a
+  // witness says "unseen" only when its beams ran past the whole disc of its radius plus this.
+  double witness_tolerance_m = 0.15;
   double witness_spacing_m = 0.5;  // [m] between the places where witnesses saw it
 };
 
@@ -246,10 +249,10 @@ class Coordinator final : public DecisionService {
 
   // What the witnesses (AlignmentParams::witness_scans) say of odom robot "robot" under
   // "map_from_odom": the scans of other robots of certain frames stamped within reach of one of
-  // its poses (witness_gap_s, witness_time_s) whose beams through the core of its disc there
-  // (half its radius) all ran past its far side by witness_margin_m or more (at least two
-  // beams, none ending on or before it but those stopped short by something nearer): "unseen";
-  // and the places, witness_spacing_m apart, where such a beam ended on it: "seen".
+  // its poses (witness_gap_s, witness_time_s) whose beams across the disc of its radius plus
+  // witness_tolerance_m around where it puts it all ran on past that disc by witness_margin_m
+  // or more (at least two beams): "unseen"; and the places, witness_spacing_m apart, where a
+  // beam through the core of its disc (half its radius) ended on it: "seen".
   struct WitnessCount {
     int unseen = 0;
     int seen = 0;

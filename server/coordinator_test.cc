@@ -411,7 +411,7 @@ LaserScan WitnessScan(float ahead, double angle_min = -std::numbers::pi,
   for (int i = 0; i < beams; ++i) {
     const double a = NormalizeAngle(scan.AngleOf(i));
     // "ahead" around the bearing 0.5 rad, 1 m elsewhere (a wall)
-    scan.ranges.push_back(std::abs(a - 0.5) < 0.2 ? ahead : 1.0f);
+    scan.ranges.push_back(std::abs(a - 0.5) < 0.3 ? ahead : 1.0f);
   }
   return scan;
 }

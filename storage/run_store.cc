@@ -672,6 +672,18 @@ std::vector<StoredRobot> RunStore::ListRobots(EpisodeId episode) {
   return robots;
 }
 
+void RunStore::ThrowNotRecorded(std::string_view what, EpisodeId episode, int robot_index) {
+  const auto stored = GetEpisode(episode);
+  const std::string which = "episode " + std::to_string(episode.value);
+  const std::string cannot = "cannot record " + std::string(what) + ": ";
+  if (!stored) throw StorageError(cannot + "no " + which);
+  if (stored->status != EpisodeStatus::kRunning) {
+    throw StorageError(cannot + which + " is " + std::string(ToString(stored->status)));
+  }
+  throw StorageError(cannot + "robot " + std::to_string(robot_index) + " is not registered in " +
+                     which);
+}
+
 void RunStore::RecordAlignment(EpisodeId episode, const StoredAlignment& a) {
   const OdomAlignment& e = a.alignment;
   RequireFinite(e.stamp_s, "alignment stamp");
@@ -700,17 +712,7 @@ WHERE r.episode_id = ?1 AND r.robot_index = ?2 AND e.status = 'running'
       .BindDouble(9, e.score)
       .BindDouble(10, e.agreement)
       .Run();
-  if (db_.Changes() != 1) {
-    const auto stored = GetEpisode(episode);
-    const std::string which = "episode " + std::to_string(episode.value);
-    if (!stored) throw StorageError("cannot record an alignment: no " + which);
-    if (stored->status != EpisodeStatus::kRunning) {
-      throw StorageError("cannot record an alignment: " + which + " is " +
-                         std::string(ToString(stored->status)));
-    }
-    throw StorageError("cannot record an alignment: robot " + std::to_string(a.robot_index) +
-                       " is not registered in " + which);
-  }
+  if (db_.Changes() != 1) ThrowNotRecorded("an alignment", episode, a.robot_index);
   transaction.Commit();
 }
 
@@ -811,17 +813,7 @@ WHERE r.episode_id = ?1 AND r.robot_index = ?2 AND e.status = 'running'
       .BindInt(14, d.out_of_time ? 1 : 0)
       .BindText(15, ToString(d.frame))
       .Run();
-  if (db_.Changes() != 1) {
-    const auto episode = GetEpisode(d.episode);
-    const std::string which = "episode " + std::to_string(d.episode.value);
-    if (!episode) throw StorageError("cannot record a decision: no " + which);
-    if (episode->status != EpisodeStatus::kRunning) {
-      throw StorageError("cannot record a decision: " + which + " is " +
-                         std::string(ToString(episode->status)));
-    }
-    throw StorageError("cannot record a decision: robot " + std::to_string(d.robot_index) +
-                       " is not registered in " + which);
-  }
+  if (db_.Changes() != 1) ThrowNotRecorded("a decision", d.episode, d.robot_index);
   const DecisionId id{db_.LastInsertRowId()};
   transaction.Commit();
   return id;

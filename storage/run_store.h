@@ -481,6 +481,10 @@ class RunStore {
 
  private:
   std::string Now() const;
+  // After an insert of "what" (a decision, an alignment) for robot "robot_index" of "episode"
+  // that wrote no row: throws the StorageError that says why (no such episode, not running, or
+  // no such robot in it).
+  [[noreturn]] void ThrowNotRecorded(std::string_view what, EpisodeId episode, int robot_index);
   // Interrupts the running episodes (of "run", or all) and returns how many; "ended_at" none
   // means each episode's last sign of life.
   // "keep": an episode left running.
