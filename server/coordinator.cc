@@ -206,8 +206,7 @@ void Coordinator::Observe(RobotId id, double stamp_s, const Pose2& pose, const L
     }
     return;
   }
-  robot.scan_log.emplace_back(pose, scan);
-  robot.scan_stamps.push_back(stamp_s);
+  robot.scan_log.push_back({stamp_s, pose, scan});
   if (!robot.solo) {
     // Its own map: the merged map's size, centred where the robot first saw from.
     const GridGeometry& g = merged_.geometry();
@@ -231,7 +230,6 @@ void Coordinator::Observe(RobotId id, double stamp_s, const Pose2& pose, const L
 }
 
 void Coordinator::SetAlignment(Robot& robot, const RegistrationResult& match, const char* reason) {
-  if (std::string_view(reason) != "refined") robot.seen_at.clear();
   robot.alignment = {true,
                      match.transform,
                      match.score,
@@ -243,8 +241,8 @@ void Coordinator::SetAlignment(Robot& robot, const RegistrationResult& match, co
 }
 
 void Coordinator::MergeOwnScans(Robot& robot) {
-  for (const auto& [pose, scan] : robot.scan_log) {
-    IntegrateMerged(Compose(robot.alignment.map_from_odom, pose), scan);
+  for (const Robot::LoggedScan& logged : robot.scan_log) {
+    IntegrateMerged(Compose(robot.alignment.map_from_odom, logged.pose), logged.scan);
   }
   robot.pose = Compose(robot.alignment.map_from_odom, robot.odom_pose);
 }
@@ -282,28 +280,30 @@ Coordinator::WitnessCount Coordinator::witnesses(RobotId id, const Pose2& map_fr
 Coordinator::WitnessCount Coordinator::Witnessed(const Robot& robot,
                                                  const Pose2& map_from_odom) const {
   const AlignmentParams& params = config_.alignment;
-  const std::vector<double>& stamps = robot.scan_stamps;
+  const std::vector<Robot::LoggedScan>& log = robot.scan_log;
   WitnessCount count;
-  if (params.witness_scans <= 0 || stamps.empty()) return count;
+  if (params.witness_scans <= 0 || log.empty()) return count;
   const double radius = robot.spec.radius;
   for (const Witness& w : witnesses_) {
     // Where the robot was at the witness's stamp, in its odom frame: its scan pose of that
     // stamp, or between the two around it (linearly, when at most witness_gap_s apart), or the
     // nearest within witness_time_s when there is only one side.
-    const auto after = std::lower_bound(stamps.begin(), stamps.end(), w.stamp_s);
-    const auto k = static_cast<size_t>(after - stamps.begin());
+    const auto after = std::ranges::lower_bound(log, w.stamp_s, {}, &Robot::LoggedScan::stamp_s);
+    const auto k = static_cast<size_t>(after - log.begin());
     std::optional<Point2> odom;
-    if (k < stamps.size() && stamps[k] == w.stamp_s) {
-      odom = robot.scan_log[k].first.position();
-    } else if (k > 0 && k < stamps.size() && stamps[k] - stamps[k - 1] <= params.witness_gap_s) {
-      const double f = (w.stamp_s - stamps[k - 1]) / (stamps[k] - stamps[k - 1]);
-      const Point2 a = robot.scan_log[k - 1].first.position();
-      const Point2 b = robot.scan_log[k].first.position();
+    if (k < log.size() && log[k].stamp_s == w.stamp_s) {
+      odom = log[k].pose.position();
+    } else if (k > 0 && k < log.size() &&
+               log[k].stamp_s - log[k - 1].stamp_s <= params.witness_gap_s) {
+      const double f = (w.stamp_s - log[k - 1].stamp_s) / (log[k].stamp_s - log[k - 1].stamp_s);
+      const Point2 a = log[k - 1].pose.position();
+      const Point2 b = log[k].pose.position();
       odom = Point2{a.x + f * (b.x - a.x), a.y + f * (b.y - a.y)};
-    } else if (k > 0 && k == stamps.size() && w.stamp_s - stamps[k - 1] <= params.witness_time_s) {
-      odom = robot.scan_log[k - 1].first.position();
-    } else if (k == 0 && stamps[0] - w.stamp_s <= params.witness_time_s) {
-      odom = robot.scan_log[0].first.position();
+    } else if (k > 0 && k == log.size() &&
+               w.stamp_s - log[k - 1].stamp_s <= params.witness_time_s) {
+      odom = log[k - 1].pose.position();
+    } else if (k == 0 && log[0].stamp_s - w.stamp_s <= params.witness_time_s) {
+      odom = log[0].pose.position();
     }
     if (!odom) continue;
     const Point2 p = Apply(map_from_odom, *odom);

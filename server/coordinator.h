@@ -296,8 +296,12 @@ class Coordinator final : public DecisionService {
     std::unique_ptr<Coordinator> solo;  // its own map and decisions (made at its first scan)
     RobotId solo_id;
     CellBox own_box;  // the cells of its own map its scans touched
-    std::vector<std::pair<Pose2, LaserScan>> scan_log;  // every scan, at its odom pose
-    std::vector<double> scan_stamps;                    // ... and its stamp [s]
+    struct LoggedScan {
+      double stamp_s;  // [s]
+      Pose2 pose;      // its odom pose
+      LaserScan scan;
+    };
+    std::vector<LoggedScan> scan_log;  // every scan, in the order observed
     int64_t known_at_attempt = 0, known_at_verify = 0, known_at_recheck = 0;  // own-map cells
     bool goal_in_odom = false;       // its open goal was decided on its own map
     std::optional<Pose2> candidate;  // an accepted match awaiting confirmation
