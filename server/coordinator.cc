@@ -5,7 +5,9 @@
 #include <cassert>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <numbers>
+#include <span>
 #include <stdexcept>
 
 #include "core/astar.h"
@@ -772,9 +774,42 @@ void Coordinator::SaveState(state::CoordinatorState& out) const {
   out.set_strategy_state(strategy_->SaveState());
 }
 
+namespace {
+
+// LogOddsCells.log_odds_planes (proto/episode_state.proto): byte k of value i, little-endian,
+// at k * n + i.
+std::string SplitBytePlanes(std::span<const float> values) {
+  const size_t n = values.size();
+  std::string planes(4 * n, '\0');
+  char* const out = planes.data();
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t bits;
+    std::memcpy(&bits, &values[i], sizeof(bits));
+    out[i] = static_cast<char>(bits & 0xFFu);
+    out[n + i] = static_cast<char>((bits >> 8) & 0xFFu);
+    out[2 * n + i] = static_cast<char>((bits >> 16) & 0xFFu);
+    out[3 * n + i] = static_cast<char>(bits >> 24);
+  }
+  return planes;
+}
+
+std::vector<float> JoinBytePlanes(std::string_view planes) {
+  const size_t n = planes.size() / 4;
+  const auto* const in = reinterpret_cast<const unsigned char*>(planes.data());
+  std::vector<float> values(n);
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t bits = uint32_t{in[i]} | uint32_t{in[n + i]} << 8 |
+                          uint32_t{in[2 * n + i]} << 16 | uint32_t{in[3 * n + i]} << 24;
+    std::memcpy(&values[i], &bits, sizeof(bits));
+  }
+  return values;
+}
+
+}  // namespace
+
 void Coordinator::SaveMap(state::LogOddsCells& out) const {
   *out.mutable_geometry() = wire::ToWire(merged_.geometry());
-  out.mutable_log_odds()->Assign(merged_.log_odds().begin(), merged_.log_odds().end());
+  out.set_log_odds_planes(SplitBytePlanes(merged_.log_odds()));
   out.set_observed(std::string(merged_.observed().begin(), merged_.observed().end()));
 }
 
@@ -813,8 +848,16 @@ void Coordinator::RestoreState(const state::CoordinatorState& saved,
     if (!(geometry == merged_.geometry())) {
       throw std::invalid_argument("map.geometry: not the geometry of the episode's merged map");
     }
-    merged_ = LogOddsMap::FromCells(geometry, config_.log_odds,
-                                    {map->log_odds().begin(), map->log_odds().end()},
+    if (map->log_odds_planes().size() % 4 != 0) {
+      throw std::invalid_argument(
+          "map.log_odds_planes: " + std::to_string(map->log_odds_planes().size()) +
+          " bytes, not 4 per cell");
+    }
+    std::vector<float> log_odds =
+        map->log_odds_planes().empty()
+            ? std::vector<float>(map->log_odds().begin(), map->log_odds().end())
+            : JoinBytePlanes(map->log_odds_planes());
+    merged_ = LogOddsMap::FromCells(geometry, config_.log_odds, std::move(log_odds),
                                     {map->observed().begin(), map->observed().end()});
   }
   if (!saved.strategy_state().empty()) strategy_->RestoreState(saved.strategy_state());

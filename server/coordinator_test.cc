@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <memory>
 #include <numbers>
 #include <stdexcept>
+
+#include "proto/episode_state.pb.h"
 
 namespace vorex {
 namespace {
@@ -471,6 +474,40 @@ TEST(CoordinatorTest, NoWitnessesWhenTheCheckIsOff) {
   c.Observe(seer, 1.0, Pose2{1.0, 3.0, 0.0}, WitnessScan(5.0f));
   c.Observe(seer, 1.0, Pose2{1.0, 3.0, 0.0}, WitnessScan(5.0f));
   EXPECT_EQ(c.witnesses(odom, Pose2{3.0, 3.0, 0.0}).unseen, 0);
+}
+
+// A checkpoint's map (SaveMap) restores the merged map cell for cell, in the byte-plane form
+// vorexd writes and in the plain form of checkpoints written before it; a plane blob that is
+// not 4 bytes per cell is refused.
+TEST(CoordinatorTest, ACheckpointedMapRestoresCellForCellInEitherForm) {
+  Coordinator saved(Config());
+  const RobotId id = saved.Register({"robot0", RobotSpec{}, Pose2{2.5, 2.5, 0.0}});
+  saved.Observe(id, 0.0, Pose2{2.5, 2.5, 0.0}, RoomScan(Pose2{2.5, 2.5, 0.0}));
+  saved.Observe(id, 0.5, Pose2{3.0, 2.0, 0.3}, RoomScan(Pose2{3.0, 2.0, 0.3}));
+  state::CoordinatorState state;
+  saved.SaveState(state);
+  state::LogOddsCells planes;
+  saved.SaveMap(planes);
+  EXPECT_EQ(planes.log_odds_size(), 0);
+  EXPECT_EQ(planes.log_odds_planes().size(), 4u * 100 * 60);
+
+  const auto restored = [&](const state::LogOddsCells& cells) {
+    auto c = std::make_unique<Coordinator>(Config());
+    c->RestoreState(state, &cells);
+    return c;
+  };
+  EXPECT_EQ(restored(planes)->merged_map().log_odds(), saved.merged_map().log_odds());
+  EXPECT_EQ(restored(planes)->merged_map().observed(), saved.merged_map().observed());
+  EXPECT_EQ(restored(planes)->merged_map().CountFree(), saved.merged_map().CountFree());
+
+  state::LogOddsCells plain = planes;
+  plain.clear_log_odds_planes();
+  for (float l : saved.merged_map().log_odds()) plain.add_log_odds(l);
+  EXPECT_EQ(restored(plain)->merged_map().log_odds(), saved.merged_map().log_odds());
+
+  state::LogOddsCells torn = planes;
+  torn.mutable_log_odds_planes()->pop_back();
+  EXPECT_THROW(restored(torn), std::invalid_argument);
 }
 
 }  // namespace
