@@ -652,6 +652,21 @@ TraversableComponents::~TraversableComponents() {
   }
 }
 
+void TraversableComponents::Reset(const Costmap& costmap) {
+  assert(costmap.geometry() == geometry_);
+  cost_ = costmap.data().data();
+  if (labels_ != nullptr) {
+    const size_t n = static_cast<size_t>(geometry_.cell_count());
+    if (labelled_.size() > n / 8) {
+      std::memset(labels_, 0, n * sizeof(uint32_t));
+    } else {
+      for (const int32_t i : labelled_) labels_[i] = 0;
+    }
+  }
+  labelled_.clear();
+  next_label_ = 1;
+}
+
 uint32_t TraversableComponents::Label(Cell source) {
   const int64_t s = geometry_.IndexOf(source);
   if (labels_[s] != 0) return labels_[s];
@@ -664,6 +679,7 @@ uint32_t TraversableComponents::Label(Cell source) {
     labels_[j] = label;
     return true;
   });
+  labelled_.insert(labelled_.end(), queue_.begin(), queue_.end());
   return label;
 }
 

@@ -81,6 +81,10 @@ class TraversableComponents {
   ~TraversableComponents();
 
   const GridGeometry& geometry() const { return geometry_; }
+  // Forgets every label and takes "costmap" (of this geometry) instead of the one given
+  // before: the same as a new TraversableComponents(costmap, options) with the same options,
+  // without mapping fresh memory (a fresh label array costs a page fault per 4 kB it fills).
+  void Reset(const Costmap& costmap);
   // Labels the component of in-grid cell "source" (a no-op when labelled already) and returns
   // its label (>= 1); 0 when "source" may not be entered.
   uint32_t Label(Cell source);
@@ -95,6 +99,7 @@ class TraversableComponents {
   uint32_t* labels_ = nullptr;  // per cell, zeroed pages: memory as the fills touch it
   uint32_t next_label_ = 1;
   std::vector<int32_t> queue_;
+  std::vector<int32_t> labelled_;  // every cell labelled since the last Reset
 };
 
 // ComputeDistanceField's search, run only as far as it is read. Cost() resumes the same

@@ -465,6 +465,49 @@ TEST(TraversableComponentsTest, LabelsOnlyWhatWasAskedForAndNothingBlocked) {
   EXPECT_EQ(components.ComponentOf({3, 0}), right);
 }
 
+// Reset for a changed costmap labels as a fresh TraversableComponents would, whether it
+// clears the few cells labelled or the whole array.
+TEST(TraversableComponentsTest, AResetOneLabelsAsAFreshOneForTheNewCostmap) {
+  const Costmap split = Draw({"..#..", "..#..", "..#.."});
+  const Costmap open = Draw({"..#..", ".....", "..#.."});
+  TraversableComponents reused(split, {});
+  const uint32_t left = reused.Label({0, 0});
+  EXPECT_NE(reused.Label({4, 2}), left);
+  reused.Reset(open);
+  EXPECT_EQ(reused.ComponentOf({0, 0}), 0u);  // forgotten
+  EXPECT_EQ(reused.Label({0, 0}), 1u);
+  EXPECT_EQ(reused.ComponentOf({4, 2}), 1u);  // one room now
+  reused.Reset(split);
+  TraversableComponents fresh(split, {});
+  EXPECT_EQ(reused.Label({4, 0}), fresh.Label({4, 0}));
+  for (int y = 0; y < 3; ++y) {
+    for (int x = 0; x < 5; ++x) EXPECT_EQ(reused.ComponentOf({x, y}), fresh.ComponentOf({x, y}));
+  }
+  // One small room labelled in a large map: Reset clears just its cells.
+  const std::vector<std::string> rows = {"####################", "#..#################",
+                                         "#..#################", "####################"};
+  const Costmap walls = Draw(rows);
+  TraversableComponents small(walls, {});
+  EXPECT_EQ(small.Label({1, 1}), 1u);
+  EXPECT_EQ(small.ComponentOf({2, 2}), 1u);
+  small.Reset(walls);
+  for (int y = 0; y < 4; ++y) {
+    for (int x = 0; x < 20; ++x) EXPECT_EQ(small.ComponentOf({x, y}), 0u);
+  }
+  EXPECT_EQ(small.Label({2, 1}), 1u);
+  // A large random costmap, labelled from many cells: Reset clears the whole array.
+  const Costmap random = RandomCostmap(40, 30, 7);
+  TraversableComponents big(random, {});
+  for (int i = 0; i < 1200; i += 7) big.Label(random.geometry().CellAt(i));
+  big.Reset(random);
+  TraversableComponents again(random, {});
+  for (int i = 0; i < 1200; ++i) EXPECT_EQ(big.ComponentOf(random.geometry().CellAt(i)), 0u);
+  for (int i = 0; i < 1200; i += 11) {
+    const Cell c = random.geometry().CellAt(i);
+    EXPECT_EQ(big.Label(c), again.Label(c));
+  }
+}
+
 TEST(LazyDistanceFieldTest, FieldsBuiltAndCompletedOnManyThreadsEqualTheFullFields) {
   // Buffers recycled through the process-wide pool across threads and grid sizes change no
   // cost.

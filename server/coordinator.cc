@@ -597,20 +597,23 @@ void Coordinator::DecideInMap(std::span<const RobotId> ids, double stamp_s,
   inflation.unknown_is_obstacle = false;
   // Equal to ToOccupancyGrid() and InflateObstacles() of the whole map, recomputed only where
   // scans since the last decision can have changed it.
+  bool changed = false;
   if (!has_costmap_ || !SameInflation(inflation, decision_inflation_)) {
-    components_.reset();
     map_ = merged_.ToOccupancyGrid();
     costmap_ = InflateObstacles(map_, inflation);
     decision_inflation_ = inflation;
     has_costmap_ = true;
+    changed = true;
   } else if (!dirty_.empty()) {
-    components_.reset();
     merged_.RefreshOccupancyGrid(map_, dirty_);
     costmap_.Reinflate(map_, inflation, dirty_);
+    changed = true;
   }
   dirty_ = {};
   if (!components_) {
     components_ = std::make_unique<TraversableComponents>(costmap_, ExplorationPlanOptions());
+  } else if (changed) {
+    components_->Reset(costmap_);
   }
   const OccupancyGrid& map = map_;
   const Costmap& costmap = costmap_;
