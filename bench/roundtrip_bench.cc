@@ -178,10 +178,11 @@ std::unique_ptr<RobotClient> Connect(const World& world, const std::string& url,
   return client;
 }
 
-// Robot "i"'s rounds: scan (the others visible), observe, meet, ask for a goal (timed), move
-// there, report it reached, meet.
+// Robot "i"'s rounds: scan (the others visible), observe "scans" times 0.2 s apart (a robot
+// sends scans all the way to its goal; these are taken where it stands), meet, ask for a goal
+// (timed), move there, report it reached, meet.
 void RunRobot(const World& world, RobotClient& client, FleetSync& sync, int i, int robots,
-              int rounds, RobotSamples& out) {
+              int rounds, int scans, RobotSamples& out) {
   const RobotSpec spec;
   std::mt19937_64 rng(static_cast<uint64_t>(i) + 1);
   for (int round = 0; round < rounds; ++round) {
@@ -192,10 +193,10 @@ void RunRobot(const World& world, RobotClient& client, FleetSync& sync, int i, i
     }
     const Pose2 pose = sync.PoseOf(i);
     const LaserScan scan = SimulateScan(world, pose, spec.lidar, others, rng);
-    client.Observe(stamp, pose, scan);
+    for (int k = 0; k < scans; ++k) client.Observe(stamp + 0.2 * k, pose, scan);
     sync.Arrive();
     const auto t0 = std::chrono::steady_clock::now();
-    const wire::GoalInfo goal = client.RequestGoal(stamp + 0.1);
+    const wire::GoalInfo goal = client.RequestGoal(stamp + 0.2 * (scans - 1) + 0.1);
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (round > 0) out.latencies_ms.push_back(ms);
@@ -253,8 +254,8 @@ class ThreadSync : public FleetSync {
 // "daemon_pid" > 0: the daemon's CPU time is sampled after the first round and at the end.
 // "keystore": for tls:// URLs, and dds:// ones with DDS Security, the keystore with an enclave
 // per robot name.
-Row RunFleet(const World& world, const std::string& url, int robots, int rounds, int daemon_pid,
-             const std::filesystem::path& keystore) {
+Row RunFleet(const World& world, const std::string& url, int robots, int rounds, int scans,
+             int daemon_pid, const std::filesystem::path& keystore) {
   const RobotSpec spec;
   const std::vector<Pose2> starts = soak::FleetStarts(world, robots, spec.radius);
   std::vector<std::unique_ptr<RobotClient>> clients;
@@ -267,7 +268,7 @@ Row RunFleet(const World& world, const std::string& url, int robots, int rounds,
   std::vector<std::thread> threads;
   for (int i = 0; i < robots; ++i) {
     threads.emplace_back(
-        [&, i] { RunRobot(world, *clients[i], sync, i, robots, rounds, samples[i]); });
+        [&, i] { RunRobot(world, *clients[i], sync, i, robots, rounds, scans, samples[i]); });
   }
   for (std::thread& t : threads) t.join();
   const double cpu_at_end = daemon_pid > 0 ? CpuMs(daemon_pid) : -1.0;
@@ -408,7 +409,7 @@ struct RobotProcessArgs {
 // A robot process (the benchmark run with --robot-process): connects, says its Hello, prints
 // "welcomed", runs its rounds with the others at the shared barrier, then prints its samples as
 // one JSON line.
-int RobotProcess(const World& world, const RobotProcessArgs& args, int rounds) {
+int RobotProcess(const World& world, const RobotProcessArgs& args, int rounds, int scans) {
   try {
     auto sync = SharedSync::Open(args.shared, static_cast<size_t>(args.robots));
     RobotSamples samples;
@@ -416,7 +417,7 @@ int RobotProcess(const World& world, const RobotProcessArgs& args, int rounds) {
                           sync->PoseOf(args.index), samples.connect_ms, samples.hello_ms);
     std::printf("welcomed\n");
     std::fflush(stdout);
-    RunRobot(world, *client, *sync, args.index, args.robots, rounds, samples);
+    RunRobot(world, *client, *sync, args.index, args.robots, rounds, scans, samples);
     client->Bye("benchmark done");
     const nlohmann::json out = {{"robot", args.index},
                                 {"connect_ms", samples.connect_ms},
@@ -434,7 +435,7 @@ int RobotProcess(const World& world, const RobotProcessArgs& args, int rounds) {
 // The fleet as one process per robot: this program run with --robot-process; each prints its
 // samples, gathered into the row. Their logs (stderr) go to "dir".
 Row RunFleetOfProcesses(const World& world, const std::string& url, int robots, int rounds,
-                        int daemon_pid, const std::filesystem::path& keystore,
+                        int scans, int daemon_pid, const std::filesystem::path& keystore,
                         const std::filesystem::path& dir, const std::string& world_name) {
   const RobotSpec spec;
   const std::filesystem::path shared = dir / ("fleet-" + std::to_string(robots) + ".shm");
@@ -445,10 +446,10 @@ Row RunFleetOfProcesses(const World& world, const std::string& url, int robots, 
   for (int i = 0; i < robots; ++i) {
     children.push_back(std::make_unique<testing::ChildProcess>(
         self,
-        std::vector<std::string>{"--robot-process", std::to_string(i), "--fleet-size",
-                                 std::to_string(robots), "--url", url, "--keystore",
-                                 keystore.string(), "--shared", shared.string(), "--rounds",
-                                 std::to_string(rounds), "--world", world_name},
+        std::vector<std::string>{
+            "--robot-process", std::to_string(i), "--fleet-size", std::to_string(robots), "--url",
+            url, "--keystore", keystore.string(), "--shared", shared.string(), "--rounds",
+            std::to_string(rounds), "--scans", std::to_string(scans), "--world", world_name},
         dir / ("robot" + std::to_string(i) + ".log")));
     // One robot after the other, each once the one before is welcomed (as the threads of
     // RunFleet connect): 64 participants discovering each other at once, each pair with its
@@ -518,6 +519,12 @@ int main(int argc, char** argv) {
   app.add_option("--rounds", rounds, "Decision rounds per fleet")
       ->check(CLI::Range(2, 10000))
       ->capture_default_str();
+  int scans = 1;
+  app.add_option("--scans", scans,
+                 "Scans each robot sends per round before it asks, 0.2 s apart (a robot sends "
+                 "scans as it drives; 1: only the one it takes at its goal)")
+      ->check(CLI::Range(1, 24))
+      ->capture_default_str();
   app.add_option("--strategy", strategy, "vorexd --strategy")->capture_default_str();
   app.add_option("--world", world_name, "The world the fleet explores")->capture_default_str();
   app.add_option("--server", server,
@@ -539,7 +546,7 @@ int main(int argc, char** argv) {
   app.add_option("--keystore", robot.keystore)->group("");
   app.add_option("--shared", robot.shared)->group("");
   CLI11_PARSE(app, argc, argv);
-  if (robot.index >= 0) return RobotProcess(MakeWorld(world_name), robot, rounds);
+  if (robot.index >= 0) return RobotProcess(MakeWorld(world_name), robot, rounds, scans);
   if (server_pid > 0 && server.empty()) {
     std::fprintf(stderr, "--server-pid: needs --server\n");
     return 2;
@@ -602,9 +609,9 @@ int main(int argc, char** argv) {
           transport == "dds" ? std::filesystem::path() : keystore;
       Row row;
       try {
-        row = own_processes ? RunFleetOfProcesses(world, url, count, rounds, pid, robot_keys,
+        row = own_processes ? RunFleetOfProcesses(world, url, count, rounds, scans, pid, robot_keys,
                                                   dir.path(), world_name)
-                            : RunFleet(world, url, count, rounds, pid, robot_keys);
+                            : RunFleet(world, url, count, rounds, scans, pid, robot_keys);
       } catch (const std::exception& e) {
         std::printf("%-9s %-6d failed: %s\n", transport.c_str(), count, e.what());
         std::fflush(stdout);

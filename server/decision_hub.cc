@@ -56,6 +56,9 @@ bool Finite(double v) { return std::isfinite(v); }
 
 // [bytes] an observation holds in the sync queue: its ranges and the event around them.
 constexpr size_t kQueuedObservationOverhead = 256;
+size_t QueuedBytesOf(const wire::ObservationInfo& obs) {
+  return obs.scan.ranges.size() * sizeof(float) + kQueuedObservationOverhead;
+}
 
 // The size of the largest Observation envelope a robot with "beams" beams can send [bytes]:
 // every field set to a value that takes the most bytes on the wire.
@@ -676,7 +679,7 @@ void DecisionHub::OnObservation(SessionId id, Session& session,
     episode.last_stamp_s = std::max(episode.last_stamp_s, obs.stamp_s);
     return;
   }
-  const size_t bytes = obs.scan.ranges.size() * sizeof(float) + kQueuedObservationOverhead;
+  const size_t bytes = QueuedBytesOf(obs);
   if (robot->queued_bytes + bytes > config_.max_queued_bytes_per_robot) {
     // A robot that floods observations without asking for goals: dropped now, its queue
     // released, not when the transport gets round to closing.
@@ -700,7 +703,9 @@ void DecisionHub::OnObservation(SessionId id, Session& session,
   event.robot = obs.robot;
   event.seq = episode.next_seq++;
   event.observation = std::move(obs);
-  episode.pending.push_back(std::move(event));
+  robot->last_event_stamp_s = std::max(robot->last_event_stamp_s, event.stamp_s);
+  Queue(std::move(event));
+  ApplyReady();
 }
 
 void DecisionHub::OnOutcome(Session& session, const wire::GoalOutcome& outcome) {
@@ -742,7 +747,9 @@ void DecisionHub::OnOutcome(Session& session, const wire::GoalOutcome& outcome) 
   event.robot = o.robot;
   event.seq = episode.next_seq++;
   event.outcome = o.status;
-  episode.pending.push_back(std::move(event));
+  robot->last_event_stamp_s = std::max(robot->last_event_stamp_s, event.stamp_s);
+  Queue(std::move(event));
+  ApplyReady();
 }
 
 void DecisionHub::OnReport(Session& session, const wire::EpisodeReport& report) {
@@ -810,47 +817,77 @@ void DecisionHub::OnGoalRequest(Session& session, const wire::GoalRequest& reque
   // Paused, stopped, returning home or out of service: answered here, not by the strategy.
   if (AnswerForOperator(*session.robot, *robot, info.value().stamp_s)) return;
   robot->pending_request = info.value().stamp_s;
+  robot->last_event_stamp_s = std::max(robot->last_event_stamp_s, info.value().stamp_s);
   if (config_.schedule == HubSchedule::kAsync) {
     Decide({*session.robot}, info.value().stamp_s);
     return;
   }
+  ApplyReady();
   TryRound();
+}
+
+bool DecisionHub::EventBefore(const PendingEvent& a, const PendingEvent& b) {
+  // Stamps compare at nanosecond resolution: DDS carries a scan's stamp as a ROS Time (whole
+  // nanoseconds), the other messages' as exact doubles.
+  const int64_t ta = StampKey(a.stamp_s);
+  const int64_t tb = StampKey(b.stamp_s);
+  if (ta != tb) return ta < tb;
+  if (ta == INT64_MAX || ta == INT64_MIN) {
+    if (a.stamp_s != b.stamp_s) return a.stamp_s < b.stamp_s;
+  }
+  if (a.kind != b.kind) return a.kind < b.kind;
+  if (a.robot != b.robot) return a.robot < b.robot;
+  return a.seq < b.seq;
+}
+
+bool DecisionHub::EventAfter(const PendingEvent& a, const PendingEvent& b) {
+  return EventBefore(b, a);
+}
+
+void DecisionHub::Queue(PendingEvent event) {
+  Episode& episode = *episode_;
+  episode.pending.push_back(std::move(event));
+  std::push_heap(episode.pending.begin(), episode.pending.end(), EventAfter);
+}
+
+void DecisionHub::ApplyFirstPending() {
+  Episode& episode = *episode_;
+  std::pop_heap(episode.pending.begin(), episode.pending.end(), EventAfter);
+  PendingEvent e = std::move(episode.pending.back());
+  episode.pending.pop_back();
+  EpisodeRobot& robot = episode.robots.at(e.robot);
+  if (!robot.active) return;
+  if (e.kind == 0) {
+    const wire::ObservationInfo& obs = e.observation;
+    robot.queued_bytes -= std::min(robot.queued_bytes, QueuedBytesOf(obs));
+    episode.coordinator->Observe(obs.robot, obs.stamp_s, obs.pose, obs.scan);
+  } else {
+    episode.coordinator->ReportOutcome(e.robot, e.outcome, e.stamp_s);
+  }
+  episode.last_stamp_s = std::max(episode.last_stamp_s, e.stamp_s);
 }
 
 void DecisionHub::ApplyPending() {
   Episode& episode = *episode_;
-  // Sorted by index, not in place: the events hold whole scans.
-  std::vector<size_t> order(episode.pending.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](size_t i, size_t j) {
-    const PendingEvent& a = episode.pending[i];
-    const PendingEvent& b = episode.pending[j];
-    // Stamps compare at nanosecond resolution: DDS carries a scan's stamp as a ROS Time
-    // (whole nanoseconds), the other messages' as exact doubles.
-    const int64_t ta = StampKey(a.stamp_s);
-    const int64_t tb = StampKey(b.stamp_s);
-    if (ta != tb) return ta < tb;
-    if (ta == INT64_MAX || ta == INT64_MIN) {
-      if (a.stamp_s != b.stamp_s) return a.stamp_s < b.stamp_s;
-    }
-    if (a.kind != b.kind) return a.kind < b.kind;
-    if (a.robot != b.robot) return a.robot < b.robot;
-    return a.seq < b.seq;
-  });
-  for (size_t i : order) {
-    const PendingEvent& e = episode.pending[i];
-    if (!episode.robots.at(e.robot).active) continue;
-    if (e.kind == 0) {
-      const wire::ObservationInfo& obs = e.observation;
-      episode.coordinator->Observe(obs.robot, obs.stamp_s, obs.pose, obs.scan);
-    } else {
-      episode.coordinator->ReportOutcome(e.robot, e.outcome, e.stamp_s);
-    }
-    episode.last_stamp_s = std::max(episode.last_stamp_s, e.stamp_s);
-  }
-  episode.pending.clear();
+  while (!episode.pending.empty()) ApplyFirstPending();
   episode.pending.shrink_to_fit();
   for (auto& [id, r] : episode.robots) r.queued_bytes = 0;
+}
+
+void DecisionHub::ApplyReady() {
+  Episode& episode = *episode_;
+  // Before the first round robots may still be joining, with older stamps than those here.
+  if (episode.rounds == 0 || episode.pending.empty()) return;
+  // Every robot of the episode hands on its events with stamps that never decrease, so none
+  // will come with a stamp below the least of the robots' latest: the events below it go now,
+  // in the order the round would apply them.
+  int64_t ready_below = INT64_MAX;
+  for (const auto& [id, r] : episode.robots) {
+    if (r.active) ready_below = std::min(ready_below, StampKey(r.last_event_stamp_s));
+  }
+  while (!episode.pending.empty() && StampKey(episode.pending.front().stamp_s) < ready_below) {
+    ApplyFirstPending();
+  }
 }
 
 void DecisionHub::TryRound() {
@@ -1164,6 +1201,7 @@ void DecisionHub::RobotLeaves(RobotId robot, const char* why, bool dropped) {
   it->second.unsent.reset();
   it->second.queued_bytes = 0;
   std::erase_if(episode.pending, [robot](const PendingEvent& e) { return e.robot == robot; });
+  std::make_heap(episode.pending.begin(), episode.pending.end(), EventAfter);
   episode.coordinator->Leave(robot);
   if (live_view_) live_view_->OnRobotLeft(robot);
   spdlog::info("robot {} \"{}\" left the fleet: {}", robot, it->second.name, why);

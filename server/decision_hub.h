@@ -49,6 +49,7 @@
 // Threading: one thread (see server/fleet_hub.h). Time: wall-clock, from "clock".
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -257,6 +258,8 @@ class DecisionHub final : public FleetHub {
     RobotSpec spec;  // as its Hello declared it (stored with the robot)
     bool active = true;
     std::optional<double> pending_request;  // the stamp of its unanswered goal request
+    // The latest stamp of its observations, outcomes and goal requests so far (sync schedule).
+    double last_event_stamp_s = -INFINITY;
     std::optional<DecisionId> open_decision;
     bool last_goal_empty = false;
     bool stored = false;      // its robots row is in the database (AddRobot succeeded)
@@ -300,7 +303,7 @@ class DecisionHub final : public FleetHub {
     uint64_t seed = 0;  // the strategy's (CoordinatorConfig::seed)
     uint32_t fleet_size = 0;
     std::map<RobotId, EpisodeRobot> robots;
-    std::vector<PendingEvent> pending;
+    std::vector<PendingEvent> pending;  // a heap in EventAfter's order (Queue)
     uint64_t next_seq = 0;
     int rounds = 0;
     int64_t out_of_time_rounds = 0;  // the coordinator's count, as last logged
@@ -392,6 +395,15 @@ class DecisionHub final : public FleetHub {
   void EndEpisode(bool interrupted);
   // The totals the episode would be stored with if it ended now (its fleet's report, if any).
   EpisodeTotals TotalsOf(const Episode& episode) const;
+  // Sync schedule: observations and outcomes wait in Episode::pending (a heap, the first event
+  // of the round's order on top) and are applied in that order: those no robot can precede any
+  // more as they arrive (ApplyReady), the rest at the round (ApplyPending).
+  // The round's order: stamp, observations before outcomes, robot id, arrival (seq).
+  static bool EventBefore(const PendingEvent& a, const PendingEvent& b);
+  static bool EventAfter(const PendingEvent& a, const PendingEvent& b);  // the heap's order
+  void Queue(PendingEvent event);
+  void ApplyFirstPending();
+  void ApplyReady();
   void ApplyPending();
   void TryRound();
   void Decide(const std::vector<RobotId>& robots, double stamp_s);

@@ -150,6 +150,73 @@ TEST(DecisionHubTest, ASyncRoundIsIndependentOfTheDeliveryOrder) {
   EXPECT_EQ(run(false), run(true));
 }
 
+// After the first round an observation is applied once every robot has handed on something
+// stamped later (no robot can precede it any more), not only at the round; the round decides
+// the same whether its observations came interleaved (most applied early) or one robot's after
+// the other's (all applied at the round). A stamp that goes back is applied as it arrives.
+TEST(DecisionHubTest, ObservationsAreAppliedOnceNoRobotCanPrecedeThem) {
+  auto run = [](bool interleaved, std::vector<size_t>* queued) {
+    DecisionHub hub(Config(), nullptr, std::nullopt);
+    auto a = std::make_shared<FakeSink>();
+    auto b = std::make_shared<FakeSink>();
+    const SessionId sa = hub.Open(a);
+    const SessionId sb = hub.Open(b);
+    hub.Receive(sa, Hello("a", 2));
+    hub.Receive(sb, Hello("b", 2));
+    hub.Receive(sa, Observation(0, 0.0, {0.0, 0.0, 0.0}, 2.0f));
+    hub.Receive(sb, Observation(1, 0.0, {1.0, 0.0, 0.0}, 2.0f));
+    hub.Receive(sa, Request(0, 0.0));
+    hub.Receive(sb, Request(1, 0.0));  // round 1
+    std::vector<std::pair<SessionId, wire::ClientMessage>> as, bs, order;
+    for (int k = 1; k <= 4; ++k) {
+      as.push_back({sa, Observation(0, 1.0 * k, {0.5 * k, 0.0, 0.0}, 2.0f + 0.3f * k)});
+      bs.push_back({sb, Observation(1, 1.0 * k, {0.0, 0.5 * k, 1.0}, 4.0f - 0.4f * k)});
+    }
+    for (size_t k = 0; k < as.size(); ++k) {
+      if (interleaved) {
+        order.push_back(as[k]);
+        order.push_back(bs[k]);
+      }
+    }
+    if (!interleaved) {
+      order = as;
+      order.insert(order.end(), bs.begin(), bs.end());
+    }
+    for (const auto& [s, m] : order) {
+      hub.Receive(s, m);
+      if (queued) queued->push_back(hub.queued_bytes());
+    }
+    if (interleaved) {
+      // a's observation stamped 0.5, older than the 3.0 applied already: applied at once.
+      const size_t before = hub.queued_bytes();
+      hub.Receive(sa, Observation(0, 0.5, {0.2, 0.0, 0.0}, 3.0f));
+      EXPECT_EQ(hub.queued_bytes(), before);
+    } else {
+      hub.Receive(sa, Observation(0, 0.5, {0.2, 0.0, 0.0}, 3.0f));
+    }
+    hub.Receive(sa, Request(0, 5.0));
+    hub.Receive(sb, Request(1, 5.0));  // round 2
+    EXPECT_EQ(hub.queued_bytes(), 0u);
+    a->Take();
+    b->Take();
+    return std::make_pair(a->Take().goal().SerializeAsString(),
+                          b->Take().goal().SerializeAsString());
+  };
+  std::vector<size_t> queued;
+  const auto interleaved = run(true, &queued);
+  // a@1 waits for b to hand on something later than 1 (b@2), then goes with b@1; and so on.
+  ASSERT_EQ(queued.size(), 8u);
+  const size_t scan = queued[0];
+  EXPECT_GT(scan, 0u);
+  const std::vector<size_t> expected = {1, 2, 3, 2, 3, 2, 3, 2};
+  for (size_t k = 0; k < expected.size(); ++k) EXPECT_EQ(queued[k], expected[k] * scan) << k;
+  // All of a's first: they wait until b@2 arrives.
+  std::vector<size_t> piled;
+  const auto one_after_the_other = run(false, &piled);
+  EXPECT_EQ(piled[4], 5 * scan);
+  EXPECT_EQ(interleaved, one_after_the_other);
+}
+
 TEST(DecisionHubTest, TheTokenIsRequiredFromEveryoneWhenSet) {
   HubConfig c = Config();
   c.fleet_token = "s3cret";
