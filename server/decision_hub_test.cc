@@ -152,8 +152,8 @@ TEST(DecisionHubTest, ASyncRoundIsIndependentOfTheDeliveryOrder) {
 
 // After the first round an observation is applied once every robot has handed on something
 // stamped later (no robot can precede it any more), not only at the round; the round decides
-// the same whether its observations came interleaved (most applied early) or one robot's after
-// the other's (all applied at the round). A stamp that goes back is applied as it arrives.
+// the same whether its observations came interleaved or one robot's after the other's (a's
+// waiting for b's). A stamp that goes back is applied as it arrives.
 TEST(DecisionHubTest, ObservationsAreAppliedOnceNoRobotCanPrecedeThem) {
   auto run = [](bool interleaved, std::vector<size_t>* queued) {
     DecisionHub hub(Config(), nullptr, std::nullopt);
