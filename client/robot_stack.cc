@@ -31,8 +31,7 @@ void RobotStack::IntegrateScan(const Pose2& sensor_pose, const LaserScan& scan) 
   map_.Integrate(sensor_pose, scan);
   ++stats_.scans;
   map_changed_ = true;
-  const double reach = std::min(scan.range_max, 1e3) + extent_.resolution();  // [m]
-  dirty_ = dirty_.Union(extent_.BoxAround(sensor_pose.position(), reach));
+  dirty_ = dirty_.Union(map_.TakeChangedBox());
   map_checked_ = false;
 }
 

@@ -162,7 +162,7 @@ class RobotStack {
   RobotStackParams params_;
   LogOddsMap map_;
   OccupancyGrid occupancy_;  // map_ as of the last costmap build
-  CellBox dirty_;            // cells scans may have changed since the last costmap build
+  CellBox dirty_;            // cells whose value changed since the last costmap build
   Costmap costmap_;
   PathFollower follower_;
   RobotStackStats stats_;

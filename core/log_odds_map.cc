@@ -41,6 +41,13 @@ bool IsFreeLogOdds(float log_odds) {
   return ValueOfLogOdds(log_odds) == kFree;
 }
 
+// True when ValueOfLogOdds(a) != ValueOfLogOdds(b); the exponential only inside the band.
+bool ValueDiffers(float a, float b) {
+  if (a < kFreeLogOdds && b < kFreeLogOdds) return false;
+  if (a > kOccupiedLogOdds && b > kOccupiedLogOdds) return false;
+  return ValueOfLogOdds(a) != ValueOfLogOdds(b);
+}
+
 }  // namespace
 
 LogOddsMap::LogOddsMap(GridGeometry geometry, LogOddsParams params)
@@ -159,8 +166,10 @@ void LogOddsMap::Integrate(const Pose2& sensor_pose, const LaserScan& scan) {
   // Adds "delta" to cell "index", clamped, records the cell the first time it is touched and
   // keeps the count of free cells (an unknown cell is not free).
   int64_t free_count = free_count_;
+  // Returns whether the cell's ValueAt changed (a cell that becomes known always does).
   const auto update = [&](int32_t index, float delta) {
     float& l = log_odds[index];
+    const float before = l;
     const bool was_free = observed[index] != 0 && IsFreeLogOdds(l);
     l = std::clamp(l + delta, lo, hi);
     free_count += static_cast<int64_t>(IsFreeLogOdds(l)) - static_cast<int64_t>(was_free);
@@ -168,18 +177,41 @@ void LogOddsMap::Integrate(const Pose2& sensor_pose, const LaserScan& scan) {
       observed[index] = 1;
       ++known_count_;
       if (track_newly_known_) newly_known_.push_back(index);
+      return true;
     }
+    return ValueDiffers(before, l);
   };
   // Each beam clears the cells it passes; its last cell is hit or cleared. Cells are updated
   // beam by beam, in the order the beams were traced, as the clamp makes the order matter.
+  // The cells of a beam lie on a segment, so the box of its first and last changed cells holds
+  // every cell of it that changed.
+  const int width = geometry_.width();
+  const auto cell_box = [width](int32_t a, int32_t b) {
+    const int ax = a % width, ay = a / width, bx = b % width, by = b / width;
+    return CellBox{std::min(ax, bx), std::min(ay, by), std::max(ax, bx) + 1, std::max(ay, by) + 1};
+  };
   const int32_t* const cells = trace.cells.data();
   int32_t begin = 0;
+  CellBox changed = changed_box_;
   for (const ScanTrace::Beam& beam : trace.beams) {
     const int32_t last = beam.end - 1;
-    for (int32_t k = begin; k < last; ++k) update(cells[k], params_.miss);
-    update(cells[last], beam.mark_end ? params_.hit : params_.miss);
+    int32_t first_changed = -1, last_changed = -1;
+    for (int32_t k = begin; k < last; ++k) {
+      if (update(cells[k], params_.miss)) {
+        if (first_changed < 0) first_changed = k;
+        last_changed = k;
+      }
+    }
+    if (update(cells[last], beam.mark_end ? params_.hit : params_.miss)) {
+      if (first_changed < 0) first_changed = last;
+      last_changed = last;
+    }
+    if (first_changed >= 0) {
+      changed = changed.Union(cell_box(cells[first_changed], cells[last_changed]));
+    }
     begin = beam.end;
   }
+  changed_box_ = changed;
   free_count_ = free_count;
 }
 

@@ -55,6 +55,11 @@ class LogOddsMap {
   // number of kFree cells of ToOccupancyGrid() at any time, without copying the map.
   int64_t CountFree() const { return free_count_; }
 
+  // The smallest box holding every cell whose ValueAt changed (or that became known) since the
+  // last call, then empty again: what a grid copy and a costmap must refresh, often much less
+  // than the scans' reach.
+  CellBox TakeChangedBox() { return std::exchange(changed_box_, {}); }
+
   // When enabled, every cell that becomes known is recorded (row-major index) until taken, so
   // a caller can keep metrics incrementally instead of rescanning the grid.
   void set_track_newly_known(bool on) { track_newly_known_ = on; }
@@ -67,6 +72,7 @@ class LogOddsMap {
   std::vector<uint8_t> observed_;
   int64_t known_count_ = 0;
   int64_t free_count_ = 0;
+  CellBox changed_box_;
   bool track_newly_known_ = false;
   std::vector<int64_t> newly_known_;
 };

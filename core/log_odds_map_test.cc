@@ -293,6 +293,49 @@ TEST(LogOddsMapTest, CountKnownAndCountFreeMatchTheGridAfterManyRandomScans) {
   }
 }
 
+// TakeChangedBox holds every cell whose value changed since the last take, so a grid copy
+// refreshed only inside those boxes stays equal to ToOccupancyGrid(); a scan that changes
+// nothing leaves the box empty; and the boxes are much smaller than the scans' reach.
+TEST(LogOddsMapTest, ARefreshInsideTheChangedBoxesKeepsAGridCopyExact) {
+  LogOddsParams small;
+  small.hit = 0.3f;
+  small.miss = -0.2f;
+  for (const LogOddsParams& params : {LogOddsParams{}, small}) {
+    const GridGeometry g(0.1, {0.0, 0.0}, {60, 40});
+    LogOddsMap map(g, params);
+    OccupancyGrid copy = map.ToOccupancyGrid();
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> x(0.5, 5.5), y(0.5, 3.5), yaw(-3.2, 3.2);
+    std::uniform_real_distribution<float> range(0.0f, 2.5f);
+    int64_t box_cells = 0;
+    for (int k = 0; k < 200; ++k) {
+      LaserScan scan = ScanOf({}, -std::numbers::pi, 2 * std::numbers::pi / 90);
+      scan.range_max = 2.0;
+      for (int i = 0; i < 90; ++i) scan.ranges.push_back(range(rng));
+      map.Integrate({x(rng), y(rng), yaw(rng)}, scan);
+      const CellBox box = map.TakeChangedBox();
+      box_cells += box.empty() ? 0 : int64_t{box.x1 - box.x0} * (box.y1 - box.y0);
+      map.RefreshOccupancyGrid(copy, box);
+      ASSERT_EQ(copy.data(), map.ToOccupancyGrid().data()) << "scan " << k;
+      EXPECT_TRUE(map.TakeChangedBox().empty());
+    }
+    EXPECT_GT(box_cells, 0);
+  }
+  // The same scan again and again: its free cells saturate, then nothing changes.
+  LogOddsMap map(GridGeometry(0.1, {0.0, 0.0}, {60, 40}));
+  LaserScan scan =
+      ScanOf(std::vector<float>(90, 1.5f), -std::numbers::pi, 2 * std::numbers::pi / 90);
+  scan.range_max = 2.0;
+  for (int k = 0; k < 2; ++k) {  // unknown -> in between (p 0.4) -> free
+    map.Integrate({3.0, 2.0, 0.0}, scan);
+    EXPECT_FALSE(map.TakeChangedBox().empty()) << k;
+  }
+  for (int k = 0; k < 5; ++k) map.Integrate({3.0, 2.0, 0.0}, scan);
+  map.TakeChangedBox();
+  map.Integrate({3.0, 2.0, 0.0}, scan);
+  EXPECT_TRUE(map.TakeChangedBox().empty());
+}
+
 // The beam model applied the plain way: beam after beam, each cell it passes one clamped
 // addition at a time. Returns the log-odds per cell and the cells in first-touch order.
 struct PlainMap {

@@ -177,9 +177,7 @@ void Coordinator::IntegrateMerged(const Pose2& pose, const LaserScan& scan) {
   merged_.Integrate(pose, scan);
   // Integrate touches only cells within the beams' reach of the sensor (range_max, plus the
   // 1 %-of-a-cell push of a hit, within one cell).
-  const CellBox touched = TouchedBy(merged_.geometry(), pose, scan);
-  dirty_ = dirty_.Union(touched);
-  merged_box_ = merged_box_.Union(touched);
+  merged_box_ = merged_box_.Union(TouchedBy(merged_.geometry(), pose, scan));
 }
 
 void Coordinator::Observe(RobotId id, double stamp_s, const Pose2& pose, const LaserScan& scan) {
@@ -597,6 +595,8 @@ void Coordinator::DecideInMap(std::span<const RobotId> ids, double stamp_s,
   inflation.unknown_is_obstacle = false;
   // Equal to ToOccupancyGrid() and InflateObstacles() of the whole map, recomputed only where
   // scans since the last decision can have changed it.
+  // Only the cells whose value changed since the last decision (LogOddsMap::TakeChangedBox).
+  dirty_ = dirty_.Union(merged_.TakeChangedBox());
   bool changed = false;
   if (!has_costmap_ || !SameInflation(inflation, decision_inflation_)) {
     map_ = merged_.ToOccupancyGrid();

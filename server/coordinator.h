@@ -337,7 +337,7 @@ class Coordinator final : public DecisionService {
   std::unique_ptr<Strategy> fallback_;  // null without one
   LogOddsMap merged_;
   // The decision map and costmap, kept up to date window by window: "dirty_" holds every cell
-  // a scan may have touched since they were last brought up to date with "merged_", and
+  // whose value changed since they were last brought up to date with "merged_", and
   // "decision_inflation_" the parameters "costmap_" was inflated with ("has_costmap_").
   OccupancyGrid map_;
   Costmap costmap_;
