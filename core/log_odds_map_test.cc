@@ -295,7 +295,7 @@ TEST(LogOddsMapTest, CountKnownAndCountFreeMatchTheGridAfterManyRandomScans) {
 
 // TakeChangedBox holds every cell whose value changed since the last take, so a grid copy
 // refreshed only inside those boxes stays equal to ToOccupancyGrid(); a scan that changes
-// nothing leaves the box empty; and the boxes are much smaller than the scans' reach.
+// nothing leaves the box empty.
 TEST(LogOddsMapTest, ARefreshInsideTheChangedBoxesKeepsAGridCopyExact) {
   LogOddsParams small;
   small.hit = 0.3f;
